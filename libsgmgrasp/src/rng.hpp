@@ -1,0 +1,73 @@
+// Deterministic random numbers. Every random choice in the library flows from the
+// sample seed through these functions; nothing reads time or global state.
+#pragma once
+
+#include <cmath>
+#include <cstdint>
+
+namespace sgg::detail {
+
+// SplitMix64 finaliser: a bijective 64-bit mix with full avalanche.
+inline uint64_t mix64(uint64_t x) {
+    x += 0x9E3779B97F4A7C15ull;
+    x = (x ^ (x >> 30)) * 0xBF58476D1CE4E5B9ull;
+    x = (x ^ (x >> 27)) * 0x94D049BB133111EBull;
+    return x ^ (x >> 31);
+}
+
+// Seed of an independent stream `stream` derived from `seed` (e.g. one per stage).
+inline uint64_t derive_seed(uint64_t seed, uint64_t stream) {
+    return mix64(mix64(seed) ^ mix64(stream * 0xD1B54A32D192ED03ull + 1));
+}
+
+// Counter-based uniform in [0, 1) for per-pixel noise: the value depends only on
+// (seed, index), never on the order in which threads visit pixels.
+inline float hash_uniform(uint64_t seed, uint64_t index) {
+    return float(mix64(seed ^ mix64(index)) >> 40) * (1.0f / 16777216.0f);
+}
+
+// Small sequential generator (xoshiro256**), seeded through SplitMix64.
+class Rng {
+public:
+    explicit Rng(uint64_t seed) {
+        uint64_t s = seed;
+        for (auto& word : state_) {
+            s += 0x9E3779B97F4A7C15ull;
+            word = mix64(s);
+        }
+    }
+
+    uint64_t next_u64() {
+        const uint64_t result = rotl(state_[1] * 5, 7) * 9;
+        const uint64_t t = state_[1] << 17;
+        state_[2] ^= state_[0];
+        state_[3] ^= state_[1];
+        state_[1] ^= state_[2];
+        state_[0] ^= state_[3];
+        state_[2] ^= t;
+        state_[3] = rotl(state_[3], 45);
+        return result;
+    }
+
+    // Uniform double in [0, 1).
+    double uniform() { return double(next_u64() >> 11) * (1.0 / 9007199254740992.0); }
+    double uniform(double lo, double hi) { return lo + (hi - lo) * uniform(); }
+    // Uniform integer in [lo, hi] (inclusive); the modulo bias is < 2^-32 for our ranges.
+    int64_t uniform_int(int64_t lo, int64_t hi) {
+        const uint64_t span = uint64_t(hi - lo) + 1;
+        return lo + int64_t(next_u64() % span);
+    }
+    bool bernoulli(double p) { return uniform() < p; }
+    // Standard normal by Box-Muller (one value per call; simple and deterministic).
+    double normal() {
+        const double u1 = 1.0 - uniform();
+        const double u2 = uniform();
+        return std::sqrt(-2.0 * std::log(u1)) * std::cos(6.283185307179586 * u2);
+    }
+
+private:
+    static uint64_t rotl(uint64_t x, int k) { return (x << k) | (x >> (64 - k)); }
+    uint64_t state_[4];
+};
+
+}  // namespace sgg::detail

@@ -1,0 +1,62 @@
+// RAII wrappers over Embree 3: one device per context, one scene per sample.
+// The scene is built in the left camera frame; each geometry carries the
+// instance id that the instance mask uses (0 support, 1..K objects, kBinInstance bin).
+#pragma once
+
+#include <embree3/rtcore.h>
+
+#include <cstdint>
+#include <vector>
+
+#include "mesh.hpp"
+
+namespace sgg::detail {
+
+constexpr int32_t kSupportInstance = 0;
+constexpr int32_t kBinInstance = 255;
+
+class EmbreeDevice {
+public:
+    // `threads` bounds Embree's own BVH-build threads (1 inside DataLoader workers).
+    explicit EmbreeDevice(int threads);
+    ~EmbreeDevice();
+    EmbreeDevice(const EmbreeDevice&) = delete;
+    EmbreeDevice& operator=(const EmbreeDevice&) = delete;
+    RTCDevice get() const { return device_; }
+
+private:
+    RTCDevice device_ = nullptr;
+};
+
+class EmbreeScene {
+public:
+    explicit EmbreeScene(const EmbreeDevice& device);
+    ~EmbreeScene();
+    EmbreeScene(const EmbreeScene&) = delete;
+    EmbreeScene& operator=(const EmbreeScene&) = delete;
+
+    // Copies the mesh into an Embree triangle geometry; returns its geometry id.
+    unsigned add_mesh(const Mesh& mesh, int32_t instance_id);
+    void commit();
+    RTCScene get() const { return scene_; }
+    int32_t instance_of(unsigned geom_id) const { return instance_ids_.at(geom_id); }
+    // Closest hit along a ray (origin, unit direction); returns false on a miss.
+    // t is the distance along the ray, n the geometric normal (unnormalised, as Embree gives it).
+    struct Hit {
+        float t;
+        Vec3f normal;
+        unsigned geom_id;
+        unsigned prim_id;
+    };
+    bool intersect(const Vec3f& origin, const Vec3f& direction, float t_near, float t_far,
+                   Hit& hit) const;
+    // True if anything is hit within (t_near, t_far).
+    bool occluded(const Vec3f& origin, const Vec3f& direction, float t_near, float t_far) const;
+
+private:
+    RTCDevice device_;
+    RTCScene scene_ = nullptr;
+    std::vector<int32_t> instance_ids_;
+};
+
+}  // namespace sgg::detail

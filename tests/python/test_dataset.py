@@ -1,0 +1,210 @@
+import pickle
+
+import numpy as np
+import pytest
+import torch
+from torch.utils.data import DataLoader
+
+sgmgrasp = pytest.importorskip("sgmgrasp")
+
+from torch_data.dataset import RcStreamDataset, family_split, sample_seed  # noqa: E402
+from torch_data.sharding import shard_indices  # noqa: E402
+from torch_data.targets import draw_targets, polygon  # noqa: E402
+
+# Small images keep generation fast on the shared CPUs.
+SMALL = {'width': 160, 'height': 120}
+CROP = 96
+
+
+def small_dataset(**kwargs):
+    kwargs.setdefault('length', 6)
+    kwargs.setdefault('crop', CROP)
+    kwargs.setdefault('config', SMALL)
+    return RcStreamDataset(7, **kwargs)
+
+
+def collect(loader):
+    """index -> sample dict (batch_size=None loaders yield single samples)."""
+    out = {}
+    for item in loader:
+        index = int(item['index'])
+        assert index not in out, f"index {index} produced twice"
+        out[index] = item
+    return out
+
+
+def test_sample_seed_is_documented_hash_and_splits_differ():
+    assert sample_seed(1, 'train', 5) == sample_seed(1, 'train', 5)
+    seeds = {sample_seed(1, split, i) for split in ('train', 'test') for i in range(100)}
+    assert len(seeds) == 200
+    assert sample_seed(1, 'train', 5, epoch=1) != sample_seed(1, 'train', 5)
+    with pytest.raises(ValueError, match="split"):
+        sample_seed(1, 'val', 0)
+
+
+def test_family_split_holds_out_ten_covering_categories():
+    categories = sgmgrasp.family_categories()
+    for run in range(3):
+        train, test = family_split(run)
+        assert len(test) == 10 and len(train) == sgmgrasp.FAMILY_COUNT - 10
+        assert sorted(train + test) == list(range(sgmgrasp.FAMILY_COUNT))
+        assert len({categories[f] for f in test}) == min(10, len(set(categories)))
+    assert family_split(0) != family_split(1)
+
+
+def test_item_layout_and_repr():
+    dataset = small_dataset(max_grasps=32)
+    item = dataset.get(0)
+    for name in ('x', 'pos', 'cos', 'sin', 'width'):
+        assert item[name].shape == (1, CROP, CROP) and item[name].dtype == torch.float32
+    assert item['grasps'].shape == (32, 4, 2)
+    assert 0 < int(item['num_grasps']) <= 32
+    assert torch.all(item['grasps'][int(item['num_grasps']):] == 0)
+    text = repr(dataset)
+    assert 'RcStreamDataset(' in text and 'crop=96' in text and "split='train'" in text
+
+
+def test_depth_normalised_over_valid_pixels_only():
+    dataset = small_dataset(output='full')
+    item = dataset.get(1)
+    top, left = item['crop_offset'].tolist()
+    raw = item['depth'][top:top + CROP, left:left + CROP].numpy()
+    x = item['x'][0].numpy()
+    assert np.all(x[raw == 0] == 0)
+    valid = raw > 0
+    np.testing.assert_allclose(x[valid], np.clip(raw[valid] - raw[valid].mean(), -1, 1),
+                               atol=1e-6)
+
+
+def test_target_maps_agree_with_rectangles():
+    dataset = small_dataset(max_grasps=256)
+    for index in range(3):
+        item = dataset.get(index)
+        rects = item['grasps'][:int(item['num_grasps'])].numpy().astype(np.float64)
+        expected = draw_targets(rects, (CROP, CROP))
+        for name, values in zip(('pos', 'cos', 'sin', 'width'), expected):
+            np.testing.assert_array_equal(item[name][0].numpy(), values)
+        # every positive pixel lies inside some (full) ground-truth rectangle
+        covered = np.zeros((CROP, CROP), dtype=bool)
+        for rect in rects:
+            rr, cc = polygon(rect[:, 0], rect[:, 1], (CROP, CROP))
+            covered[rr, cc] = True
+        assert np.all(covered[item['pos'][0].numpy() == 1])
+
+
+def test_same_samples_with_0_1_2_workers():
+    dataset = small_dataset()
+    reference = collect(DataLoader(dataset, batch_size=None, num_workers=0))
+    assert sorted(reference) == list(range(6))
+    for workers in (1, 2):
+        other = collect(DataLoader(dataset, batch_size=None, num_workers=workers))
+        assert sorted(other) == sorted(reference)
+        for index, item in reference.items():
+            for key in ('x', 'pos', 'cos', 'sin', 'width', 'grasps'):
+                assert torch.equal(item[key], other[index][key]), (workers, index, key)
+
+
+@pytest.mark.parametrize("world,workers", [(2, 2), (3, 1)])
+def test_simulated_ranks_times_workers_partition_the_indices(monkeypatch, world, workers):
+    dataset = small_dataset(length=7)
+    seen = []
+    for rank in range(world):
+        monkeypatch.setenv('RANK', str(rank))
+        monkeypatch.setenv('WORLD_SIZE', str(world))
+        loader = DataLoader(dataset, batch_size=None, num_workers=workers)
+        indices = [int(item['index']) for item in loader]
+        assert len(indices) == len(dataset)
+        seen += indices
+    assert sorted(seen) == list(range(7))
+
+
+def test_shard_indices_partition_endless_prefix():
+    shards = [shard_indices(g, 4) for g in range(4)]
+    prefix = sorted(next(s) for s in shards for _ in range(5))
+    assert prefix == list(range(20))
+    with pytest.raises(ValueError, match="global_id"):
+        shard_indices(4, 4)
+
+
+def test_splits_use_disjoint_families():
+    train = small_dataset(output='full', length=3)
+    test = small_dataset(output='full', length=3, split='test')
+    assert set(train.families).isdisjoint(test.families)
+    for dataset, allowed in ((train, set(train.families)), (test, set(test.test_families))):
+        for index in range(3):
+            item = dataset.get(index)
+            families = item['object_family'][:int(item['num_objects'])].tolist()
+            assert families and set(families) <= allowed
+
+
+def test_set_epoch_changes_endless_stream_only():
+    endless = small_dataset(length=None)
+    first = endless.get(0)['x']
+    endless.set_epoch(1)
+    assert not torch.equal(first, endless.get(0)['x'])
+    endless.set_epoch(0)
+    assert torch.equal(first, endless.get(0)['x'])
+    fixed = small_dataset()
+    before = fixed.get(0)['x']
+    fixed.set_epoch(3)
+    assert torch.equal(before, fixed.get(0)['x'])
+
+
+def test_endless_stream_is_sharded_without_duplicates():
+    loader = DataLoader(small_dataset(length=None), batch_size=None, num_workers=2)
+    indices = []
+    for item in loader:
+        indices.append(int(item['index']))
+        if len(indices) == 6:
+            break
+    assert sorted(indices) == list(range(6))
+
+
+def test_pickles_without_native_handle_and_spawn_works():
+    dataset = small_dataset(length=2)
+    dataset.get(0)                               # creates the native generator in this process
+    clone = pickle.loads(pickle.dumps(dataset))
+    assert torch.equal(clone.get(1)['x'], dataset.get(1)['x'])
+    loader = DataLoader(dataset, batch_size=None, num_workers=1, multiprocessing_context='spawn')
+    assert sorted(collect(loader)) == [0, 1]
+
+
+def test_pinned_persistent_loader_runs_two_epochs():
+    loader = DataLoader(small_dataset(length=4), batch_size=2, num_workers=2, pin_memory=True,
+                        persistent_workers=True)
+    epochs = [sorted(i for batch in loader for i in batch['index'].tolist()) for _ in range(2)]
+    assert epochs == [[0, 1, 2, 3]] * 2
+
+
+def test_full_output_has_images_and_geometry():
+    item = small_dataset(output='full', objects=(1, 2)).get(0)
+    height, width = SMALL['height'], SMALL['width']
+    for name in ('left', 'right', 'depth', 'depth_gt', 'disparity', 'mask'):
+        assert item[name].shape == (height, width), name
+    assert item['left'].dtype == torch.uint8 and item['mask'].dtype == torch.uint8
+    assert item['camera_pose'].shape == (4, 4)
+    assert item['object_pose_camera'].shape == (2, 4, 4)
+    assert item['intrinsics']['width'] == width
+
+
+@pytest.mark.parametrize("kwargs,match", [
+    ({'crop_mode': 'middle'}, "crop_mode"), ({'output': 'rgb'}, "output"),
+    ({'split': 'val'}, "split"), ({'objects': (2, 1)}, "objects"), ({'crop': 0}, "crop"),
+    ({'test_families': [49]}, "test_families"), ({'max_grasps': 0}, "max_grasps"),
+])
+def test_bad_arguments_are_rejected(kwargs, match):
+    with pytest.raises(ValueError, match=match):
+        small_dataset(**kwargs)
+
+
+def test_crop_larger_than_image_is_an_error():
+    with pytest.raises(ValueError, match="crop"):
+        small_dataset(crop=200).get(0)
+
+
+def test_random_and_object_crops_stay_inside_image():
+    for mode in ('random', 'objects'):
+        dataset = small_dataset(crop_mode=mode, length=3)
+        for index in range(3):
+            top, left = dataset.get(index)['crop_offset'].tolist()
+            assert 0 <= top <= SMALL['height'] - CROP and 0 <= left <= SMALL['width'] - CROP

@@ -1,0 +1,310 @@
+"""``RcStreamDataset``: an endless (or fixed-length) stream of generated rc_visard SGM samples.
+
+Seeds. Sample ``i`` of a dataset is generated natively from
+``sample_seed(seed, split, i, epoch, attempt)``: the first 8 bytes (little endian) of
+``blake2b(pack('<5Q', seed, split_tag, epoch, i, attempt), digest_size=8,
+person=b'sgmgrasp.sample')`` with split_tag 0 for 'train' and 1 for 'test'. The split tag puts
+test samples in a seed space disjoint from training (distinct hash inputs), and the two splits
+also draw from disjoint object families (``family_mask``). ``epoch`` is 0 for fixed-length
+datasets (a fixed train or validation set stays fixed) and the ``set_epoch`` value for endless
+streams. ``attempt`` counts regenerations of a scene without any grasp (see ``require_grasps``).
+
+Sharding (see ``torch_data.sharding``): indices are split strided over
+``rank x DataLoader worker``. Results depend only on (seed, split, index, epoch), never on the
+number of workers or ranks.
+
+Supported DataLoader use: leave ``shuffle``/``sampler`` unset (DataLoader rejects them for
+iterable datasets); ``worker_init_fn`` is not needed; fork, spawn and forkserver all work
+because the dataset holds only plain data and creates its native Generator (threads=1) lazily in
+each worker. ``set_epoch`` changes an endless stream's seeds; with ``persistent_workers=True`` it
+cannot reach worker copies, so keep one long-lived iterator over an endless stream instead.
+"""
+
+import hashlib
+import math
+import struct
+
+import numpy as np
+import torch
+from torch.utils.data import IterableDataset
+
+from .sharding import distributed_rank_world, shard_indices, shard_info, shard_length
+from .targets import crop_window, draw_targets, grasp_to_rectangle, normalise_depth
+
+SPLIT_TAGS = {'train': 0, 'test': 1}
+CROP_MODES = ('center', 'random', 'objects')
+OUTPUTS = ('ggcnn', 'full')
+NUM_TEST_FAMILIES = 10
+# Regenerations allowed for a scene without any grasp before the empty sample is kept.
+MAX_ATTEMPTS = 8
+_UINT64 = (1 << 64) - 1
+
+
+def _hash64(person, *words):
+    for word in words:
+        if not 0 <= word <= _UINT64:
+            raise ValueError(f"hash input {word} must lie in [0, 2**64)")
+    digest = hashlib.blake2b(struct.pack(f'<{len(words)}Q', *words), digest_size=8,
+                             person=person).digest()
+    return int.from_bytes(digest, 'little')
+
+
+def sample_seed(seed, split, index, epoch=0, attempt=0):
+    """Native seed of sample ``index`` (documented in the module docstring)."""
+    if split not in SPLIT_TAGS:
+        raise ValueError(f"split must be one of {sorted(SPLIT_TAGS)}, got {split!r}")
+    return _hash64(b'sgmgrasp.sample', seed, SPLIT_TAGS[split], epoch, index, attempt)
+
+
+def family_split(run=0):
+    """(train_ids, test_ids) for evaluation run ``run``: 10 held-out of the 49 families.
+
+    Held-out families are picked round-robin over the categories (``sgmgrasp.family_categories``)
+    so the test set covers as many categories as possible, like the paper's Table II; within a
+    category, and for the category order, a blake2b hash of (run, id) decides. Run 0 is the
+    default held-out set of ``RcStreamDataset``.
+    """
+    import sgmgrasp
+    if run < 0:
+        raise ValueError(f"run must be >= 0, got {run}")
+    categories = sgmgrasp.family_categories()
+    by_category = {}
+    for family, category in enumerate(categories):
+        by_category.setdefault(category, []).append(family)
+    rank = {family: _hash64(b'sgmgrasp.split', run, family) for family in range(len(categories))}
+    queues = [sorted(members, key=rank.get) for members in by_category.values()]
+    queues.sort(key=lambda members: rank[members[0]])
+    test = []
+    while len(test) < min(NUM_TEST_FAMILIES, len(categories)):
+        for queue in queues:
+            if queue and len(test) < NUM_TEST_FAMILIES:
+                test.append(queue.pop(0))
+    test = sorted(test)
+    train = [family for family in range(len(categories)) if family not in test]
+    return train, test
+
+
+def rectangles_from_grasps(grasps):
+    """Binding grasps (structured array) -> (N, 4, 2) GG-CNN corners (row, col), float64,
+    rounded to integers as GG-CNN's Cornell loader rounds the corners it reads from a file."""
+    rects = [grasp_to_rectangle(float(g['center_y']), float(g['center_x']), float(g['angle']),
+                                float(g['opening']), float(g['jaw'])) for g in grasps]
+    if not rects:
+        return np.zeros((0, 4, 2))
+    return np.round(np.stack(rects))
+
+
+class RcStreamDataset(IterableDataset):
+    """Generated rc_visard SGM depth + Cornell-style grasp rectangles, for GG-CNN.
+
+    Args:
+        seed: base seed (uint64) of the stream.
+        sensor: 'rc_visard65' or 'rc_visard160'.
+        objects: (min, max) objects per scene.
+        length: number of samples, or None for an endless stream.
+        crop: side of the square network input in pixels.
+        crop_mode: 'center' = GG-CNN's Cornell crop centred on the mean ground-truth corner
+            (uses the labels, as GG-CNN does also at evaluation); 'objects' = centred on the
+            object pixels of the mask (no labels); 'random' = uniform position from the sample
+            seed. Windows are shifted to lie inside the image; a scene without grasps (or
+            objects) is cropped at the image centre.
+        output: 'ggcnn' (network input, targets, padded ground truth) or 'full' (also the
+            full-resolution left/right images, raw and ground-truth depth, disparity, mask,
+            intrinsics, camera pose and object families/poses).
+        split: 'train' (training families, training seeds) or 'test' (held-out families,
+            disjoint seeds).
+        test_families: held-out family ids; default ``family_split(0)[1]``.
+        bin: render the scene in a load carrier.
+        views_per_scene: passed to the native generator.
+        max_grasps: ground-truth rectangles kept in ``grasps`` (the first ones in the binding's
+            order); the target maps are always drawn from all of them.
+        require_grasps: regenerate (next ``attempt`` seed) a scene without grasps, up to
+            MAX_ATTEMPTS times.
+        config: extra native configuration keys (e.g. width/height).
+
+    Each item is a dict of tensors: ``x`` (1, crop, crop) normalised depth; ``pos``, ``cos``,
+    ``sin``, ``width`` (1, crop, crop) GG-CNN targets; ``grasps`` (max_grasps, 4, 2) corners
+    (row, col) in crop pixels, zero padded, with ``num_grasps`` valid; ``index``; ``crop_offset``
+    (top, left) of the crop in the image.
+    """
+
+    def __init__(self, seed=0, *, sensor='rc_visard65', objects=(1, 1), length=None, crop=300,
+                 crop_mode='center', output='ggcnn', split='train', test_families=None,
+                 bin=False, views_per_scene=1, max_grasps=64, require_grasps=True,
+                 config=None):
+        super().__init__()
+        if not 0 <= int(seed) <= _UINT64:
+            raise ValueError(f"seed must lie in [0, 2**64), got {seed}")
+        if split not in SPLIT_TAGS:
+            raise ValueError(f"split must be one of {sorted(SPLIT_TAGS)}, got {split!r}")
+        if crop_mode not in CROP_MODES:
+            raise ValueError(f"crop_mode must be one of {CROP_MODES}, got {crop_mode!r}")
+        if output not in OUTPUTS:
+            raise ValueError(f"output must be one of {OUTPUTS}, got {output!r}")
+        min_objects, max_objects = (int(n) for n in objects)
+        if not 1 <= min_objects <= max_objects:
+            raise ValueError(f"objects must be (min, max) with 1 <= min <= max, got {objects}")
+        if length is not None and int(length) < 0:
+            raise ValueError(f"length must be None or >= 0, got {length}")
+        if int(crop) < 1:
+            raise ValueError(f"crop must be >= 1, got {crop}")
+        if int(max_grasps) < 1:
+            raise ValueError(f"max_grasps must be >= 1, got {max_grasps}")
+        if test_families is None:
+            test_families = family_split(0)[1]
+        test_families = sorted({int(f) for f in test_families})
+        import sgmgrasp
+        if not test_families or not all(0 <= f < sgmgrasp.FAMILY_COUNT for f in test_families):
+            raise ValueError(f"test_families must be non-empty ids in [0, "
+                             f"{sgmgrasp.FAMILY_COUNT}), got {test_families}")
+        families = test_families if split == 'test' else \
+            [f for f in range(sgmgrasp.FAMILY_COUNT) if f not in test_families]
+        if not families:
+            raise ValueError("test_families leaves no training family")
+
+        self.seed = int(seed)
+        self.sensor = sensor
+        self.objects = (min_objects, max_objects)
+        self.length = None if length is None else int(length)
+        self.crop = int(crop)
+        self.crop_mode = crop_mode
+        self.output = output
+        self.split = split
+        self.test_families = tuple(test_families)
+        self.families = tuple(families)
+        self.bin = bool(bin)
+        self.views_per_scene = int(views_per_scene)
+        self.max_grasps = int(max_grasps)
+        self.require_grasps = bool(require_grasps)
+        self.native_config = dict(config or {})
+        self.native_config.update({
+            'sensor': sensor, 'min_objects': min_objects, 'max_objects': max_objects,
+            'family_mask': sum(1 << f for f in families), 'bin': self.bin,
+            'views_per_scene': self.views_per_scene, 'threads': 1,
+        })
+        self.epoch = 0
+        self._generator = None
+        self._inherited_rank_world = None
+
+    # -- pickling: never ship the native handle; remember the parent's process group ----------
+    def __getstate__(self):
+        state = dict(self.__dict__)
+        state['_generator'] = None
+        if torch.distributed.is_available() and torch.distributed.is_initialized():
+            state['_inherited_rank_world'] = (torch.distributed.get_rank(),
+                                              torch.distributed.get_world_size())
+        return state
+
+    def close(self):
+        """Release the native generator of this copy (recreated on the next use)."""
+        generator = getattr(self, '_generator', None)
+        self._generator = None
+        if generator is not None:
+            generator.close()
+
+    def set_epoch(self, epoch):
+        """Select the seeds of an endless stream's epoch (no effect on fixed-length datasets)."""
+        if int(epoch) < 0:
+            raise ValueError(f"epoch must be >= 0, got {epoch}")
+        self.epoch = int(epoch)
+
+    def __len__(self):
+        """Samples this rank yields (over all its workers); endless streams have no length."""
+        if self.length is None:
+            raise TypeError("an endless RcStreamDataset (length=None) has no len()")
+        rank, world = distributed_rank_world(self._inherited_rank_world)
+        return shard_length(self.length, rank, world)
+
+    def __iter__(self):
+        global_id, num_shards = shard_info(self._inherited_rank_world)
+        for index in shard_indices(global_id, num_shards, self.length):
+            yield self.get(index)
+
+    def _native(self):
+        if self._generator is None:
+            import sgmgrasp
+            self._generator = sgmgrasp.Generator(self.native_config)
+        return self._generator
+
+    def get(self, index):
+        """Sample ``index`` of this dataset (deterministic; what iteration yields for it)."""
+        if index < 0 or (self.length is not None and index >= self.length):
+            raise IndexError(f"index {index} out of range for length {self.length}")
+        epoch = self.epoch if self.length is None else 0
+        for attempt in range(MAX_ATTEMPTS):
+            seed = sample_seed(self.seed, self.split, index, epoch, attempt)
+            sample = self._native().generate(seed)
+            if len(sample.grasps) > 0 or not self.require_grasps:
+                break
+        return self._convert(sample, index, seed)
+
+    def _crop_center(self, sample, rects, seed, shape):
+        height, width = shape
+        if self.crop_mode == 'random':
+            return (self.crop // 2 + _hash64(b'sgmgrasp.crop', seed, 0) % (height - self.crop + 1),
+                    self.crop // 2 + _hash64(b'sgmgrasp.crop', seed, 1) % (width - self.crop + 1))
+        if self.crop_mode == 'center' and len(rects):
+            center = rects.reshape(-1, 2).mean(axis=0).astype(np.int64)
+            return int(center[0]), int(center[1])
+        if self.crop_mode == 'objects':
+            rows, cols = np.nonzero((sample.mask > 0) & (sample.mask < 255))
+            if rows.size:
+                return int(rows.mean()), int(cols.mean())
+        return height // 2, width // 2
+
+    def _convert(self, sample, index, seed):
+        depth = np.array(sample.depth, dtype=np.float32)
+        rects = rectangles_from_grasps(sample.grasps)
+        top, left = crop_window(*self._crop_center(sample, rects, seed, depth.shape),
+                                depth.shape, self.crop)
+        x = normalise_depth(depth[top:top + self.crop, left:left + self.crop])
+        rects = rects - np.array([top, left], dtype=np.float64)
+        maps = draw_targets(rects, (self.crop, self.crop))
+        kept = min(len(rects), self.max_grasps)
+        grasps = np.zeros((self.max_grasps, 4, 2), dtype=np.float32)
+        grasps[:kept] = rects[:kept]
+        item = {'x': torch.from_numpy(x[None])}
+        for name, values in zip(('pos', 'cos', 'sin', 'width'), maps):
+            item[name] = torch.from_numpy(values[None])
+        item.update(grasps=torch.from_numpy(grasps), num_grasps=torch.tensor(kept),
+                    index=torch.tensor(index), crop_offset=torch.tensor([top, left]))
+        if self.output == 'full':
+            item.update(self._full_extras(sample, depth))
+        return item
+
+    def _full_extras(self, sample, depth):
+        max_objects = self.objects[1]
+        families = np.full(max_objects, -1, dtype=np.int64)
+        poses = np.zeros((max_objects, 4, 4), dtype=np.float64)
+        for k, obj in enumerate(sample.objects[:max_objects]):
+            families[k] = obj['family_id']
+            poses[k] = obj['pose_camera']
+        return {
+            'left': torch.from_numpy(np.array(sample.left)),
+            'right': torch.from_numpy(np.array(sample.right)),
+            'depth': torch.from_numpy(depth),
+            'depth_gt': torch.from_numpy(np.array(sample.depth_gt, dtype=np.float32)),
+            'disparity': torch.from_numpy(np.array(sample.disparity, dtype=np.float32)),
+            'mask': torch.from_numpy(np.array(sample.mask)),
+            'intrinsics': {k: float(v) for k, v in sample.intrinsics.items()},
+            'camera_pose': torch.from_numpy(np.array(sample.camera_pose, dtype=np.float64)),
+            'object_family': torch.from_numpy(families),
+            'object_pose_camera': torch.from_numpy(poses),
+            'num_objects': torch.tensor(min(len(sample.objects), max_objects)),
+        }
+
+    def __repr__(self):
+        lines = [f"{type(self).__name__}(",
+                 f"    seed={self.seed}, split={self.split!r}, length={self.length},",
+                 f"    sensor={self.sensor!r}, objects={self.objects}, bin={self.bin}, "
+                 f"views_per_scene={self.views_per_scene},",
+                 f"    crop={self.crop}, crop_mode={self.crop_mode!r}, output={self.output!r}, "
+                 f"max_grasps={self.max_grasps},",
+                 f"    test_families={list(self.test_families)},"]
+        extra = {k: v for k, v in self.native_config.items()
+                 if k not in ('sensor', 'min_objects', 'max_objects', 'family_mask', 'bin',
+                              'views_per_scene', 'threads')}
+        if extra:
+            lines.append(f"    config={extra},")
+        lines.append(")")
+        return "\n".join(lines)

@@ -1,0 +1,208 @@
+# sgmgrasp — top-level Makefile. `make help` lists the targets.
+#
+# Every target that builds or runs installs what is missing first (`deps`):
+# the Debian packages and the pinned Python virtual environment in .venv.
+
+SHELL := /bin/bash
+.DEFAULT_GOAL := all
+
+V ?= 0
+Q := $(if $(filter 1,$(V)),,@)
+
+PREFIX ?= /usr/local
+DESTDIR ?=
+LIBDIR ?= $(PREFIX)/lib
+INCLUDEDIR ?= $(PREFIX)/include
+PKGCONFIGDIR ?= $(LIBDIR)/pkgconfig
+
+CC ?= cc
+CXX ?= g++
+PYTHON ?= python3
+VENV := .venv
+VPY := $(VENV)/bin/python
+JOBS ?= $(shell nproc 2>/dev/null || echo 2)
+
+VERSION := $(shell sed -n 's/^\#define SGG_VERSION_STRING "\(.*\)"/\1/p' libsgmgrasp/include/sgmgrasp.h)
+MAJOR := $(firstword $(subst ., ,$(VERSION)))
+
+DEB_PACKAGES := libembree-dev libode-dev libassimp-dev libopencv-dev libeigen3-dev \
+                libgtest-dev pkg-config python3-venv
+
+# Embree 3 ships no pkg-config file on Debian; fall back to plain -lembree3.
+EMBREE_LIBS := $(shell pkg-config --libs embree3 2>/dev/null || echo -lembree3)
+PKG_CFLAGS := $(shell pkg-config --cflags ode assimp opencv4 eigen3 2>/dev/null)
+PKG_LIBS := $(EMBREE_LIBS) $(shell pkg-config --libs ode assimp 2>/dev/null) \
+            -lopencv_calib3d -lopencv_imgproc -lopencv_core
+
+BUILD ?= build
+OPT ?= -O3
+SAN ?=
+CXXFLAGS ?= $(OPT) -g -march=x86-64-v2
+WARN := -Wall -Wextra -Wno-unused-parameter
+ALL_CXXFLAGS := -std=c++17 -fPIC -fvisibility=hidden -fvisibility-inlines-hidden $(WARN) $(SAN) \
+                $(CXXFLAGS) -Ilibsgmgrasp/include -Ilibsgmgrasp/src $(PKG_CFLAGS)
+ALL_LDFLAGS := $(SAN) $(LDFLAGS)
+
+LIB_SRC := $(sort $(wildcard libsgmgrasp/src/*.cpp))
+LIB_OBJ := $(patsubst libsgmgrasp/src/%.cpp,$(BUILD)/obj/%.o,$(LIB_SRC))
+TEST_SRC := $(sort $(wildcard tests/c/test_*.cpp))
+TEST_BIN := $(patsubst tests/c/%.cpp,$(BUILD)/tests/%,$(TEST_SRC))
+BENCH_SRC := $(sort $(wildcard benchmarks/bench_*.cpp))
+BENCH_BIN := $(patsubst benchmarks/%.cpp,$(BUILD)/bench/%,$(BENCH_SRC))
+
+SONAME := libsgmgrasp.so.$(MAJOR)
+SHARED := $(BUILD)/libsgmgrasp.so.$(VERSION)
+INTERNAL := $(BUILD)/libsgmgrasp_internal.a
+PCFILE := $(BUILD)/sgmgrasp.pc
+CFFI_STAMP := pybind/sgmgrasp/.built
+
+.PHONY: all deps deps-system deps-python lib pybind test test-c test-python test-abi test-go \
+        test-sanitize test-all check bench run preview install uninstall clean distclean help
+
+## all: build the library and the Python binding (default)
+all: lib pybind
+
+## deps: install missing Debian packages and the pinned Python venv (idempotent)
+deps: deps-system deps-python
+
+deps-system:
+	$(Q)missing=""; for p in $(DEB_PACKAGES); do \
+	  dpkg-query -W -f='$${Status}' $$p 2>/dev/null | grep -q "install ok installed" || missing="$$missing $$p"; \
+	done; \
+	if [ -n "$$missing" ]; then \
+	  echo "installing Debian packages:$$missing"; \
+	  SUDO=$$( [ "$$(id -u)" = 0 ] || echo sudo ); \
+	  $$SUDO apt-get update -qq && DEBIAN_FRONTEND=noninteractive $$SUDO apt-get install -y -qq $$missing >/dev/null; \
+	fi
+
+deps-python: $(VENV)/.requirements-installed
+
+$(VENV)/.requirements-installed: requirements.txt
+	$(Q)[ -x $(VPY) ] || $(PYTHON) -m venv $(VENV)
+	$(Q)$(VPY) -m pip install -q --disable-pip-version-check -r requirements.txt
+	$(Q)touch $@
+
+## lib: build/libsgmgrasp.so (+ the static internal archive for tests, and sgmgrasp.pc)
+lib: deps-system $(SHARED) $(INTERNAL) $(PCFILE)
+
+$(BUILD)/obj/%.o: libsgmgrasp/src/%.cpp $(wildcard libsgmgrasp/src/*.hpp) libsgmgrasp/include/sgmgrasp.h
+	@mkdir -p $(@D)
+	@echo "  CXX $<"
+	$(Q)$(CXX) $(ALL_CXXFLAGS) -c $< -o $@
+
+$(SHARED): $(LIB_OBJ) libsgmgrasp/exports.map
+	@echo "  LD  $@"
+	$(Q)$(CXX) -shared $(ALL_LDFLAGS) -Wl,-soname,$(SONAME) -Wl,--version-script=libsgmgrasp/exports.map \
+	  -o $@ $(LIB_OBJ) $(PKG_LIBS) -pthread
+	$(Q)ln -sf $(notdir $@) $(BUILD)/$(SONAME)
+	$(Q)ln -sf $(SONAME) $(BUILD)/libsgmgrasp.so
+
+$(INTERNAL): $(LIB_OBJ)
+	$(Q)rm -f $@ && ar rcs $@ $^
+
+# Two pkg-config files: the installed one, and build/uninstalled/sgmgrasp.pc
+# that points into this tree (the C and Go consumer tests link through it).
+$(PCFILE): libsgmgrasp/sgmgrasp.pc.in libsgmgrasp/include/sgmgrasp.h
+	$(Q)mkdir -p $(BUILD)/uninstalled
+	$(Q)sed -e 's|@PREFIX@|$(PREFIX)|' -e 's|@LIBDIR@|$(LIBDIR)|' -e 's|@INCLUDEDIR@|$(INCLUDEDIR)|' \
+	  -e 's|@VERSION@|$(VERSION)|' $< > $@
+	$(Q)sed -e 's|@PREFIX@|$(CURDIR)|' -e 's|@LIBDIR@|$(CURDIR)/$(BUILD)|' \
+	  -e 's|@INCLUDEDIR@|$(CURDIR)/libsgmgrasp/include|' -e 's|@VERSION@|$(VERSION)|' $< \
+	  > $(BUILD)/uninstalled/sgmgrasp.pc
+
+## pybind: build the cffi extension (API mode, out-of-line) into pybind/sgmgrasp
+pybind: deps $(CFFI_STAMP)
+
+$(CFFI_STAMP): $(SHARED) pybind/build_sgmgrasp.py libsgmgrasp/include/sgmgrasp.h
+	@echo "  CFFI pybind/sgmgrasp"
+	$(Q)cp -P $(BUILD)/libsgmgrasp.so* pybind/sgmgrasp/
+	$(Q)cd pybind && ../$(VPY) build_sgmgrasp.py >/dev/null
+	$(Q)touch $@
+
+$(BUILD)/tests/%: tests/c/%.cpp $(INTERNAL)
+	@mkdir -p $(@D)
+	@echo "  TEST $@"
+	$(Q)$(CXX) $(ALL_CXXFLAGS) -Itests/c $< -o $@ $(INTERNAL) $(PKG_LIBS) -lgtest -lgtest_main -pthread $(ALL_LDFLAGS)
+
+$(BUILD)/bench/%: benchmarks/%.cpp $(INTERNAL)
+	@mkdir -p $(@D)
+	@echo "  BENCH $@"
+	$(Q)$(CXX) $(ALL_CXXFLAGS) $< -o $@ $(INTERNAL) $(PKG_LIBS) $(shell pkg-config --libs opencv4) -pthread $(ALL_LDFLAGS)
+
+## test: C++ stage tests, the C ABI checks (pure C, C99 header, exports, Go), and pytest
+test: deps lib pybind test-c test-abi test-python
+
+test-c: $(TEST_BIN)
+	$(Q)for t in $(TEST_BIN); do echo "== $$t"; $$t --gtest_brief=1 || exit 1; done
+
+## test-abi: header as C99, a pure C consumer via pkg-config, exported symbols, a Go (cgo) consumer
+test-abi: lib
+	$(Q)mkdir -p $(BUILD)/abi
+	$(Q)$(CC) -std=c99 -pedantic -Wall -Wextra -Werror -Ilibsgmgrasp/include -c tests/c/api_c99.c -o $(BUILD)/abi/api_c99.o
+	$(Q)PKG_CONFIG_PATH=$(BUILD)/uninstalled $(CC) -std=c99 -Wall -Wextra -Werror tests/c/test_api.c \
+	  $$(PKG_CONFIG_PATH=$(BUILD)/uninstalled pkg-config --cflags --libs sgmgrasp) \
+	  -Wl,-rpath,$(CURDIR)/$(BUILD) -o $(BUILD)/abi/test_api
+	$(Q)$(BUILD)/abi/test_api tests/data
+	$(Q)bad=$$(nm -D --defined-only $(SHARED) | awk '{print $$3}' | grep -v '^sgg_' | grep -v '^_' || true); \
+	  if [ -n "$$bad" ]; then echo "non-API symbols exported: $$bad"; exit 1; fi; \
+	  echo "exports: only sgg_* symbols ($$(nm -D --defined-only $(SHARED) | grep -c ' sgg_'))"
+	$(Q)readelf -d $(SHARED) | grep -q "SONAME.*\[$(SONAME)\]" && echo "SONAME $(SONAME)"
+	$(Q)$(MAKE) --no-print-directory test-go
+
+test-go:
+	$(Q)if command -v go >/dev/null; then \
+	  cd tests/go && PKG_CONFIG_PATH=$(CURDIR)/$(BUILD)/uninstalled CGO_ENABLED=1 \
+	  CGO_LDFLAGS="-Wl,-rpath,$(CURDIR)/$(BUILD)" GOFLAGS=-mod=mod GOTOOLCHAIN=local go test -count=1 ./...; \
+	else echo "go not found: skipping the Go consumer"; fi
+
+test-python: pybind
+	$(Q)$(VPY) -m pytest -q tests/python
+
+## test-sanitize: rebuild the C++ tests with ASan+UBSan in build/asan and run them
+test-sanitize: deps-system
+	$(Q)$(MAKE) --no-print-directory BUILD=build/asan OPT=-O1 \
+	  SAN="-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined" test-c-san
+
+test-c-san: $(TEST_BIN)
+	$(Q)for t in $(TEST_BIN); do echo "== $$t (asan+ubsan)"; \
+	  ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 $$t --gtest_brief=1 || exit 1; done
+
+## test-all: test plus the sanitizer run
+test-all: test test-sanitize
+
+## bench: per-stage benchmarks (not part of test)
+bench: lib pybind $(BENCH_BIN)
+	$(Q)for b in $(BENCH_BIN); do echo "== $$b"; $$b || exit 1; done
+
+## preview: write out/preview.png of a few seeded samples and print per-stage timings
+preview: pybind
+	$(Q)$(VPY) -m sgmgrasp.preview --out out/preview.png
+
+## run: the main job (see README)
+run: preview
+
+## install: install the library, header and pkg-config file under $(DESTDIR)$(PREFIX)
+install: lib
+	install -d -m 755 "$(DESTDIR)$(LIBDIR)" "$(DESTDIR)$(INCLUDEDIR)" "$(DESTDIR)$(PKGCONFIGDIR)"
+	install -m 755 $(SHARED) "$(DESTDIR)$(LIBDIR)/"
+	ln -sf libsgmgrasp.so.$(VERSION) "$(DESTDIR)$(LIBDIR)/$(SONAME)"
+	ln -sf $(SONAME) "$(DESTDIR)$(LIBDIR)/libsgmgrasp.so"
+	install -m 644 libsgmgrasp/include/sgmgrasp.h "$(DESTDIR)$(INCLUDEDIR)/"
+	install -m 644 $(PCFILE) "$(DESTDIR)$(PKGCONFIGDIR)/"
+
+## uninstall: remove what install put there
+uninstall:
+	rm -f "$(DESTDIR)$(LIBDIR)/libsgmgrasp.so.$(VERSION)" "$(DESTDIR)$(LIBDIR)/$(SONAME)" \
+	  "$(DESTDIR)$(LIBDIR)/libsgmgrasp.so" "$(DESTDIR)$(INCLUDEDIR)/sgmgrasp.h" "$(DESTDIR)$(PKGCONFIGDIR)/sgmgrasp.pc"
+
+## clean: remove build outputs
+clean:
+	rm -rf $(BUILD) pybind/sgmgrasp/_sgmgrasp_cffi* pybind/sgmgrasp/libsgmgrasp.so* $(CFFI_STAMP) pybind/build
+
+## distclean: clean, and remove the virtual environment and outputs
+distclean: clean
+	rm -rf $(VENV) out
+
+## help: list the targets
+help:
+	@sed -n 's/^## //p' $(MAKEFILE_LIST)

@@ -1,0 +1,362 @@
+/*
+ * sgmgrasp.h — the C ABI of libsgmgrasp.
+ *
+ * For a configuration and a 64-bit seed, libsgmgrasp builds a scene (procedural
+ * objects or mesh files dropped with ODE onto a plane or into a bin), renders the
+ * rectified stereo pair a random-dot-projector stereo sensor sees (Embree), runs
+ * Semi-Global Matching to get the depth image the sensor would deliver
+ * (z = b*f/D, 0 where unmatched) and annotates antipodal parallel-jaw grasps as
+ * Cornell-style rectangles. The same (config, seed) gives the same bytes on any
+ * thread count.
+ *
+ * Conventions
+ *  - Every fallible function returns an int: SGG_OK (0) or a negative sgg_status.
+ *    Each handle keeps a message for its last failure (sgg_ctx_last_error, ...);
+ *    constructors report through sgg_last_error(), a per-thread message.
+ *  - Handles are opaque, created by *_new and released by *_free; *_free(NULL)
+ *    is a no-op.
+ *  - Pointers passed in are borrowed for the duration of the call only, unless
+ *    stated otherwise. Buffers returned through sgg_image/sgg_grasp pointers are
+ *    owned by the sample and valid until the sample is generated into again or
+ *    freed.
+ *  - Images are row-major, top row first, with an explicit stride in bytes.
+ *  - Frames: camera frame as in OpenCV (x right, y down, z along the optical
+ *    axis); world frame z up, the support plane at z = 0. Poses are 4x4
+ *    row-major doubles mapping the named frame's coordinates to the parent's.
+ */
+#ifndef SGMGRASP_H_INCLUDED
+#define SGMGRASP_H_INCLUDED
+
+#include <stddef.h>
+#include <stdint.h>
+
+#if defined(_WIN32)
+#  if defined(SGG_BUILDING)
+#    define SGG_API __declspec(dllexport)
+#  else
+#    define SGG_API __declspec(dllimport)
+#  endif
+#elif defined(SGG_BUILDING)
+#  define SGG_API __attribute__((visibility("default")))
+#else
+#  define SGG_API
+#endif
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+#define SGG_VERSION_MAJOR 0
+#define SGG_VERSION_MINOR 1
+#define SGG_VERSION_PATCH 0
+#define SGG_VERSION_NUMBER (SGG_VERSION_MAJOR * 10000 + SGG_VERSION_MINOR * 100 + SGG_VERSION_PATCH)
+#define SGG_VERSION_STRING "0.1.0"
+
+/* Largest accepted image side and pixel count (documented limits). */
+#define SGG_MAX_IMAGE_SIDE 4096
+#define SGG_MAX_IMAGE_PIXELS 16777216
+#define SGG_MAX_OBJECTS 16
+#define SGG_MAX_THREADS 256
+
+/* ---- status codes: values are pinned and never renumbered ---- */
+enum sgg_status {
+    SGG_OK = 0,
+    SGG_EINVAL = -1,       /* a config value or argument out of its range (message names it) */
+    SGG_ENOMEM = -2,       /* allocation failed */
+    SGG_EIO = -3,          /* a file or directory missing or unreadable (message names it) */
+    SGG_EMESH = -4,        /* a mesh that is corrupt, empty or degenerate (message names the file) */
+    SGG_ESTATE = -5,       /* a call out of order, e.g. reading a sample never generated */
+    SGG_ENULL = -6,        /* a NULL handle or pointer where one is required */
+    SGG_EUNSUPPORTED = -7, /* a feature this build does not provide */
+    SGG_EPHYSICS = -8,     /* the drop simulation diverged */
+    SGG_EINTERNAL = -99    /* a bug: please report with the message */
+};
+
+/* ---- enumerations (passed as int32_t) ---- */
+enum sgg_sensor { SGG_SENSOR_RC_VISARD65 = 0, SGG_SENSOR_RC_VISARD160 = 1 };
+enum sgg_object_source { SGG_OBJECTS_PROCEDURAL = 0, SGG_OBJECTS_MESH_DIR = 1 };
+enum sgg_matcher_kind { SGG_MATCHER_NONE = 0, SGG_MATCHER_SGM = 1, SGG_MATCHER_OPENCV_SGBM = 2 };
+enum sgg_sgbm_mode { SGG_SGBM_MODE_SGBM = 0, SGG_SGBM_MODE_HH = 1, SGG_SGBM_MODE_SGBM_3WAY = 2, SGG_SGBM_MODE_HH4 = 3 };
+enum sgg_image_kind {
+    SGG_IMAGE_LEFT = 0,      /* uint8, W x H, rectified left (reference) image */
+    SGG_IMAGE_RIGHT = 1,     /* uint8, W x H, rectified right image */
+    SGG_IMAGE_DEPTH_GT = 2,  /* float32 metres, z along the optical axis, 0 where nothing is hit */
+    SGG_IMAGE_MASK = 3,      /* uint8 instance mask: 0 background/support, 1..K object, 255 bin */
+    SGG_IMAGE_DISPARITY = 4, /* float32 pixels, 0 = invalid (only with a matcher) */
+    SGG_IMAGE_DEPTH = 5,     /* float32 metres, z = b*f/D, 0 where unmatched (only with a matcher) */
+    SGG_IMAGE_CONFIDENCE = 6 /* float32 in [0, 1], 0 where invalid (only with SGG_MATCHER_SGM) */
+};
+enum sgg_pixel_format { SGG_FORMAT_U8 = 0, SGG_FORMAT_F32 = 1 };
+enum sgg_shape_category {
+    SGG_SHAPE_THIN = 0, SGG_SHAPE_SPHERICAL = 1, SGG_SHAPE_CYLINDRICAL = 2,
+    SGG_SHAPE_POLYHEDRAL = 3, SGG_SHAPE_BULKY = 4, SGG_SHAPE_TOOL = 5
+};
+
+/* ---- Semi-Global Matching parameters (our matcher) ---- */
+typedef struct sgg_sgm_params {
+    int32_t min_disparity;      /* [0, 1024] */
+    int32_t num_disparities;    /* multiple of 16 in [16, 256] */
+    int32_t census_width;       /* odd, [5, 9] */
+    int32_t census_height;      /* odd, [5, 7] */
+    float bt_weight;            /* [0, 16]: weight of a Birchfield-Tomasi term added to the census cost; 0 = off */
+    int32_t paths;              /* 4, 8 or 16 */
+    int32_t p1;                 /* small-step penalty, [1, 255] */
+    int32_t p2;                 /* large-step penalty, [p1, 1023] */
+    int32_t p2_adaptive;        /* 0/1: divide P2 by the intensity gradient (never below P1) */
+    float uniqueness_ratio;     /* [0, 1): best cost must beat the second best by this fraction */
+    int32_t lr_check;           /* 0/1: left-right consistency check */
+    int32_t lr_max_diff;        /* [0, 16] pixels */
+    int32_t segment_min_size;   /* remove connected segments smaller than this many pixels, [0, 1e6]; 0 = off */
+    float segment_max_diff;     /* disparity step that still connects neighbours, [0, 16] */
+    int32_t median3;            /* 0/1: 3x3 median filter on the result */
+    int32_t subpixel;           /* 0/1: parabola fit */
+    int32_t match_left_strip;   /* 0: the left strip the right camera cannot see stays invalid; 1: matched with the reduced range */
+} sgg_sgm_params;
+
+/* ---- OpenCV StereoSGBM parameters (alternative sensor model and baseline) ---- */
+typedef struct sgg_sgbm_params {
+    int32_t mode;               /* enum sgg_sgbm_mode */
+    int32_t min_disparity;
+    int32_t num_disparities;    /* multiple of 16 */
+    int32_t block_size;         /* odd, [1, 11] */
+    int32_t p1, p2;             /* OpenCV scale (8*cn*bs^2 style); p2 > p1 */
+    int32_t disp12_max_diff;    /* < 0 disables the left-right check */
+    int32_t pre_filter_cap;
+    int32_t uniqueness_ratio;   /* percent */
+    int32_t speckle_window_size;
+    int32_t speckle_range;
+} sgg_sgbm_params;
+
+/* ---- grasp annotation parameters ---- */
+typedef struct sgg_annotate_params {
+    int32_t candidates_per_object; /* contact candidates N sampled per object */
+    float friction;                /* mu; friction cone half-angle atan(mu) */
+    float normal_tolerance_deg;    /* normals perpendicular to the camera z-axis within this */
+    float line_tolerance_deg;      /* contact line within this angle of the image plane */
+    float gripper_max_opening;     /* metres */
+    float finger_width;            /* metres, along the jaw axis */
+    float finger_thickness;        /* metres, along the opening axis */
+    float opening_margin;          /* see libsgmgrasp/src/annotate.hpp */
+    float jaw_fraction;            /* see libsgmgrasp/src/annotate.hpp */
+    int32_t tiles_x, tiles_y;      /* pruning tiles */
+    float weight_distance;         /* w1 */
+    float weight_antipodality;     /* w2 */
+    int32_t max_grasps;            /* per sample */
+} sgg_annotate_params;
+
+/*
+ * Configuration: a sized struct. Always fill it with sgg_config_init() (which
+ * sets struct_size and every default), then change fields. Every field is
+ * range-checked by sgg_ctx_new / sgg_config_validate; a bad value gives
+ * SGG_EINVAL with a message naming the field and its range.
+ */
+typedef struct sgg_config {
+    size_t struct_size;            /* sizeof(sgg_config), set by sgg_config_init */
+
+    /* camera (sgg_config_set_sensor applies a preset to these) */
+    int32_t width, height;         /* [16, SGG_MAX_IMAGE_SIDE], width*height <= SGG_MAX_IMAGE_PIXELS */
+    double focal_px;               /* fx = fy, (0, 100000] */
+    double cx, cy;                 /* principal point, pixels, inside the image */
+    double baseline_m;             /* (0, 2] */
+
+    /* scene */
+    int32_t min_objects, max_objects;  /* 1 <= min <= max <= SGG_MAX_OBJECTS */
+    int32_t object_source;         /* enum sgg_object_source */
+    uint64_t family_mask;          /* procedural families allowed (bit i = family i), nonzero, < 2^49 */
+    int32_t procedural_detail;     /* segments around a circle, [8, 128] */
+    const char* mesh_dir;          /* with SGG_OBJECTS_MESH_DIR; copied by sgg_ctx_new */
+    double mesh_scale;             /* file units to metres (0.001 for mm), (0, 1000] */
+    double mesh_normalize_size;    /* > 0: scale each mesh so its largest dimension is this (m); 0 = off; [0, 1] */
+    int32_t use_bin;               /* 0: support plane; 1: drop into a load carrier */
+    double bin_inner_x, bin_inner_y, bin_inner_z; /* inner size of the bin, metres, [0.1, 2] */
+    double bin_wall;               /* wall thickness, [0.002, 0.1] */
+    int32_t views_per_scene;       /* [1, 1024]; see sgg_ctx_generate */
+    double support_albedo_min, support_albedo_max; /* [0, 1] */
+
+    /* physics */
+    double drop_height_min, drop_height_max;  /* height of the lowest point above the support, [0, 1] m */
+    double physics_step_s;         /* [1e-4, 0.02] */
+    double physics_time_limit_s;   /* [0.01, 30] */
+    double rest_linear_velocity;   /* m/s, (0, 1] */
+    double rest_angular_velocity;  /* rad/s, (0, 10] */
+
+    /* camera pose */
+    double camera_distance_min, camera_distance_max;  /* [0.1, 3] m, to the aim point on the support */
+    double camera_tilt_max_deg;    /* [0, 80], from vertical; plane scenes */
+    double camera_tilt_max_bin_deg;/* [0, 80]; bin scenes */
+    double camera_aim_jitter_m;    /* [0, 0.5] */
+
+    /* lighting and materials */
+    double projector_power;        /* [0, 100]: irradiance of a lit dot at 0.5 m, relative */
+    double projector_fill;         /* [0.05, 0.95]: fraction of the pattern that is lit */
+    double projector_dot_px;       /* [0.5, 16]: size of a pattern dot in camera pixels at 0.5 m */
+    double projector_offset_m;     /* [-2, 2]: projector x position in the left camera frame (default baseline/2) */
+    uint64_t projector_pattern_seed; /* the pattern is fixed per device, like a real projector */
+    double ambient;                /* [0, 10] */
+    int32_t second_light;          /* 0/1 */
+    double second_light_power;     /* [0, 100] */
+    double dark_probability;       /* [0, 1]: chance an object gets a dark albedo */
+    double shiny_probability;      /* [0, 1]: chance an object gets a strong specular lobe */
+
+    /* sensor */
+    double exposure;               /* [0.01, 100]: scale from radiance to 8-bit digital numbers */
+    double gain;                   /* [0.1, 16] */
+    double shot_noise;             /* [0, 10]: std of shot noise at 255 DN before gain (Poisson-like) */
+    double read_noise;             /* [0, 50]: std in DN */
+    int32_t supersampling;         /* [1, 4]: rays per pixel side */
+
+    /* stages */
+    int32_t threads;               /* [1, SGG_MAX_THREADS]; 1 = no threads */
+    int32_t matcher;               /* enum sgg_matcher_kind */
+    sgg_sgm_params sgm;
+    sgg_sgbm_params sgbm;
+    int32_t annotate;              /* 0/1 */
+    sgg_annotate_params annotation;
+} sgg_config;
+
+/* A borrowed view of one sample image. */
+typedef struct sgg_image {
+    const void* data;
+    int32_t width, height;
+    int64_t stride_bytes;
+    int32_t format;                /* enum sgg_pixel_format */
+} sgg_image;
+
+/* One grasp rectangle (GG-CNN conventions, see README). */
+typedef struct sgg_grasp {
+    float center_x, center_y;      /* pixels (column, row) in the left image */
+    float angle;                   /* radians, opening axis, GG-CNN convention, [-pi/2, pi/2) */
+    float opening;                 /* pixels along the opening axis (GG-CNN GraspRectangle.length) */
+    float jaw;                     /* pixels along the jaw axis (GG-CNN GraspRectangle.width) */
+    float antipodality;            /* mean contact-line/normal angle, radians */
+    float score;                   /* S = w1*d_C + w2*antipodality, lower is better */
+    int32_t object;                /* instance id 1..K */
+    float contact_a[3];            /* contact points, left camera frame, metres */
+    float contact_b[3];
+} sgg_grasp;
+
+typedef struct sgg_object_info {
+    int32_t instance;              /* value in the mask, 1..K */
+    int32_t family_id;             /* procedural family, or mesh file index with SGG_OBJECTS_MESH_DIR */
+    float params[8];               /* family parameters (procedural), or scale and size (mesh) */
+    double pose_world[16];         /* world_from_object */
+    double pose_camera[16];        /* left_camera_from_object */
+    uint32_t triangle_count;
+    int32_t material_dark, material_shiny; /* 0/1 */
+    float albedo, specular, specular_exponent;
+} sgg_object_info;
+
+typedef struct sgg_sample_info {
+    uint64_t seed;
+    uint64_t scene_index;          /* seed / views_per_scene */
+    uint32_t view_index;           /* seed % views_per_scene */
+    int32_t width, height;
+    double fx, fy, cx, cy, baseline_m;
+    double camera_pose[16];        /* world_from_left_camera */
+    uint32_t object_count;
+    uint32_t grasp_count;
+    int32_t physics_settled;       /* 1 if at rest before the time limit */
+    /* per-stage wall times of the last generation, milliseconds (physics 0 when the scene was reused) */
+    double ms_scene, ms_physics, ms_render, ms_match, ms_annotate, ms_total;
+} sgg_sample_info;
+
+/* Thread safety: an sgg_ctx, sgg_sample or sgg_matcher must not be used by two
+ * threads at once; different handles may be used concurrently from different
+ * threads. The library has no mutable global state. */
+typedef struct sgg_ctx sgg_ctx;
+typedef struct sgg_sample sgg_sample;
+typedef struct sgg_matcher sgg_matcher;
+
+/* ---- version and errors ---- */
+SGG_API
+uint32_t sgg_version_number(void);
+SGG_API
+const char* sgg_version_string(void);
+SGG_API
+const char* sgg_status_str(int status);
+/* Message of the last failed constructor or sgg_config_* call on this thread ("" if none). */
+SGG_API
+const char* sgg_last_error(void);
+
+/* ---- configuration ---- */
+SGG_API
+int sgg_config_init(sgg_config* config);
+/* Applies a sensor preset (image size, focal length, principal point, baseline). */
+SGG_API
+int sgg_config_set_sensor(sgg_config* config, int32_t sensor);
+/* Checks every field; on failure the message is in sgg_last_error(). */
+SGG_API
+int sgg_config_validate(const sgg_config* config);
+
+/* ---- procedural families ---- */
+SGG_API
+int32_t sgg_family_count(void);
+/* Static strings; NULL for an id out of range. */
+SGG_API
+const char* sgg_family_name(int32_t family_id);
+/* enum sgg_shape_category, or SGG_EINVAL for an id out of range. */
+SGG_API
+int32_t sgg_family_category(int32_t family_id);
+
+/* ---- generation context ---- */
+/* Validates and copies the config (mesh_dir included); with SGG_OBJECTS_MESH_DIR
+ * loads every mesh file now, so a broken file is reported here. NULL on failure,
+ * with *status (if not NULL) and sgg_last_error() set. */
+SGG_API
+sgg_ctx* sgg_ctx_new(const sgg_config* config, int* status);
+SGG_API
+void sgg_ctx_free(sgg_ctx* ctx);
+SGG_API
+const char* sgg_ctx_last_error(const sgg_ctx* ctx);
+/* Number of mesh files loaded (0 for procedural objects). */
+SGG_API
+int32_t sgg_ctx_mesh_count(const sgg_ctx* ctx);
+
+/* Generates the sample of `seed` into `sample`. With views_per_scene = V, seeds
+ * with the same seed / V share one dropped scene and differ in the viewpoint
+ * (seed % V); the context caches the last scene, so consecutive views skip the
+ * physics. The result depends only on (config, seed). */
+SGG_API
+int sgg_ctx_generate(sgg_ctx* ctx, uint64_t seed, sgg_sample* sample);
+
+/* ---- samples ---- */
+SGG_API
+sgg_sample* sgg_sample_new(void);
+SGG_API
+void sgg_sample_free(sgg_sample* sample);
+SGG_API
+const char* sgg_sample_last_error(const sgg_sample* sample);
+SGG_API
+int sgg_sample_info_get(const sgg_sample* sample, sgg_sample_info* info);
+/* Borrowed view of one image (enum sgg_image_kind). */
+SGG_API
+int sgg_sample_image(const sgg_sample* sample, int32_t kind, sgg_image* image);
+SGG_API
+int sgg_sample_object(const sgg_sample* sample, uint32_t index, sgg_object_info* info);
+/* *grasps points to *count contiguous sgg_grasp, owned by the sample. */
+SGG_API
+int sgg_sample_grasps(const sgg_sample* sample, const sgg_grasp** grasps, uint32_t* count);
+
+/* ---- the matcher on its own, for any rectified 8-bit pair ---- */
+/* Uses config->matcher (SGM or OpenCV SGBM), config->sgm / config->sgbm and
+ * config->threads; other fields are validated too. */
+SGG_API
+sgg_matcher* sgg_matcher_new(const sgg_config* config, int* status);
+SGG_API
+void sgg_matcher_free(sgg_matcher* matcher);
+SGG_API
+const char* sgg_matcher_last_error(const sgg_matcher* matcher);
+/* left/right: uint8, width x height, strides in bytes (>= width). disparity:
+ * float32 output, stride in bytes (>= 4*width), 0 = invalid. confidence may be
+ * NULL. All buffers are borrowed for the call. */
+SGG_API
+int sgg_matcher_compute(sgg_matcher* matcher, const uint8_t* left, int64_t left_stride,
+                        const uint8_t* right, int64_t right_stride, int32_t width, int32_t height,
+                        float* disparity, int64_t disparity_stride, float* confidence,
+                        int64_t confidence_stride);
+
+#ifdef __cplusplus
+}
+#endif
+
+#endif /* SGMGRASP_H_INCLUDED */

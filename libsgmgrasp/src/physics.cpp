@@ -1,0 +1,180 @@
+#include "physics.hpp"
+
+#include <ode/ode.h>
+
+#include <algorithm>
+#include <cmath>
+#include <mutex>
+#include <vector>
+
+#include "error.hpp"
+
+namespace sgg::detail {
+
+namespace {
+
+constexpr int kMaxContacts = 24;
+constexpr double kDensity = 600.0;          // kg/m^3: household plastics and wood
+constexpr int kRestStepsRequired = 12;       // consecutive quiet steps before "at rest"
+
+// ODE's global initialisation is idempotent through call_once; each thread that
+// runs collision detection must also allocate its per-thread data.
+void ensure_ode_ready() {
+    static std::once_flag once;
+    std::call_once(once, [] { dInitODE2(0); });
+    dAllocateODEDataForThread(dAllocateMaskAll);
+}
+
+struct World {
+    dWorldID world = nullptr;
+    dSpaceID space = nullptr;
+    dJointGroupID contacts = nullptr;
+    std::vector<dTriMeshDataID> mesh_data;
+    std::vector<std::vector<dReal>> vertex_store;
+    std::vector<std::vector<dTriIndex>> index_store;
+    ~World() {
+        if (contacts) dJointGroupDestroy(contacts);
+        if (space) dSpaceDestroy(space);  // destroys the geoms it contains
+        for (auto d : mesh_data) dGeomTriMeshDataDestroy(d);
+        if (world) dWorldDestroy(world);
+    }
+};
+
+void near_callback(void* data, dGeomID a, dGeomID b) {
+    auto* w = static_cast<World*>(data);
+    dBodyID ba = dGeomGetBody(a), bb = dGeomGetBody(b);
+    if (!ba && !bb) return;  // static against static
+    dContact contact[kMaxContacts];
+    const int n = dCollide(a, b, kMaxContacts, &contact[0].geom, sizeof(dContact));
+    for (int i = 0; i < n; ++i) {
+        contact[i].surface.mode = dContactApprox1 | dContactSoftERP | dContactSoftCFM | dContactBounce;
+        contact[i].surface.mu = 0.6;
+        contact[i].surface.bounce = 0.1;
+        contact[i].surface.bounce_vel = 0.2;
+        contact[i].surface.soft_erp = 0.6;
+        contact[i].surface.soft_cfm = 1e-6;
+        dJointID j = dJointCreateContact(w->world, w->contacts, &contact[i]);
+        dJointAttach(j, ba, bb);
+    }
+}
+
+dGeomID add_trimesh(World& w, const Mesh& mesh) {
+    auto& verts = w.vertex_store.emplace_back();
+    auto& idx = w.index_store.emplace_back();
+    verts.reserve(mesh.vertices.size() * 3);
+    for (const auto& v : mesh.vertices)
+        for (int k = 0; k < 3; ++k) verts.push_back(dReal(v[k]));
+    idx.reserve(mesh.triangles.size() * 3);
+    for (const auto& t : mesh.triangles)
+        for (int k = 0; k < 3; ++k) idx.push_back(dTriIndex(t[k]));
+    dTriMeshDataID data = dGeomTriMeshDataCreate();
+    w.mesh_data.push_back(data);
+    dGeomTriMeshDataBuildDouble(data, verts.data(), 3 * sizeof(dReal), int(mesh.vertices.size()),
+                                idx.data(), int(idx.size()), 3 * sizeof(dTriIndex));
+    return dCreateTriMesh(w.space, data, nullptr, nullptr, nullptr);
+}
+
+void set_mass(dBodyID body, dGeomID geom, const Mesh& mesh) {
+    dMass mass;
+    dMassSetZero(&mass);
+    const double volume = mesh.signed_volume();
+    bool ok = false;
+    if (volume > 1e-9) {
+        dMassSetTrimesh(&mass, kDensity, geom);
+        ok = mass.mass > 0 && std::isfinite(mass.mass) && mass.I[0] > 0 && mass.I[5] > 0 && mass.I[10] > 0;
+        // The mesh is centred on its centroid; remove the residual offset ODE requires to be zero.
+        if (ok) dMassTranslate(&mass, -mass.c[0], -mass.c[1], -mass.c[2]);
+    }
+    if (!ok) {  // open or inside-out mesh: inertia of its bounding box
+        const Eigen::Vector3f s = mesh.bounds().sizes().cwiseMax(1e-3f);
+        dMassSetBox(&mass, kDensity, s.x(), s.y(), s.z());
+    }
+    dBodySetMass(body, &mass);
+}
+
+}  // namespace
+
+double support_penetration(const Scene& scene) {
+    const double floor = scene.bin.floor_top();
+    double worst = 0;
+    for (const auto& obj : scene.objects)
+        for (const auto& v : obj.mesh->vertices)
+            worst = std::max(worst, floor - (obj.pose_world * v.cast<double>()).z());
+    return worst;
+}
+
+void simulate_drop(Scene& scene, const PhysicsParams& params) {
+    ensure_ode_ready();
+    World w;
+    w.world = dWorldCreate();
+    w.space = dHashSpaceCreate(nullptr);
+    w.contacts = dJointGroupCreate(0);
+    dWorldSetGravity(w.world, 0, 0, -9.81);
+    dWorldSetERP(w.world, 0.4);
+    dWorldSetCFM(w.world, 1e-7);
+    dWorldSetQuickStepNumIterations(w.world, 30);
+    dWorldSetContactSurfaceLayer(w.world, 0.0002);
+    dWorldSetLinearDamping(w.world, 0.002);
+    dWorldSetAngularDamping(w.world, 0.01);
+
+    dCreatePlane(w.space, 0, 0, 1, 0);
+    for (const Mesh& part : scene.bin.parts()) add_trimesh(w, part);
+
+    std::vector<dBodyID> bodies;
+    for (auto& obj : scene.objects) {
+        dGeomID geom = add_trimesh(w, *obj.mesh);
+        dBodyID body = dBodyCreate(w.world);
+        set_mass(body, geom, *obj.mesh);
+        dGeomSetBody(geom, body);
+        const Vec3d p = obj.pose_world.translation();
+        const Eigen::Quaterniond q(obj.pose_world.linear());
+        dBodySetPosition(body, p.x(), p.y(), p.z());
+        const dQuaternion dq = {q.w(), q.x(), q.y(), q.z()};
+        dBodySetQuaternion(body, dq);
+        bodies.push_back(body);
+    }
+
+    const int max_steps = int(std::ceil(params.time_limit_s / params.step_s));
+    int quiet_steps = 0;
+    int step = 0;
+    for (; step < max_steps; ++step) {
+        dSpaceCollide(w.space, &w, &near_callback);
+        dWorldQuickStep(w.world, params.step_s);
+        dJointGroupEmpty(w.contacts);
+        bool quiet = true;
+        for (dBodyID b : bodies) {
+            const dReal* lv = dBodyGetLinearVel(b);
+            const dReal* av = dBodyGetAngularVel(b);
+            const double lin = std::sqrt(lv[0] * lv[0] + lv[1] * lv[1] + lv[2] * lv[2]);
+            const double ang = std::sqrt(av[0] * av[0] + av[1] * av[1] + av[2] * av[2]);
+            const dReal* pos = dBodyGetPosition(b);
+            if (!std::isfinite(lin) || !std::isfinite(ang) || !std::isfinite(pos[2]) || std::abs(pos[2]) > 100)
+                throw Error(kPhysics, "drop simulation diverged at step " + std::to_string(step));
+            if (lin > params.rest_linear_velocity || ang > params.rest_angular_velocity) quiet = false;
+        }
+        quiet_steps = quiet ? quiet_steps + 1 : 0;
+        if (quiet_steps >= kRestStepsRequired) break;
+    }
+    scene.settled = quiet_steps >= kRestStepsRequired;
+    scene.settle_time_s = double(std::min(step + 1, max_steps)) * params.step_s;
+
+    for (size_t i = 0; i < bodies.size(); ++i) {
+        const dReal* pos = dBodyGetPosition(bodies[i]);
+        const dReal* q = dBodyGetQuaternion(bodies[i]);
+        Iso3d pose = Iso3d::Identity();
+        pose.linear() = Eigen::Quaterniond(q[0], q[1], q[2], q[3]).normalized().toRotationMatrix();
+        pose.translation() = Vec3d(pos[0], pos[1], pos[2]);
+        scene.objects[i].pose_world = pose;
+    }
+    // Soft contacts leave a sub-millimetre sink into the support; lift each
+    // object so its lowest vertex rests exactly on the support surface.
+    const double floor = scene.bin.floor_top();
+    for (auto& obj : scene.objects) {
+        double lowest = std::numeric_limits<double>::infinity();
+        for (const auto& v : obj.mesh->vertices)
+            lowest = std::min(lowest, (obj.pose_world * v.cast<double>()).z());
+        if (lowest < floor) obj.pose_world.translation().z() += floor - lowest;
+    }
+}
+
+}  // namespace sgg::detail

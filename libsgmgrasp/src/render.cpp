@@ -1,0 +1,283 @@
+#include "render.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include "parallel.hpp"
+#include "rng.hpp"
+
+namespace sgg::detail {
+
+namespace {
+
+constexpr int kBlock = 4;           // 4x4 pixels = one 16-ray packet
+constexpr int kBandRows = 8;        // rows per parallel task
+constexpr float kShadowEpsilon = 1e-4f;
+
+struct Camera {
+    Vec3f origin;
+    float fx, fy, cx, cy;
+};
+
+// Gaussian from two counter-based uniforms (Box-Muller).
+inline float hash_normal(uint64_t seed, uint64_t index) {
+    const float u1 = 1.0f - hash_uniform(seed, 2 * index);
+    const float u2 = hash_uniform(seed, 2 * index + 1);
+    return std::sqrt(-2.0f * std::log(u1)) * std::cos(6.2831853f * u2);
+}
+
+// Per-lane shading inputs gathered from the primary-ray packet.
+struct Lanes {
+    bool hit[16];
+    Vec3f point[16], normal[16], view[16];
+    float pattern[16];
+    unsigned geom[16];
+    float t[16];
+};
+
+class StereoRenderer {
+public:
+    StereoRenderer(const EmbreeScene& scene, const SurfaceMaterials& materials,
+                   const Projector& projector, const RenderSettings& settings)
+        : scene_(scene), materials_(materials), projector_(projector), s_(settings) {}
+
+    // Radiance of 16 rays through (u, v) sample positions of a 4x4 block. Also
+    // returns depth and instance when requested (centre rays of the left camera).
+    void trace_block(const Camera& cam, int x0, int y0, float ox, float oy, float radiance[16],
+                     float* depth, uint8_t* instance) const {
+        const auto& K = s_.intrinsics;
+        alignas(64) int valid[16];
+        alignas(64) RTCRayHit16 rh;
+        for (int i = 0; i < 16; ++i) {
+            const int x = x0 + (i & 3), y = y0 + (i >> 2);
+            valid[i] = (x < K.width && y < K.height) ? -1 : 0;
+            Vec3f d((float(x) + ox - cam.cx) / cam.fx, (float(y) + oy - cam.cy) / cam.fy, 1.0f);
+            d.normalize();
+            rh.ray.org_x[i] = cam.origin.x();
+            rh.ray.org_y[i] = cam.origin.y();
+            rh.ray.org_z[i] = cam.origin.z();
+            rh.ray.dir_x[i] = d.x();
+            rh.ray.dir_y[i] = d.y();
+            rh.ray.dir_z[i] = d.z();
+            rh.ray.tnear[i] = 0.0f;
+            rh.ray.tfar[i] = std::numeric_limits<float>::infinity();
+            rh.ray.time[i] = 0.0f;
+            rh.ray.mask[i] = 0xFFFFFFFFu;
+            rh.ray.id[i] = unsigned(i);
+            rh.ray.flags[i] = 0;
+            rh.hit.geomID[i] = RTC_INVALID_GEOMETRY_ID;
+            rh.hit.instID[0][i] = RTC_INVALID_GEOMETRY_ID;
+        }
+        RTCIntersectContext context;
+        rtcInitIntersectContext(&context);
+        context.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
+        rtcIntersect16(valid, scene_.get(), &context, &rh);
+
+        Lanes lanes;
+        alignas(64) int shadow_valid[16];
+        alignas(64) RTCRay16 shadow;
+        const Vec3f proj = projector_.position();
+        for (int i = 0; i < 16; ++i) {
+            shadow_valid[i] = 0;
+            lanes.hit[i] = valid[i] && rh.hit.geomID[i] != RTC_INVALID_GEOMETRY_ID;
+            lanes.pattern[i] = 0.0f;
+            if (!lanes.hit[i]) continue;
+            const Vec3f d(rh.ray.dir_x[i], rh.ray.dir_y[i], rh.ray.dir_z[i]);
+            Vec3f n(rh.hit.Ng_x[i], rh.hit.Ng_y[i], rh.hit.Ng_z[i]);
+            n.normalize();
+            if (n.dot(d) > 0) n = -n;  // shade the side that faces the camera
+            const float t = rh.ray.tfar[i];
+            const Vec3f p = cam.origin + t * d;
+            lanes.point[i] = p;
+            lanes.normal[i] = n;
+            lanes.view[i] = -d;
+            lanes.geom[i] = rh.hit.geomID[i];
+            lanes.t[i] = t * d.z();
+            const float pattern = projector_.pattern_at(p);
+            const Vec3f to_proj = proj - p;
+            if (pattern > 0 && n.dot(to_proj) > 0) {
+                lanes.pattern[i] = pattern;
+                const float dist = to_proj.norm();
+                const Vec3f l = to_proj / dist;
+                const Vec3f o = p + kShadowEpsilon * n;
+                shadow.org_x[i] = o.x();
+                shadow.org_y[i] = o.y();
+                shadow.org_z[i] = o.z();
+                shadow.dir_x[i] = l.x();
+                shadow.dir_y[i] = l.y();
+                shadow.dir_z[i] = l.z();
+                shadow.tnear[i] = 0.0f;
+                shadow.tfar[i] = dist * (1.0f - kShadowEpsilon);
+                shadow.time[i] = 0.0f;
+                shadow.mask[i] = 0xFFFFFFFFu;
+                shadow.id[i] = unsigned(i);
+                shadow.flags[i] = 0;
+                shadow_valid[i] = -1;
+            }
+        }
+        if (std::any_of(shadow_valid, shadow_valid + 16, [](int v) { return v != 0; })) {
+            RTCIntersectContext sc;
+            rtcInitIntersectContext(&sc);
+            rtcOccluded16(shadow_valid, scene_.get(), &sc, &shadow);
+            for (int i = 0; i < 16; ++i)
+                if (shadow_valid[i] && shadow.tfar[i] < 0) lanes.pattern[i] = 0.0f;  // projector shadow
+        }
+        float second_lit[16];
+        shade_second_light(lanes, second_lit);
+
+        for (int i = 0; i < 16; ++i) {
+            if (!lanes.hit[i]) {
+                radiance[i] = 0.0f;
+                if (depth) depth[i] = 0.0f;
+                if (instance) instance[i] = 0;
+                continue;
+            }
+            radiance[i] = shade(lanes, i, second_lit[i]);
+            if (depth) depth[i] = lanes.t[i];
+            if (instance) instance[i] = uint8_t(scene_.instance_of(lanes.geom[i]));
+        }
+    }
+
+    void render(StereoImages& out) const {
+        const auto& K = s_.intrinsics;
+        const size_t n = size_t(K.width) * size_t(K.height);
+        out.left.assign(n, 0);
+        out.right.assign(n, 0);
+        out.depth_gt.assign(n, 0.0f);
+        out.mask.assign(n, 0);
+        const Camera left{Vec3f::Zero(), float(K.fx), float(K.fy), float(K.cx), float(K.cy)};
+        const Camera right{Vec3f(float(K.baseline), 0, 0), float(K.fx), float(K.fy), float(K.cx), float(K.cy)};
+        const int bands = (K.height + kBandRows - 1) / kBandRows;
+        parallel_for(bands, s_.threads, [&](int band) {
+            const int y_begin = band * kBandRows, y_end = std::min(K.height, y_begin + kBandRows);
+            for (int y0 = y_begin; y0 < y_end; y0 += kBlock)
+                for (int x0 = 0; x0 < K.width; x0 += kBlock) {
+                    render_block(left, 0, x0, y0, out.left.data(), out.depth_gt.data(), out.mask.data());
+                    render_block(right, 1, x0, y0, out.right.data(), nullptr, nullptr);
+                }
+        });
+    }
+
+private:
+    void render_block(const Camera& cam, int camera_index, int x0, int y0, uint8_t* image,
+                      float* depth_img, uint8_t* mask_img) const {
+        const auto& K = s_.intrinsics;
+        float radiance[16], depth[16], sum[16] = {};
+        uint8_t instance[16];
+        const int ss = s_.supersampling;
+        // The centre rays give depth and mask; with supersampling the radiance
+        // is the mean over a stratified ss x ss grid inside the pixel.
+        trace_block(cam, x0, y0, 0.0f, 0.0f, radiance, depth_img ? depth : nullptr,
+                    mask_img ? instance : nullptr);
+        if (ss > 1) {
+            for (int sy = 0; sy < ss; ++sy)
+                for (int sx = 0; sx < ss; ++sx) {
+                    float r[16];
+                    trace_block(cam, x0, y0, (float(sx) + 0.5f) / float(ss) - 0.5f,
+                                (float(sy) + 0.5f) / float(ss) - 0.5f, r, nullptr, nullptr);
+                    for (int i = 0; i < 16; ++i) sum[i] += r[i];
+                }
+            for (int i = 0; i < 16; ++i) radiance[i] = sum[i] / float(ss * ss);
+        }
+        for (int i = 0; i < 16; ++i) {
+            const int x = x0 + (i & 3), y = y0 + (i >> 2);
+            if (x >= K.width || y >= K.height) continue;
+            const size_t idx = size_t(y) * size_t(K.width) + size_t(x);
+            image[idx] = sensor_response(radiance[i], uint64_t(camera_index) * uint64_t(K.width) *
+                                                              uint64_t(K.height) + idx);
+            if (depth_img) depth_img[idx] = depth[i];
+            if (mask_img) mask_img[idx] = instance[i];
+        }
+    }
+
+    void shade_second_light(const Lanes& lanes, float lit[16]) const {
+        for (int i = 0; i < 16; ++i) lit[i] = 0.0f;
+        if (!s_.second_light) return;
+        alignas(64) int valid[16];
+        alignas(64) RTCRay16 ray;
+        const Vec3f light = s_.second_light_position.cast<float>();
+        for (int i = 0; i < 16; ++i) {
+            valid[i] = 0;
+            if (!lanes.hit[i]) continue;
+            const Vec3f to_light = light - lanes.point[i];
+            const float dist = to_light.norm();
+            const float cosine = lanes.normal[i].dot(to_light) / dist;
+            if (cosine <= 0) continue;
+            lit[i] = cosine;
+            const Vec3f o = lanes.point[i] + kShadowEpsilon * lanes.normal[i];
+            ray.org_x[i] = o.x();
+            ray.org_y[i] = o.y();
+            ray.org_z[i] = o.z();
+            ray.dir_x[i] = to_light.x() / dist;
+            ray.dir_y[i] = to_light.y() / dist;
+            ray.dir_z[i] = to_light.z() / dist;
+            ray.tnear[i] = 0.0f;
+            ray.tfar[i] = dist * (1.0f - kShadowEpsilon);
+            ray.time[i] = 0.0f;
+            ray.mask[i] = 0xFFFFFFFFu;
+            ray.id[i] = unsigned(i);
+            ray.flags[i] = 0;
+            valid[i] = -1;
+        }
+        RTCIntersectContext context;
+        rtcInitIntersectContext(&context);
+        rtcOccluded16(valid, scene_.get(), &context, &ray);
+        for (int i = 0; i < 16; ++i)
+            if (valid[i] && ray.tfar[i] < 0) lit[i] = 0.0f;
+    }
+
+    float shade(const Lanes& lanes, int i, float second_cosine) const {
+        const unsigned g = lanes.geom[i];
+        const Material& m = materials_.by_geometry[g];
+        float albedo = m.albedo;
+        if (materials_.textured_support[g]) {
+            const Vec3d w = materials_.world_from_camera * lanes.point[i].cast<double>();
+            albedo = materials_.support.at(w.x(), w.y());
+        }
+        const Vec3f& p = lanes.point[i];
+        const Vec3f& n = lanes.normal[i];
+        float projector_term = 0.0f, specular_term = 0.0f;
+        if (lanes.pattern[i] > 0) {
+            const Vec3f to_proj = projector_.position() - p;
+            const float dist2 = to_proj.squaredNorm();
+            const Vec3f l = to_proj / std::sqrt(dist2);
+            // Irradiance normalised so that a lit dot at 0.5 m facing the projector gets `power`.
+            const float irradiance = float(projector_.power()) * lanes.pattern[i] * 0.25f / dist2;
+            projector_term = irradiance * std::max(0.0f, n.dot(l));
+            if (m.specular > 0) {
+                const Vec3f h = (l + lanes.view[i]).normalized();
+                specular_term = m.specular * irradiance * std::pow(std::max(0.0f, n.dot(h)), m.specular_exponent);
+            }
+        }
+        float second = 0.0f;
+        if (second_cosine > 0) {
+            const float dist2 = (s_.second_light_position.cast<float>() - p).squaredNorm();
+            second = float(s_.second_light_power) * second_cosine * 0.25f / dist2;
+        }
+        return albedo * (float(s_.ambient) + projector_term + second) + specular_term;
+    }
+
+    uint8_t sensor_response(float radiance, uint64_t noise_index) const {
+        const float signal = float(s_.exposure) * 255.0f * radiance;
+        float dn = signal;
+        if (s_.shot_noise > 0)
+            dn += float(s_.shot_noise) * std::sqrt(std::max(0.0f, signal)) * hash_normal(s_.noise_seed, 2 * noise_index);
+        dn *= float(s_.gain);
+        if (s_.read_noise > 0) dn += float(s_.read_noise) * hash_normal(s_.noise_seed, 2 * noise_index + 1);
+        return uint8_t(std::clamp(std::lround(dn), 0L, 255L));
+    }
+
+    const EmbreeScene& scene_;
+    const SurfaceMaterials& materials_;
+    const Projector& projector_;
+    const RenderSettings& s_;
+};
+
+}  // namespace
+
+void render_stereo(const EmbreeScene& scene, const SurfaceMaterials& materials,
+                   const Projector& projector, const RenderSettings& settings, StereoImages& out) {
+    StereoRenderer(scene, materials, projector, settings).render(out);
+}
+
+}  // namespace sgg::detail

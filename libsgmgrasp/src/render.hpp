@@ -1,0 +1,52 @@
+// Stereo rendering with Embree: the rectified left/right images a stereo sensor
+// with a random-dot projector sees (projector shadows included, because a point
+// is lit only where a shadow ray reaches the projector), the ground-truth depth
+// and the instance mask of the left camera, and the sensor's noise and 8-bit
+// quantisation. Rays are traced in 4x4 packets (rtcIntersect16) over bands of
+// rows; every pixel depends only on its own rays and its counter-based noise, so
+// the images are identical for any thread count.
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include "camera.hpp"
+#include "embree_scene.hpp"
+#include "projector.hpp"
+#include "scene.hpp"
+
+namespace sgg::detail {
+
+struct RenderSettings {
+    Intrinsics intrinsics;
+    double ambient = 0.08;
+    bool second_light = false;
+    double second_light_power = 0.5;
+    Vec3d second_light_position = Vec3d::Zero();  // left camera frame
+    double exposure = 0.8;     // radiance -> digital numbers (x 255)
+    double gain = 1.0;
+    double shot_noise = 0.3;   // std = shot_noise * sqrt(signal in DN)
+    double read_noise = 1.0;   // std in DN
+    int supersampling = 1;     // rays per pixel side
+    int threads = 1;
+    uint64_t noise_seed = 0;
+};
+
+// What the shader needs per Embree geometry id.
+struct SurfaceMaterials {
+    std::vector<Material> by_geometry;     // index = geometry id
+    std::vector<bool> textured_support;    // geometry uses the support texture
+    SupportTexture support;
+    Iso3d world_from_camera = Iso3d::Identity();
+};
+
+struct StereoImages {
+    std::vector<uint8_t> left, right;   // W*H, row-major
+    std::vector<float> depth_gt;        // W*H, metres along the optical axis, 0 = no hit
+    std::vector<uint8_t> mask;          // W*H instance ids
+};
+
+void render_stereo(const EmbreeScene& scene, const SurfaceMaterials& materials,
+                   const Projector& projector, const RenderSettings& settings, StereoImages& out);
+
+}  // namespace sgg::detail

@@ -1,0 +1,152 @@
+#include "scene.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include "error.hpp"
+#include "procedural.hpp"
+#include "rng.hpp"
+
+namespace sgg::detail {
+
+namespace {
+
+enum SceneStream : uint64_t { kStreamObjects = 1, kStreamMaterials = 2, kStreamPoses = 3, kStreamSupport = 4 };
+
+Eigen::Quaterniond random_rotation(Rng& rng) {
+    // Shoemake's method: uniform over SO(3).
+    const double u1 = rng.uniform(), u2 = rng.uniform() * 2 * M_PI, u3 = rng.uniform() * 2 * M_PI;
+    const double a = std::sqrt(1 - u1), b = std::sqrt(u1);
+    return Eigen::Quaterniond(b * std::cos(u3), a * std::sin(u2), a * std::cos(u2), b * std::sin(u3));
+}
+
+Material random_material(const sgg_config& config, Rng& rng) {
+    Material m;
+    m.dark = rng.bernoulli(config.dark_probability);
+    m.shiny = rng.bernoulli(config.shiny_probability);
+    m.albedo = float(m.dark ? rng.uniform(0.02, 0.08) : rng.uniform(0.2, 0.9));
+    if (m.shiny) {
+        m.specular = float(rng.uniform(0.6, 1.5));
+        m.specular_exponent = float(rng.uniform(60, 400));
+    } else {
+        m.specular = float(rng.uniform(0.0, 0.15));
+        m.specular_exponent = float(rng.uniform(4, 30));
+    }
+    return m;
+}
+
+float lattice(uint64_t seed, int64_t ix, int64_t iy) {
+    return float(mix64(seed ^ mix64(uint64_t(ix) * 0x9E3779B97F4A7C15ull + uint64_t(iy))) >> 40) *
+           (1.0f / 16777216.0f);
+}
+
+}  // namespace
+
+float SupportTexture::at(double x, double y) const {
+    // Bilinear value noise, two octaves: a wood/cardboard-like low-contrast texture.
+    auto octave = [this](double px, double py, uint64_t salt) {
+        const double fx = std::floor(px), fy = std::floor(py);
+        const int64_t ix = int64_t(fx), iy = int64_t(fy);
+        const float tx = float(px - fx), ty = float(py - fy);
+        const uint64_t s = seed ^ salt;
+        const float a = lattice(s, ix, iy), b = lattice(s, ix + 1, iy);
+        const float c = lattice(s, ix, iy + 1), d = lattice(s, ix + 1, iy + 1);
+        return (a * (1 - tx) + b * tx) * (1 - ty) + (c * (1 - tx) + d * tx) * ty;
+    };
+    const double u = x / cell_m, v = y / cell_m;
+    const float n = 0.65f * octave(u, v, 0x51) + 0.35f * octave(u * 3.1, v * 3.1, 0xA7);
+    return std::clamp(albedo * (1.0f + contrast * 2.0f * (n - 0.5f)), 0.0f, 1.0f);
+}
+
+Mesh make_box_mesh(const Vec3d& half, const Vec3d& centre) {
+    Mesh m;
+    for (int i = 0; i < 8; ++i) {
+        const Vec3d corner((i & 1) ? half.x() : -half.x(), (i & 2) ? half.y() : -half.y(),
+                           (i & 4) ? half.z() : -half.z());
+        m.vertices.push_back((centre + corner).cast<float>());
+    }
+    // Two CCW (outward) triangles per face of the cube with vertex bits (x, y, z).
+    const int faces[6][4] = {{0, 2, 3, 1}, {4, 5, 7, 6}, {0, 1, 5, 4},
+                             {2, 6, 7, 3}, {0, 4, 6, 2}, {1, 3, 7, 5}};
+    for (const auto& f : faces) {
+        m.triangles.emplace_back(f[0], f[1], f[2]);
+        m.triangles.emplace_back(f[0], f[2], f[3]);
+    }
+    return m;
+}
+
+std::vector<Mesh> Bin::parts() const {
+    if (!present) return {};
+    const double hx = inner_x / 2, hy = inner_y / 2, t = wall;
+    const double wall_h = inner_z + t;  // walls stand on the plane and reach inner_z above the floor
+    std::vector<Mesh> parts;
+    parts.push_back(make_box_mesh({hx + t, hy + t, t / 2}, {0, 0, t / 2}));
+    parts.push_back(make_box_mesh({t / 2, hy + t, wall_h / 2}, {hx + t / 2, 0, wall_h / 2}));
+    parts.push_back(make_box_mesh({t / 2, hy + t, wall_h / 2}, {-hx - t / 2, 0, wall_h / 2}));
+    parts.push_back(make_box_mesh({hx, t / 2, wall_h / 2}, {0, hy + t / 2, wall_h / 2}));
+    parts.push_back(make_box_mesh({hx, t / 2, wall_h / 2}, {0, -hy - t / 2, wall_h / 2}));
+    return parts;
+}
+
+Scene build_scene(const sgg_config& config, const ObjectSource& source, uint64_t scene_seed) {
+    Scene scene;
+    Rng object_rng(derive_seed(scene_seed, kStreamObjects));
+    Rng material_rng(derive_seed(scene_seed, kStreamMaterials));
+    Rng pose_rng(derive_seed(scene_seed, kStreamPoses));
+    Rng support_rng(derive_seed(scene_seed, kStreamSupport));
+
+    const int count = int(object_rng.uniform_int(config.min_objects, config.max_objects));
+    for (int i = 0; i < count; ++i) {
+        SceneObject obj;
+        if (source.kind == SGG_OBJECTS_PROCEDURAL) {
+            obj.family_id = source.families[size_t(object_rng.uniform_int(0, int64_t(source.families.size()) - 1))];
+            ProceduralObject p = make_procedural_object(obj.family_id, object_rng, source.detail);
+            obj.params = p.params;
+            obj.mesh = std::make_shared<const Mesh>(std::move(p.mesh));
+        } else {
+            obj.family_id = int32_t(object_rng.uniform_int(0, int64_t(source.meshes.size()) - 1));
+            obj.mesh = source.meshes[size_t(obj.family_id)];
+            const Eigen::Vector3f size = obj.mesh->bounds().sizes();
+            obj.params = {size.x(), size.y(), size.z(), 0, 0, 0, 0, 0};
+        }
+        obj.material = random_material(config, material_rng);
+        scene.objects.push_back(std::move(obj));
+    }
+
+    scene.bin.present = config.use_bin != 0;
+    if (scene.bin.present) {
+        scene.bin.inner_x = config.bin_inner_x;
+        scene.bin.inner_y = config.bin_inner_y;
+        scene.bin.inner_z = config.bin_inner_z;
+        scene.bin.wall = config.bin_wall;
+    }
+    scene.support.albedo = float(support_rng.uniform(config.support_albedo_min, config.support_albedo_max));
+    scene.support.contrast = float(support_rng.uniform(0.0, 0.5));
+    scene.support.cell_m = float(support_rng.uniform(0.005, 0.05));
+    scene.support.seed = support_rng.next_u64();
+
+    // Initial poses: random orientation, stacked in height so no two objects
+    // overlap before the drop; spread over the bin floor or a disc on the plane.
+    double next_bottom = scene.bin.floor_top() + pose_rng.uniform(config.drop_height_min, config.drop_height_max);
+    for (auto& obj : scene.objects) {
+        const Eigen::Quaterniond q = random_rotation(pose_rng);
+        double radius = 0;
+        for (const auto& v : obj.mesh->vertices) radius = std::max(radius, double(v.norm()));
+        double spread_x, spread_y;
+        if (scene.bin.present) {
+            spread_x = std::max(0.0, scene.bin.inner_x / 2 - radius);
+            spread_y = std::max(0.0, scene.bin.inner_y / 2 - radius);
+        } else {
+            spread_x = spread_y = count > 1 ? 0.06 : 0.0;
+        }
+        const double x = pose_rng.uniform(-spread_x, spread_x);
+        const double y = pose_rng.uniform(-spread_y, spread_y);
+        obj.pose_world = Iso3d::Identity();
+        obj.pose_world.linear() = q.toRotationMatrix();
+        obj.pose_world.translation() = Vec3d(x, y, next_bottom + radius);
+        next_bottom += 2 * radius + 0.01;
+    }
+    return scene;
+}
+
+}  // namespace sgg::detail

@@ -1,0 +1,72 @@
+// Scene description for one dropped scene: which objects (procedural or from
+// mesh files), their materials, the support (plane or bin) and the initial drop
+// poses. Everything is drawn from the scene seed; physics.cpp then moves the
+// objects to rest.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <memory>
+#include <vector>
+
+#include "mesh.hpp"
+#include "sgmgrasp.h"
+
+namespace sgg::detail {
+
+struct Material {
+    float albedo = 0.5f;             // diffuse reflectance
+    float specular = 0.0f;           // Blinn-Phong lobe strength
+    float specular_exponent = 10.0f;
+    bool dark = false;
+    bool shiny = false;
+};
+
+struct SceneObject {
+    std::shared_ptr<const Mesh> mesh;  // object frame, centred; shared with the mesh cache
+    int32_t family_id = 0;
+    std::array<float, 8> params{};
+    Material material;
+    Iso3d pose_world = Iso3d::Identity();  // world_from_object
+};
+
+// Value-noise texture of the support plane, evaluated in world x/y.
+struct SupportTexture {
+    float albedo = 0.5f;
+    float contrast = 0.2f;     // relative amplitude of the texture
+    float cell_m = 0.02f;      // size of one noise cell
+    uint64_t seed = 0;
+    float at(double x, double y) const;
+};
+
+struct Bin {
+    bool present = false;
+    double inner_x = 0, inner_y = 0, inner_z = 0, wall = 0;
+    // Floor and four walls as closed boxes in the world frame (floor top at z = wall).
+    std::vector<Mesh> parts() const;
+    double floor_top() const { return present ? wall : 0.0; }
+};
+
+struct Scene {
+    std::vector<SceneObject> objects;
+    Bin bin;
+    SupportTexture support;
+    bool settled = false;
+    double settle_time_s = 0;
+};
+
+// Closed box mesh centred at `centre` with half extents `half`.
+Mesh make_box_mesh(const Vec3d& half, const Vec3d& centre = Vec3d::Zero());
+
+// Where objects come from: procedural families or meshes loaded at context creation.
+struct ObjectSource {
+    int32_t kind = SGG_OBJECTS_PROCEDURAL;
+    std::vector<int32_t> families;                     // allowed family ids (procedural)
+    int32_t detail = 32;
+    std::vector<std::shared_ptr<const Mesh>> meshes;   // loaded files (mesh dir), index = family id
+};
+
+// Draws objects, materials, support/bin and initial drop poses from scene_seed.
+Scene build_scene(const sgg_config& config, const ObjectSource& source, uint64_t scene_seed);
+
+}  // namespace sgg::detail

@@ -1,0 +1,83 @@
+// cv::StereoSGBM wrapper; see sgbm_opencv.hpp.
+#include "sgbm_opencv.hpp"
+
+#include <opencv2/calib3d.hpp>
+#include <opencv2/core.hpp>
+#include <string>
+
+#include "error.hpp"
+
+namespace sgg::detail {
+
+void validate_sgbm_params(const SgbmParams& p, int32_t width, int32_t height) {
+    check_range("sgbm.width", width, 1, 16384);
+    check_range("sgbm.height", height, 1, 16384);
+    check_range("sgbm.mode", p.mode, 0, 3);
+    check_range("sgbm.min_disparity", p.min_disparity, 0, 512);
+    check_range("sgbm.num_disparities", p.num_disparities, 16, 256);
+    if (p.num_disparities % 16 != 0)
+        throw Error(kInvalidArgument, "sgbm.num_disparities = " +
+                                          std::to_string(p.num_disparities) +
+                                          " must be a multiple of 16 in [16, 256]");
+    check_range("sgbm.block_size", p.block_size, 1, 11);
+    if (p.block_size % 2 == 0)
+        throw Error(kInvalidArgument,
+                    "sgbm.block_size = " + std::to_string(p.block_size) + " must be odd");
+    check_range("sgbm.p1", p.p1, 1, 1 << 14);
+    check_range("sgbm.p2", p.p2, p.p1, 1 << 14);  // P2 >= P1
+    check_range("sgbm.disp12_max_diff", p.disp12_max_diff, 1, 16);
+    check_range("sgbm.pre_filter_cap", p.pre_filter_cap, 1, 63);
+    check_range("sgbm.uniqueness_ratio", p.uniqueness_ratio, 0, 50);
+    check_range("sgbm.speckle_window_size", p.speckle_window_size, 0, 1000000);
+    check_range("sgbm.speckle_range", p.speckle_range, 1, 16);
+    check_range("sgbm.threads", p.threads, 1, 256);
+}
+
+void sgbm_match(const uint8_t* left, size_t left_stride, const uint8_t* right,
+                size_t right_stride, int32_t width, int32_t height, const SgbmParams& p,
+                float* disparity, size_t disparity_stride) {
+    validate_sgbm_params(p, width, height);
+    if (!left) throw Error(kNullPointer, "sgbm: left image is NULL");
+    if (!right) throw Error(kNullPointer, "sgbm: right image is NULL");
+    if (!disparity) throw Error(kNullPointer, "sgbm: disparity output is NULL");
+    auto require_stride = [&](const char* what, size_t stride) {
+        if (stride < size_t(width))
+            throw Error(kInvalidArgument, std::string("sgbm: ") + what + " = " +
+                                              std::to_string(stride) + " is less than width " +
+                                              std::to_string(width));
+    };
+    require_stride("left_stride", left_stride);
+    require_stride("right_stride", right_stride);
+    require_stride("disparity_stride", disparity_stride);
+
+    const cv::Mat l(height, width, CV_8UC1, const_cast<uint8_t*>(left), left_stride);
+    const cv::Mat r(height, width, CV_8UC1, const_cast<uint8_t*>(right), right_stride);
+    auto sgbm = cv::StereoSGBM::create(p.min_disparity, p.num_disparities, p.block_size, p.p1,
+                                       p.p2, p.disp12_max_diff, p.pre_filter_cap,
+                                       p.uniqueness_ratio, p.speckle_window_size,
+                                       p.speckle_range, p.mode);
+    cv::Mat fixed_point;  // CV_16S, disparity x 16, invalid = (min_disparity - 1) x 16
+    const int previous_threads = cv::getNumThreads();
+    cv::setNumThreads(p.threads);
+    try {
+        sgbm->compute(l, r, fixed_point);
+    } catch (const cv::Exception& e) {
+        cv::setNumThreads(previous_threads);
+        throw Error(kInternal, std::string("sgbm: OpenCV failed: ") + e.what());
+    }
+    cv::setNumThreads(previous_threads);
+
+    const int16_t invalid = int16_t((p.min_disparity - 1) * 16);
+    for (int y = 0; y < height; ++y) {
+        const int16_t* in = fixed_point.ptr<int16_t>(y);
+        float* out = disparity + size_t(y) * disparity_stride;
+        for (int x = 0; x < width; ++x) {
+            // OpenCV marks invalid pixels with values below min_disparity.
+            out[x] = in[x] <= invalid || in[x] < p.min_disparity * 16
+                         ? 0.0f
+                         : std::max(float(in[x]) / 16.0f, 0.0625f);
+        }
+    }
+}
+
+}  // namespace sgg::detail

@@ -1,0 +1,138 @@
+// Semi-Global Matching (Hirschmüller 2008) on rectified 8-bit grey pairs: the depth
+// a stereo sensor such as the rc_visard delivers.
+//
+// Pipeline: census transform (window census_width x census_height, bit = neighbour
+// darker than centre) -> matching cost C(x, d) = Hamming distance, optionally plus
+// bt_weight x Birchfield–Tomasi intensity dissimilarity -> aggregation along 4, 8 or
+// 16 paths with penalties P1 / P2 -> winner-takes-all, uniqueness ratio, parabola
+// sub-pixel fit, left-right check (right disparities from the same aggregated volume)
+// -> optional 3x3 median -> small-segment removal.
+//
+// Cost scale: C = min(63, hamming + floor(bt * round(16·bt_weight) / 16)), so a 9x7
+// census gives 0..62 (a 5x5 one 0..24). Path costs are saturating uint8 with the
+// per-pixel minimum subtracted (L' = L - min_d L, which changes neither argmin nor
+// cost differences), so L' <= 63 + P2 <= 255 requires P2 <= 192. The sum S over the
+// paths is uint16 (<= 16 * 255).
+//
+// Threads and memory: the image is cut into a fixed number of horizontal stripes
+// (about 120 rows each; the count depends only on the height), each aggregated with
+// kSgmWarmupRows extra rows above and below so the vertical paths have warmed up at the
+// stripe seams. The split never depends on `threads`, so the output is bit-identical
+// for any thread count. Peak working memory (see sgm_working_bytes):
+//   active stripes x W x (stripe rows + 2 x 16) x Dp x 2 bytes   (the uint16 sum S)
+//   + 2 x ceil((cw·ch - 1) / 8) bytes per pixel                    (census planes)
+//   + per active stripe, path row buffers ~ paths x 2 x W x (Dp + 32) bytes,
+// with Dp = num_disparities rounded up to 32 and active stripes = min(threads, stripes).
+// That is about 2.5 bytes per pixel per disparity per active stripe-height fraction:
+// 640x480x128 with 2 threads needs ~60 MB, with 1 thread ~33 MB.
+//
+// Instruction set: the cost and aggregation kernels exist twice, a portable C++
+// version (compiled for the library baseline) and an AVX2 version written with
+// intrinsics inside __attribute__((target("avx2"))) functions. SgmMatcher picks the
+// AVX2 kernels when __builtin_cpu_supports("avx2") is true at run time, so the library
+// needs no -mavx2 flag and still runs on CPUs without AVX2. Both give identical bytes.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <vector>
+
+namespace sgg::detail {
+
+constexpr int32_t kSgmMaxCost = 63;       // clamp of the per-pixel matching cost
+constexpr int32_t kSgmMaxP2 = 255 - kSgmMaxCost;
+constexpr int32_t kSgmWarmupRows = 16;    // extra rows aggregated above/below each stripe
+constexpr int32_t kSgmStripeRows = 120;   // nominal output rows per stripe
+
+struct SgmParams {
+    int32_t min_disparity = 0;         // [0, 512]
+    int32_t num_disparities = 128;     // multiple of 16 in [16, 256]
+    int32_t census_width = 9;          // odd, 5..9
+    int32_t census_height = 7;         // odd, 5..7
+    float bt_weight = 0.0f;            // [0, 4]; 0 = census only
+    int32_t paths = 8;                 // 4, 8 or 16
+    int32_t p1 = 11;                   // [1, 192], in cost units (see the scale above)
+    int32_t p2 = 110;                  // [p1, 192]
+    bool p2_adaptive = true;           // P2·32/(32 + |ΔI|) along the path, never below P1
+    float uniqueness_ratio = 0.05f;    // [0, 0.5]: best <= (1 - ratio) · second best (|Δd| > 1)
+    bool lr_check = true;
+    int32_t lr_max_diff = 1;           // [0, 16] pixels
+    int32_t segment_min_size = 200;    // [0, 1e6] pixels (rc_visard "seg"); 0 = off
+    float segment_max_diff = 1.0f;     // [0, 16] disparity step that still connects neighbours
+    bool median3 = true;               // 3x3 median over the valid neighbours of valid pixels
+    bool subpixel = true;              // parabola fit through S(d-1), S(d), S(d+1)
+    bool match_left_strip = false;     // see header of SgmMatcher::match
+    int32_t threads = 1;               // [1, 256]
+};
+
+// Throws Error(kInvalidArgument, "sgm.<field> = <v> ...range...") for a bad value.
+void validate_sgm_params(const SgmParams& p, int32_t width, int32_t height);
+
+// Peak working memory in bytes of SgmMatcher::match for this image size.
+size_t sgm_working_bytes(const SgmParams& p, int32_t width, int32_t height);
+
+// Census transform of rows [y_begin, y_end) into byte-planes: bit b of plane k is
+// neighbour 8k + b of the cw x ch window in raster order (centre skipped), set when
+// that neighbour is darker than the centre; borders replicate the edge pixels.
+// Plane k, row y starts at planes + k·plane_size + y·plane_row_length; with `reverse`
+// pixel x is stored at column width - 1 - x (the layout of the right image, which
+// makes the disparities of one left pixel consecutive in memory).
+void census_byte_planes(const uint8_t* image, size_t stride, int width, int height, int cw,
+                        int ch, int y_begin, int y_end, bool reverse, size_t plane_row_length,
+                        uint8_t* planes, size_t plane_size);
+
+enum class SgmIsa { kPortable, kAvx2 };
+bool sgm_avx2_supported();
+
+class SgmMatcher {
+public:
+    explicit SgmMatcher(const SgmParams& p);
+
+    // left/right: rectified 8-bit grey images, row-major, strides in bytes.
+    // disparity: float32 (left image reference, x_right = x_left - d), 0 = invalid;
+    // stride in elements. confidence: optional (nullptr allowed), float32 in [0, 1]
+    // = 1 - S_best / S_second (0 where invalid), stride in elements.
+    // Columns x < min_disparity + num_disparities - 1 cannot be seen over the full
+    // range by the right camera: they stay invalid unless match_left_strip, which
+    // matches them over the reduced range d <= x.
+    void match(const uint8_t* left, size_t left_stride, const uint8_t* right,
+               size_t right_stride, int32_t width, int32_t height, float* disparity,
+               size_t disparity_stride, float* confidence, size_t confidence_stride);
+
+    const SgmParams& params() const { return params_; }
+
+    // Kernel selection (default: AVX2 when the CPU has it). Requesting kAvx2 on a CPU
+    // without it throws Error(kUnsupported). Used by the tests to compare both paths.
+    void set_isa(SgmIsa isa);
+    SgmIsa isa() const { return isa_; }
+
+private:
+    struct StripeBuffers {
+        std::vector<uint16_t> sum;         // S for the stripe rows incl. warm-up
+        std::vector<uint8_t> path_rows;    // L' ring rows for every path, 0xFF guards
+        std::vector<uint8_t> cost_row;     // C of one row
+        std::vector<uint16_t> right_min;   // right-image WTA, reversed x
+        std::vector<uint16_t> right_arg;
+        std::vector<int16_t> best;         // left WTA of one row
+        std::vector<uint16_t> best_cost;
+        std::vector<uint16_t> second_cost;
+    };
+
+    void run_stripe(int stripe, int num_stripes, StripeBuffers& buf, float* disparity,
+                    size_t disparity_stride, float* confidence, size_t confidence_stride);
+
+    SgmParams params_;
+    SgmIsa isa_;
+    // Per-call state shared (read-only) by the stripe tasks.
+    int32_t width_ = 0, height_ = 0, padded_d_ = 0, census_bytes_ = 0;
+    std::vector<uint8_t> left_planes_;       // census byte-planes [byte][y][x]
+    std::vector<uint8_t> right_planes_;      // [byte][y][reversed x + padding]
+    std::vector<uint8_t> left_grey_, right_grey_rev_;
+    std::vector<uint8_t> left_bt_min_, left_bt_max_, right_bt_min_rev_, right_bt_max_rev_;
+    std::vector<StripeBuffers> stripe_buffers_;
+    std::vector<uint8_t> p2_table_;          // P2 by |ΔI|
+    std::vector<float> scratch_;             // median / segment work image
+    std::vector<uint8_t> segment_visited_;
+};
+
+}  // namespace sgg::detail

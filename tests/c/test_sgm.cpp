@@ -1,0 +1,487 @@
+// Tests of the Semi-Global Matching stage (sgm.hpp) and the OpenCV StereoSGBM wrapper
+// (sgbm_opencv.hpp) on synthetic pairs with known disparity.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstring>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "error.hpp"
+#include "rng.hpp"
+#include "sgbm_opencv.hpp"
+#include "sgm.hpp"
+
+using namespace sgg::detail;
+
+namespace {
+
+// Smooth random texture: bilinear interpolation of a random grid with `cell` px spacing.
+class Texture {
+public:
+    Texture(uint64_t seed, double cell) : cell_(cell) {
+        Rng rng(seed);
+        values_.resize(kSize * kSize);
+        for (auto& v : values_) v = float(rng.uniform(0.0, 255.0));
+    }
+    double at(double u, double v) const {
+        const double gu = u / cell_ + 64.0, gv = v / cell_ + 64.0;
+        const int iu = int(std::floor(gu)), iv = int(std::floor(gv));
+        const double fu = gu - iu, fv = gv - iv;
+        auto g = [&](int a, int b) {
+            return double(values_[size_t((b & (kSize - 1)) * kSize + (a & (kSize - 1)))]);
+        };
+        return (1 - fv) * ((1 - fu) * g(iu, iv) + fu * g(iu + 1, iv)) +
+               fv * ((1 - fu) * g(iu, iv + 1) + fu * g(iu + 1, iv + 1));
+    }
+
+private:
+    static constexpr int kSize = 1024;
+    double cell_;
+    std::vector<float> values_;
+};
+
+struct Pair {
+    int width = 0, height = 0;
+    size_t stride = 0;
+    std::vector<uint8_t> left, right;
+    std::vector<float> gt;            // GT disparity in the left image
+    std::vector<uint8_t> occluded;    // 1 where the right camera cannot see the left pixel
+};
+
+// Area-sampled pixel: mean of the scene radiance over the pixel footprint (4x4 samples),
+// which is how the right image is "resampled from a high-res texture".
+template <typename Radiance>
+uint8_t area_sample(const Radiance& radiance, int x, int y) {
+    double sum = 0;
+    for (int sy = 0; sy < 4; ++sy)
+        for (int sx = 0; sx < 4; ++sx) sum += radiance(x - 0.375 + sx * 0.25, y - 0.375 + sy * 0.25);
+    return uint8_t(std::lround(std::clamp(sum / 16.0, 0.0, 255.0)));
+}
+
+// Fronto-parallel plane at disparity d: right(xr) = left(xr + d).
+Pair make_plane(int width, int height, double d, size_t stride_pad = 0) {
+    Pair p;
+    p.width = width;
+    p.height = height;
+    p.stride = size_t(width) + stride_pad;
+    p.left.assign(p.stride * height, 7);
+    p.right.assign(p.stride * height, 7);
+    p.gt.assign(size_t(width) * height, float(d));
+    p.occluded.assign(size_t(width) * height, 0);
+    const Texture tex(42, 1.3);
+    for (int y = 0; y < height; ++y)
+        for (int x = 0; x < width; ++x) {
+            p.left[y * p.stride + x] = area_sample([&](double u, double v) { return tex.at(u, v); }, x, y);
+            p.right[y * p.stride + x] =
+                area_sample([&](double u, double v) { return tex.at(u + d, v); }, x, y);
+        }
+    return p;
+}
+
+// Near box (disparity d_near) over [bx0, bx1) x [by0, by1) of the left image in front of
+// a far plane (d_far). The far pixels just left of the box are hidden from the right camera.
+Pair make_step(int width, int height, double d_far, double d_near, int bx0, int bx1, int by0,
+               int by1) {
+    Pair p;
+    p.width = width;
+    p.height = height;
+    p.stride = size_t(width);
+    p.left.resize(p.stride * height);
+    p.right.resize(p.stride * height);
+    p.gt.resize(size_t(width) * height);
+    p.occluded.assign(size_t(width) * height, 0);
+    const Texture far_tex(7, 1.3), near_tex(8, 1.3);
+    auto in_box = [&](double u, double v) { return u >= bx0 - 0.5 && u < bx1 - 0.5 && v >= by0 - 0.5 && v < by1 - 0.5; };
+    auto left_radiance = [&](double u, double v) {
+        return in_box(u, v) ? near_tex.at(u, v) : far_tex.at(u, v);
+    };
+    auto right_radiance = [&](double u, double v) {  // u is a right-image column
+        return in_box(u + d_near, v) ? near_tex.at(u + d_near, v) : far_tex.at(u + d_far, v);
+    };
+    for (int y = 0; y < height; ++y)
+        for (int x = 0; x < width; ++x) {
+            p.left[y * p.stride + x] = area_sample(left_radiance, x, y);
+            p.right[y * p.stride + x] = area_sample(right_radiance, x, y);
+            const bool near = in_box(x, y);
+            p.gt[size_t(y) * width + x] = float(near ? d_near : d_far);
+            p.occluded[size_t(y) * width + x] = !near && in_box(x - d_far + d_near, y);
+        }
+    return p;
+}
+
+SgmParams test_params() {
+    SgmParams p;
+    p.num_disparities = 64;
+    return p;
+}
+
+std::vector<float> run_sgm(const Pair& pair, const SgmParams& params,
+                           std::vector<float>* confidence = nullptr, SgmIsa* isa = nullptr) {
+    SgmMatcher matcher(params);
+    if (isa) matcher.set_isa(*isa);
+    std::vector<float> disparity(size_t(pair.width) * pair.height, -1.0f);
+    if (confidence) confidence->assign(disparity.size(), -1.0f);
+    matcher.match(pair.left.data(), pair.stride, pair.right.data(), pair.stride, pair.width,
+                  pair.height, disparity.data(), pair.width,
+                  confidence ? confidence->data() : nullptr, pair.width);
+    return disparity;
+}
+
+struct Score {
+    size_t evaluated = 0, valid = 0, bad = 0;
+    double max_error = 0, sum_error = 0;
+    double density() const { return evaluated ? double(valid) / evaluated : 0; }
+};
+
+// Scores the pixels for which `include(x, y)` holds.
+Score score(const Pair& pair, const std::vector<float>& disp, double bad_threshold,
+            const std::function<bool(int, int)>& include) {
+    Score s;
+    for (int y = 0; y < pair.height; ++y)
+        for (int x = 0; x < pair.width; ++x) {
+            if (!include(x, y)) continue;
+            ++s.evaluated;
+            const float d = disp[size_t(y) * pair.width + x];
+            if (d == 0.0f) continue;
+            ++s.valid;
+            const double e = std::fabs(d - pair.gt[size_t(y) * pair.width + x]);
+            s.max_error = std::max(s.max_error, e);
+            s.sum_error += e;
+            s.bad += e > bad_threshold;
+        }
+    return s;
+}
+
+// Interior pixels right of the left strip, away from the census/image border.
+std::function<bool(int, int)> interior(const Pair& pair, int strip) {
+    return [&pair, strip](int x, int y) {
+        return x >= strip + 4 && x < pair.width - 4 && y >= 4 && y < pair.height - 4;
+    };
+}
+
+}  // namespace
+
+// ---------------------------------------------------------------------------
+
+TEST(Census, MatchesNaiveReferenceOnOddSizesAndStrides) {
+    const int width = 37, height = 23;
+    const size_t stride = 41;
+    Rng rng(3);
+    std::vector<uint8_t> image(stride * height);
+    for (auto& v : image) v = uint8_t(rng.uniform_int(0, 255));
+    for (int cw : {5, 7, 9})
+        for (int ch : {5, 7}) {
+            const int bytes = (cw * ch - 1 + 7) / 8;
+            for (bool reverse : {false, true}) {
+                const size_t row_len = width + 5, plane_size = row_len * height + 3;
+                std::vector<uint8_t> planes(plane_size * bytes, 0xAB);
+                census_byte_planes(image.data(), stride, width, height, cw, ch, 0, height, reverse,
+                                   row_len, planes.data(), plane_size);
+                for (int y = 0; y < height; ++y)
+                    for (int x = 0; x < width; ++x) {
+                        uint64_t expected = 0;
+                        int n = 0;
+                        const int c = image[y * stride + x];
+                        for (int wy = -ch / 2; wy <= ch / 2; ++wy)
+                            for (int wx = -cw / 2; wx <= cw / 2; ++wx) {
+                                if (wx == 0 && wy == 0) continue;
+                                const int sx = std::clamp(x + wx, 0, width - 1);
+                                const int sy = std::clamp(y + wy, 0, height - 1);
+                                if (image[sy * stride + sx] < c) expected |= uint64_t(1) << n;
+                                ++n;
+                            }
+                        uint64_t got = 0;
+                        const int col = reverse ? width - 1 - x : x;
+                        for (int k = 0; k < bytes; ++k)
+                            got |= uint64_t(planes[k * plane_size + y * row_len + col]) << (8 * k);
+                        ASSERT_EQ(got, expected) << cw << "x" << ch << " at " << x << "," << y;
+                    }
+            }
+        }
+}
+
+TEST(Sgm, IntegerShiftPlaneIsExactAndDense) {
+    const Pair pair = make_plane(211, 97, 23.0, 5);
+    const SgmParams params = test_params();
+    const auto disp = run_sgm(pair, params);
+    const Score s = score(pair, disp, 0.25, interior(pair, params.num_disparities - 1));
+    EXPECT_GT(s.density(), 0.95);
+    EXPECT_LE(s.max_error, 0.25);
+}
+
+TEST(Sgm, FractionalShiftPlaneWithinQuarterPixel) {
+    for (double d : {17.25, 30.5, 41.625}) {
+        const Pair pair = make_plane(203, 91, d);
+        const SgmParams params = test_params();
+        const auto disp = run_sgm(pair, params);
+        const Score s = score(pair, disp, 0.25, interior(pair, params.num_disparities - 1));
+        EXPECT_GT(s.density(), 0.95) << "d = " << d;
+        EXPECT_LE(s.max_error, 0.25) << "d = " << d;
+        EXPECT_LT(s.sum_error / s.valid, 0.1) << "d = " << d;
+    }
+}
+
+TEST(Sgm, StepKeepsEdgesAndInvalidatesOcclusions) {
+    const int strip = 63;
+    const Pair pair = make_step(240, 130, 20.0, 44.0, 120, 200, 30, 100);
+    const auto disp = run_sgm(pair, test_params());
+    // Away (3 px) from the box edges and the occluded band.
+    auto near_edge = [&](int x, int y) {
+        for (int dy = -3; dy <= 3; ++dy)
+            for (int dx = -3; dx <= 3; ++dx) {
+                const int xx = std::clamp(x + dx, 0, pair.width - 1);
+                const int yy = std::clamp(y + dy, 0, pair.height - 1);
+                if (pair.gt[yy * pair.width + xx] != pair.gt[y * pair.width + x] ||
+                    pair.occluded[yy * pair.width + xx])
+                    return true;
+            }
+        return false;
+    };
+    const auto inside = interior(pair, strip);
+    const Score s = score(pair, disp, 0.25, [&](int x, int y) { return inside(x, y) && !near_edge(x, y); });
+    EXPECT_GT(s.density(), 0.95);
+    EXPECT_LE(s.max_error, 0.25);
+    // Occluded pixels (2 px margin for the edge) and the left strip are invalid.
+    size_t occluded = 0, occluded_valid = 0;
+    for (int y = 4; y < pair.height - 4; ++y)
+        for (int x = 0; x < pair.width; ++x) {
+            const float d = disp[y * pair.width + x];
+            if (x < strip) EXPECT_EQ(d, 0.0f) << "left strip " << x << "," << y;
+            const bool deep_occluded = pair.occluded[y * pair.width + x] &&
+                                       pair.occluded[y * pair.width + std::max(0, x - 2)] &&
+                                       pair.occluded[y * pair.width + std::min(pair.width - 1, x + 2)];
+            if (!deep_occluded) continue;
+            ++occluded;
+            occluded_valid += d != 0.0f;
+        }
+    ASSERT_GT(occluded, 1000u);
+    EXPECT_LT(double(occluded_valid) / occluded, 0.02);
+}
+
+TEST(Sgm, LeftStripMatchedWhenRequested) {
+    const Pair pair = make_plane(160, 70, 12.0);
+    SgmParams params = test_params();
+    params.match_left_strip = true;
+    const auto disp = run_sgm(pair, params);
+    // The strip right of the disparity itself (x >= d + a few px) is matchable.
+    const Score s = score(pair, disp, 0.25, [&](int x, int y) {
+        return x >= 12 + 6 && x < params.num_disparities - 1 && y >= 4 && y < pair.height - 4;
+    });
+    EXPECT_GT(s.density(), 0.95);
+    EXPECT_LE(s.max_error, 0.25);
+}
+
+TEST(Sgm, BitIdenticalForAnyThreadCount) {
+    // 301 rows -> 3 stripes, so the thread pool really splits the work.
+    const Pair pair = make_step(150, 301, 10.0, 30.0, 60, 120, 40, 260);
+    SgmParams params = test_params();
+    std::vector<float> conf1, conf2, conf3;
+    params.threads = 1;
+    const auto d1 = run_sgm(pair, params, &conf1);
+    params.threads = 2;
+    const auto d2 = run_sgm(pair, params, &conf2);
+    params.threads = 3;
+    const auto d3 = run_sgm(pair, params, &conf3);
+    ASSERT_EQ(std::memcmp(d1.data(), d2.data(), d1.size() * sizeof(float)), 0);
+    ASSERT_EQ(std::memcmp(d1.data(), d3.data(), d1.size() * sizeof(float)), 0);
+    ASSERT_EQ(std::memcmp(conf1.data(), conf2.data(), conf1.size() * sizeof(float)), 0);
+    ASSERT_EQ(std::memcmp(conf1.data(), conf3.data(), conf1.size() * sizeof(float)), 0);
+}
+
+TEST(Sgm, Avx2AndPortableKernelsIdentical) {
+    if (!sgm_avx2_supported()) GTEST_SKIP() << "CPU without AVX2";
+    const Pair pair = make_step(170, 131, 9.5, 27.25, 70, 130, 20, 100);
+    // Cover padding lanes (48 -> 64), BT blend, 4/16 paths, min disparity, left strip.
+    std::vector<SgmParams> variants(4, test_params());
+    variants[1].num_disparities = 48;
+    variants[1].bt_weight = 0.5f;
+    variants[1].paths = 16;
+    variants[2].paths = 4;
+    variants[2].min_disparity = 5;
+    variants[2].census_width = 5;
+    variants[2].census_height = 5;
+    variants[2].match_left_strip = true;
+    variants[3].p2_adaptive = false;
+    variants[3].uniqueness_ratio = 0.0f;
+    variants[3].lr_check = false;
+    variants[3].median3 = false;
+    variants[3].segment_min_size = 0;
+    for (size_t v = 0; v < variants.size(); ++v) {
+        SgmIsa portable = SgmIsa::kPortable, avx2 = SgmIsa::kAvx2;
+        std::vector<float> conf_p, conf_a;
+        const auto dp = run_sgm(pair, variants[v], &conf_p, &portable);
+        const auto da = run_sgm(pair, variants[v], &conf_a, &avx2);
+        EXPECT_EQ(std::memcmp(dp.data(), da.data(), dp.size() * sizeof(float)), 0) << "variant " << v;
+        EXPECT_EQ(std::memcmp(conf_p.data(), conf_a.data(), conf_p.size() * sizeof(float)), 0)
+            << "variant " << v;
+    }
+}
+
+TEST(Sgm, OptionsChangeTheResultAsDocumented) {
+    const Pair pair = make_step(200, 110, 15.0, 35.0, 100, 170, 25, 85);
+    SgmParams params = test_params();
+    std::vector<float> conf;
+    const auto base = run_sgm(pair, params, &conf);
+    for (size_t i = 0; i < base.size(); ++i) {
+        ASSERT_GE(conf[i], 0.0f);
+        ASSERT_LE(conf[i], 1.0f);
+        ASSERT_EQ(conf[i] == 0.0f && base[i] != 0.0f, false) << "valid pixel with zero confidence";
+    }
+    // Without LR check the occluded band is filled with (wrong) matches.
+    params.lr_check = false;
+    params.uniqueness_ratio = 0.0f;
+    params.segment_min_size = 0;
+    const auto no_lr = run_sgm(pair, params);
+    size_t base_valid = 0, no_lr_valid = 0;
+    for (size_t i = 0; i < base.size(); ++i)
+        if (pair.occluded[i]) base_valid += base[i] != 0.0f, no_lr_valid += no_lr[i] != 0.0f;
+    EXPECT_GT(no_lr_valid, base_valid + 100);
+    // Without sub-pixel fit every disparity is an integer.
+    params = test_params();
+    params.subpixel = false;
+    for (float d : run_sgm(pair, params)) ASSERT_EQ(d, std::round(d));
+}
+
+TEST(Sgm, SmallSegmentsRemoved) {
+    // An 8x8 patch much nearer than the plane survives matching but not a 100 px filter.
+    Pair pair = make_step(200, 100, 15.0, 40.0, 120, 128, 40, 48);
+    SgmParams params = test_params();
+    params.segment_min_size = 0;
+    const auto kept = run_sgm(pair, params);
+    params.segment_min_size = 100;
+    const auto removed = run_sgm(pair, params);
+    size_t near_kept = 0, near_removed = 0;
+    for (size_t i = 0; i < kept.size(); ++i) {
+        near_kept += kept[i] > 30.0f;
+        near_removed += removed[i] > 30.0f;
+    }
+    EXPECT_GT(near_kept, 20u);
+    EXPECT_EQ(near_removed, 0u);
+}
+
+// Each bad value must raise an Error whose message names the field.
+TEST(Sgm, BadParametersNameTheField) {
+    struct Case {
+        const char* field;
+        std::function<void(SgmParams&)> spoil;
+    };
+    const std::vector<Case> cases = {
+        {"sgm.num_disparities", [](SgmParams& p) { p.num_disparities = 40; }},
+        {"sgm.num_disparities", [](SgmParams& p) { p.num_disparities = 512; }},
+        {"sgm.min_disparity", [](SgmParams& p) { p.min_disparity = -1; }},
+        {"sgm.census_width", [](SgmParams& p) { p.census_width = 11; }},
+        {"sgm.census_width", [](SgmParams& p) { p.census_width = 6; }},
+        {"sgm.census_height", [](SgmParams& p) { p.census_height = 9; }},
+        {"sgm.bt_weight", [](SgmParams& p) { p.bt_weight = -0.5f; }},
+        {"sgm.bt_weight", [](SgmParams& p) { p.bt_weight = NAN; }},
+        {"sgm.paths", [](SgmParams& p) { p.paths = 6; }},
+        {"sgm.p1", [](SgmParams& p) { p.p1 = 0; }},
+        {"sgm.p2", [](SgmParams& p) { p.p1 = 20, p.p2 = 10; }},
+        {"sgm.p2", [](SgmParams& p) { p.p2 = 250; }},
+        {"sgm.uniqueness_ratio", [](SgmParams& p) { p.uniqueness_ratio = 1.0f; }},
+        {"sgm.lr_max_diff", [](SgmParams& p) { p.lr_max_diff = -1; }},
+        {"sgm.segment_min_size", [](SgmParams& p) { p.segment_min_size = -3; }},
+        {"sgm.segment_max_diff", [](SgmParams& p) { p.segment_max_diff = -1.0f; }},
+        {"sgm.threads", [](SgmParams& p) { p.threads = 0; }},
+    };
+    for (const auto& c : cases) {
+        SgmParams p;
+        c.spoil(p);
+        try {
+            SgmMatcher matcher(p);
+            ADD_FAILURE() << "no error for " << c.field;
+        } catch (const Error& e) {
+            EXPECT_EQ(e.status(), kInvalidArgument);
+            EXPECT_NE(std::string(e.what()).find(c.field), std::string::npos) << e.what();
+        }
+    }
+}
+
+TEST(Sgm, BadBuffersAndSizes) {
+    SgmMatcher matcher(test_params());
+    std::vector<uint8_t> img(64 * 32, 100);
+    std::vector<float> disp(64 * 32);
+    auto expect_error = [&](Status status, const char* words, auto&& call) {
+        try {
+            call();
+            ADD_FAILURE() << "no error for " << words;
+        } catch (const Error& e) {
+            EXPECT_EQ(e.status(), status) << e.what();
+            EXPECT_NE(std::string(e.what()).find(words), std::string::npos) << e.what();
+        }
+    };
+    expect_error(kInvalidArgument, "sgm.width", [&] {
+        matcher.match(img.data(), 64, img.data(), 64, 0, 32, disp.data(), 64, nullptr, 0);
+    });
+    expect_error(kInvalidArgument, "sgm.height", [&] {
+        matcher.match(img.data(), 64, img.data(), 64, 64, 0, disp.data(), 64, nullptr, 0);
+    });
+    expect_error(kNullPointer, "left image", [&] {
+        matcher.match(nullptr, 64, img.data(), 64, 64, 32, disp.data(), 64, nullptr, 0);
+    });
+    expect_error(kNullPointer, "right image", [&] {
+        matcher.match(img.data(), 64, nullptr, 64, 64, 32, disp.data(), 64, nullptr, 0);
+    });
+    expect_error(kNullPointer, "disparity", [&] {
+        matcher.match(img.data(), 64, img.data(), 64, 64, 32, nullptr, 64, nullptr, 0);
+    });
+    expect_error(kInvalidArgument, "left_stride", [&] {
+        matcher.match(img.data(), 63, img.data(), 64, 64, 32, disp.data(), 64, nullptr, 0);
+    });
+    expect_error(kInvalidArgument, "right_stride", [&] {
+        matcher.match(img.data(), 64, img.data(), 10, 64, 32, disp.data(), 64, nullptr, 0);
+    });
+    expect_error(kInvalidArgument, "disparity_stride", [&] {
+        matcher.match(img.data(), 64, img.data(), 64, 64, 32, disp.data(), 32, nullptr, 0);
+    });
+    expect_error(kInvalidArgument, "confidence_stride", [&] {
+        matcher.match(img.data(), 64, img.data(), 64, 64, 32, disp.data(), 64, disp.data(), 1);
+    });
+}
+
+TEST(Sgm, WorkingMemoryBoundedAtVga) {
+    SgmParams p;  // 128 disparities, 8 paths
+    p.threads = 2;
+    EXPECT_LT(sgm_working_bytes(p, 640, 480), size_t(100) << 20);
+    const size_t two_threads = sgm_working_bytes(p, 640, 480);
+    p.threads = 1;
+    EXPECT_LT(sgm_working_bytes(p, 640, 480), two_threads);
+}
+
+TEST(SgbmOpenCv, ShiftedPlaneAllModes) {
+    const Pair pair = make_plane(203, 91, 21.5);
+    for (int mode = 0; mode <= 3; ++mode) {
+        SgbmParams p;
+        p.mode = mode;
+        p.num_disparities = 64;
+        std::vector<float> disp(size_t(pair.width) * pair.height, -1.0f);
+        sgbm_match(pair.left.data(), pair.stride, pair.right.data(), pair.stride, pair.width,
+                   pair.height, p, disp.data(), pair.width);
+        const Score s = score(pair, disp, 0.5, interior(pair, p.num_disparities));
+        EXPECT_GT(s.density(), 0.9) << "mode " << mode;
+        EXPECT_LT(double(s.bad) / s.valid, 0.02) << "mode " << mode;
+        for (int y = 0; y < pair.height; ++y)
+            for (int x = 0; x < p.num_disparities - 1; ++x)
+                ASSERT_EQ(disp[y * pair.width + x], 0.0f) << "left strip, mode " << mode;
+    }
+}
+
+TEST(SgbmOpenCv, BadParametersNameTheField) {
+    std::vector<uint8_t> img(64 * 32, 100);
+    std::vector<float> disp(64 * 32);
+    SgbmParams p;
+    p.num_disparities = 24;
+    try {
+        sgbm_match(img.data(), 64, img.data(), 64, 64, 32, p, disp.data(), 64);
+        ADD_FAILURE() << "no error";
+    } catch (const Error& e) {
+        EXPECT_NE(std::string(e.what()).find("sgbm.num_disparities"), std::string::npos);
+    }
+    p = SgbmParams{};
+    p.p2 = p.p1 - 1;
+    EXPECT_THROW(sgbm_match(img.data(), 64, img.data(), 64, 64, 32, p, disp.data(), 64), Error);
+    p = SgbmParams{};
+    EXPECT_THROW(sgbm_match(nullptr, 64, img.data(), 64, 64, 32, p, disp.data(), 64), Error);
+}

@@ -1,0 +1,435 @@
+#include "annotate.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <string>
+#include <tuple>
+
+#include "error.hpp"
+#include "rng.hpp"
+
+namespace sgg::detail {
+
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+constexpr double kDegToRad = kPi / 180.0;
+
+// Edges bending more than this are modelled features (box edges, rims), not the facets
+// of a tessellated curved surface, so they do not widen the normal tolerance.
+constexpr double kCreaseAngle = 30.0 * kDegToRad;
+// Contacts closer than this are one contact, not a grasp (Dex-Net's min_contact_dist).
+constexpr float kMinContactDistance = 0.0025f;
+// The shape-derived maximum opening is this factor times the object's footprint width
+// across its minor principal axis: wide enough for grasps oblique within the friction
+// cone, narrow enough to forbid end-to-end grasps along a long object.
+constexpr double kShapeOpeningSlack = 1.2;
+// Spacing of the vertical rays sampling each finger volume (obstacles thinner than this
+// between two rays can be missed).
+constexpr float kFingerRaySpacing = 0.004f;
+// The fingers never touch the surface before closing, whatever opening_margin says.
+constexpr float kMinFingerClearance = 0.001f;
+// Rectangles tried per tile, in score order, before the tile is given up: bounds the
+// ray casting when every good candidate of a tile is blocked.
+constexpr int kMaxTriesPerTile = 32;
+
+// Candidate contacts of one object, structure-of-arrays for the pair loop.
+struct Contacts {
+    std::vector<float> px, py, pz, nx, ny, nz;
+    size_t size() const { return px.size(); }
+    void push(const Vec3f& p, const Vec3f& n) {
+        px.push_back(p.x()); py.push_back(p.y()); pz.push_back(p.z());
+        nx.push_back(n.x()); ny.push_back(n.y()); nz.push_back(n.z());
+    }
+    Vec3f point(size_t i) const { return {px[i], py[i], pz[i]}; }
+    Vec3f normal(size_t i) const { return {nx[i], ny[i], nz[i]}; }
+};
+
+// Largest bend (angle between unit normals) from each face to its edge-neighbours that
+// are part of the same smooth surface (bend below kCreaseAngle), for the faces in
+// `considered`; others get 0. This is our cheap stand-in for the paper's principal
+// curvature: on a tessellated surface a facet's normal is only the chord normal, and the
+// true surface normal sweeps half that bend to either side across the facet.
+std::vector<float> smooth_bend(const Mesh& mesh, const std::vector<Vec3f>& unit_normals,
+                               const std::vector<char>& considered) {
+    struct EdgeFace {
+        uint64_t key;
+        int32_t face;
+        bool operator<(const EdgeFace& o) const { return std::tie(key, face) < std::tie(o.key, o.face); }
+    };
+    std::vector<EdgeFace> edges;
+    for (size_t f = 0; f < mesh.triangles.size(); ++f) {
+        if (!considered[f]) continue;
+        const auto& t = mesh.triangles[f];
+        for (int e = 0; e < 3; ++e) {
+            const uint32_t a = uint32_t(t[e]), b = uint32_t(t[(e + 1) % 3]);
+            edges.push_back({(uint64_t(std::min(a, b)) << 32) | std::max(a, b), int32_t(f)});
+        }
+    }
+    std::sort(edges.begin(), edges.end());
+    std::vector<float> bend(mesh.triangles.size(), 0.0f);
+    const float cos_crease = float(std::cos(kCreaseAngle));
+    for (size_t i = 0; i < edges.size();) {
+        size_t j = i + 1;
+        while (j < edges.size() && edges[j].key == edges[i].key) ++j;
+        if (j - i == 2) {  // a manifold edge between two considered faces
+            const int fa = edges[i].face, fb = edges[i + 1].face;
+            const float c = std::clamp(unit_normals[fa].dot(unit_normals[fb]), -1.0f, 1.0f);
+            if (c > cos_crease) {
+                const float angle = std::acos(c);
+                bend[fa] = std::max(bend[fa], angle);
+                bend[fb] = std::max(bend[fb], angle);
+            }
+        }
+        i = j;
+    }
+    return bend;
+}
+
+// Step 1: N contact candidates, area-uniform over the faces whose normal is perpendicular
+// to the camera z-axis within the tolerance, each with its exact face normal.
+Contacts sample_contacts(const Mesh& mesh, const AnnotateParams& p, uint64_t seed) {
+    Contacts out;
+    const size_t faces = mesh.triangles.size();
+    const double tolerance = p.normal_tolerance_deg * kDegToRad;
+    std::vector<Vec3f> unit_normals(faces);
+    std::vector<double> elevation(faces);  // angle between normal and image plane
+    std::vector<double> area(faces);
+    // A face can pass only if elevation - bend/2 <= tolerance with bend < crease; its smooth
+    // neighbours are then within another crease angle, so the adjacency search needs no more.
+    const double considered_limit = tolerance + 1.5 * kCreaseAngle;
+    std::vector<char> considered(faces, 0);
+    for (size_t f = 0; f < faces; ++f) {
+        const Vec3f n = mesh.face_normal_area(f);
+        const float length = n.norm();
+        area[f] = 0.5 * length;
+        if (!(length > 0)) continue;
+        unit_normals[f] = n / length;
+        elevation[f] = std::asin(std::min(1.0f, std::abs(unit_normals[f].z())));
+        considered[f] = elevation[f] <= considered_limit;
+    }
+    const std::vector<float> bend = smooth_bend(mesh, unit_normals, considered);
+
+    std::vector<double> cumulative_area;
+    std::vector<int32_t> face_of;
+    double total = 0;
+    for (size_t f = 0; f < faces; ++f) {
+        if (!considered[f] || area[f] <= 0) continue;
+        if (elevation[f] - 0.5 * bend[f] > tolerance) continue;
+        total += area[f];
+        cumulative_area.push_back(total);
+        face_of.push_back(int32_t(f));
+    }
+    if (face_of.empty()) return out;
+
+    Rng rng(seed);
+    for (int32_t k = 0; k < p.candidates_per_object; ++k) {
+        const double pick = rng.uniform() * total;
+        const size_t slot = std::min(
+            size_t(std::upper_bound(cumulative_area.begin(), cumulative_area.end(), pick) -
+                   cumulative_area.begin()),
+            face_of.size() - 1);
+        const int32_t f = face_of[slot];
+        const auto& t = mesh.triangles[f];
+        const double s = std::sqrt(rng.uniform()), r = rng.uniform();
+        const Vec3d point = (1 - s) * mesh.vertices[t[0]].cast<double>() +
+                            s * (1 - r) * mesh.vertices[t[1]].cast<double>() +
+                            s * r * mesh.vertices[t[2]].cast<double>();
+        if (point.z() <= 0) continue;  // behind the camera: cannot be projected
+        out.push(point.cast<float>(), unit_normals[f]);
+    }
+    return out;
+}
+
+// Width of the object's footprint in the image plane (x, y) across its minor principal
+// axis: the "dynamic" maximum opening of the paper.
+double footprint_minor_width(const Mesh& mesh) {
+    Eigen::Vector2d mean = Eigen::Vector2d::Zero();
+    for (const auto& v : mesh.vertices) mean += v.head<2>().cast<double>();
+    mean /= double(mesh.vertices.size());
+    Eigen::Matrix2d covariance = Eigen::Matrix2d::Zero();
+    for (const auto& v : mesh.vertices) {
+        const Eigen::Vector2d d = v.head<2>().cast<double>() - mean;
+        covariance += d * d.transpose();
+    }
+    // Closed form for the symmetric 2x2 case: the minor axis is the eigenvector of the
+    // smaller eigenvalue, perpendicular to the major axis at angle theta.
+    const double theta =
+        0.5 * std::atan2(2 * covariance(0, 1), covariance(0, 0) - covariance(1, 1));
+    const Eigen::Vector2d minor(-std::sin(theta), std::cos(theta));
+    double lo = std::numeric_limits<double>::infinity(), hi = -lo;
+    for (const auto& v : mesh.vertices) {
+        const double s = minor.dot(v.head<2>().cast<double>());
+        lo = std::min(lo, s);
+        hi = std::max(hi, s);
+    }
+    return hi - lo;
+}
+
+Vec3d centre_of_mass(const Mesh& mesh) {
+    // An open or flat mesh has no enclosed volume; its bounding-box centre stands in.
+    if (std::abs(mesh.signed_volume()) > 1e-12) return mesh.volume_centroid();
+    return mesh.bounds().center().cast<double>();
+}
+
+// An antipodal pair that survived step 2, with what pruning needs.
+struct PairCandidate {
+    int32_t tile;
+    float score;
+    int32_t object;  // index into AnnotateInput::objects
+    int32_t a, b;    // indices into that object's Contacts
+    float antipodality;
+    bool operator<(const PairCandidate& o) const {
+        return std::tie(tile, score, object, a, b) < std::tie(o.tile, o.score, o.object, o.a, o.b);
+    }
+};
+
+struct ObjectData {
+    Contacts contacts;
+    Eigen::Vector2d projected_com;
+};
+
+class Annotator {
+public:
+    Annotator(const AnnotateInput& in, const AnnotateParams& p) : in_(in), p_(p) {
+        RTCBounds bounds;
+        rtcGetSceneBounds(in.scene->get(), &bounds);
+        // Fingers start above everything in the scene (the camera side) and descend along +z.
+        ray_start_z_ = std::min(0.0f, bounds.lower_z) - 0.01f;
+    }
+
+    // Step 2: every antipodal pair of one object's candidates, scored and assigned a tile.
+    void collect_pairs(int32_t object, const ObjectData& data, double max_opening,
+                       std::vector<PairCandidate>& out) const {
+        const Contacts& c = data.contacts;
+        const float min2 = kMinContactDistance * kMinContactDistance;
+        const float max2 = float(max_opening * max_opening);
+        const float cos_cone = float(std::cos(std::atan(double(p_.friction))));
+        const float cos2_cone = cos_cone * cos_cone;
+        const float sin_line = float(std::sin(p_.line_tolerance_deg * kDegToRad));
+        const float sin2_line = sin_line * sin_line;
+        const size_t n = c.size();
+        for (size_t i = 0; i < n; ++i) {
+            const float xi = c.px[i], yi = c.py[i], zi = c.pz[i];
+            const float nxi = c.nx[i], nyi = c.ny[i], nzi = c.nz[i];
+            for (size_t j = i + 1; j < n; ++j) {
+                const float dx = c.px[j] - xi, dy = c.py[j] - yi, dz = c.pz[j] - zi;
+                const float length2 = dx * dx + dy * dy + dz * dz;
+                if (length2 < min2 || length2 > max2) continue;
+                if (dz * dz > length2 * sin2_line) continue;
+                // With d = p_j - p_i, the inward normal at i must point along d and the one at
+                // j against it, each within the friction cone. The test is the same whichever
+                // contact is called i, and it rejects surfaces facing each other (the inside of
+                // a U), which an unsigned test would accept.
+                const float ci = nxi * dx + nyi * dy + nzi * dz;
+                const float cj = c.nx[j] * dx + c.ny[j] * dy + c.nz[j] * dz;
+                if (ci > 0 || cj < 0) continue;
+                const float need = length2 * cos2_cone;
+                if (ci * ci < need || cj * cj < need) continue;
+                const float length = std::sqrt(length2);
+                const float phi = 0.5f * (std::acos(std::min(1.0f, -ci / length)) +
+                                          std::acos(std::min(1.0f, cj / length)));
+                // Computed exactly as make_grasp does, so the tile matches the final centre.
+                const Vec3f mid = 0.5f * (c.point(i) + c.point(j));
+                const Eigen::Vector2d centre = in_.intrinsics.project(mid.cast<double>());
+                const int32_t tile = tile_of(centre);
+                if (tile < 0) continue;
+                const double distance = (centre - data.projected_com).norm();
+                const float score = float(p_.weight_distance * distance + p_.weight_antipodality * phi);
+                out.push_back({tile, score, object, int32_t(i), int32_t(j), phi});
+            }
+        }
+    }
+
+    // Step 4 geometry plus the step 3 and mask checks; false if the grasp is rejected.
+    bool make_grasp(const PairCandidate& pc, const ObjectData& data, Grasp& g) const {
+        const Vec3f a = data.contacts.point(pc.a), b = data.contacts.point(pc.b);
+        const Intrinsics& k = in_.intrinsics;
+        const Eigen::Vector2d ua = k.project(a.cast<double>()), ub = k.project(b.cast<double>());
+        const Eigen::Vector2d centre = k.project((0.5f * (a + b)).cast<double>());
+        const Eigen::Vector2d edge = ub - ua;
+        const double projected = edge.norm();
+        if (!(projected > 0)) return false;
+        g.center_x = float(centre.x());
+        g.center_y = float(centre.y());
+        g.angle = grasp_angle(edge.x(), edge.y());
+        g.opening = float(projected * (1.0 + p_.opening_margin));
+        g.jaw = p_.jaw_fraction * g.opening;
+        g.antipodality = pc.antipodality;
+        g.score = pc.score;
+        g.object = in_.objects[pc.object].instance_id;
+        for (int i = 0; i < 3; ++i) {
+            g.contact_a[i] = a[i];
+            g.contact_b[i] = b[i];
+        }
+        if (jaws_overlap_other_instance(g, centre, edge / projected, projected)) return false;
+        // Fingers move along the horizontal part of the contact line.
+        Vec3f axis(b.x() - a.x(), b.y() - a.y(), 0.0f);
+        const float axis_length = axis.norm();
+        if (!(axis_length > 0)) return false;
+        axis /= axis_length;
+        const float clearance =
+            std::max(kMinFingerClearance, 0.5f * p_.opening_margin * (b - a).norm());
+        return finger_clear(a, -axis, clearance) && finger_clear(b, axis, clearance);
+    }
+
+private:
+    // Pixel centres are at integer coordinates, so the image spans [-0.5, size - 0.5).
+    int32_t tile_of(const Eigen::Vector2d& uv) const {
+        const double u = uv.x() + 0.5, v = uv.y() + 0.5;
+        const Intrinsics& k = in_.intrinsics;
+        if (!(u >= 0 && u < k.width && v >= 0 && v < k.height)) return -1;
+        const int32_t tx = std::min(p_.tiles_x - 1, int32_t(u * p_.tiles_x / k.width));
+        const int32_t ty = std::min(p_.tiles_y - 1, int32_t(v * p_.tiles_y / k.height));
+        return ty * p_.tiles_x + tx;
+    }
+
+    // The paper's mask pruning: the parts of the rectangle beyond each contact (where the
+    // jaws are) must not cover another object's pixels, nor the bin's: a label whose jaw lies
+    // on a wall would teach the network that such grasps are fine. Sampled every half pixel
+    // so that no pixel the strip touches is skipped by the rounding.
+    bool jaws_overlap_other_instance(const Grasp& g, const Eigen::Vector2d& centre,
+                                   const Eigen::Vector2d& along, double projected) const {
+        const Eigen::Vector2d across(-along.y(), along.x());
+        const double inner = 0.5 * projected, outer = 0.5 * g.opening;
+        const int steps_along = std::max(1, int(std::ceil(2 * (outer - inner))));
+        const int steps_across = std::max(1, int(std::ceil(2 * g.jaw)));
+        const Intrinsics& k = in_.intrinsics;
+        for (int side = -1; side <= 1; side += 2)
+            for (int i = 0; i <= steps_along; ++i) {
+                const double s = inner + (outer - inner) * i / steps_along;
+                for (int j = 0; j <= steps_across; ++j) {
+                    const double t = g.jaw * (double(j) / steps_across - 0.5);
+                    const Eigen::Vector2d uv = centre + side * s * along + t * across;
+                    const long col = std::lround(uv.x()), row = std::lround(uv.y());
+                    if (col < 0 || row < 0 || col >= k.width || row >= k.height) continue;
+                    const uint8_t id = in_.mask[row * k.width + col];
+                    if (id != kSupportInstance && id != g.object) return true;
+                }
+            }
+        return false;
+    }
+
+    // Step 3: the finger volume (finger_thickness along `outward` starting `clearance` outside
+    // the contact, finger_width across it), swept from above the scene down to the contact's
+    // height, must hit nothing; sampled by a grid of vertical rays.
+    bool finger_clear(const Vec3f& contact, const Vec3f& outward, float clearance) const {
+        const Vec3f across(-outward.y(), outward.x(), 0.0f);
+        const float depth = contact.z() - ray_start_z_;
+        if (!(depth > 0)) return false;
+        const int n_thick = 1 + std::max(1, int(std::ceil(p_.finger_thickness / kFingerRaySpacing)));
+        const int n_wide = 1 + std::max(1, int(std::ceil(p_.finger_width / kFingerRaySpacing)));
+        const Vec3f down(0.0f, 0.0f, 1.0f);
+        for (int i = 0; i < n_thick; ++i) {
+            const float s = clearance + p_.finger_thickness * float(i) / float(n_thick - 1);
+            for (int j = 0; j < n_wide; ++j) {
+                const float t = p_.finger_width * (float(j) / float(n_wide - 1) - 0.5f);
+                Vec3f origin = contact + s * outward + t * across;
+                origin.z() = ray_start_z_;
+                if (in_.scene->occluded(origin, down, 0.0f, depth)) return false;
+            }
+        }
+        return true;
+    }
+
+    const AnnotateInput& in_;
+    const AnnotateParams& p_;
+    float ray_start_z_;
+};
+
+void validate_input(const AnnotateInput& in) {
+    if (!in.scene) throw Error(kNullPointer, "annotate: input scene is NULL");
+    if (!in.mask) throw Error(kNullPointer, "annotate: input mask is NULL");
+    const Intrinsics& k = in.intrinsics;
+    check_range("annotate.intrinsics.width", k.width, 1, 1 << 15);
+    check_range("annotate.intrinsics.height", k.height, 1, 1 << 15);
+    check_range("annotate.intrinsics.fx", k.fx, 1e-6, 1e9);
+    check_range("annotate.intrinsics.fy", k.fy, 1e-6, 1e9);
+    std::vector<int32_t> ids;
+    for (const auto& object : in.objects) {
+        if (!object.mesh) throw Error(kNullPointer, "annotate: object mesh is NULL");
+        check_range("annotate.objects.instance_id", object.instance_id, 1, kBinInstance - 1);
+        ids.push_back(object.instance_id);
+    }
+    std::sort(ids.begin(), ids.end());
+    if (std::adjacent_find(ids.begin(), ids.end()) != ids.end())
+        throw Error(kInvalidArgument, "annotate: two objects share instance id " +
+                                          std::to_string(*std::adjacent_find(ids.begin(), ids.end())));
+}
+
+}  // namespace
+
+float grasp_angle(double dx, double dy) {
+    double angle = std::fmod(std::atan2(-dy, dx) + 0.5 * kPi, kPi);
+    if (angle < 0) angle += kPi;  // Python's % is non-negative, C's fmod keeps the sign
+    float result = float(angle - 0.5 * kPi);
+    // Rounding to float can land exactly on +pi/2, which the half-open range excludes.
+    if (result >= float(0.5 * kPi)) result = -float(0.5 * kPi);
+    return result;
+}
+
+void validate_annotate_params(const AnnotateParams& p) {
+    check_range("annotate.candidates_per_object", p.candidates_per_object, 2, 4096);
+    check_range("annotate.friction", p.friction, 1e-3f, 10.0f);
+    check_range("annotate.normal_tolerance_deg", p.normal_tolerance_deg, 0.0f, 90.0f);
+    check_range("annotate.line_tolerance_deg", p.line_tolerance_deg, 0.0f, 90.0f);
+    check_range("annotate.gripper_max_opening", p.gripper_max_opening, 1e-3f, 2.0f);
+    check_range("annotate.finger_width", p.finger_width, 1e-4f, 0.5f);
+    check_range("annotate.finger_thickness", p.finger_thickness, 1e-4f, 0.5f);
+    check_range("annotate.opening_margin", p.opening_margin, 0.0f, 4.0f);
+    check_range("annotate.jaw_fraction", p.jaw_fraction, 0.01f, 4.0f);
+    check_range("annotate.tiles_x", p.tiles_x, 1, 4096);
+    check_range("annotate.tiles_y", p.tiles_y, 1, 4096);
+    check_range("annotate.weight_distance", p.weight_distance, 0.0f, 1e3f);
+    check_range("annotate.weight_antipodality", p.weight_antipodality, 0.0f, 1e3f);
+    check_range("annotate.max_grasps", p.max_grasps, 1, 1 << 20);
+}
+
+std::vector<Grasp> annotate_grasps(const AnnotateInput& in, const AnnotateParams& p,
+                                   uint64_t seed) {
+    validate_annotate_params(p);
+    validate_input(in);
+    Annotator annotator(in, p);
+
+    std::vector<ObjectData> objects(in.objects.size());
+    std::vector<PairCandidate> pairs;
+    for (size_t o = 0; o < in.objects.size(); ++o) {
+        const Mesh& mesh = *in.objects[o].mesh;
+        if (mesh.empty()) continue;
+        // One stream per instance id: an object's candidates do not depend on the others.
+        objects[o].contacts =
+            sample_contacts(mesh, p, derive_seed(seed, uint64_t(in.objects[o].instance_id)));
+        const Vec3d com = centre_of_mass(mesh);
+        objects[o].projected_com = com.z() > 0 ? in.intrinsics.project(com)
+                                               : Eigen::Vector2d(in.intrinsics.cx, in.intrinsics.cy);
+        const double max_opening =
+            std::min(double(p.gripper_max_opening), kShapeOpeningSlack * footprint_minor_width(mesh));
+        annotator.collect_pairs(int32_t(o), objects[o], max_opening, pairs);
+    }
+
+    // Step 4 pruning: per tile, the lowest-score pair that passes the jaw-mask and finger
+    // checks. Checking lazily in score order keeps the ray casts to a few per tile.
+    std::sort(pairs.begin(), pairs.end());
+    std::vector<Grasp> grasps;
+    for (size_t i = 0; i < pairs.size();) {
+        size_t end = i;
+        while (end < pairs.size() && pairs[end].tile == pairs[i].tile) ++end;
+        const size_t last_try = std::min(end, i + kMaxTriesPerTile);
+        for (size_t k = i; k < last_try; ++k) {
+            Grasp g;
+            if (annotator.make_grasp(pairs[k], objects[pairs[k].object], g)) {
+                grasps.push_back(g);
+                break;
+            }
+        }
+        i = end;
+    }
+    std::sort(grasps.begin(), grasps.end(), [](const Grasp& x, const Grasp& y) {
+        return std::tie(x.score, x.center_y, x.center_x) < std::tie(y.score, y.center_y, y.center_x);
+    });
+    if (grasps.size() > size_t(p.max_grasps)) grasps.resize(size_t(p.max_grasps));
+    return grasps;
+}
+
+}  // namespace sgg::detail

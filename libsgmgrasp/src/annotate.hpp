@@ -1,0 +1,85 @@
+// Antipodal parallel-jaw grasp annotation (paper section III.2-3): contact
+// candidates sampled on the object meshes, antipodal pairs by the friction-cone
+// test, a reachability check of the finger volumes with Embree, and Cornell-style
+// rectangles in the left image pruned to one per image tile.
+#pragma once
+
+#include <cstdint>
+#include <type_traits>
+#include <vector>
+
+#include "camera.hpp"
+#include "embree_scene.hpp"
+#include "mesh.hpp"
+
+namespace sgg::detail {
+
+// One labelled grasp. The C header mirrors this layout as sgg_grasp.
+struct Grasp {
+    float center_x, center_y;  // pixels (column, row) in the left image: projected midpoint of the contacts
+    float angle;               // radians, GG-CNN convention of the opening axis, in [-pi/2, pi/2)
+    float opening;             // rectangle length along the opening axis, pixels (projected contact distance + margin)
+    float jaw;                 // rectangle size along the jaw axis, pixels
+    float antipodality;        // mean angle phi-bar between contact line and the two normals, radians
+    float score;               // S = w1 * d_C + w2 * phi-bar (lower is better)
+    int32_t object;            // instance id (1..K) of the grasped object
+    float contact_a[3];        // contact points in the left camera frame, metres
+    float contact_b[3];
+};
+static_assert(std::is_standard_layout_v<Grasp> && sizeof(Grasp) == 56,
+              "Grasp must keep the layout of sgg_grasp");
+
+struct AnnotateParams {
+    int32_t candidates_per_object = 300;  // N contact candidates sampled per object (pairs: N^2/2)
+    float friction = 0.5f;                // mu; friction cone half-angle = atan(mu)
+    // A candidate's face normal must be within this angle of the image plane (i.e. perpendicular
+    // to the camera z-axis), after allowing for the curvature of a tessellated surface (see .cpp).
+    float normal_tolerance_deg = 15.0f;
+    float line_tolerance_deg = 10.0f;     // the contact line must lie within this angle of the image plane
+    float gripper_max_opening = 0.10f;    // metres, cap on the shape-derived maximum opening
+    float finger_width = 0.02f;           // metres, along the jaw axis
+    float finger_thickness = 0.01f;       // metres, along the opening axis
+    // Fraction of the projected contact distance added to it: opening = d_px * (1 + margin).
+    // The fingers' inner faces sit at half the margin outside each contact (in metres, at least
+    // 1 mm), which is where the reachability check places them.
+    float opening_margin = 0.2f;
+    // Jaw size as a fraction of the rectangle's opening (GG-CNN draws predictions with jaw =
+    // opening / 2, so 0.5 keeps labels and predictions the same shape for the IoU test).
+    float jaw_fraction = 0.5f;
+    int32_t tiles_x = 16, tiles_y = 12;   // pruning tiles over the image: at most one centre per tile
+    // S = weight_distance * d_C + weight_antipodality * phi-bar, with d_C in pixels of the left
+    // image (distance of the rectangle centre to the object's projected centre of mass) and
+    // phi-bar in radians: with the defaults 10 px off-centre cost as much as 0.1 rad.
+    float weight_distance = 0.01f;        // per pixel
+    float weight_antipodality = 1.0f;     // per radian
+    int32_t max_grasps = 128;             // hard cap per sample (the lowest scores are kept)
+};
+
+// Throws Error(kInvalidArgument, "annotate.<field> = v is out of range [lo, hi]").
+void validate_annotate_params(const AnnotateParams& p);
+
+struct AnnotateObject {
+    const Mesh* mesh;      // closed, outward-oriented, already in the LEFT CAMERA frame
+    int32_t instance_id;   // 1..254, as in the scene and the mask
+};
+
+struct AnnotateInput {
+    Intrinsics intrinsics;
+    std::vector<AnnotateObject> objects;
+    // Committed; ALL geometry (objects, support plane, bin) in the left camera frame.
+    const EmbreeScene* scene = nullptr;
+    // Instance mask, intrinsics.width x height, row-major (0 background/support, k object, 255 bin);
+    // a rectangle whose jaws cover a pixel of another object or of the bin is dropped.
+    const uint8_t* mask = nullptr;
+};
+
+// Grasps of all objects, sorted by ascending score, at most one centre per tile and at most
+// p.max_grasps. Deterministic in (input, p, seed); single-threaded.
+std::vector<Grasp> annotate_grasps(const AnnotateInput& in, const AnnotateParams& p,
+                                   uint64_t seed);
+
+// GG-CNN's angle of an image edge (dx, dy) with y down: (atan2(-dy, dx) + pi/2) mod pi - pi/2,
+// in [-pi/2, pi/2); positive = anticlockwise as seen in the image.
+float grasp_angle(double dx, double dy);
+
+}  // namespace sgg::detail

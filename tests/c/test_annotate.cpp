@@ -1,0 +1,565 @@
+// Grasp annotation on small hand-built scenes seen by a camera looking straight
+// down: objects at z ~ 0.5 m on a support plane at z = 0.55 m, instance mask ray cast
+// from the Embree scene. Expected grasps follow from the shapes analytically.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstring>
+#include <functional>
+#include <memory>
+#include <set>
+
+#include "annotate.hpp"
+#include "error.hpp"
+
+using namespace sgg::detail;
+
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+constexpr float kSupportZ = 0.55f;
+
+// Orients every triangle of a convex shape outward (away from its centroid), so the
+// shape helpers only have to get the connectivity right.
+void orient_outward(Mesh& m) {
+    Vec3f centre = Vec3f::Zero();
+    for (const auto& v : m.vertices) centre += v;
+    centre /= float(m.vertices.size());
+    for (size_t f = 0; f < m.triangles.size(); ++f) {
+        const auto& t = m.triangles[f];
+        const Vec3f mid = (m.vertices[t[0]] + m.vertices[t[1]] + m.vertices[t[2]]) / 3.0f;
+        if (m.face_normal_area(f).dot(mid - centre) < 0) std::swap(m.triangles[f][1], m.triangles[f][2]);
+    }
+}
+
+Eigen::Affine3d pose(const Vec3d& centre, double yaw = 0, double roll_x = 0) {
+    return Eigen::Translation3d(centre) * Eigen::AngleAxisd(yaw, Vec3d::UnitZ()) *
+           Eigen::AngleAxisd(roll_x, Vec3d::UnitX());
+}
+
+Mesh make_box(const Vec3f& half, const Eigen::Affine3d& t) {
+    Mesh m;
+    for (int i = 0; i < 8; ++i)
+        m.vertices.emplace_back((i & 1) ? half.x() : -half.x(), (i & 2) ? half.y() : -half.y(),
+                                (i & 4) ? half.z() : -half.z());
+    const int quads[6][4] = {{0, 2, 6, 4}, {1, 3, 7, 5}, {0, 1, 5, 4},
+                             {2, 3, 7, 6}, {0, 1, 3, 2}, {4, 5, 7, 6}};
+    for (const auto& q : quads) {
+        m.triangles.emplace_back(q[0], q[1], q[2]);
+        m.triangles.emplace_back(q[0], q[2], q[3]);
+    }
+    orient_outward(m);
+    m.transform(t);
+    return m;
+}
+
+// Axis along local z.
+Mesh make_cylinder(float radius, float half_length, int segments, const Eigen::Affine3d& t) {
+    Mesh m;
+    for (int k = 0; k < segments; ++k) {
+        const double a = 2 * kPi * k / segments;
+        m.vertices.emplace_back(radius * std::cos(a), radius * std::sin(a), -half_length);
+        m.vertices.emplace_back(radius * std::cos(a), radius * std::sin(a), half_length);
+    }
+    const int bottom = int(m.vertices.size()), top = bottom + 1;
+    m.vertices.emplace_back(0, 0, -half_length);
+    m.vertices.emplace_back(0, 0, half_length);
+    for (int k = 0; k < segments; ++k) {
+        const int a0 = 2 * k, a1 = 2 * k + 1, b0 = 2 * ((k + 1) % segments), b1 = b0 + 1;
+        m.triangles.emplace_back(a0, b0, b1);
+        m.triangles.emplace_back(a0, b1, a1);
+        m.triangles.emplace_back(bottom, b0, a0);
+        m.triangles.emplace_back(top, a1, b1);
+    }
+    orient_outward(m);
+    m.transform(t);
+    return m;
+}
+
+Mesh make_sphere(float radius, int stacks, int slices, const Vec3d& centre) {
+    Mesh m;
+    m.vertices.emplace_back(0, 0, -radius);
+    for (int s = 1; s < stacks; ++s) {
+        const double polar = kPi * s / stacks;
+        for (int k = 0; k < slices; ++k) {
+            const double a = 2 * kPi * k / slices;
+            m.vertices.emplace_back(radius * std::sin(polar) * std::cos(a),
+                                    radius * std::sin(polar) * std::sin(a),
+                                    -radius * std::cos(polar));
+        }
+    }
+    m.vertices.emplace_back(0, 0, radius);
+    const int last = int(m.vertices.size()) - 1;
+    auto ring = [&](int s, int k) { return 1 + (s - 1) * slices + (k % slices); };
+    for (int k = 0; k < slices; ++k) {
+        m.triangles.emplace_back(0, ring(1, k), ring(1, k + 1));
+        m.triangles.emplace_back(last, ring(stacks - 1, k), ring(stacks - 1, k + 1));
+        for (int s = 1; s + 1 < stacks; ++s) {
+            m.triangles.emplace_back(ring(s, k), ring(s + 1, k), ring(s + 1, k + 1));
+            m.triangles.emplace_back(ring(s, k), ring(s + 1, k + 1), ring(s, k + 1));
+        }
+    }
+    orient_outward(m);
+    m.transform(pose(centre));
+    return m;
+}
+
+Mesh make_support() {
+    Mesh m;
+    m.vertices = {{-2, -2, kSupportZ}, {2, -2, kSupportZ}, {2, 2, kSupportZ}, {-2, 2, kSupportZ}};
+    m.triangles = {{0, 2, 1}, {0, 3, 2}};  // normal -z: facing the camera
+    return m;
+}
+
+// Owns the meshes, the Embree scene and the ray-cast mask of one test scene.
+class TestScene {
+public:
+    TestScene() : device_(1) { add_obstacle(make_support(), kSupportInstance); }
+    void add_object(Mesh m, int32_t id) {
+        objects_.push_back(std::move(m));
+        ids_.push_back(id);
+    }
+    void add_obstacle(Mesh m, int32_t id) {
+        obstacles_.push_back(std::move(m));
+        obstacle_ids_.push_back(id);
+    }
+    const Mesh& object(size_t i) const { return objects_[i]; }
+    const std::vector<uint8_t>& mask() const { return mask_; }
+
+    const AnnotateInput& build() {
+        scene_ = std::make_unique<EmbreeScene>(device_);
+        for (size_t i = 0; i < objects_.size(); ++i) scene_->add_mesh(objects_[i], ids_[i]);
+        for (size_t i = 0; i < obstacles_.size(); ++i) scene_->add_mesh(obstacles_[i], obstacle_ids_[i]);
+        scene_->commit();
+        const Intrinsics& k = input_.intrinsics;
+        mask_.assign(size_t(k.width) * k.height, 0);
+        for (int v = 0; v < k.height; ++v)
+            for (int u = 0; u < k.width; ++u) {
+                const Vec3f dir = Vec3f(float((u - k.cx) / k.fx), float((v - k.cy) / k.fy), 1.0f).normalized();
+                EmbreeScene::Hit hit;
+                if (scene_->intersect(Vec3f::Zero(), dir, 0.0f, 10.0f, hit))
+                    mask_[size_t(v) * k.width + u] = uint8_t(scene_->instance_of(hit.geom_id));
+            }
+        input_.objects.clear();
+        for (size_t i = 0; i < objects_.size(); ++i) input_.objects.push_back({&objects_[i], ids_[i]});
+        input_.scene = scene_.get();
+        input_.mask = mask_.data();
+        return input_;
+    }
+
+private:
+    EmbreeDevice device_;
+    std::unique_ptr<EmbreeScene> scene_;
+    std::vector<Mesh> objects_, obstacles_;
+    std::vector<int32_t> ids_, obstacle_ids_;
+    std::vector<uint8_t> mask_;
+    AnnotateInput input_;
+};
+
+Vec3f contact_a(const Grasp& g) { return {g.contact_a[0], g.contact_a[1], g.contact_a[2]}; }
+Vec3f contact_b(const Grasp& g) { return {g.contact_b[0], g.contact_b[1], g.contact_b[2]}; }
+
+// Index of the face of `mesh` that contains `p` (within tol metres) with the smallest
+// distance to its plane (a point near an edge is close to both faces), or -1.
+int face_containing(const Mesh& mesh, const Vec3f& p, float tol = 2e-5f) {
+    int best = -1;
+    float best_distance = tol;
+    for (size_t f = 0; f < mesh.triangles.size(); ++f) {
+        const auto& t = mesh.triangles[f];
+        const Vec3f a = mesh.vertices[t[0]], b = mesh.vertices[t[1]], c = mesh.vertices[t[2]];
+        const Vec3f n = (b - a).cross(c - a);
+        const float area2 = n.norm();
+        if (!(area2 > 0)) continue;
+        const float distance = std::abs(n.dot(p - a)) / area2;
+        if (distance > best_distance) continue;
+        // Signed distances to the three edge lines, inside positive.
+        const bool inside = n.dot((b - a).cross(p - a)) / area2 >= -tol * (b - a).norm() &&
+                            n.dot((c - b).cross(p - b)) / area2 >= -tol * (c - b).norm() &&
+                            n.dot((a - c).cross(p - c)) / area2 >= -tol * (a - c).norm();
+        if (inside) {
+            best = int(f);
+            best_distance = distance;
+        }
+    }
+    return best;
+}
+
+double wrapped_angle_difference(double x, double y) {
+    double d = std::fmod(std::abs(x - y), kPi);
+    return std::min(d, kPi - d);
+}
+
+// Recomputes from the meshes what every grasp must satisfy: contacts on its own object,
+// friction cones, contact-line tilt, phi-bar, and the rectangle geometry.
+void expect_valid_grasps(const AnnotateInput& in, const std::vector<Grasp>& grasps,
+                         const AnnotateParams& p) {
+    const double cone = std::atan(double(p.friction));
+    for (const Grasp& g : grasps) {
+        const Mesh* mesh = nullptr;
+        for (const auto& o : in.objects)
+            if (o.instance_id == g.object) mesh = o.mesh;
+        ASSERT_NE(mesh, nullptr) << "grasp of unknown object " << g.object;
+        const Vec3f a = contact_a(g), b = contact_b(g);
+        const int fa = face_containing(*mesh, a), fb = face_containing(*mesh, b);
+        ASSERT_GE(fa, 0) << "contact a is not on object " << g.object;
+        ASSERT_GE(fb, 0) << "contact b is not on object " << g.object;
+        const Vec3d na = mesh->face_normal_area(fa).cast<double>().normalized();
+        const Vec3d nb = mesh->face_normal_area(fb).cast<double>().normalized();
+        const Vec3d d = (b - a).cast<double>().normalized();
+        // Inward normal at a along d, inward normal at b against d.
+        const double phi_a = std::acos(std::clamp(-na.dot(d), -1.0, 1.0));
+        const double phi_b = std::acos(std::clamp(nb.dot(d), -1.0, 1.0));
+        EXPECT_LE(phi_a, cone + 1e-4);
+        EXPECT_LE(phi_b, cone + 1e-4);
+        EXPECT_NEAR(g.antipodality, 0.5 * (phi_a + phi_b), 1e-4);
+        EXPECT_LE(std::asin(std::abs(d.z())), p.line_tolerance_deg * kPi / 180 + 1e-4);
+        EXPECT_LE((b - a).norm(), p.gripper_max_opening + 1e-6);
+
+        const Eigen::Vector2d ua = in.intrinsics.project(a.cast<double>());
+        const Eigen::Vector2d ub = in.intrinsics.project(b.cast<double>());
+        const Eigen::Vector2d centre = in.intrinsics.project(0.5 * (a + b).cast<double>());
+        EXPECT_NEAR(g.center_x, centre.x(), 1e-3);
+        EXPECT_NEAR(g.center_y, centre.y(), 1e-3);
+        EXPECT_NEAR(g.opening, (ub - ua).norm() * (1 + p.opening_margin), 1e-3);
+        EXPECT_NEAR(g.jaw, p.jaw_fraction * g.opening, 1e-3);
+        EXPECT_GE(g.angle, -kPi / 2);
+        EXPECT_LT(g.angle, kPi / 2);
+        EXPECT_LT(wrapped_angle_difference(g.angle, std::atan2(-(ub - ua).y(), (ub - ua).x())), 1e-4);
+        const Eigen::Vector2d com = in.intrinsics.project(mesh->volume_centroid());
+        EXPECT_NEAR(g.score, p.weight_distance * (centre - com).norm() + p.weight_antipodality * g.antipodality,
+                    1e-3);
+    }
+}
+
+// Local coordinates of a point in a mesh's pose.
+Vec3f to_local(const Eigen::Affine3d& t, const Vec3f& p) {
+    return (t.inverse() * p.cast<double>()).cast<float>();
+}
+
+}  // namespace
+
+TEST(AnnotateHelpers, TestShapesAreClosedAndOutward) {
+    for (const Mesh& m : {make_box({0.03f, 0.02f, 0.015f}, pose({0, 0, 0.5}, 0.3)),
+                          make_cylinder(0.025f, 0.04f, 48, pose({0, 0, 0.5})),
+                          make_sphere(0.03f, 24, 48, {0, 0, 0.5})}) {
+        EXPECT_TRUE(check_mesh(m).closed);
+        EXPECT_GT(m.signed_volume(), 0);
+    }
+}
+
+TEST(Annotate, GraspAngleFollowsGgcnnConvention) {
+    EXPECT_NEAR(grasp_angle(1, 0), 0, 1e-6);
+    EXPECT_NEAR(grasp_angle(-1, 0), 0, 1e-6);
+    EXPECT_NEAR(grasp_angle(1, -1), kPi / 4, 1e-6);   // up-right in the image: anticlockwise
+    EXPECT_NEAR(grasp_angle(1, 1), -kPi / 4, 1e-6);
+    EXPECT_NEAR(grasp_angle(-1, -1), -kPi / 4, 1e-6);  // same line, opposite direction
+    EXPECT_NEAR(grasp_angle(0, -1), -kPi / 2, 1e-6);   // vertical lines map to -pi/2, never +pi/2
+    EXPECT_NEAR(grasp_angle(0, 1), -kPi / 2, 1e-6);
+}
+
+TEST(Annotate, LyingBoxIsGraspedAcrossParallelSideFacesOnly) {
+    const double yaw = 30 * kPi / 180;
+    const Vec3f half(0.03f, 0.02f, 0.015f);
+    const Eigen::Affine3d t = pose({0.02, -0.01, kSupportZ - half.z()}, yaw);
+    TestScene s;
+    s.add_object(make_box(half, t), 1);
+    const AnnotateInput& in = s.build();
+    AnnotateParams p;
+    p.friction = 0.15f;  // nearly perpendicular grasps, so the contact distance is the face distance
+    const auto grasps = annotate_grasps(in, p, 7);
+    ASSERT_GE(grasps.size(), 3u);
+    expect_valid_grasps(in, grasps, p);
+    for (const Grasp& g : grasps) {
+        const Vec3f a = to_local(t, contact_a(g)), b = to_local(t, contact_b(g));
+        // The shape-derived maximum opening (1.2 x the 4 cm minor width) rules out the 6 cm faces.
+        EXPECT_NEAR(std::abs(a.y()), half.y(), 1e-5);
+        EXPECT_NEAR(a.y(), -b.y(), 1e-5);
+        const double z_mid = 0.5 * (g.contact_a[2] + g.contact_b[2]);
+        const double face_distance_px = 2 * half.y() * in.intrinsics.fx / z_mid;
+        const Eigen::Vector2d ua = in.intrinsics.project(contact_a(g).cast<double>());
+        const Eigen::Vector2d ub = in.intrinsics.project(contact_b(g).cast<double>());
+        EXPECT_NEAR((ub - ua).norm(), face_distance_px, 2.0);
+        // The opening axis is the box's local y axis, rotated by the yaw in the image.
+        EXPECT_LT(wrapped_angle_difference(g.angle, grasp_angle(-std::sin(yaw), std::cos(yaw))),
+                  std::atan(p.friction) + 0.01);
+    }
+}
+
+TEST(Annotate, BoxContactDistanceFollowsFrictionAngle) {
+    // At the default friction, oblique grasps between parallel faces are longer by 1/cos(phi).
+    const Vec3f half(0.03f, 0.02f, 0.015f);
+    TestScene s;
+    s.add_object(make_box(half, pose({0, 0, kSupportZ - half.z()}, -0.4)), 1);
+    const AnnotateInput& in = s.build();
+    AnnotateParams p;
+    p.tiles_x = 64;  // 10 px tiles: more grasps to check
+    p.tiles_y = 48;
+    const auto grasps = annotate_grasps(in, p, 3);
+    ASSERT_GE(grasps.size(), 3u);
+    expect_valid_grasps(in, grasps, p);
+    for (const Grasp& g : grasps)
+        EXPECT_NEAR((contact_b(g) - contact_a(g)).norm(), 2 * half.y() / std::cos(g.antipodality), 1e-4);
+}
+
+TEST(Annotate, CylindersAndSphereAreGraspedAcrossTheirDiameter) {
+    struct Case {
+        const char* name;
+        Mesh mesh;
+        float radius;
+        Eigen::Affine3d pose;
+    };
+    const float r = 0.025f;
+    const Eigen::Affine3d standing = pose({-0.03, 0.02, kSupportZ - 0.04});
+    const Eigen::Affine3d lying = pose({0.01, 0.03, kSupportZ - r}, 0.7, kPi / 2);
+    const Eigen::Affine3d ball = pose({0.0, -0.02, kSupportZ - 0.03});
+    std::vector<Case> cases;
+    cases.push_back({"standing cylinder", make_cylinder(r, 0.04f, 48, standing), r, standing});
+    cases.push_back({"lying cylinder", make_cylinder(r, 0.06f, 48, lying), r, lying});
+    cases.push_back({"sphere", make_sphere(0.03f, 24, 48, ball.translation()), 0.03f, ball});
+    AnnotateParams p;
+    p.friction = 0.15f;
+    p.tiles_x = 64;  // diameter grasps all centre near the axis: small tiles keep several
+    p.tiles_y = 48;
+    for (auto& c : cases) {
+        SCOPED_TRACE(c.name);
+        TestScene s;
+        s.add_object(c.mesh, 3);
+        const AnnotateInput& in = s.build();
+        const auto grasps = annotate_grasps(in, p, 11);
+        ASSERT_GE(grasps.size(), 2u);
+        expect_valid_grasps(in, grasps, p);
+        for (const Grasp& g : grasps) {
+            const Vec3f a = to_local(c.pose, contact_a(g)), b = to_local(c.pose, contact_b(g));
+            // A chord making angle phi with both normals is 2 r cos(phi) long. Facets sag by
+            // 0.2% of r and tilt their normal by up to half a facet angle (3.75 deg) from the
+            // radial direction at their edges, hence 1.5% of r.
+            EXPECT_NEAR((b - a).norm(), 2 * c.radius * std::cos(g.antipodality), 0.015 * c.radius);
+            EXPECT_GT((b - a).norm(), 2 * c.radius * 0.98);
+            if (std::string(c.name) != "sphere") {
+                // Never across the flat caps (local z): those pairs are 12 cm apart, over the
+                // shape-derived maximum, or their normals face the camera.
+                EXPECT_LT(std::abs(a.z()), 0.06f);
+                EXPECT_LT(std::abs((b - a).normalized().z()), std::sin(std::atan(p.friction)) + 1e-3);
+            }
+        }
+    }
+}
+
+TEST(Annotate, ObjectWiderThanGripperGetsNoGrasp) {
+    const Vec3f half(0.075f, 0.06f, 0.015f);
+    TestScene s;
+    s.add_object(make_box(half, pose({0, 0, kSupportZ - half.z()}, 0.2)), 1);
+    const AnnotateInput& in = s.build();
+    AnnotateParams p;
+    EXPECT_TRUE(annotate_grasps(in, p, 5).empty());
+    p.gripper_max_opening = 0.2f;  // a gripper that opens wide enough grasps it across 12 cm
+    const auto wide = annotate_grasps(in, p, 5);
+    ASSERT_FALSE(wide.empty());
+    expect_valid_grasps(in, wide, p);
+}
+
+TEST(Annotate, BoxAgainstBinWallGetsNoGraspIntoTheWall) {
+    // Wall at x in [0, 1 cm]: straight below the camera, so no wall pixel is seen in front of
+    // the box and the mask and the 3D check agree. The 4 cm cube-like box touches it at x = 0.
+    const Vec3f half(0.02f, 0.02f, 0.015f);
+    const Eigen::Affine3d t = pose({-half.x(), 0.0, kSupportZ - half.z()});
+    const Mesh wall = make_box({0.005f, 0.1f, 0.04f}, pose({0.005, 0.0, kSupportZ - 0.04}));
+    AnnotateParams p;
+    auto wall_side_contacts = [&](const std::vector<Grasp>& grasps) {
+        int count = 0;
+        for (const Grasp& g : grasps)
+            for (const Vec3f& c : {contact_a(g), contact_b(g)}) count += to_local(t, c).x() > half.x() - 1e-5f;
+        return count;
+    };
+    {
+        TestScene free_box;
+        free_box.add_object(make_box(half, t), 1);
+        EXPECT_GT(wall_side_contacts(annotate_grasps(free_box.build(), p, 9)), 0)
+            << "without the wall the box is grasped across x too";
+    }
+    TestScene s;
+    s.add_object(make_box(half, t), 1);
+    s.add_obstacle(wall, kBinInstance);
+    const AnnotateInput& in = s.build();
+    const auto grasps = annotate_grasps(in, p, 9);
+    ASSERT_FALSE(grasps.empty());
+    expect_valid_grasps(in, grasps, p);
+    EXPECT_EQ(wall_side_contacts(grasps), 0);
+    for (const Grasp& g : grasps) {
+        // The finger footprints (as placed by the annotator) stay out of the wall's x range.
+        const Vec3f a = contact_a(g), b = contact_b(g);
+        Vec3f axis(b.x() - a.x(), b.y() - a.y(), 0);
+        axis.normalize();
+        const Vec3f across(-axis.y(), axis.x(), 0);
+        const float clearance = std::max(0.001f, 0.5f * p.opening_margin * (b - a).norm());
+        for (const auto& [contact, out] : {std::pair{a, Vec3f(-axis)}, std::pair{b, axis}})
+            for (float s1 : {clearance, clearance + p.finger_thickness})
+                for (float s2 : {-0.5f * p.finger_width, 0.5f * p.finger_width})
+                    EXPECT_LT((contact + s1 * out + s2 * across).x(), 0.0f);
+        // And the rectangle's jaws cover no wall pixel.
+        const Eigen::Vector2d along(std::cos(g.angle), -std::sin(g.angle));
+        const Eigen::Vector2d side(-along.y(), along.x());
+        const Eigen::Vector2d c(g.center_x, g.center_y);
+        for (double sign : {-1.0, 1.0})
+            for (double u = -0.5; u <= 0.5; u += 0.05) {
+                const Eigen::Vector2d px = c + sign * 0.5 * g.opening * along + u * g.jaw * side;
+                const uint8_t id = s.mask()[std::lround(px.y()) * in.intrinsics.width + std::lround(px.x())];
+                EXPECT_NE(id, kBinInstance);
+            }
+    }
+}
+
+TEST(Annotate, FingersMustNotHitTheObjectsOwnOverhang) {
+    // A mushroom: a 3 cm stem under an 8 cm cap. Fingers lowered to the stem hit the cap,
+    // which the mask cannot tell (the cap is the same object), so only the cap is grasped.
+    const Vec3f stem_half(0.015f, 0.015f, 0.02f), cap_half(0.04f, 0.04f, 0.008f);
+    const Vec3d stem_centre(0.0, 0.0, kSupportZ - stem_half.z());
+    Mesh stem = make_box(stem_half, pose(stem_centre));
+    Mesh mushroom = stem;
+    mushroom.append(make_box(cap_half, pose(stem_centre - Vec3d(0, 0, stem_half.z() + cap_half.z()))));
+    const float cap_bottom = kSupportZ - 2 * stem_half.z();
+    AnnotateParams p;
+    {
+        TestScene bare;
+        bare.add_object(stem, 1);
+        EXPECT_FALSE(annotate_grasps(bare.build(), p, 2).empty()) << "the bare stem is graspable";
+    }
+    TestScene s;
+    s.add_object(mushroom, 1);
+    const AnnotateInput& in = s.build();
+    const auto grasps = annotate_grasps(in, p, 2);
+    ASSERT_FALSE(grasps.empty());
+    expect_valid_grasps(in, grasps, p);
+    for (const Grasp& g : grasps) {
+        EXPECT_LT(g.contact_a[2], cap_bottom) << "contact on the stem";
+        EXPECT_LT(g.contact_b[2], cap_bottom) << "contact on the stem";
+    }
+}
+
+TEST(Annotate, AtMostOneRectangleCentrePerTile) {
+    const Vec3f half(0.05f, 0.02f, 0.015f);
+    TestScene s;
+    s.add_object(make_box(half, pose({0, 0, kSupportZ - half.z()}, 0.1)), 1);
+    s.add_object(make_cylinder(0.02f, 0.03f, 32, pose({-0.12, 0.05, kSupportZ - 0.03})), 2);
+    const AnnotateInput& in = s.build();
+    AnnotateParams p;
+    auto tiles_used = [&](const AnnotateParams& params) {
+        const auto grasps = annotate_grasps(in, params, 4);
+        expect_valid_grasps(in, grasps, params);
+        std::set<int> tiles;
+        for (const Grasp& g : grasps) {
+            const int tx = int((g.center_x + 0.5) * params.tiles_x / in.intrinsics.width);
+            const int ty = int((g.center_y + 0.5) * params.tiles_y / in.intrinsics.height);
+            EXPECT_TRUE(tiles.insert(ty * params.tiles_x + tx).second) << "two centres in one tile";
+        }
+        return grasps.size();
+    };
+    p.tiles_x = 64;
+    p.tiles_y = 48;
+    const size_t fine = tiles_used(p);
+    p.tiles_x = 8;
+    p.tiles_y = 6;
+    const size_t coarse = tiles_used(p);
+    EXPECT_GE(coarse, 2u);
+    EXPECT_GT(fine, coarse) << "coarser tiles must prune more";
+    p.tiles_x = 64;
+    p.tiles_y = 48;
+    p.max_grasps = 3;
+    EXPECT_EQ(tiles_used(p), 3u);
+}
+
+TEST(Annotate, ThreeObjectsNeverShareAGrasp) {
+    // Three boxes in a row, 2.5 cm apart (room for one finger): a pair across two neighbours
+    // would be antipodal, so only the per-object pairing keeps them out; the jaws must not
+    // cover a neighbour either.
+    const Vec3f half(0.02f, 0.03f, 0.015f);
+    TestScene s;
+    for (int i = 0; i < 3; ++i)
+        s.add_object(make_box(half, pose({-0.065 + 0.065 * i, 0.0, kSupportZ - half.z()})), 1 + i);
+    const AnnotateInput& in = s.build();
+    AnnotateParams p;
+    const auto grasps = annotate_grasps(in, p, 21);
+    ASSERT_FALSE(grasps.empty());
+    expect_valid_grasps(in, grasps, p);  // both contacts lie on the grasp's own object
+    std::set<int> grasped;
+    for (const Grasp& g : grasps) {
+        grasped.insert(g.object);
+        const Eigen::Vector2d along(std::cos(g.angle), -std::sin(g.angle));
+        const Eigen::Vector2d side(-along.y(), along.x());
+        const Eigen::Vector2d c(g.center_x, g.center_y);
+        for (double sign : {-1.0, 1.0})
+            for (double u = -0.5; u <= 0.5; u += 0.05) {
+                const Eigen::Vector2d px = c + sign * 0.5 * g.opening * along + u * g.jaw * side;
+                const uint8_t id = s.mask()[std::lround(px.y()) * in.intrinsics.width + std::lround(px.x())];
+                EXPECT_TRUE(id == 0 || id == g.object) << "jaw of object " << g.object << " on " << int(id);
+            }
+    }
+    EXPECT_GE(grasped.size(), 2u);
+}
+
+TEST(Annotate, DeterministicFromSeed) {
+    TestScene s;
+    s.add_object(make_sphere(0.03f, 16, 32, {0.0, 0.0, kSupportZ - 0.03}), 1);
+    s.add_object(make_box({0.02f, 0.03f, 0.02f}, pose({0.1, 0.0, kSupportZ - 0.02}, 0.5)), 2);
+    const AnnotateInput& in = s.build();
+    const AnnotateParams p;
+    const auto first = annotate_grasps(in, p, 1234), again = annotate_grasps(in, p, 1234);
+    const auto other = annotate_grasps(in, p, 1235);
+    ASSERT_FALSE(first.empty());
+    ASSERT_EQ(first.size(), again.size());
+    EXPECT_EQ(std::memcmp(first.data(), again.data(), first.size() * sizeof(Grasp)), 0);
+    EXPECT_TRUE(first.size() != other.size() ||
+                std::memcmp(first.data(), other.data(), first.size() * sizeof(Grasp)) != 0);
+}
+
+TEST(Annotate, RejectsBadParametersNamingTheField) {
+    TestScene s;
+    s.add_object(make_box({0.02f, 0.02f, 0.02f}, pose({0, 0, 0.53})), 1);
+    const AnnotateInput& in = s.build();
+    const float nan = std::nanf("");
+    const std::vector<std::pair<std::string, std::function<void(AnnotateParams&)>>> bad = {
+        {"candidates_per_object", [](AnnotateParams& p) { p.candidates_per_object = 1; }},
+        {"friction", [](AnnotateParams& p) { p.friction = 0; }},
+        {"friction", [nan](AnnotateParams& p) { p.friction = nan; }},
+        {"normal_tolerance_deg", [](AnnotateParams& p) { p.normal_tolerance_deg = 91; }},
+        {"line_tolerance_deg", [](AnnotateParams& p) { p.line_tolerance_deg = -1; }},
+        {"gripper_max_opening", [](AnnotateParams& p) { p.gripper_max_opening = 0; }},
+        {"finger_width", [](AnnotateParams& p) { p.finger_width = -0.01f; }},
+        {"finger_thickness", [nan](AnnotateParams& p) { p.finger_thickness = nan; }},
+        {"opening_margin", [](AnnotateParams& p) { p.opening_margin = -0.1f; }},
+        {"jaw_fraction", [](AnnotateParams& p) { p.jaw_fraction = 0; }},
+        {"tiles_x", [](AnnotateParams& p) { p.tiles_x = 0; }},
+        {"tiles_y", [](AnnotateParams& p) { p.tiles_y = -3; }},
+        {"weight_distance", [](AnnotateParams& p) { p.weight_distance = -1; }},
+        {"weight_antipodality", [](AnnotateParams& p) { p.weight_antipodality = 1e9f; }},
+        {"max_grasps", [](AnnotateParams& p) { p.max_grasps = 0; }},
+    };
+    for (const auto& [field, spoil] : bad) {
+        AnnotateParams p;
+        spoil(p);
+        try {
+            annotate_grasps(in, p, 0);
+            ADD_FAILURE() << field << " accepted";
+        } catch (const Error& e) {
+            EXPECT_EQ(e.status(), kInvalidArgument);
+            EXPECT_NE(std::string(e.what()).find("annotate." + field), std::string::npos) << e.what();
+        }
+    }
+    AnnotateInput no_scene = in;
+    no_scene.scene = nullptr;
+    try {
+        annotate_grasps(no_scene, AnnotateParams{}, 0);
+        ADD_FAILURE() << "NULL scene accepted";
+    } catch (const Error& e) {
+        EXPECT_EQ(e.status(), kNullPointer);
+    }
+    AnnotateInput bad_id = in;
+    bad_id.objects[0].instance_id = kBinInstance;
+    try {
+        annotate_grasps(bad_id, AnnotateParams{}, 0);
+        ADD_FAILURE() << "instance id 255 accepted";
+    } catch (const Error& e) {
+        EXPECT_EQ(e.status(), kInvalidArgument);
+        EXPECT_NE(std::string(e.what()).find("instance_id"), std::string::npos) << e.what();
+    }
+}

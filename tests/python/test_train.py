@@ -1,0 +1,149 @@
+import json
+import math
+import os
+
+import numpy as np
+import pytest
+import torch
+from PIL import Image
+
+from torch_data.evaluation import evaluate_iou
+from torch_data.folders import (CornellDataset, JacquardDataset, collate_grasps,
+                                load_cornell_rectangles, open_folder)
+from torch_data.models import GGCNN
+from torch_data.targets import (draw_targets, grasp_to_rectangle, normalise_depth,
+                                rectangle_angle, rectangle_length)
+from torch_data.train import make_loader, train
+
+SIZE = 96
+
+
+def synthetic_samples(count, seed=0):
+    """Boxes on a plane with one grasp across each box: GG-CNN items without the binding."""
+    rng = np.random.default_rng(seed)
+    items = []
+    for index in range(count):
+        depth = np.full((SIZE, SIZE), 0.8, dtype=np.float32)
+        row, col = rng.integers(30, 66, size=2)
+        angle = rng.uniform(-1.5, 1.5)
+        depth[row - 8:row + 8, col - 8:col + 8] = 0.7
+        rect = grasp_to_rectangle(row, col, angle, 36, 18)
+        maps = draw_targets([rect], (SIZE, SIZE))
+        item = {'x': torch.from_numpy(normalise_depth(depth)[None])}
+        item.update({k: torch.from_numpy(m[None]) for k, m in
+                     zip(('pos', 'cos', 'sin', 'width'), maps)})
+        item.update(grasps=torch.from_numpy(rect[None].astype(np.float32)),
+                    num_grasps=torch.tensor(1), index=torch.tensor(index))
+        items.append(item)
+    return items
+
+
+def test_ggcnn_overfits_eight_samples():
+    torch.manual_seed(0)
+    batch = collate_grasps(synthetic_samples(8))
+    model = GGCNN()
+    optimiser = torch.optim.Adam(model.parameters(), lr=3e-3)
+    targets = [batch[k] for k in ('pos', 'cos', 'sin', 'width')]
+    first = None
+    for _ in range(300):
+        loss, _, _ = model.compute_loss(batch['x'], targets)
+        first = first if first is not None else loss.item()
+        optimiser.zero_grad()
+        loss.backward()
+        optimiser.step()
+        if loss.item() < first / 10:
+            break
+    assert loss.item() < first / 10
+
+
+def test_train_loop_on_a_map_dataset_writes_checkpoints(tmp_path):
+    torch.manual_seed(0)
+    samples = synthetic_samples(4)
+    loader = make_loader(samples, batch_size=2, workers=0, shuffle=True)
+    result = train(GGCNN(), loader, make_loader(samples[:2], 2, 0), epochs=3,
+                   batches_per_epoch=2, steps=5, out_dir=str(tmp_path), progress=False)
+    history = result['history']
+    assert [entry['steps'] for entry in history] == [2, 4, 5]
+    assert all(entry['total'] == 2 for entry in history)
+    assert result['samples'] == 10 and result['samples_per_second'] > 0
+    assert (tmp_path / 'best_statedict.pt').exists()
+    assert len(list(tmp_path.glob('epoch_*_statedict.pt'))) == 3
+
+
+def test_perfect_predictions_score_full_iou_success():
+    class Oracle(torch.nn.Module):
+        """Returns the stored targets of the sample whose input it is given."""
+        def __init__(self, samples):
+            super().__init__()
+            self.samples = samples
+
+        def forward(self, x):
+            found = [next(s for s in self.samples if torch.equal(s['x'], xi)) for xi in x]
+            return tuple(torch.stack([s[k] for s in found])
+                         for k in ('pos', 'cos', 'sin', 'width'))
+    samples = synthetic_samples(6)
+    assert evaluate_iou(Oracle(samples), make_loader(samples, 3, 0)) == (6, 6)
+
+
+def write_tiff(path, array):
+    Image.fromarray(array.astype(np.float32), mode='F').save(path)
+
+
+def test_cornell_folder_reader(tmp_path):
+    (tmp_path / '01').mkdir()
+    depth = np.full((120, 160), 0.6, dtype=np.float32)
+    depth[50:70, 80:100] = 0.5
+    write_tiff(tmp_path / '01' / 'pcd0100d.tiff', depth)
+    lines = ["80.4 50.6", "110.2 50.6", "110.2 65.5", "80.4 65.5",     # x y per corner
+             "NaN 10", "20 10", "20 20", "10 20",                       # skipped like GG-CNN
+             "90 40", "90 80", "100 80", "100 40"]
+    (tmp_path / '01' / 'pcd0100cpos.txt').write_text("\n".join(lines) + "\n")
+    rects = load_cornell_rectangles(tmp_path / '01' / 'pcd0100cpos.txt')
+    np.testing.assert_array_equal(rects, [[[51, 80], [51, 110], [66, 110], [66, 80]],
+                                          [[40, 90], [80, 90], [80, 100], [40, 100]]])
+    dataset = open_folder(str(tmp_path), 'cornell', output_size=SIZE)
+    assert isinstance(dataset, CornellDataset) and len(dataset) == 1
+    item = dataset[0]
+    # crop centred on the integer mean corner (59, 95) -> top 11, left 47 (inside 120x160)
+    assert item['crop_offset'].tolist() == [11, 47]
+    np.testing.assert_array_equal(item['grasps'].numpy(), rects - [11, 47])
+    np.testing.assert_allclose(item['x'][0].numpy(),
+                               normalise_depth(depth[11:11 + SIZE, 47:47 + SIZE]))
+    expected = draw_targets(rects - [11, 47], (SIZE, SIZE))
+    np.testing.assert_array_equal(item['pos'][0].numpy(), expected[0])
+    with pytest.raises(FileNotFoundError, match="sub-folders"):
+        CornellDataset(str(tmp_path / '01'))
+
+
+def test_jacquard_folder_reader(tmp_path):
+    (tmp_path / 'obj').mkdir()
+    write_tiff(tmp_path / 'obj' / '0_obj_perfect_depth.tiff', np.full((192, 192), 1.2))
+    (tmp_path / 'obj' / '0_obj_grasps.txt').write_text("96;48;30;40;10\n100;100;-90;60;20\n")
+    dataset = open_folder(str(tmp_path), 'jacquard', output_size=SIZE)
+    assert isinstance(dataset, JacquardDataset)
+    item = dataset[0]
+    assert item['x'].shape == (1, SIZE, SIZE) and torch.all(item['x'] == 0)
+    rects = item['grasps'].numpy().astype(np.float64)
+    assert int(item['num_grasps']) == 2
+    expected = np.trunc(grasp_to_rectangle(48, 96, -math.pi / 6, 40, 10) * 0.5)
+    np.testing.assert_array_equal(rects[0], expected)
+    assert rectangle_angle(rects[0]) == pytest.approx(-math.pi / 6, abs=0.1)   # theta flipped
+    assert rectangle_length(rects[0]) == pytest.approx(20, abs=1.5)             # opening * 0.5
+    batch = collate_grasps([item, dataset[0]])
+    assert batch['grasps'].shape == (2, 2, 4, 2)
+    with pytest.raises(ValueError, match="format"):
+        open_folder(str(tmp_path), 'graspnet')
+
+
+def test_train_cli_short_run(tmp_path, capsys):
+    pytest.importorskip("sgmgrasp")
+    from torch_data.train import main
+    out = tmp_path / 'run'
+    main(['--steps', '3', '--batches-per-epoch', '2', '--batch-size', '2', '--crop', str(SIZE),
+          '--val-samples', '2', '--workers', '1', '--no-progress', '--out', str(out),
+          '--config', json.dumps({'width': 160, 'height': 120})])
+    printed = capsys.readouterr().out
+    assert 'samples/s' in printed and 'final held-out IoU success' in printed
+    history = json.loads((out / 'history.json').read_text())['history']
+    assert [entry['steps'] for entry in history] == [2, 3]
+    assert (out / 'curves.png').stat().st_size > 0 and (out / 'final_statedict.pt').exists()

@@ -4,8 +4,8 @@
 // Pipeline: census transform (window census_width x census_height, bit = neighbour
 // darker than centre) -> matching cost C(x, d) = Hamming distance, optionally plus
 // bt_weight x Birchfield–Tomasi intensity dissimilarity -> aggregation along 4, 8 or
-// 16 paths with penalties P1 / P2 -> winner-takes-all, uniqueness ratio, parabola
-// sub-pixel fit, left-right check (right disparities from the same aggregated volume)
+// 16 paths with penalties P1 / P2 -> winner-takes-all, uniqueness ratio, equiangular
+// (V-shaped) sub-pixel fit, left-right check (right disparities from the same aggregated volume)
 // -> optional 3x3 median -> small-segment removal.
 //
 // Cost scale: C = min(63, hamming + floor(bt * round(16·bt_weight) / 16)), so a 9x7
@@ -60,7 +60,7 @@ struct SgmParams {
     int32_t segment_min_size = 200;    // [0, 1e6] pixels (rc_visard "seg"); 0 = off
     float segment_max_diff = 1.0f;     // [0, 16] disparity step that still connects neighbours
     bool median3 = true;               // 3x3 median over the valid neighbours of valid pixels
-    bool subpixel = true;              // parabola fit through S(d-1), S(d), S(d+1)
+    bool subpixel = true;              // equiangular fit through S(d-1), S(d), S(d+1)
     bool match_left_strip = false;     // see header of SgmMatcher::match
     int32_t threads = 1;               // [1, 256]
 };

@@ -142,12 +142,14 @@ SGG_AVX2 void cost_row_avx2(const CostRowArgs& a) {
 
 // One step of the path recursion at one pixel:
 //   L(d) = C(d) + min(L'p(d), L'p(d-1) + P1, L'p(d+1) + P1, P2),  L' = L - min_d L,
-// then S += L'. `pred` points at lane 0 of the predecessor's L' (guards around it).
+// then S += L' (S = L' for the first path of a pixel, which saves zeroing S). `pred`
+// points at lane 0 of the predecessor's L' (guards around it).
 struct PathStep {
     const uint8_t* cost;
     const uint8_t* pred;
     uint8_t* out;
     uint16_t* sum;
+    bool first_path;
 };
 
 void path_step_portable(const PathStep& s, int p1, int p2, int padded_d,
@@ -162,7 +164,7 @@ void path_step_portable(const PathStep& s, int p1, int p2, int padded_d,
     }
     for (int i = 0; i < padded_d; ++i) {
         s.out[i] = uint8_t((lanes[i] - lowest) | pad_mask[i]);
-        s.sum[i] = uint16_t(s.sum[i] + s.out[i]);
+        s.sum[i] = uint16_t((s.first_path ? 0 : s.sum[i]) + s.out[i]);
     }
 }
 
@@ -197,6 +199,11 @@ SGG_AVX2 void path_step_avx2(const PathStep& s, int p1, int p2, const uint8_t* p
         uint16_t* sum = s.sum + 32 * v;
         const __m256i lo = _mm256_cvtepu8_epi16(_mm256_castsi256_si128(out));
         const __m256i hi = _mm256_cvtepu8_epi16(_mm256_extracti128_si256(out, 1));
+        if (s.first_path) {
+            _mm256_storeu_si256((__m256i*)sum, lo);
+            _mm256_storeu_si256((__m256i*)(sum + 16), hi);
+            continue;
+        }
         _mm256_storeu_si256((__m256i*)sum,
                             _mm256_add_epi16(_mm256_loadu_si256((const __m256i*)sum), lo));
         _mm256_storeu_si256((__m256i*)(sum + 16),
@@ -608,8 +615,8 @@ void SgmMatcher::run_stripe(int stripe, int num_stripes, StripeBuffers& buf, flo
 
     const std::vector<Direction> dirs = path_directions(p.paths);
     const int slots = p.paths == 16 ? 3 : 2;
-    // Zeroed S for every aggregated row of this stripe.
-    buf.sum.assign(rows * w * size_t(Dp), 0);
+    // S of every aggregated row of this stripe (each pixel's first path overwrites it).
+    buf.sum.resize(rows * w * size_t(Dp));
     buf.path_rows.assign(dirs.size() * slots * row_bytes + pixel_stride, 0xFF);
     buf.cost_row.resize(w * size_t(Dp));
     buf.right_min.resize(right_w);
@@ -662,8 +669,9 @@ void SgmMatcher::run_stripe(int stripe, int num_stripes, StripeBuffers& buf, flo
         const int p2 = inside ? p2_table_[std::abs(int(grey[size_t(y) * w + x]) -
                                                    int(grey[size_t(py) * w + px]))]
                               : p.p2;
+        // Direction 0 (left to right) is the first path of every pixel.
         const PathStep s{&buf.cost_row[size_t(x) * Dp], pred, lanes_of(dir, y, x),
-                         sum_row + size_t(x) * Dp};
+                         sum_row + size_t(x) * Dp, dir == 0};
         if (avx2) step_avx2(s, p.p1, p2, pad_mask.data());
         else path_step_portable(s, p.p1, p2, Dp, pad_mask.data());
     };

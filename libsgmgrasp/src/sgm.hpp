@@ -23,8 +23,8 @@
 //   + 2 x ceil((cw·ch - 1) / 8) bytes per pixel                    (census planes)
 //   + per active stripe, path row buffers ~ paths x 2 x W x (Dp + 32) bytes,
 // with Dp = num_disparities rounded up to 32 and active stripes = min(threads, stripes).
-// That is about 2.5 bytes per pixel per disparity per active stripe-height fraction:
-// 640x480x128 with 2 threads needs ~60 MB, with 1 thread ~33 MB.
+// That is 2·(120 + 32)/120 ≈ 2.5 bytes per pixel per disparity for each active stripe;
+// 640x480x128 with 2 threads needs ~62 MB, with 1 thread ~36 MB.
 //
 // Instruction set: the cost and aggregation kernels exist twice, a portable C++
 // version (compiled for the library baseline) and an AVX2 version written with

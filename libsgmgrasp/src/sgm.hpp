@@ -23,7 +23,7 @@
 //   + 2 x ceil((cw·ch - 1) / 8) bytes per pixel                    (census planes)
 //   + per active stripe, path row buffers ~ paths x 2 x W x (Dp + 32) bytes,
 // with Dp = num_disparities rounded up to 32 and active stripes = min(threads, stripes).
-// That is 2·(120 + 32)/120 ≈ 2.5 bytes per pixel per disparity for each active stripe;
+// i.e. ≈ 2.5 bytes per pixel per disparity of the stripes in flight (2·(120 + 32)/120);
 // 640x480x128 with 2 threads needs ~62 MB, with 1 thread ~36 MB.
 //
 // Instruction set: the cost and aggregation kernels exist twice, a portable C++

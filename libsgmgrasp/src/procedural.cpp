@@ -134,8 +134,9 @@ Outline rounded_rectangle(double length, double width, double radius, int detail
 }
 
 // Rectangle with semicircular ends: `length` along x (> width), `width` along y.
+// An even step count per end puts a vertex at each end of the x axis (exact length).
 Outline stadium(double length, double width, int detail) {
-    const int steps = std::max(4, detail / 2);
+    const int steps = 2 * std::max(2, detail / 4);
     const double c = (length - width) / 2;
     Outline outline;
     append_arc(outline, {c, 0}, width / 2, -kPi / 2, kPi / 2, steps);
@@ -151,33 +152,55 @@ Profile circle_loop(const Vec2d& centre, double radius, int segments) {
 
 // Full profile of a vessel with wall thickness. `outer` runs from the axis at the
 // bottom (first segment horizontal, outward) along the outside up to the rim (last
-// segment rising). The inside is the outer curve offset inward by `wall` with mitred
-// joints, and the rim is flat at the height of the last outer point.
+// segment rising). The inside is the outer curve offset inward by `wall`: each outer
+// segment's line moved by `wall` to its left, consecutive lines meeting in mitred
+// corners. Where a segment is shorter than the offset eats away (next to a sharp
+// corner), its offset would run backwards; it is dropped and its neighbours meet
+// directly, as in a true offset curve. The rim is flat at the last outer point's height.
 Profile vessel_profile(const Profile& outer, double wall) {
     const size_t n = outer.size();
     if (n < 3 || outer[0].x() != 0 || outer[1].y() != outer[0].y() || outer[n - 1].y() <= outer[n - 2].y())
         internal_error("vessel profile must start flat on the axis and rise to the rim");
-    std::vector<Vec2d> direction(n - 1), left(n - 1);
+    struct Line {
+        Vec2d point, direction;
+    };
+    std::vector<Line> lines;
     for (size_t s = 0; s + 1 < n; ++s) {
-        direction[s] = (outer[s + 1] - outer[s]).normalized();
-        left[s] = {-direction[s].y(), direction[s].x()};
+        const Vec2d direction = (outer[s + 1] - outer[s]).normalized();
+        lines.push_back({outer[s] + wall * Vec2d(-direction.y(), direction.x()), direction});
     }
-    std::vector<Vec2d> inner(n);
-    inner[0] = {0.0, outer[0].y() + wall};
-    for (size_t i = 1; i + 1 < n; ++i) {
-        const Vec2d miter = (left[i - 1] + left[i]) / (1.0 + left[i - 1].dot(left[i]));
-        inner[i] = outer[i] + wall * miter;
+    auto intersect = [](const Line& a, const Line& b) {
+        const double cross = a.direction.x() * b.direction.y() - a.direction.y() * b.direction.x();
+        if (std::abs(cross) < 1e-12) {
+            // Collinear neighbours (a dropped segment between them): the same line.
+            if (std::abs((b.point - a.point).x() * a.direction.y() - (b.point - a.point).y() * a.direction.x()) > 1e-9)
+                internal_error("vessel wall offset meets a parallel step");
+            return b.point;
+        }
+        const Vec2d d = b.point - a.point;
+        const double t = (d.x() * b.direction.y() - d.y() * b.direction.x()) / cross;
+        return Vec2d(a.point + t * a.direction);
+    };
+    const double rim_z = outer[n - 1].y();
+    std::vector<Vec2d> inner;
+    for (;;) {
+        inner.assign(1, {0.0, lines.front().point.y()});  // floor meets the axis
+        for (size_t k = 1; k < lines.size(); ++k) inner.push_back(intersect(lines[k - 1], lines[k]));
+        const Line& last = lines.back();
+        inner.push_back(last.point + (rim_z - last.point.y()) / last.direction.y() * last.direction);
+        size_t first_reversed = 0;
+        while (first_reversed < lines.size() &&
+               (inner[first_reversed + 1] - inner[first_reversed]).dot(lines[first_reversed].direction) > 0)
+            ++first_reversed;
+        if (first_reversed == lines.size()) break;
+        if (first_reversed == 0 || first_reversed + 1 == lines.size() || lines.size() < 3)
+            internal_error("vessel wall thicker than its floor or rim segment");
+        lines.erase(lines.begin() + long(first_reversed));
     }
-    // Slide the last inner point along the inner wall to the rim height: a flat rim.
-    const Vec2d rim_base = outer[n - 1] + wall * left[n - 2];
-    inner[n - 1] = rim_base - (rim_base.y() - outer[n - 1].y()) / direction[n - 2].y() * direction[n - 2];
-    for (size_t i = 1; i < n; ++i) {
+    for (size_t i = 1; i < inner.size(); ++i)
         if (inner[i].x() <= 0) internal_error("vessel wall thicker than its radius");
-        if ((inner[i] - inner[i - 1]).dot(outer[i] - outer[i - 1]) <= 0)
-            internal_error("vessel wall folds over at a sharp bend");
-    }
     Profile profile = outer;
-    for (size_t i = n; i-- > 0;) profile.push_back(inner[i]);
+    for (size_t i = inner.size(); i-- > 0;) profile.push_back(inner[i]);
     return profile;
 }
 
@@ -994,10 +1017,13 @@ const FamilyInfo& family_info(int32_t family_id) {
 ProceduralObject make_procedural_object(int32_t family_id, Rng& rng, int32_t detail) {
     check_range("family_id", family_id, int32_t(0), kFamilyCount - 1);
     check_range("detail", detail, kMinDetail, kMaxDetail);
+    // An even segment count puts vertices at both ends of every circle's x diameter, so
+    // diameters (and the family size ranges built on them) are exact at any detail.
+    const int segments = detail + detail % 2;
     ProceduralObject object;
     object.family_id = family_id;
     object.params = {};
-    object.mesh = kFamilies[family_id].build(rng, detail, object.params);
+    object.mesh = kFamilies[family_id].build(rng, segments, object.params);
     object.mesh.transform(Eigen::Affine3d(Eigen::Translation3d(-object.mesh.volume_centroid())));
     return object;
 }

@@ -44,8 +44,8 @@ struct ProceduralObject {
 };
 
 // Draws one object of `family_id` from `rng`. `detail` = segments around a full
-// circle for curved shapes, in [kMinDetail, kMaxDetail]; at 32 every family stays
-// under 4000 triangles. Same (family, rng state, detail) -> same bytes.
+// circle for curved shapes, in [kMinDetail, kMaxDetail] (odd values are rounded up
+// to even so diameters are exact); at 32 every family stays under 4000 triangles. Same (family, rng state, detail) -> same bytes.
 //
 // Parameters (lengths in metres, angles in radians; listed in params[] order):
 //  id name              category     params

@@ -24,7 +24,7 @@ ProceduralObject make(int32_t family, uint64_t seed, int32_t detail = 32) {
 TEST(Procedural, EveryFamilyMakesValidCentredSolidsInItsSizeRange) {
     for (int32_t family = 0; family < kFamilyCount; ++family) {
         const FamilyInfo& info = family_info(family);
-        for (int32_t detail : {8, 13, 32, 64}) {
+        for (int32_t detail : {8, 13, 32, 128}) {
             for (uint64_t seed = 0; seed < 12; ++seed) {
                 SCOPED_TRACE(std::string(info.name) + " detail " + std::to_string(detail) + " seed " +
                              std::to_string(seed));
@@ -169,6 +169,25 @@ TEST(Procedural, CupIsHollow) {
         const double solid = kPi * h / 3 * (rt * rt + rt * rb + rb * rb);
         EXPECT_LT(cup.mesh.signed_volume(), 0.5 * solid);
         EXPECT_GT(cup.mesh.signed_volume(), 0.05 * solid);
+    }
+}
+
+// The cup's wall is its outer frustum minus the inside: the side offset by `wall` at a
+// right angle and the floor raised by `wall`. A revolved polygon has exactly
+// n·sin(2π/n)/(2π) of the round solid's volume, so the match is exact.
+TEST(Procedural, CupWallIsTheOuterFrustumMinusItsOffsetInside) {
+    const int segments = 32;
+    const double polygon_factor = segments * std::sin(2 * kPi / segments) / (2 * kPi);
+    auto frustum = [](double r0, double r1, double h) { return kPi * h / 3 * (r0 * r0 + r0 * r1 + r1 * r1); };
+    for (uint64_t seed = 0; seed < 5; ++seed) {
+        const ProceduralObject cup = make(38, seed, segments);
+        const double rt = cup.params[0] / 2, rb = cup.params[1] / 2, h = cup.params[2], wall = cup.params[3];
+        const double side = std::hypot(rt - rb, h);
+        // Inner side line: the outer one shifted by `wall` along its inward normal.
+        const double r0 = rb - wall * h / side, z0 = wall * (rt - rb) / side;
+        auto inner_radius = [&](double z) { return r0 + (z - z0) * (rt - rb) / h; };
+        const double expected = polygon_factor * (frustum(rb, rt, h) - frustum(inner_radius(wall), inner_radius(h), h - wall));
+        EXPECT_NEAR(cup.mesh.signed_volume(), expected, 1e-4 * expected);
     }
 }
 

@@ -179,7 +179,7 @@ class RcStreamDataset(IterableDataset):
         self.native_config = dict(config or {})
         self.native_config.update({
             'sensor': sensor, 'min_objects': min_objects, 'max_objects': max_objects,
-            'family_mask': sum(1 << f for f in families), 'bin': self.bin,
+            'family_mask': sum(1 << f for f in families), 'use_bin': int(self.bin),
             'views_per_scene': self.views_per_scene, 'threads': 1,
         })
         self.epoch = 0
@@ -302,7 +302,7 @@ class RcStreamDataset(IterableDataset):
                  f"max_grasps={self.max_grasps},",
                  f"    test_families={list(self.test_families)},"]
         extra = {k: v for k, v in self.native_config.items()
-                 if k not in ('sensor', 'min_objects', 'max_objects', 'family_mask', 'bin',
+                 if k not in ('sensor', 'min_objects', 'max_objects', 'family_mask', 'use_bin',
                               'views_per_scene', 'threads')}
         if extra:
             lines.append(f"    config={extra},")

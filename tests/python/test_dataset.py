@@ -12,7 +12,7 @@ from torch_data.sharding import shard_indices  # noqa: E402
 from torch_data.targets import draw_targets, polygon  # noqa: E402
 
 # Small images keep generation fast on the shared CPUs.
-SMALL = {'width': 160, 'height': 120}
+SMALL = {'width': 160, 'height': 120, 'focal_px': 136.0, 'cx': 79.5, 'cy': 59.5}
 CROP = 96
 
 
@@ -84,12 +84,15 @@ def test_target_maps_agree_with_rectangles():
         expected = draw_targets(rects, (CROP, CROP))
         for name, values in zip(('pos', 'cos', 'sin', 'width'), expected):
             np.testing.assert_array_equal(item[name][0].numpy(), values)
-        # every positive pixel lies inside some (full) ground-truth rectangle
-        covered = np.zeros((CROP, CROP), dtype=bool)
+        # every positive pixel lies in some full ground-truth rectangle, give or take the one
+        # pixel GG-CNN's truncated integer centre can shift the centre third by
+        covered = np.zeros((CROP + 2, CROP + 2), dtype=bool)
         for rect in rects:
             rr, cc = polygon(rect[:, 0], rect[:, 1], (CROP, CROP))
-            covered[rr, cc] = True
-        assert np.all(covered[item['pos'][0].numpy() == 1])
+            for dr in (0, 1, 2):
+                for dc in (0, 1, 2):
+                    covered[rr + dr, cc + dc] = True
+        assert np.all(covered[1:-1, 1:-1][item['pos'][0].numpy() == 1])
 
 
 def test_same_samples_with_0_1_2_workers():

@@ -15,20 +15,23 @@ from torch_data.targets import (draw_targets, grasp_to_rectangle, normalise_dept
                                 rectangle_angle, rectangle_length)
 from torch_data.train import make_loader, train
 
+# The shared CPUs are oversubscribed; intra-op threads then spin instead of helping.
+torch.set_num_threads(1)
 SIZE = 96
+SMALL_NATIVE = {'width': 160, 'height': 120, 'focal_px': 136.0, 'cx': 79.5, 'cy': 59.5}
 
 
-def synthetic_samples(count, seed=0):
+def synthetic_samples(count, seed=0, size=SIZE):
     """Boxes on a plane with one grasp across each box: GG-CNN items without the binding."""
     rng = np.random.default_rng(seed)
     items = []
     for index in range(count):
-        depth = np.full((SIZE, SIZE), 0.8, dtype=np.float32)
-        row, col = rng.integers(30, 66, size=2)
+        depth = np.full((size, size), 0.8, dtype=np.float32)
+        row, col = rng.integers(size // 3, size - size // 3, size=2)
         angle = rng.uniform(-1.5, 1.5)
-        depth[row - 8:row + 8, col - 8:col + 8] = 0.7
-        rect = grasp_to_rectangle(row, col, angle, 36, 18)
-        maps = draw_targets([rect], (SIZE, SIZE))
+        depth[row - size // 12:row + size // 12, col - size // 12:col + size // 12] = 0.7
+        rect = grasp_to_rectangle(row, col, angle, size * 3 // 8, size * 3 // 16)
+        maps = draw_targets([rect], (size, size))
         item = {'x': torch.from_numpy(normalise_depth(depth)[None])}
         item.update({k: torch.from_numpy(m[None]) for k, m in
                      zip(('pos', 'cos', 'sin', 'width'), maps)})
@@ -40,7 +43,7 @@ def synthetic_samples(count, seed=0):
 
 def test_ggcnn_overfits_eight_samples():
     torch.manual_seed(0)
-    batch = collate_grasps(synthetic_samples(8))
+    batch = collate_grasps(synthetic_samples(8, size=48))
     model = GGCNN()
     optimiser = torch.optim.Adam(model.parameters(), lr=3e-3)
     targets = [batch[k] for k in ('pos', 'cos', 'sin', 'width')]
@@ -141,7 +144,7 @@ def test_train_cli_short_run(tmp_path, capsys):
     out = tmp_path / 'run'
     main(['--steps', '3', '--batches-per-epoch', '2', '--batch-size', '2', '--crop', str(SIZE),
           '--val-samples', '2', '--workers', '1', '--no-progress', '--out', str(out),
-          '--config', json.dumps({'width': 160, 'height': 120})])
+          '--config', json.dumps(SMALL_NATIVE)])
     printed = capsys.readouterr().out
     assert 'samples/s' in printed and 'final held-out IoU success' in printed
     history = json.loads((out / 'history.json').read_text())['history']

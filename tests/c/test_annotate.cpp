@@ -8,6 +8,7 @@
 #include <functional>
 #include <memory>
 #include <set>
+#include <algorithm>
 
 #include "annotate.hpp"
 #include "error.hpp"
@@ -345,6 +346,31 @@ TEST(Annotate, CylindersAndSphereAreGraspedAcrossTheirDiameter) {
     }
 }
 
+TEST(Annotate, TessellationWidensTheNormalToleranceButCreasesDoNot) {
+    // An 8-stack sphere has no face within 5 deg of vertical (the equator bands tilt 11.25 deg),
+    // but the bend between the two bands says the true surface is vertical between them.
+    AnnotateParams p;
+    p.normal_tolerance_deg = 5;
+    {
+        TestScene s;
+        s.add_object(make_sphere(0.03f, 8, 16, {0.0, 0.0, kSupportZ - 0.03}), 1);
+        const AnnotateInput& in = s.build();
+        const auto grasps = annotate_grasps(in, p, 6);
+        ASSERT_FALSE(grasps.empty());
+        expect_valid_grasps(in, grasps, p);
+    }
+    {
+        // A box tilted by 11.25 deg about x: its side faces meet the top at a 90 deg crease,
+        // which is a real edge, so the y faces stay out; the x faces are vertical but 5 cm apart,
+        // over the 1.2 x 3 cm (y-width) shape limit. Nothing is graspable.
+        TestScene s;
+        s.add_object(make_box({0.025f, 0.015f, 0.015f}, pose({0.0, 0.0, kSupportZ - 0.03}, 0, 11.25 * kPi / 180)), 1);
+        EXPECT_TRUE(annotate_grasps(s.build(), p, 6).empty());
+        p.normal_tolerance_deg = 12;  // control: with the tolerance the faces pass
+        EXPECT_FALSE(annotate_grasps(s.build(), p, 6).empty());
+    }
+}
+
 TEST(Annotate, ObjectWiderThanGripperGetsNoGrasp) {
     const Vec3f half(0.075f, 0.06f, 0.015f);
     TestScene s;
@@ -381,12 +407,20 @@ TEST(Annotate, BoxAgainstBinWallGetsNoGraspIntoTheWall) {
     s.add_object(make_box(half, t), 1);
     s.add_obstacle(wall, kBinInstance);
     const AnnotateInput& in = s.build();
-    const auto grasps = annotate_grasps(in, p, 9);
+    // The mask alone already keeps jaws off the wall's pixels; a copy with the wall erased
+    // from the mask shows that the ray-cast finger check keeps the fingers out on its own.
+    std::vector<uint8_t> mask_without_wall = s.mask();
+    std::replace(mask_without_wall.begin(), mask_without_wall.end(), uint8_t(kBinInstance), uint8_t(0));
+    AnnotateInput rays_only = in;
+    rays_only.mask = mask_without_wall.data();
+    std::vector<Grasp> grasps = annotate_grasps(in, p, 9);
     ASSERT_FALSE(grasps.empty());
     expect_valid_grasps(in, grasps, p);
     EXPECT_EQ(wall_side_contacts(grasps), 0);
-    for (const Grasp& g : grasps) {
-        // The finger footprints (as placed by the annotator) stay out of the wall's x range.
+    const std::vector<Grasp> rays_only_grasps = annotate_grasps(rays_only, p, 9);
+    ASSERT_FALSE(rays_only_grasps.empty());
+    EXPECT_EQ(wall_side_contacts(rays_only_grasps), 0);
+    for (const Grasp& g : rays_only_grasps) {
         const Vec3f a = contact_a(g), b = contact_b(g);
         Vec3f axis(b.x() - a.x(), b.y() - a.y(), 0);
         axis.normalize();
@@ -396,7 +430,9 @@ TEST(Annotate, BoxAgainstBinWallGetsNoGraspIntoTheWall) {
             for (float s1 : {clearance, clearance + p.finger_thickness})
                 for (float s2 : {-0.5f * p.finger_width, 0.5f * p.finger_width})
                     EXPECT_LT((contact + s1 * out + s2 * across).x(), 0.0f);
-        // And the rectangle's jaws cover no wall pixel.
+    }
+    for (const Grasp& g : grasps) {
+        // The rectangle's jaws cover no wall pixel.
         const Eigen::Vector2d along(std::cos(g.angle), -std::sin(g.angle));
         const Eigen::Vector2d side(-along.y(), along.x());
         const Eigen::Vector2d c(g.center_x, g.center_y);
@@ -434,6 +470,65 @@ TEST(Annotate, FingersMustNotHitTheObjectsOwnOverhang) {
         EXPECT_LT(g.contact_a[2], cap_bottom) << "contact on the stem";
         EXPECT_LT(g.contact_b[2], cap_bottom) << "contact on the stem";
     }
+}
+
+// True if a jaw end of the rectangle (sampled along the jaw) lies on a pixel of an
+// instance other than the support and the grasped object.
+bool jaw_on_other_instance(const Grasp& g, const std::vector<uint8_t>& mask, const Intrinsics& k) {
+    const Eigen::Vector2d along(std::cos(g.angle), -std::sin(g.angle));
+    const Eigen::Vector2d side(-along.y(), along.x());
+    const Eigen::Vector2d c(g.center_x, g.center_y);
+    for (double sign : {-1.0, 1.0})
+        for (int i = 0; i <= 20; ++i) {
+            const Eigen::Vector2d px = c + sign * 0.5 * g.opening * along + (i / 20.0 - 0.5) * g.jaw * side;
+            const uint8_t id = mask[std::lround(px.y()) * k.width + std::lround(px.x())];
+            if (id != kSupportInstance && id != g.object) return true;
+        }
+    return false;
+}
+
+TEST(Annotate, JawsMustNotCoverAnotherObjectsPixels) {
+    // A 3 mm plate 2 mm from a 6 cm tall box: fingers lowered beside the box stay above the
+    // plate (no collision in 3D), but the rectangles' jaws would cover the plate in the mask,
+    // which the paper's mask pruning forbids.
+    const Vec3f box_half(0.02f, 0.02f, 0.03f), plate_half(0.04f, 0.04f, 0.0015f);
+    TestScene s;
+    s.add_object(make_box(box_half, pose({-0.02, 0.0, kSupportZ - box_half.z()})), 1);
+    s.add_object(make_box(plate_half, pose({0.042, 0.0, kSupportZ - plate_half.z()})), 2);
+    const AnnotateInput& in = s.build();
+    AnnotateParams p;
+    p.tiles_x = 64;
+    p.tiles_y = 48;
+    const auto grasps = annotate_grasps(in, p, 13);
+    ASSERT_FALSE(grasps.empty());
+    expect_valid_grasps(in, grasps, p);
+    for (const Grasp& g : grasps)
+        EXPECT_FALSE(jaw_on_other_instance(g, s.mask(), in.intrinsics)) << "object " << g.object;
+}
+
+TEST(Annotate, NeverGraspsTheInsideOfAU) {
+    // Thin arms (2 mm, thinner than the finger clearance) 3 cm apart: the inner faces face each
+    // other, so a pair across the gap would put both fingers outside the arms; only the
+    // signed friction-cone test rejects it.
+    const float arm = 0.001f, gap_half = 0.015f, length_half = 0.02f, height_half = 0.015f;
+    const double z = kSupportZ - height_half;
+    Mesh u = make_box({arm, length_half, height_half}, pose({-gap_half - arm, 0.0, z}));
+    u.append(make_box({arm, length_half, height_half}, pose({gap_half + arm, 0.0, z})));
+    u.append(make_box({gap_half + 2 * arm, 0.0025f, height_half}, pose({0.0, length_half + 0.0025, z})));
+    TestScene s;
+    s.add_object(u, 1);
+    const AnnotateInput& in = s.build();
+    AnnotateParams p;
+    p.tiles_x = 64;
+    p.tiles_y = 48;
+    const auto grasps = annotate_grasps(in, p, 17);
+    ASSERT_FALSE(grasps.empty());
+    expect_valid_grasps(in, grasps, p);  // signed test: inward normals along the contact line
+    for (const Grasp& g : grasps)
+        // (Pinching an arm or the base wall is fine; pushing the inner faces apart is not.)
+        EXPECT_FALSE(std::abs(std::abs(g.contact_a[0]) - gap_half) < 1e-5f &&
+                     std::abs(std::abs(g.contact_b[0]) - gap_half) < 1e-5f)
+            << "across the gap at y = " << g.contact_a[1];
 }
 
 TEST(Annotate, AtMostOneRectangleCentrePerTile) {

@@ -1,10 +1,13 @@
 """Which share of a sample stream this process/worker produces (rank x DataLoader worker).
 
-Modelled on webdataset's ``pytorch_worker_info`` and torchdata's ``ShardingFilter``:
-``global_id = rank * num_workers + worker_id`` and ``num_shards = world_size * num_workers``.
-Shards are **strided**: shard ``g`` produces sample indices ``g, g + num_shards, g + 2 *
-num_shards, ...``, so the shards partition the index range (no index twice, none skipped) and a
-DataLoader that round-robins its workers with batch_size=1 yields indices in increasing order.
+Modelled on webdataset's ``pytorch_worker_info`` and torchdata's ``ShardingFilter``, but
+rank-minor: ``global_id = worker_id * world_size + rank`` and ``num_shards = world_size *
+num_workers``. Shards are **strided**: shard ``g`` produces sample indices ``g, g + num_shards,
+g + 2 * num_shards, ...``, so the shards partition the index range (no index twice, none
+skipped). Rank ``r`` therefore gets exactly the indices ``i % world_size == r``, so the ranks'
+counts differ by at most one whatever the worker count (``ShardingFilter``'s rank-major id would
+give rank 0 up to ``num_workers - 1`` more), and a DataLoader that round-robins its workers with
+batch_size=1 yields a rank's indices in increasing order.
 """
 
 import itertools
@@ -40,7 +43,7 @@ def shard_info(inherited=None):
     """(global shard id, number of shards) of the calling process/worker."""
     rank, world = distributed_rank_world(inherited)
     worker, num_workers = worker_id_count()
-    return rank * num_workers + worker, world * num_workers
+    return worker * world + rank, world * num_workers
 
 
 def shard_indices(global_id, num_shards, length=None):

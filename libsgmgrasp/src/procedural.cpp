@@ -820,12 +820,12 @@ Mesh build_hammer(Rng& rng, int detail, Params& p) {
     const double side = cm(rng, 2, 3);
     const double face = cm(rng, 0.8, 1.5);
     p = pack({length, handle, head, side, face});
-    // Handle from x = 0 into the middle of the head; a round striking face on one end.
-    const double handle_length = length - side / 2;
-    const Mesh face_part = make_cylinder(0.45 * side, face + 0.2 * kCm, detail);
+    // Handle from x = 0 to the head's face and a round striking face on one end of the
+    // head, both touching the head without overlap, so volume and centroid stay exact.
+    const double handle_length = length - side;
     return combine({placed(make_cylinder(handle / 2, handle_length, detail), at(handle_length / 2, 0, 0) * z_to_x()),
                     placed(make_box(side, head, side), at(length - side / 2, 0, 0)),
-                    placed(face_part, at(length - side / 2, head / 2 + face / 2 - 0.1 * kCm, 0) * z_to_y())});
+                    placed(make_cylinder(0.45 * side, face, detail), at(length - side / 2, (head + face) / 2, 0) * z_to_y())});
 }
 
 Mesh build_screwdriver(Rng& rng, int detail, Params& p) {

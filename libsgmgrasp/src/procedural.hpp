@@ -128,9 +128,10 @@ Mesh revolve(const Profile& profile, int segments, double start_angle = 0.0);
 Mesh revolve_loop(const Profile& loop, int segments, double sweep);
 // Prism over a convex CCW outline, from z = -thickness/2 to +thickness/2.
 Mesh extrude(const Outline& convex_outline, double thickness);
-// Superellipsoid |x/a|^(2/e2)... with semi-axes (rx, ry, rz) along x, y, z; exponent
-// `e_lat` shapes the meridians and `e_lon` the parallels (1, 1 = ellipsoid); the
-// poles lie on the z axis.
+// Superellipsoid with semi-axes (rx, ry, rz): the point at latitude φ, longitude θ is
+// (rx·c(φ)^e_lat·c(θ)^e_lon, ry·c(φ)^e_lat·s(θ)^e_lon, rz·s(φ)^e_lat) with signed powers
+// of cos/sin, so 1, 1 is an ellipsoid and small exponents square it off. The poles
+// (single vertices with triangle fans) lie on the z axis.
 Mesh make_superellipsoid(double rx, double ry, double rz, double e_lat, double e_lon,
                          int segments);
 Mesh make_sphere(double radius, int segments);

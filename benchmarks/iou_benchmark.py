@@ -83,7 +83,8 @@ def resolve(args):
 
 
 def run_once(args, run):
-    train_ids, test_ids = family_split(run)
+    generated = not (args.test_dir and (args.train_dir or args.load))
+    test_ids = family_split(run)[1] if generated else None
     common = dict(crop=args.crop, config=args.config, test_families=test_ids)
     if args.test_dir:
         test_set = open_folder(args.test_dir, args.format, args.crop, args.test_limit)

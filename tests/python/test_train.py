@@ -92,15 +92,21 @@ def write_tiff(path, array):
     Image.fromarray(array.astype(np.float32), mode='F').save(path)
 
 
-def test_cornell_folder_reader(tmp_path):
-    (tmp_path / '01').mkdir()
+def write_cornell_folder(root, images=1):
+    (root / '01').mkdir(parents=True)
     depth = np.full((120, 160), 0.6, dtype=np.float32)
     depth[50:70, 80:100] = 0.5
-    write_tiff(tmp_path / '01' / 'pcd0100d.tiff', depth)
     lines = ["80.4 50.6", "110.2 50.6", "110.2 65.5", "80.4 65.5",     # x y per corner
              "NaN 10", "20 10", "20 20", "10 20",                       # skipped like GG-CNN
              "90 40", "90 80", "100 80", "100 40"]
-    (tmp_path / '01' / 'pcd0100cpos.txt').write_text("\n".join(lines) + "\n")
+    for image in range(images):
+        write_tiff(root / '01' / f'pcd{100 + image:04d}d.tiff', depth)
+        (root / '01' / f'pcd{100 + image:04d}cpos.txt').write_text("\n".join(lines) + "\n")
+    return depth
+
+
+def test_cornell_folder_reader(tmp_path):
+    depth = write_cornell_folder(tmp_path)
     rects = load_cornell_rectangles(tmp_path / '01' / 'pcd0100cpos.txt')
     np.testing.assert_array_equal(rects, [[[51, 80], [51, 110], [66, 110], [66, 80]],
                                           [[40, 90], [80, 90], [80, 100], [40, 100]]])
@@ -150,3 +156,22 @@ def test_train_cli_short_run(tmp_path, capsys):
     history = json.loads((out / 'history.json').read_text())['history']
     assert [entry['steps'] for entry in history] == [2, 3]
     assert (out / 'curves.png').stat().st_size > 0 and (out / 'final_statedict.pt').exists()
+
+
+def test_iou_benchmark_cross_evaluates_folders(tmp_path, capsys):
+    import importlib.util
+    path = os.path.join(os.path.dirname(__file__), '..', '..', 'benchmarks', 'iou_benchmark.py')
+    spec = importlib.util.spec_from_file_location('iou_benchmark', path)
+    benchmark = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(benchmark)
+    write_cornell_folder(tmp_path / 'cornell', images=3)
+    results = benchmark.main(['--train-dir', str(tmp_path / 'cornell'), '--test-dir',
+                              str(tmp_path / 'cornell'), '--format', 'cornell', '--crop',
+                              str(SIZE), '--batches-per-epoch', '2', '--batch-size', '2',
+                              '--workers', '0', '--val-samples', '2', '--no-progress',
+                              '--out', str(tmp_path / 'out')])
+    assert len(results) == 1 and results[0]['total'] == 3
+    assert 0 <= results[0]['correct'] <= 3
+    assert 'correctly predicted grasps' in capsys.readouterr().out
+    saved = json.loads((tmp_path / 'out' / 'results.json').read_text())
+    assert saved['runs'][0]['total'] == 3

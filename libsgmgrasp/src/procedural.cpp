@@ -262,7 +262,9 @@ Mesh revolve_loop(const Profile& loop, int segments, double sweep) {
     for (const Vec2d& p : loop)
         if (p.x() <= 0) internal_error("revolved loop must stay off the axis");
     const bool full = sweep >= 2 * kPi - 1e-12;
-    const int columns = full ? segments : std::max(2, int(std::ceil(segments * sweep / (2 * kPi)))) + 1;
+    // Columns for a partial sweep: the same angular step as a full ring, rounded up
+    // (the small slack keeps an exact fraction such as π from gaining a column).
+    const int columns = full ? segments : std::max(2, int(std::ceil(segments * sweep / (2 * kPi) - 1e-9))) + 1;
     const double step = full ? 2 * kPi / segments : sweep / (columns - 1);
     Rows rows(loop.size());
     for (size_t i = 0; i < loop.size(); ++i)
@@ -702,13 +704,13 @@ Mesh build_milk_carton(Rng& rng, int, Params& p) {
     const double fin = cm(rng, 0.6, 1.2);
     p = pack({side, body, gable, fin});
     const double fin_thickness = 0.3 * kCm;
-    // The fin's lower edge sits where the gable is exactly as wide as the fin.
+    // Body and gable roof are one convex pentagonal prism (no internal face); the fin's
+    // lower edge sits where the gable is exactly as wide as the fin.
     const double fin_depth = fin_thickness / 2 * gable / (side / 2);
-    const Mesh roof = extrude({{-side / 2, 0}, {side / 2, 0}, {0, gable}}, side);
-    return combine({placed(make_box(side, side, body), at(0, 0, body / 2)),
-                    placed(roof, at(0, 0, body) * xy_to_xz()),
-                    placed(make_box(fin_thickness, side, fin + fin_depth),
-                           at(0, 0, body + gable + (fin - fin_depth) / 2))});
+    const double h = side / 2;
+    const Mesh carton = extrude({{-h, 0}, {h, 0}, {h, body}, {0, body + gable}, {-h, body}}, side);
+    return combine({placed(carton, xy_to_xz()), placed(make_box(fin_thickness, side, fin + fin_depth),
+                                                       at(0, 0, body + gable + (fin - fin_depth) / 2))});
 }
 
 Mesh build_large_box(Rng& rng, int, Params& p) {

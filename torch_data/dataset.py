@@ -226,8 +226,8 @@ class RcStreamDataset(IterableDataset):
             self._generator = sgmgrasp.Generator(self.native_config)
         return self._generator
 
-    def get(self, index):
-        """Sample ``index`` of this dataset (deterministic; what iteration yields for it)."""
+    def native_sample(self, index):
+        """(binding Sample, its seed) behind item ``index``, before cropping/targets."""
         if index < 0 or (self.length is not None and index >= self.length):
             raise IndexError(f"index {index} out of range for length {self.length}")
         epoch = self.epoch if self.length is None else 0
@@ -236,6 +236,11 @@ class RcStreamDataset(IterableDataset):
             sample = self._native().generate(seed)
             if len(sample.grasps) > 0 or not self.require_grasps:
                 break
+        return sample, seed
+
+    def get(self, index):
+        """Sample ``index`` of this dataset (deterministic; what iteration yields for it)."""
+        sample, seed = self.native_sample(index)
         return self._convert(sample, index, seed)
 
     def _crop_center(self, sample, rects, seed, shape):

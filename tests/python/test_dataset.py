@@ -1,3 +1,4 @@
+import os
 import pickle
 
 import numpy as np
@@ -211,3 +212,20 @@ def test_random_and_object_crops_stay_inside_image():
         for index in range(3):
             top, left = dataset.get(index)['crop_offset'].tolist()
             assert 0 <= top <= SMALL['height'] - CROP and 0 <= left <= SMALL['width'] - CROP
+
+
+def test_cornell_export_round_trips_through_the_folder_reader(tmp_path):
+    from torch_data.export import export_cornell
+    from torch_data.folders import CornellDataset
+    files = export_cornell(small_dataset(length=1), str(tmp_path), 1)
+    assert [os.path.basename(f) for f in files] == ['pcd0000cpos.txt']
+    folder = CornellDataset(str(tmp_path), output_size=CROP)
+    for index in range(1):
+        # a fresh dataset, so the comparison does not depend on generation history
+        ours, theirs = small_dataset(length=1, max_grasps=256).get(index), folder[index]
+        count = int(ours['num_grasps'])
+        assert int(theirs['num_grasps']) == count
+        np.testing.assert_array_equal(theirs['grasps'].numpy(), ours['grasps'][:count].numpy())
+        assert torch.equal(theirs['crop_offset'], ours['crop_offset'])
+        assert torch.equal(theirs['x'], ours['x'])
+        assert torch.equal(theirs['pos'], ours['pos'])

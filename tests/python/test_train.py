@@ -175,3 +175,17 @@ def test_iou_benchmark_cross_evaluates_folders(tmp_path, capsys):
     assert 'correctly predicted grasps' in capsys.readouterr().out
     saved = json.loads((tmp_path / 'out' / 'results.json').read_text())
     assert saved['runs'][0]['total'] == 3
+
+
+def test_cornell_lines_round_trip_through_the_reader(tmp_path):
+    from torch_data.export import cornell_lines
+    grasps = np.zeros(2, dtype=[('center_x', '<f4'), ('center_y', '<f4'), ('angle', '<f4'),
+                                ('opening', '<f4'), ('jaw', '<f4')])
+    grasps[0] = (40.5, 30.25, 0.7, 33.3, 11.0)
+    grasps[1] = (12.0, 50.0, -1.2, 20.0, 8.5)
+    path = tmp_path / 'pcd0000cpos.txt'
+    path.write_text("\n".join(cornell_lines(grasps)) + "\n")
+    expected = [np.round(grasp_to_rectangle(float(g['center_y']), float(g['center_x']),
+                                            float(g['angle']), float(g['opening']),
+                                            float(g['jaw']))) for g in grasps]
+    np.testing.assert_array_equal(load_cornell_rectangles(path), expected)

@@ -18,10 +18,12 @@ namespace {
 
 #define SGG_AVX2 __attribute__((target("avx2")))
 
-// Path rows keep 16 guard bytes of 0xFF on each side of the Dp lanes, so that the
-// d-1 / d+1 neighbours of the first / last lane read 255 (and P1 + 255 saturates,
-// never winning the min).
-constexpr int kGuard = 16;
+// Path rows: each pixel's Dp lanes start kLaneOffset bytes into a slot of Dp + 64
+// bytes whose other bytes are 0xFF, so that the d-1 / d+1 neighbours of the first /
+// last lane read 255 (and P1 + 255 saturates, never winning the min). Two guard
+// pixels with zero lanes (a predecessor outside the image: L' = 0) sit at each end.
+constexpr int kLaneOffset = 32;
+constexpr int kGuardPixels = 2;
 constexpr uint16_t kNoRightMatch = 0x7FFF;  // above any sum (16 x 255), signed-safe
 constexpr uint16_t kNoSecond = 0xFFFF;
 
@@ -29,15 +31,14 @@ struct Direction {
     int dx, dy;  // the predecessor of (x, y) along the path is (x - dx, y - dy)
 };
 
-// Paths whose predecessor lies above (dy > 0) or in the same row run in the
-// top-down sweep, the others (dy < 0) in the bottom-up sweep. 16 paths add the
-// "knight" directions that Hirschmüller steps as one axis plus one diagonal step.
-std::vector<Direction> path_directions(int paths) {
-    std::vector<Direction> dirs = {{1, 0}, {-1, 0}, {0, 1}, {0, -1}};
-    if (paths >= 8) dirs.insert(dirs.end(), {{1, 1}, {-1, 1}, {1, -1}, {-1, -1}});
-    if (paths >= 16)
-        dirs.insert(dirs.end(), {{2, 1}, {-2, 1}, {2, -1}, {-2, -1},
-                                 {1, 2}, {-1, 2}, {1, -2}, {-1, -2}});
+// The non-horizontal paths of the top-down sweep (predecessor above); the bottom-up
+// sweep uses the same with dy negated, and each sweep adds one horizontal path
+// (left to right top-down, right to left bottom-up). 16 paths add the "knight"
+// directions that Hirschmüller steps as one axis plus one diagonal step.
+std::vector<Direction> downward_directions(int paths) {
+    std::vector<Direction> dirs = {{0, 1}};
+    if (paths >= 8) dirs.insert(dirs.end(), {{1, 1}, {-1, 1}});
+    if (paths >= 16) dirs.insert(dirs.end(), {{2, 1}, {-2, 1}, {1, 2}, {-1, 2}});
     return dirs;
 }
 
@@ -140,33 +141,84 @@ SGG_AVX2 void cost_row_avx2(const CostRowArgs& a) {
     }
 }
 
-// One step of the path recursion at one pixel:
-//   L(d) = C(d) + min(L'p(d), L'p(d-1) + P1, L'p(d+1) + P1, P2),  L' = L - min_d L,
-// then S += L' (S = L' for the first path of a pixel, which saves zeroing S). `pred`
-// points at lane 0 of the predecessor's L' (guards around it).
-struct PathStep {
-    const uint8_t* cost;
-    const uint8_t* pred;
-    uint8_t* out;
-    uint16_t* sum;
-    bool first_path;
-};
+// ---------------------------------------------------------------------------
+// Path aggregation: one call per image row and sweep, whole-row loops inside
+// (sgm_kernels.hpp), instantiated for three vector-traits types.
 
-void path_step_portable(const PathStep& s, int p1, int p2, int padded_d,
-                        const uint8_t* pad_mask) {
-    uint8_t lanes[256 + 32];
-    int lowest = 255;
-    for (int i = 0; i < padded_d; ++i) {
-        const int from_prev = std::min({int(s.pred[i]), std::min(255, s.pred[i - 1] + p1),
-                                        std::min(255, s.pred[i + 1] + p1), p2});
-        lanes[i] = uint8_t(std::min(255, s.cost[i] + from_prev));
-        lowest = std::min(lowest, int(lanes[i]));
+enum class SumMode { kNone, kStore, kAdd };  // warm-up rows / first sweep / second sweep
+
+// One row of one sweep. The horizontal path (predecessor x - 1, or x + 1 when
+// `reverse`) is kept in registers; the num_dirs others read the L' of their
+// predecessor row and write this row's. Path rows hold one slot of pixel_stride bytes
+// per pixel (lanes at +kLaneOffset, 0xFF guard bytes around them) and two zero-lane
+// guard pixels at each end, so x - dx is always addressable.
+struct AggregateRow {
+    const uint8_t* cost;          // width x Dp matching costs of the row
+    int width;
+    size_t pixel_stride;
+    int num_dirs;                 // non-horizontal paths of this sweep (1, 3 or 7)
+    const uint8_t* pred[7];       // lane 0 of pixel 0 of each predecessor row
+    int pred_dx[7];               // predecessor pixel is x - pred_dx
+    uint8_t* out[7];              // lane 0 of pixel 0 of this row's L' per path
+    const uint8_t* p2[8];         // P2 per pixel: [k] for path k, [num_dirs] horizontal
+    int p1;
+    bool reverse;
+    SumMode sum_mode;
+    uint16_t* sum;                // width x Dp
+    const uint8_t* pad_mask;      // Dp bytes, 0xFF on lanes >= num_disparities
+};
+using AggregateRowFn = void (*)(const AggregateRow&);
+
+namespace portable {
+// Plain C++ on 16-lane arrays (the compiler vectorises them for the baseline ISA).
+struct V {
+    static constexpr int kLanes = 16;
+    struct T { uint8_t b[16]; };
+    struct U { uint16_t h[8]; };
+    static T load(const uint8_t* p) { T t; std::memcpy(t.b, p, 16); return t; }
+    static void store(uint8_t* p, T t) { std::memcpy(p, t.b, 16); }
+    static T set1(uint8_t v) { T t; for (auto& b : t.b) b = v; return t; }
+    static T adds(T a, T b) {
+        for (int i = 0; i < 16; ++i) a.b[i] = uint8_t(std::min(255, a.b[i] + b.b[i]));
+        return a;
     }
-    for (int i = 0; i < padded_d; ++i) {
-        s.out[i] = uint8_t((lanes[i] - lowest) | pad_mask[i]);
-        s.sum[i] = uint16_t((s.first_path ? 0 : s.sum[i]) + s.out[i]);
+    static T subs(T a, T b) {
+        for (int i = 0; i < 16; ++i) a.b[i] = uint8_t(std::max(0, a.b[i] - b.b[i]));
+        return a;
     }
-}
+    static T min(T a, T b) {
+        for (int i = 0; i < 16; ++i) a.b[i] = std::min(a.b[i], b.b[i]);
+        return a;
+    }
+    static T or_(T a, T b) {
+        for (int i = 0; i < 16; ++i) a.b[i] |= b.b[i];
+        return a;
+    }
+    static T shift_in_low(T prev, T a) {
+        T t;
+        t.b[0] = prev.b[15];
+        for (int i = 1; i < 16; ++i) t.b[i] = a.b[i - 1];
+        return t;
+    }
+    static T shift_in_high(T a, T next) {
+        T t;
+        for (int i = 0; i < 15; ++i) t.b[i] = a.b[i + 1];
+        t.b[15] = next.b[0];
+        return t;
+    }
+    static uint8_t hmin(T a) { return *std::min_element(a.b, a.b + 16); }
+    static void widen(T a, U& lo, U& hi) {
+        for (int i = 0; i < 8; ++i) lo.h[i] = a.b[i], hi.h[i] = a.b[i + 8];
+    }
+    static U add16(U a, U b) {
+        for (int i = 0; i < 8; ++i) a.h[i] = uint16_t(a.h[i] + b.h[i]);
+        return a;
+    }
+    static U load16(const uint16_t* p) { U u; std::memcpy(u.h, p, 16); return u; }
+    static void store16(uint16_t* p, U u) { std::memcpy(p, u.h, 16); }
+};
+#include "sgm_kernels.hpp"
+}  // namespace portable
 
 SGG_AVX2 inline int horizontal_min_u8(__m256i v) {
     __m128i m = _mm_min_epu8(_mm256_castsi256_si128(v), _mm256_extracti128_si256(v, 1));
@@ -175,56 +227,81 @@ SGG_AVX2 inline int horizontal_min_u8(__m256i v) {
     return _mm_cvtsi128_si32(m) & 0xFFFF;
 }
 
-template <int kVectors>
-SGG_AVX2 void path_step_avx2(const PathStep& s, int p1, int p2, const uint8_t* pad_mask) {
-    const __m256i v_p1 = _mm256_set1_epi8(char(p1));
-    const __m256i v_p2 = _mm256_set1_epi8(char(p2));
-    __m256i lanes[kVectors];
-    __m256i lowest = _mm256_set1_epi8(char(0xFF));
-    for (int v = 0; v < kVectors; ++v) {
-        const uint8_t* p = s.pred + 32 * v;
-        const __m256i same = _mm256_loadu_si256((const __m256i*)p);
-        const __m256i below = _mm256_adds_epu8(_mm256_loadu_si256((const __m256i*)(p - 1)), v_p1);
-        const __m256i above = _mm256_adds_epu8(_mm256_loadu_si256((const __m256i*)(p + 1)), v_p1);
-        const __m256i best = _mm256_min_epu8(_mm256_min_epu8(same, v_p2), _mm256_min_epu8(below, above));
-        lanes[v] = _mm256_adds_epu8(_mm256_loadu_si256((const __m256i*)(s.cost + 32 * v)), best);
-        lowest = _mm256_min_epu8(lowest, lanes[v]);
+#pragma GCC push_options
+#pragma GCC target("avx2")
+namespace avx2 {
+struct V {
+    static constexpr int kLanes = 32;
+    using T = __m256i;
+    using U = __m256i;
+    static T load(const uint8_t* p) { return _mm256_loadu_si256((const __m256i*)p); }
+    static void store(uint8_t* p, T t) { _mm256_storeu_si256((__m256i*)p, t); }
+    static T set1(uint8_t v) { return _mm256_set1_epi8(char(v)); }
+    static T adds(T a, T b) { return _mm256_adds_epu8(a, b); }
+    static T subs(T a, T b) { return _mm256_subs_epu8(a, b); }
+    static T min(T a, T b) { return _mm256_min_epu8(a, b); }
+    static T or_(T a, T b) { return _mm256_or_si256(a, b); }
+    static T shift_in_low(T prev, T a) {
+        return _mm256_alignr_epi8(a, _mm256_permute2x128_si256(prev, a, 0x21), 15);
     }
-    const __m256i m = _mm256_set1_epi8(char(horizontal_min_u8(lowest)));
-    for (int v = 0; v < kVectors; ++v) {
-        const __m256i out = _mm256_or_si256(
-            _mm256_subs_epu8(lanes[v], m),
-            _mm256_loadu_si256((const __m256i*)(pad_mask + 32 * v)));
-        _mm256_storeu_si256((__m256i*)(s.out + 32 * v), out);
-        uint16_t* sum = s.sum + 32 * v;
-        const __m256i lo = _mm256_cvtepu8_epi16(_mm256_castsi256_si128(out));
-        const __m256i hi = _mm256_cvtepu8_epi16(_mm256_extracti128_si256(out, 1));
-        if (s.first_path) {
-            _mm256_storeu_si256((__m256i*)sum, lo);
-            _mm256_storeu_si256((__m256i*)(sum + 16), hi);
-            continue;
-        }
-        _mm256_storeu_si256((__m256i*)sum,
-                            _mm256_add_epi16(_mm256_loadu_si256((const __m256i*)sum), lo));
-        _mm256_storeu_si256((__m256i*)(sum + 16),
-                            _mm256_add_epi16(_mm256_loadu_si256((const __m256i*)(sum + 16)), hi));
+    static T shift_in_high(T a, T next) {
+        return _mm256_alignr_epi8(_mm256_permute2x128_si256(a, next, 0x21), a, 1);
     }
-}
+    static uint8_t hmin(T a) { return uint8_t(horizontal_min_u8(a)); }
+    static void widen(T a, U& lo, U& hi) {
+        lo = _mm256_cvtepu8_epi16(_mm256_castsi256_si128(a));
+        hi = _mm256_cvtepu8_epi16(_mm256_extracti128_si256(a, 1));
+    }
+    static U add16(U a, U b) { return _mm256_add_epi16(a, b); }
+    static U load16(const uint16_t* p) { return _mm256_loadu_si256((const __m256i*)p); }
+    static void store16(uint16_t* p, U u) { _mm256_storeu_si256((__m256i*)p, u); }
+};
+#include "sgm_kernels.hpp"
+}  // namespace avx2
+#pragma GCC pop_options
 
-using PathStepAvx2 = void (*)(const PathStep&, int, int, const uint8_t*);
-PathStepAvx2 path_step_avx2_for(int padded_d) {
-    switch (padded_d / 32) {
-        case 1: return path_step_avx2<1>;
-        case 2: return path_step_avx2<2>;
-        case 3: return path_step_avx2<3>;
-        case 4: return path_step_avx2<4>;
-        case 5: return path_step_avx2<5>;
-        case 6: return path_step_avx2<6>;
-        case 7: return path_step_avx2<7>;
-        default: return path_step_avx2<8>;
+#pragma GCC push_options
+#pragma GCC target("avx512f,avx512bw")
+// GCC 12's AVX-512 cast/extract intrinsics start from _mm*_undefined_*() and trip a
+// false -Wmaybe-uninitialized.
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+namespace avx512 {
+struct V {
+    static constexpr int kLanes = 64;
+    using T = __m512i;
+    using U = __m512i;
+    static T load(const uint8_t* p) { return _mm512_loadu_si512(p); }
+    static void store(uint8_t* p, T t) { _mm512_storeu_si512(p, t); }
+    static T set1(uint8_t v) { return _mm512_set1_epi8(char(v)); }
+    static T adds(T a, T b) { return _mm512_adds_epu8(a, b); }
+    static T subs(T a, T b) { return _mm512_subs_epu8(a, b); }
+    static T min(T a, T b) { return _mm512_min_epu8(a, b); }
+    static T or_(T a, T b) { return _mm512_or_si512(a, b); }
+    // Byte shifts across the 128-bit lanes: alignr_epi32 moves whole lanes, then
+    // alignr_epi8 shifts within each lane.
+    static T shift_in_low(T prev, T a) {
+        return _mm512_alignr_epi8(a, _mm512_alignr_epi32(a, prev, 12), 15);
     }
-}
-
+    static T shift_in_high(T a, T next) {
+        return _mm512_alignr_epi8(_mm512_alignr_epi32(next, a, 4), a, 1);
+    }
+    static uint8_t hmin(T a) {
+        return uint8_t(horizontal_min_u8(
+            _mm256_min_epu8(_mm512_castsi512_si256(a), _mm512_extracti64x4_epi64(a, 1))));
+    }
+    static void widen(T a, U& lo, U& hi) {
+        lo = _mm512_cvtepu8_epi16(_mm512_castsi512_si256(a));
+        hi = _mm512_cvtepu8_epi16(_mm512_extracti64x4_epi64(a, 1));
+    }
+    static U add16(U a, U b) { return _mm512_add_epi16(a, b); }
+    static U load16(const uint16_t* p) { return _mm512_loadu_si512(p); }
+    static void store16(uint16_t* p, U u) { _mm512_storeu_si512(p, u); }
+};
+#include "sgm_kernels.hpp"
+}  // namespace avx512
+#pragma GCC diagnostic pop
+#pragma GCC pop_options
 // Winner-takes-all over the first `lanes` disparities of one pixel's S: the best
 // index (first minimum), its cost and the lowest cost with |i - best| > 1.
 struct Winner {
@@ -395,6 +472,9 @@ void census_byte_planes(const uint8_t* image, size_t stride, int width, int heig
 }
 
 bool sgm_avx2_supported() { return __builtin_cpu_supports("avx2"); }
+bool sgm_avx512_supported() {
+    return __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512bw");
+}
 
 void validate_sgm_params(const SgmParams& p, int32_t width, int32_t height) {
     check_range("sgm.width", width, 1, 16384);
@@ -427,17 +507,17 @@ void validate_sgm_params(const SgmParams& p, int32_t width, int32_t height) {
 
 size_t sgm_working_bytes(const SgmParams& p, int32_t width, int32_t height) {
     const size_t w = size_t(width);
-    const size_t dp = size_t(round_up(p.num_disparities, 32));
+    const size_t dp = size_t(round_up(p.num_disparities, 64));
     const int stripes = stripe_count(height);
-    const size_t stripe_rows = size_t((height + stripes - 1) / stripes + 2 * kSgmWarmupRows);
+    const size_t out_rows = size_t((height + stripes - 1) / stripes);
     const size_t active = size_t(std::min(p.threads, stripes));
     const size_t census_bytes = size_t((p.census_width * p.census_height - 1 + 7) / 8);
     const size_t right_w = w + p.min_disparity + dp + 32;
-    const size_t slots = p.paths == 16 ? 3 : 2;
-    const size_t per_stripe = std::min(size_t(height), stripe_rows) * w * dp * 2 +  // S
-                              size_t(p.paths) * slots * w * (dp + 2 * kGuard) +    // L' rows
-                              w * dp +                                              // C row
-                              right_w * 4 + w * 6;                                  // WTA rows
+    const size_t dirs = size_t(p.paths / 2 - 1), slots = p.paths == 16 ? 3 : 2;
+    const size_t per_stripe = out_rows * w * dp * 3 +                              // C + S
+                              (dirs * slots + 1) * (w + 2 * kGuardPixels) * (dp + 64) +  // L' rows
+                              w * dp + (dirs + 1) * w + dp +                      // warm-up C, P2
+                              right_w * 4 + w * 6;                                // WTA rows
     const size_t shared = census_bytes * size_t(height) * (w + right_w) +  // census planes
                           size_t(height) * (w + right_w) * 3 +             // grey + BT extrema
                           w * size_t(height) * (sizeof(float) + 1);  // post
@@ -446,7 +526,9 @@ size_t sgm_working_bytes(const SgmParams& p, int32_t width, int32_t height) {
 
 SgmMatcher::SgmMatcher(const SgmParams& p) : params_(p) {
     validate_sgm_params(p, 1, 1);
-    isa_ = sgm_avx2_supported() ? SgmIsa::kAvx2 : SgmIsa::kPortable;
+    isa_ = sgm_avx512_supported() ? SgmIsa::kAvx512
+           : sgm_avx2_supported() ? SgmIsa::kAvx2
+                                  : SgmIsa::kPortable;
     p2_table_.resize(256);
     for (int g = 0; g < 256; ++g) {
         // Hirschmüller's P2 adaptation, bounded: a strong intensity edge along the path
@@ -459,6 +541,9 @@ SgmMatcher::SgmMatcher(const SgmParams& p) : params_(p) {
 void SgmMatcher::set_isa(SgmIsa isa) {
     if (isa == SgmIsa::kAvx2 && !sgm_avx2_supported())
         throw Error(kUnsupported, "sgm: the AVX2 kernels were requested but this CPU lacks AVX2");
+    if (isa == SgmIsa::kAvx512 && !sgm_avx512_supported())
+        throw Error(kUnsupported,
+                    "sgm: the AVX-512 kernels were requested but this CPU lacks AVX-512BW");
     isa_ = isa;
 }
 
@@ -477,7 +562,7 @@ void SgmMatcher::match(const uint8_t* left, size_t left_stride, const uint8_t* r
     const SgmParams& p = params_;
     width_ = width;
     height_ = height;
-    padded_d_ = round_up(p.num_disparities, 32);
+    padded_d_ = round_up(p.num_disparities, 64);
     census_bytes_ = (p.census_width * p.census_height - 1 + 7) / 8;
     const size_t w = size_t(width), h = size_t(height);
     const size_t right_w = w + size_t(p.min_disparity) + size_t(padded_d_) + 32;
@@ -608,35 +693,47 @@ void SgmMatcher::run_stripe(int stripe, int num_stripes, StripeBuffers& buf, flo
     const int out_end = int(int64_t(stripe + 1) * H / num_stripes);
     const int row_begin = std::max(0, out_begin - kSgmWarmupRows);
     const int row_end = std::min(H, out_end + kSgmWarmupRows);
-    const size_t rows = size_t(row_end - row_begin);
-    const size_t pixel_stride = size_t(Dp + 2 * kGuard);
-    const size_t row_bytes = w * pixel_stride;
-    const bool avx2 = isa_ == SgmIsa::kAvx2;
+    const size_t cells = w * size_t(Dp);  // per row
+    const size_t out_rows = size_t(out_end - out_begin);
+    const size_t pixel_stride = size_t(Dp) + 64;
+    const size_t row_bytes = (w + 2 * kGuardPixels) * pixel_stride;
+    const bool avx2 = isa_ != SgmIsa::kPortable;  // cost and WTA kernels
+    const bool padded = D != Dp;
+    const AggregateRowFn aggregate = isa_ == SgmIsa::kAvx512 ? avx512::aggregate_row_for(Dp, padded)
+                                     : isa_ == SgmIsa::kAvx2 ? avx2::aggregate_row_for(Dp, padded)
+                                                             : portable::aggregate_row_for(Dp, padded);
 
-    const std::vector<Direction> dirs = path_directions(p.paths);
-    const int slots = p.paths == 16 ? 3 : 2;
-    // S of every aggregated row of this stripe (each pixel's first path overwrites it).
-    buf.sum.resize(rows * w * size_t(Dp));
-    buf.path_rows.assign(dirs.size() * slots * row_bytes + pixel_stride, 0xFF);
-    buf.cost_row.resize(w * size_t(Dp));
+    const std::vector<Direction> down = downward_directions(p.paths);
+    const int num_dirs = int(down.size());
+    const int slots = p.paths == 16 ? 3 : 2;  // path rows y, y - 1 (, y - 2)
+    // C and S of the output rows; C of a warm-up row lives only while it is aggregated.
+    buf.cost.resize(out_rows * cells);
+    buf.sum.resize(out_rows * cells);
+    buf.warmup_cost.resize(cells);
+    buf.p2.resize(size_t(num_dirs + 1) * w);
+    buf.pad_mask.assign(size_t(Dp), 0);
+    std::fill(buf.pad_mask.begin() + D, buf.pad_mask.end(), 0xFF);
+    // num_dirs x slots ring rows and one zero row (the predecessor outside the stripe).
+    const size_t path_row_count = size_t(num_dirs * slots + 1);
+    buf.path_rows.assign(path_row_count * row_bytes, 0xFF);
+    for (size_t r = 0; r < path_row_count; ++r)
+        for (size_t px = 0; px < w + 2 * kGuardPixels; ++px)
+            if (r + 1 == path_row_count || px < kGuardPixels || px >= w + kGuardPixels)
+                std::memset(&buf.path_rows[r * row_bytes + px * pixel_stride + kLaneOffset], 0,
+                            size_t(Dp));
+    auto lanes_of_row = [&](size_t row) {
+        return buf.path_rows.data() + row * row_bytes + kGuardPixels * pixel_stride + kLaneOffset;
+    };
+    uint8_t* const zero_row = lanes_of_row(path_row_count - 1);
+    auto ring_row = [&](int dir, int y) { return lanes_of_row(size_t(dir * slots + y % slots)); };
     buf.right_min.resize(right_w);
     buf.right_arg.resize(right_w);
     buf.best.resize(w);
     buf.best_cost.resize(w);
     buf.second_cost.resize(w);
 
-    // A predecessor outside the image or the stripe: all L' = 0, so L = C.
-    uint8_t* zero_pred = buf.path_rows.data() + dirs.size() * slots * row_bytes + kGuard;
-    std::memset(zero_pred, 0, size_t(Dp));
-    std::vector<uint8_t> pad_mask(size_t(Dp), 0);
-    for (int i = D; i < Dp; ++i) pad_mask[i] = 0xFF;
-
-    auto lanes_of = [&](size_t dir, int y, int x) {
-        return buf.path_rows.data() + (dir * slots + size_t(y % slots)) * row_bytes +
-               size_t(x) * pixel_stride + kGuard;
-    };
     std::vector<const uint8_t*> left_planes(census_bytes_), right_planes(census_bytes_);
-    auto compute_cost_row = [&](int y) {
+    auto compute_cost_row = [&](int y, uint8_t* dst) {
         for (int k = 0; k < census_bytes_; ++k) {
             left_planes[k] = &left_planes_[(size_t(k) * H + y) * w];
             right_planes[k] = &right_planes_[(size_t(k) * H + y) * right_w];
@@ -648,56 +745,76 @@ void SgmMatcher::run_stripe(int stripe, int num_stripes, StripeBuffers& buf, flo
                       bt ? &left_bt_max_[li] : nullptr, bt ? &right_grey_rev_[ri] : nullptr,
                       bt ? &right_bt_min_rev_[ri] : nullptr,
                       bt ? &right_bt_max_rev_[ri] : nullptr,
-                      bt ? int(std::lround(p.bt_weight * 16.0f)) : 0, W, min_d, Dp,
-                      buf.cost_row.data()};
+                      bt ? int(std::lround(p.bt_weight * 16.0f)) : 0, W, min_d, Dp, dst};
         if (avx2) cost_row_avx2(a); else cost_row_portable(a);
         // Disparities whose right pixel is outside the image get the maximum cost,
         // padding lanes 255 (their L then saturates and never wins).
         for (int x = 0; x < W; ++x) {
-            uint8_t* c = &buf.cost_row[size_t(x) * Dp];
-            for (int i = std::max(0, x - min_d + 1); i < D; ++i) c[i] = kSgmMaxCost;
-            for (int i = D; i < Dp; ++i) c[i] = 0xFF;
+            uint8_t* c = dst + size_t(x) * Dp;
+            const int first_outside = std::max(0, x - min_d + 1);
+            if (first_outside < D) std::memset(c + first_outside, kSgmMaxCost, size_t(D - first_outside));
+            if (padded) std::memset(c + D, 0xFF, size_t(Dp - D));
+        }
+        return static_cast<const uint8_t*>(dst);
+    };
+    // P2 of every path at every pixel of row y; `down_sweep` selects the direction set.
+    const uint8_t* grey = left_grey_.data();
+    auto fill_p2 = [&](int y, bool down_sweep) {
+        for (int k = 0; k <= num_dirs; ++k) {
+            const Direction d = k < num_dirs ? Direction{down[k].dx, down_sweep ? down[k].dy : -down[k].dy}
+                                             : Direction{down_sweep ? 1 : -1, 0};
+            const int py = y - d.dy;
+            uint8_t* out = &buf.p2[size_t(k) * w];
+            const bool row_inside = py >= row_begin && py < row_end;
+            for (int x = 0; x < W; ++x) {
+                const int px = x - d.dx;
+                out[x] = row_inside && px >= 0 && px < W
+                             ? p2_table_[std::abs(int(grey[size_t(y) * w + x]) - int(grey[size_t(py) * w + px]))]
+                             : uint8_t(p.p2);
+            }
         }
     };
-    const PathStepAvx2 step_avx2 = path_step_avx2_for(Dp);
-    const uint8_t* grey = left_grey_.data();
-    auto step = [&](size_t dir, int x, int y, uint16_t* sum_row) {
-        const Direction d = dirs[dir];
-        const int px = x - d.dx, py = y - d.dy;
-        const bool inside = px >= 0 && px < W && py >= row_begin && py < row_end;
-        const uint8_t* pred = inside ? lanes_of(dir, py, px) : zero_pred;
-        const int p2 = inside ? p2_table_[std::abs(int(grey[size_t(y) * w + x]) -
-                                                   int(grey[size_t(py) * w + px]))]
-                              : p.p2;
-        // Direction 0 (left to right) is the first path of every pixel.
-        const PathStep s{&buf.cost_row[size_t(x) * Dp], pred, lanes_of(dir, y, x),
-                         sum_row + size_t(x) * Dp, dir == 0};
-        if (avx2) step_avx2(s, p.p1, p2, pad_mask.data());
-        else path_step_portable(s, p.p1, p2, Dp, pad_mask.data());
+    auto aggregate_sweep_row = [&](int y, bool down_sweep, const uint8_t* cost, SumMode mode,
+                                   uint16_t* sum) {
+        fill_p2(y, down_sweep);
+        AggregateRow a{};
+        a.cost = cost;
+        a.width = W;
+        a.pixel_stride = pixel_stride;
+        a.num_dirs = num_dirs;
+        for (int k = 0; k < num_dirs; ++k) {
+            const int py = down_sweep ? y - down[k].dy : y + down[k].dy;
+            a.pred[k] = py >= row_begin && py < row_end ? ring_row(k, py) : zero_row;
+            a.pred_dx[k] = down[k].dx;
+            a.out[k] = ring_row(k, y);
+        }
+        for (int k = 0; k <= num_dirs; ++k) a.p2[k] = &buf.p2[size_t(k) * w];
+        a.p1 = p.p1;
+        a.reverse = !down_sweep;
+        a.sum_mode = mode;
+        a.sum = sum;
+        a.pad_mask = buf.pad_mask.data();
+        aggregate(a);
     };
 
-    // Top-down sweep: paths from above and both horizontal ones.
-    for (int y = row_begin; y < row_end; ++y) {
-        compute_cost_row(y);
-        uint16_t* sum_row = &buf.sum[size_t(y - row_begin) * w * Dp];
-        for (int x = 0; x < W; ++x)
-            for (size_t dir = 0; dir < dirs.size(); ++dir)
-                if (dirs[dir].dy > 0 || (dirs[dir].dx == 1 && dirs[dir].dy == 0))
-                    step(dir, x, y, sum_row);
-        for (int x = W - 1; x >= 0; --x)
-            for (size_t dir = 0; dir < dirs.size(); ++dir)
-                if (dirs[dir].dx == -1 && dirs[dir].dy == 0) step(dir, x, y, sum_row);
+    // Top-down sweep from the first warm-up row to the last output row.
+    for (int y = row_begin; y < out_end; ++y) {
+        const bool output = y >= out_begin;
+        uint8_t* cost_dst = output ? &buf.cost[size_t(y - out_begin) * cells] : buf.warmup_cost.data();
+        aggregate_sweep_row(y, true, compute_cost_row(y, cost_dst),
+                            output ? SumMode::kStore : SumMode::kNone,
+                            output ? &buf.sum[size_t(y - out_begin) * cells] : nullptr);
     }
 
-    // Bottom-up sweep: paths from below; then each output row is complete.
+    // Bottom-up sweep from the last warm-up row; then each output row is complete.
     const bool full_strip = p.match_left_strip;
-    for (int y = row_end - 1; y >= row_begin; --y) {
-        compute_cost_row(y);
-        uint16_t* sum_row = &buf.sum[size_t(y - row_begin) * w * Dp];
-        for (int x = 0; x < W; ++x)
-            for (size_t dir = 0; dir < dirs.size(); ++dir)
-                if (dirs[dir].dy < 0) step(dir, x, y, sum_row);
-        if (y < out_begin || y >= out_end) continue;
+    for (int y = row_end - 1; y >= out_begin; --y) {
+        const bool output = y < out_end;
+        const uint8_t* cost = output ? &buf.cost[size_t(y - out_begin) * cells]
+                                     : compute_cost_row(y, buf.warmup_cost.data());
+        uint16_t* sum_row = output ? &buf.sum[size_t(y - out_begin) * cells] : nullptr;
+        aggregate_sweep_row(y, false, cost, output ? SumMode::kAdd : SumMode::kNone, sum_row);
+        if (!output) continue;
 
         std::fill(buf.right_min.begin(), buf.right_min.end(), kNoRightMatch);
         std::fill(buf.right_arg.begin(), buf.right_arg.end(), 0);

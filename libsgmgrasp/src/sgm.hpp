@@ -81,8 +81,9 @@ void census_byte_planes(const uint8_t* image, size_t stride, int width, int heig
                         int ch, int y_begin, int y_end, bool reverse, size_t plane_row_length,
                         uint8_t* planes, size_t plane_size);
 
-enum class SgmIsa { kPortable, kAvx2 };
+enum class SgmIsa { kPortable, kAvx2, kAvx512 };
 bool sgm_avx2_supported();
+bool sgm_avx512_supported();  // AVX-512F + AVX-512BW
 
 class SgmMatcher {
 public:
@@ -108,9 +109,12 @@ public:
 
 private:
     struct StripeBuffers {
-        std::vector<uint16_t> sum;         // S for the stripe rows incl. warm-up
-        std::vector<uint8_t> path_rows;    // L' ring rows for every path, 0xFF guards
-        std::vector<uint8_t> cost_row;     // C of one row
+        std::vector<uint8_t> cost;         // C of the stripe's output rows
+        std::vector<uint16_t> sum;         // S of the stripe's output rows
+        std::vector<uint8_t> warmup_cost;  // C of one warm-up row
+        std::vector<uint8_t> path_rows;    // L' ring rows per path, guards, a zero row
+        std::vector<uint8_t> p2;           // P2 of one row, per path
+        std::vector<uint8_t> pad_mask;     // 0xFF on lanes >= num_disparities
         std::vector<uint16_t> right_min;   // right-image WTA, reversed x
         std::vector<uint16_t> right_arg;
         std::vector<int16_t> best;         // left WTA of one row

@@ -1,0 +1,110 @@
+// SGM path aggregation of one image row, written once against a small vector-traits
+// type `V` and compiled once per instruction set. NOT an ordinary header: sgm.cpp
+// includes it several times, each time inside its own namespace that first defines
+// `V` (portable arrays, AVX2, AVX-512BW) and, for the SIMD ones, inside a
+// `#pragma GCC target(...)` region, so every function here is compiled for that
+// instruction set. Hence no include guard. Needs <cstdint>, <cstddef> and
+// AggregateRow (sgm.cpp) in scope.
+//
+// V provides: kLanes (uint8 lanes per vector), T (vector of uint8), U (vector of
+// kLanes / 2 uint16), load/store (unaligned), set1, adds/subs (saturating u8), min, or_,
+// shift_in_low(prev, a) = {prev[last], a[0..last-1]}, shift_in_high(a, next) =
+// {a[1..last], next[0]}, hmin (horizontal min), widen (u8 -> two U, lane order kept),
+// add16, load16, store16.
+
+// One step of the path recursion for the kVec vectors of one pixel:
+//   L(d) = C(d) + min(L'p(d), L'p(d-1) + P1, L'p(d+1) + P1, P2),  L' = L - min_d L,
+// saturating, with the padding lanes (d >= num_disparities) forced to 255 so that they
+// never win a min nor leak into real lanes. below/above are L'p(d-1) / L'p(d+1).
+template <int kVec, bool kPad>
+inline void path_recursion(const typename V::T* cost, const typename V::T* same,
+                           const typename V::T* below, const typename V::T* above,
+                           typename V::T p1, typename V::T p2, const typename V::T* pad,
+                           typename V::T* out) {
+    typename V::T lanes[kVec];
+    typename V::T lowest = V::set1(0xFF);
+    for (int v = 0; v < kVec; ++v) {
+        const typename V::T jump = V::min(V::min(same[v], p2),
+                                          V::min(V::adds(below[v], p1), V::adds(above[v], p1)));
+        lanes[v] = V::adds(cost[v], jump);
+        lowest = V::min(lowest, lanes[v]);
+    }
+    const typename V::T m = V::set1(V::hmin(lowest));
+    for (int v = 0; v < kVec; ++v) {
+        out[v] = V::subs(lanes[v], m);
+        if (kPad) out[v] = V::or_(out[v], pad[v]);
+    }
+}
+
+// Aggregates one row along every path of one sweep (see AggregateRow) and adds the
+// L' of all of them to S. kBytes = padded disparities / 64.
+template <int kBytes, bool kPad>
+void aggregate_row(const AggregateRow& a) {
+    using T = typename V::T;
+    using U = typename V::U;
+    constexpr int kVec = kBytes * 64 / V::kLanes;
+    const int width = a.width;
+    const size_t dp = size_t(kBytes) * 64;
+    const T p1 = V::set1(uint8_t(a.p1));
+    T pad[kVec];
+    for (int v = 0; v < kVec; ++v) pad[v] = V::load(a.pad_mask + v * V::kLanes);
+    const T guard = V::set1(0xFF);
+
+    // The horizontal path lives in registers: its predecessor is the previous pixel.
+    T horizontal[kVec];
+    for (int v = 0; v < kVec; ++v) horizontal[v] = V::set1(0);
+
+    for (int step = 0; step < width; ++step) {
+        const int x = a.reverse ? width - 1 - step : step;
+        T cost[kVec];
+        for (int v = 0; v < kVec; ++v) cost[v] = V::load(a.cost + size_t(x) * dp + v * V::kLanes);
+        U acc[2 * kVec];
+
+        {
+            T below[kVec], above[kVec];
+            for (int v = 0; v < kVec; ++v) {
+                below[v] = V::shift_in_low(v == 0 ? guard : horizontal[v - 1], horizontal[v]);
+                above[v] = V::shift_in_high(horizontal[v], v == kVec - 1 ? guard : horizontal[v + 1]);
+            }
+            path_recursion<kVec, kPad>(cost, horizontal, below, above, p1,
+                                       V::set1(a.p2[a.num_dirs][x]), pad, horizontal);
+            for (int v = 0; v < kVec; ++v) V::widen(horizontal[v], acc[2 * v], acc[2 * v + 1]);
+        }
+
+        for (int k = 0; k < a.num_dirs; ++k) {
+            const uint8_t* pred = a.pred[k] + ptrdiff_t(x - a.pred_dx[k]) * ptrdiff_t(a.pixel_stride);
+            T same[kVec], below[kVec], above[kVec], out[kVec];
+            for (int v = 0; v < kVec; ++v) {
+                same[v] = V::load(pred + v * V::kLanes);
+                below[v] = V::load(pred + v * V::kLanes - 1);
+                above[v] = V::load(pred + v * V::kLanes + 1);
+            }
+            path_recursion<kVec, kPad>(cost, same, below, above, p1, V::set1(a.p2[k][x]), pad, out);
+            uint8_t* dst = a.out[k] + size_t(x) * a.pixel_stride;
+            for (int v = 0; v < kVec; ++v) {
+                V::store(dst + v * V::kLanes, out[v]);
+                U lo, hi;
+                V::widen(out[v], lo, hi);
+                acc[2 * v] = V::add16(acc[2 * v], lo);
+                acc[2 * v + 1] = V::add16(acc[2 * v + 1], hi);
+            }
+        }
+
+        if (a.sum_mode == SumMode::kNone) continue;
+        uint16_t* sum = a.sum + size_t(x) * dp;
+        for (int u = 0; u < 2 * kVec; ++u) {
+            uint16_t* s = sum + u * (V::kLanes / 2);
+            V::store16(s, a.sum_mode == SumMode::kStore ? acc[u] : V::add16(acc[u], V::load16(s)));
+        }
+    }
+}
+
+// The instantiation for a padded disparity count (a multiple of 64 up to 256).
+inline AggregateRowFn aggregate_row_for(int padded_d, bool padded) {
+    switch (padded_d / 64) {
+        case 1: return padded ? aggregate_row<1, true> : aggregate_row<1, false>;
+        case 2: return padded ? aggregate_row<2, true> : aggregate_row<2, false>;
+        case 3: return padded ? aggregate_row<3, true> : aggregate_row<3, false>;
+        default: return padded ? aggregate_row<4, true> : aggregate_row<4, false>;
+    }
+}

@@ -164,7 +164,8 @@ struct AggregateRow {
     int p1;
     bool reverse;
     SumMode sum_mode;
-    uint16_t* sum;                // width x Dp
+    uint16_t* sum;                // width x Dp: S = sum (kStore) or sum_in + sum (kAdd)
+    const uint16_t* sum_in;
     const uint8_t* pad_mask;      // Dp bytes, 0xFF on lanes >= num_disparities
 };
 using AggregateRowFn = void (*)(const AggregateRow&);
@@ -261,7 +262,7 @@ struct V {
 #pragma GCC pop_options
 
 #pragma GCC push_options
-#pragma GCC target("avx512f,avx512bw")
+#pragma GCC target("avx512f,avx512bw,avx512bitalg")
 // GCC 12's AVX-512 cast/extract intrinsics start from _mm*_undefined_*() and trip a
 // false -Wmaybe-uninitialized.
 #pragma GCC diagnostic push
@@ -299,6 +300,47 @@ struct V {
     static void store16(uint16_t* p, U u) { _mm512_storeu_si512(p, u); }
 };
 #include "sgm_kernels.hpp"
+
+// cost_row_avx2 on 64 lanes, with the byte popcount of AVX-512 BITALG.
+void cost_row(const CostRowArgs& a) {
+    const __m512i max_cost = _mm512_set1_epi8(char(kSgmMaxCost));
+    const __m512i weight = _mm512_set1_epi16(int16_t(a.bt_weight_q));
+    const __m512i zero = _mm512_setzero_si512();
+    for (int x = 0; x < a.width; ++x) {
+        const int j0 = a.width - 1 - x + a.min_disparity;
+        uint8_t* out = a.cost + size_t(x) * a.padded_d;
+        __m512i left_bytes[8];
+        for (int k = 0; k < a.census_bytes; ++k)
+            left_bytes[k] = _mm512_set1_epi8(char(a.left_planes[k][x]));
+        for (int i = 0; i < a.padded_d; i += 64) {
+            __m512i c = zero;
+            for (int k = 0; k < a.census_bytes; ++k) {
+                const __m512i r = _mm512_loadu_si512(a.right_planes[k] + j0 + i);
+                c = _mm512_add_epi8(c, _mm512_popcnt_epi8(_mm512_xor_si512(left_bytes[k], r)));
+            }
+            if (a.bt_weight_q > 0) {
+                const __m512i il = _mm512_set1_epi8(char(a.left_grey[x]));
+                const __m512i lmin = _mm512_set1_epi8(char(a.left_min[x]));
+                const __m512i lmax = _mm512_set1_epi8(char(a.left_max[x]));
+                const __m512i ir = _mm512_loadu_si512(a.right_grey + j0 + i);
+                const __m512i rmin = _mm512_loadu_si512(a.right_min + j0 + i);
+                const __m512i rmax = _mm512_loadu_si512(a.right_max + j0 + i);
+                const __m512i d_left =
+                    _mm512_max_epu8(_mm512_subs_epu8(il, rmax), _mm512_subs_epu8(rmin, il));
+                const __m512i d_right =
+                    _mm512_max_epu8(_mm512_subs_epu8(ir, lmax), _mm512_subs_epu8(lmin, ir));
+                const __m512i bt = _mm512_min_epu8(d_left, d_right);
+                // unpack and packus both work per 128-bit lane, so the order survives.
+                const __m512i lo = _mm512_srli_epi16(
+                    _mm512_mullo_epi16(_mm512_unpacklo_epi8(bt, zero), weight), 4);
+                const __m512i hi = _mm512_srli_epi16(
+                    _mm512_mullo_epi16(_mm512_unpackhi_epi8(bt, zero), weight), 4);
+                c = _mm512_adds_epu8(c, _mm512_packus_epi16(lo, hi));
+            }
+            _mm512_storeu_si512(out + i, _mm512_min_epu8(c, max_cost));
+        }
+    }
+}
 }  // namespace avx512
 #pragma GCC diagnostic pop
 #pragma GCC pop_options
@@ -473,7 +515,8 @@ void census_byte_planes(const uint8_t* image, size_t stride, int width, int heig
 
 bool sgm_avx2_supported() { return __builtin_cpu_supports("avx2"); }
 bool sgm_avx512_supported() {
-    return __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512bw");
+    return __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512bw") &&
+           __builtin_cpu_supports("avx512bitalg");
 }
 
 void validate_sgm_params(const SgmParams& p, int32_t width, int32_t height) {
@@ -514,9 +557,9 @@ size_t sgm_working_bytes(const SgmParams& p, int32_t width, int32_t height) {
     const size_t census_bytes = size_t((p.census_width * p.census_height - 1 + 7) / 8);
     const size_t right_w = w + p.min_disparity + dp + 32;
     const size_t dirs = size_t(p.paths / 2 - 1), slots = p.paths == 16 ? 3 : 2;
-    const size_t per_stripe = out_rows * w * dp * 3 +                              // C + S
+    const size_t per_stripe = out_rows * w * dp * 2 +                              // S
                               (dirs * slots + 1) * (w + 2 * kGuardPixels) * (dp + 64) +  // L' rows
-                              w * dp + (dirs + 1) * w + dp +                      // warm-up C, P2
+                              w * dp * 3 + (dirs + 1) * w + dp +                  // C, S rows, P2
                               right_w * 4 + w * 6;                                // WTA rows
     const size_t shared = census_bytes * size_t(height) * (w + right_w) +  // census planes
                           size_t(height) * (w + right_w) * 3 +             // grey + BT extrema
@@ -543,7 +586,7 @@ void SgmMatcher::set_isa(SgmIsa isa) {
         throw Error(kUnsupported, "sgm: the AVX2 kernels were requested but this CPU lacks AVX2");
     if (isa == SgmIsa::kAvx512 && !sgm_avx512_supported())
         throw Error(kUnsupported,
-                    "sgm: the AVX-512 kernels were requested but this CPU lacks AVX-512BW");
+                    "sgm: the AVX-512 kernels were requested but this CPU lacks AVX-512BW/BITALG");
     isa_ = isa;
 }
 
@@ -706,10 +749,12 @@ void SgmMatcher::run_stripe(int stripe, int num_stripes, StripeBuffers& buf, flo
     const std::vector<Direction> down = downward_directions(p.paths);
     const int num_dirs = int(down.size());
     const int slots = p.paths == 16 ? 3 : 2;  // path rows y, y - 1 (, y - 2)
-    // C and S of the output rows; C of a warm-up row lives only while it is aggregated.
-    buf.cost.resize(out_rows * cells);
+    // S of the top-down sweep for the output rows; C is computed per row in each sweep
+    // (cheaper than streaming a stored volume through memory twice), and the complete
+    // S of one row lands in a row buffer that stays in cache for the WTA.
     buf.sum.resize(out_rows * cells);
-    buf.warmup_cost.resize(cells);
+    buf.cost_row.resize(cells);
+    buf.sum_row.resize(cells);
     buf.p2.resize(size_t(num_dirs + 1) * w);
     buf.pad_mask.assign(size_t(Dp), 0);
     std::fill(buf.pad_mask.begin() + D, buf.pad_mask.end(), 0xFF);
@@ -746,7 +791,9 @@ void SgmMatcher::run_stripe(int stripe, int num_stripes, StripeBuffers& buf, flo
                       bt ? &right_bt_min_rev_[ri] : nullptr,
                       bt ? &right_bt_max_rev_[ri] : nullptr,
                       bt ? int(std::lround(p.bt_weight * 16.0f)) : 0, W, min_d, Dp, dst};
-        if (avx2) cost_row_avx2(a); else cost_row_portable(a);
+        if (isa_ == SgmIsa::kAvx512) avx512::cost_row(a);
+        else if (avx2) cost_row_avx2(a);
+        else cost_row_portable(a);
         // Disparities whose right pixel is outside the image get the maximum cost,
         // padding lanes 255 (their L then saturates and never wins).
         for (int x = 0; x < W; ++x) {
@@ -775,7 +822,7 @@ void SgmMatcher::run_stripe(int stripe, int num_stripes, StripeBuffers& buf, flo
         }
     };
     auto aggregate_sweep_row = [&](int y, bool down_sweep, const uint8_t* cost, SumMode mode,
-                                   uint16_t* sum) {
+                                   uint16_t* sum, const uint16_t* sum_in) {
         fill_p2(y, down_sweep);
         AggregateRow a{};
         a.cost = cost;
@@ -793,6 +840,7 @@ void SgmMatcher::run_stripe(int stripe, int num_stripes, StripeBuffers& buf, flo
         a.reverse = !down_sweep;
         a.sum_mode = mode;
         a.sum = sum;
+        a.sum_in = sum_in;
         a.pad_mask = buf.pad_mask.data();
         aggregate(a);
     };
@@ -800,20 +848,19 @@ void SgmMatcher::run_stripe(int stripe, int num_stripes, StripeBuffers& buf, flo
     // Top-down sweep from the first warm-up row to the last output row.
     for (int y = row_begin; y < out_end; ++y) {
         const bool output = y >= out_begin;
-        uint8_t* cost_dst = output ? &buf.cost[size_t(y - out_begin) * cells] : buf.warmup_cost.data();
-        aggregate_sweep_row(y, true, compute_cost_row(y, cost_dst),
+        aggregate_sweep_row(y, true, compute_cost_row(y, buf.cost_row.data()),
                             output ? SumMode::kStore : SumMode::kNone,
-                            output ? &buf.sum[size_t(y - out_begin) * cells] : nullptr);
+                            output ? &buf.sum[size_t(y - out_begin) * cells] : nullptr, nullptr);
     }
 
     // Bottom-up sweep from the last warm-up row; then each output row is complete.
     const bool full_strip = p.match_left_strip;
     for (int y = row_end - 1; y >= out_begin; --y) {
         const bool output = y < out_end;
-        const uint8_t* cost = output ? &buf.cost[size_t(y - out_begin) * cells]
-                                     : compute_cost_row(y, buf.warmup_cost.data());
-        uint16_t* sum_row = output ? &buf.sum[size_t(y - out_begin) * cells] : nullptr;
-        aggregate_sweep_row(y, false, cost, output ? SumMode::kAdd : SumMode::kNone, sum_row);
+        uint16_t* sum_row = buf.sum_row.data();
+        aggregate_sweep_row(y, false, compute_cost_row(y, buf.cost_row.data()),
+                            output ? SumMode::kAdd : SumMode::kNone, sum_row,
+                            output ? &buf.sum[size_t(y - out_begin) * cells] : nullptr);
         if (!output) continue;
 
         std::fill(buf.right_min.begin(), buf.right_min.end(), kNoRightMatch);

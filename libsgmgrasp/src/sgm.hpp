@@ -83,7 +83,7 @@ void census_byte_planes(const uint8_t* image, size_t stride, int width, int heig
 
 enum class SgmIsa { kPortable, kAvx2, kAvx512 };
 bool sgm_avx2_supported();
-bool sgm_avx512_supported();  // AVX-512F + AVX-512BW
+bool sgm_avx512_supported();  // AVX-512F + BW + BITALG
 
 class SgmMatcher {
 public:
@@ -109,9 +109,9 @@ public:
 
 private:
     struct StripeBuffers {
-        std::vector<uint8_t> cost;         // C of the stripe's output rows
-        std::vector<uint16_t> sum;         // S of the stripe's output rows
-        std::vector<uint8_t> warmup_cost;  // C of one warm-up row
+        std::vector<uint16_t> sum;         // top-down S of the stripe's output rows
+        std::vector<uint8_t> cost_row;     // C of one row
+        std::vector<uint16_t> sum_row;     // complete S of one row
         std::vector<uint8_t> path_rows;    // L' ring rows per path, guards, a zero row
         std::vector<uint8_t> p2;           // P2 of one row, per path
         std::vector<uint8_t> pad_mask;     // 0xFF on lanes >= num_disparities

@@ -92,9 +92,13 @@ void aggregate_row(const AggregateRow& a) {
 
         if (a.sum_mode == SumMode::kNone) continue;
         uint16_t* sum = a.sum + size_t(x) * dp;
-        for (int u = 0; u < 2 * kVec; ++u) {
-            uint16_t* s = sum + u * (V::kLanes / 2);
-            V::store16(s, a.sum_mode == SumMode::kStore ? acc[u] : V::add16(acc[u], V::load16(s)));
+        if (a.sum_mode == SumMode::kStore) {
+            for (int u = 0; u < 2 * kVec; ++u) V::store16(sum + u * (V::kLanes / 2), acc[u]);
+        } else {
+            const uint16_t* sum_in = a.sum_in + size_t(x) * dp;
+            for (int u = 0; u < 2 * kVec; ++u)
+                V::store16(sum + u * (V::kLanes / 2),
+                           V::add16(acc[u], V::load16(sum_in + u * (V::kLanes / 2))));
         }
     }
 }

@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <limits>
 #include <mutex>
 #include <string>
 
@@ -441,29 +442,41 @@ void require_stride(const char* what, size_t stride, int32_t width) {
 }
 
 // 3x3 median over the valid (non-zero) neighbours of each valid pixel; rows
-// [y_begin, y_end) of dst from src (both width x height, dense).
+// [y_begin, y_end) of dst from src (both width x height, dense). Upper median for an
+// even count: always one of the inputs, so integer disparities stay integers. Pixels
+// go in blocks of kBlock lanes: invalid or outside neighbours become +FLT_MAX (sorted
+// last), an odd-even transposition network sorts the 9 values of every lane at once
+// (vectorisable min/max), and lane i takes sorted[valid_count / 2].
 void median3_rows(const float* src, int width, int height, int y_begin, int y_end, float* dst,
                   size_t dst_stride) {
+    constexpr int kBlock = 8;
+    constexpr float kInvalid = std::numeric_limits<float>::max();
     for (int y = y_begin; y < y_end; ++y) {
-        for (int x = 0; x < width; ++x) {
-            const float centre = src[size_t(y) * width + x];
-            if (centre == 0.0f) continue;
-            float values[9];
-            int n = 0;
-            for (int dy = -1; dy <= 1; ++dy) {
-                const int yy = y + dy;
-                if (yy < 0 || yy >= height) continue;
-                for (int dx = -1; dx <= 1; ++dx) {
-                    const int xx = x + dx;
-                    if (xx < 0 || xx >= width) continue;
-                    const float v = src[size_t(yy) * width + xx];
-                    if (v != 0.0f) values[n++] = v;
+        for (int x0 = 0; x0 < width; x0 += kBlock) {
+            const int lanes = std::min(kBlock, width - x0);
+            float v[9][kBlock];
+            int valid[kBlock] = {};
+            for (int k = 0; k < 9; ++k) {
+                const int yy = y + k / 3 - 1;
+                for (int i = 0; i < kBlock; ++i) {
+                    const int xx = x0 + i + k % 3 - 1;
+                    const bool inside = i < lanes && yy >= 0 && yy < height && xx >= 0 && xx < width;
+                    const float value = inside ? src[size_t(yy) * width + xx] : 0.0f;
+                    v[k][i] = value == 0.0f ? kInvalid : value;
+                    valid[i] += value != 0.0f;
                 }
             }
-            // Upper median for an even count: always one of the inputs, so integer
-            // disparities stay integers.
-            std::nth_element(values, values + n / 2, values + n);
-            dst[size_t(y) * dst_stride + x] = values[n / 2];
+            for (int round = 0; round < 9; ++round)
+                for (int j = round % 2; j + 1 < 9; j += 2)
+                    for (int i = 0; i < kBlock; ++i) {
+                        const float lo = std::min(v[j][i], v[j + 1][i]);
+                        v[j + 1][i] = std::max(v[j][i], v[j + 1][i]);
+                        v[j][i] = lo;
+                    }
+            float* out = dst + size_t(y) * dst_stride + x0;
+            const float* centre = src + size_t(y) * width + x0;
+            for (int i = 0; i < lanes; ++i)
+                if (centre[i] != 0.0f) out[i] = v[valid[i] / 2][i];
         }
     }
 }

@@ -218,6 +218,8 @@ struct V {
     }
     static U load16(const uint16_t* p) { U u; std::memcpy(u.h, p, 16); return u; }
     static void store16(uint16_t* p, U u) { std::memcpy(p, u.h, 16); }
+    static void stream16(uint16_t* p, U u) { store16(p, u); }
+    static void fence() {}
 };
 #include "sgm_kernels.hpp"
 }  // namespace portable
@@ -257,6 +259,8 @@ struct V {
     static U add16(U a, U b) { return _mm256_add_epi16(a, b); }
     static U load16(const uint16_t* p) { return _mm256_loadu_si256((const __m256i*)p); }
     static void store16(uint16_t* p, U u) { _mm256_storeu_si256((__m256i*)p, u); }
+    static void stream16(uint16_t* p, U u) { _mm256_stream_si256((__m256i*)p, u); }
+    static void fence() { _mm_sfence(); }
 };
 #include "sgm_kernels.hpp"
 }  // namespace avx2
@@ -299,6 +303,8 @@ struct V {
     static U add16(U a, U b) { return _mm512_add_epi16(a, b); }
     static U load16(const uint16_t* p) { return _mm512_loadu_si512(p); }
     static void store16(uint16_t* p, U u) { _mm512_storeu_si512(p, u); }
+    static void stream16(uint16_t* p, U u) { _mm512_stream_si512((__m512i*)p, u); }
+    static void fence() { _mm_sfence(); }
 };
 #include "sgm_kernels.hpp"
 
@@ -765,7 +771,10 @@ void SgmMatcher::run_stripe(int stripe, int num_stripes, StripeBuffers& buf, flo
     // S of the top-down sweep for the output rows; C is computed per row in each sweep
     // (cheaper than streaming a stored volume through memory twice), and the complete
     // S of one row lands in a row buffer that stays in cache for the WTA.
-    buf.sum.resize(out_rows * cells);
+    // 64-byte aligned for the streaming stores of the top-down sweep.
+    buf.sum.resize(out_rows * cells + 32);
+    uint16_t* const sum_base = reinterpret_cast<uint16_t*>(
+        (reinterpret_cast<uintptr_t>(buf.sum.data()) + 63) & ~uintptr_t(63));
     buf.cost_row.resize(cells);
     buf.sum_row.resize(cells);
     buf.p2.resize(size_t(num_dirs + 1) * w);
@@ -863,7 +872,7 @@ void SgmMatcher::run_stripe(int stripe, int num_stripes, StripeBuffers& buf, flo
         const bool output = y >= out_begin;
         aggregate_sweep_row(y, true, compute_cost_row(y, buf.cost_row.data()),
                             output ? SumMode::kStore : SumMode::kNone,
-                            output ? &buf.sum[size_t(y - out_begin) * cells] : nullptr, nullptr);
+                            output ? sum_base + size_t(y - out_begin) * cells : nullptr, nullptr);
     }
 
     // Bottom-up sweep from the last warm-up row; then each output row is complete.
@@ -873,7 +882,7 @@ void SgmMatcher::run_stripe(int stripe, int num_stripes, StripeBuffers& buf, flo
         uint16_t* sum_row = buf.sum_row.data();
         aggregate_sweep_row(y, false, compute_cost_row(y, buf.cost_row.data()),
                             output ? SumMode::kAdd : SumMode::kNone, sum_row,
-                            output ? &buf.sum[size_t(y - out_begin) * cells] : nullptr);
+                            output ? sum_base + size_t(y - out_begin) * cells : nullptr);
         if (!output) continue;
 
         std::fill(buf.right_min.begin(), buf.right_min.end(), kNoRightMatch);
@@ -886,8 +895,10 @@ void SgmMatcher::run_stripe(int stripe, int num_stripes, StripeBuffers& buf, flo
             uint16_t* rmin = &buf.right_min[size_t(W - 1 - x + min_d)];
             uint16_t* rarg = &buf.right_arg[size_t(W - 1 - x + min_d)];
             const bool full = lanes == D;
-            if (avx2 && full) right_update_avx2(s, lanes, rmin, rarg);
-            else right_update_portable(s, lanes, rmin, rarg);
+            // All D lanes: those past `lanes` only touch entries of right pixels left of
+            // the image (x - min_d - i < 0), which are never read.
+            if (avx2) right_update_avx2(s, D, rmin, rarg);
+            else right_update_portable(s, D, rmin, rarg);
             if (!full && !full_strip) continue;
             const Winner win = avx2 && full ? winner_avx2(s, lanes) : winner_portable(s, lanes);
             buf.best[x] = int16_t(win.index);

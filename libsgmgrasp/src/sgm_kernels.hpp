@@ -10,7 +10,8 @@
 // kLanes / 2 uint16), load/store (unaligned), set1, adds/subs (saturating u8), min, or_,
 // shift_in_low(prev, a) = {prev[last], a[0..last-1]}, shift_in_high(a, next) =
 // {a[1..last], next[0]}, hmin (horizontal min), widen (u8 -> two U, lane order kept),
-// add16, load16, store16.
+// add16, load16, store16, stream16 (non-temporal store to 64-byte aligned memory) and
+// fence (orders the streaming stores).
 
 // One step of the path recursion for the kVec vectors of one pixel:
 //   L(d) = C(d) + min(L'p(d), L'p(d-1) + P1, L'p(d+1) + P1, P2),  L' = L - min_d L,
@@ -93,7 +94,9 @@ void aggregate_row(const AggregateRow& a) {
         if (a.sum_mode == SumMode::kNone) continue;
         uint16_t* sum = a.sum + size_t(x) * dp;
         if (a.sum_mode == SumMode::kStore) {
-            for (int u = 0; u < 2 * kVec; ++u) V::store16(sum + u * (V::kLanes / 2), acc[u]);
+            // Streaming stores: S is read back only by the bottom-up sweep, long after it
+            // has left the cache, so fetching its lines before writing them is wasted.
+            for (int u = 0; u < 2 * kVec; ++u) V::stream16(sum + u * (V::kLanes / 2), acc[u]);
         } else {
             const uint16_t* sum_in = a.sum_in + size_t(x) * dp;
             for (int u = 0; u < 2 * kVec; ++u)
@@ -101,6 +104,7 @@ void aggregate_row(const AggregateRow& a) {
                            V::add16(acc[u], V::load16(sum_in + u * (V::kLanes / 2))));
         }
     }
+    V::fence();
 }
 
 // The instantiation for a padded disparity count (a multiple of 64 up to 256).

@@ -21,7 +21,6 @@ cannot reach worker copies, so keep one long-lived iterator over an endless stre
 """
 
 import hashlib
-import math
 import struct
 
 import numpy as np
@@ -259,6 +258,9 @@ class RcStreamDataset(IterableDataset):
 
     def _convert(self, sample, index, seed):
         depth = np.array(sample.depth, dtype=np.float32)
+        if self.crop > min(depth.shape):
+            raise ValueError(f"crop={self.crop} must be <= image size "
+                             f"{depth.shape[0]}x{depth.shape[1]}")
         rects = rectangles_from_grasps(sample.grasps)
         top, left = crop_window(*self._crop_center(sample, rects, seed, depth.shape),
                                 depth.shape, self.crop)

@@ -1,6 +1,5 @@
 """GG-CNN (Morrison, Corke, Leitner, RSS 2018), as dougsm/ggcnn ``models/ggcnn.py``."""
 
-import torch
 import torch.nn.functional as F
 from torch import nn
 

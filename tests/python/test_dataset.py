@@ -201,9 +201,10 @@ def test_bad_arguments_are_rejected(kwargs, match):
         small_dataset(**kwargs)
 
 
-def test_crop_larger_than_image_is_an_error():
-    with pytest.raises(ValueError, match="crop"):
-        small_dataset(crop=200).get(0)
+@pytest.mark.parametrize("mode", ['center', 'random', 'objects'])
+def test_crop_larger_than_image_is_an_error(mode):
+    with pytest.raises(ValueError, match="crop=121"):
+        small_dataset(crop=121, crop_mode=mode).get(0)
 
 
 def test_random_and_object_crops_stay_inside_image():

@@ -148,6 +148,8 @@ def main(argv=None):
             raise SystemExit(f"--{name.replace('_', '-')} must be >= 1")
     if args.workers < 0:
         raise SystemExit("--workers must be >= 0")
+    if args.steps is not None and args.steps < 1:
+        raise SystemExit("--steps must be >= 1")
     from .dataset import RcStreamDataset
     common = dict(sensor=args.sensor, objects=tuple(args.objects), crop=args.crop,
                   crop_mode=args.crop_mode, bin=args.bin, test_families=args.test_families,

@@ -189,3 +189,11 @@ def test_cornell_lines_round_trip_through_the_reader(tmp_path):
                                             float(g['angle']), float(g['opening']),
                                             float(g['jaw']))) for g in grasps]
     np.testing.assert_array_equal(load_cornell_rectangles(path), expected)
+
+
+@pytest.mark.parametrize("flag,value", [('--steps', '0'), ('--epochs', '0'), ('--workers', '-1'),
+                                        ('--batch-size', '0')])
+def test_train_cli_rejects_bad_sizes(flag, value):
+    from torch_data.train import main
+    with pytest.raises(SystemExit, match=flag):
+        main([flag, value])

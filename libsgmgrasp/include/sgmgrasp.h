@@ -199,9 +199,10 @@ typedef struct sgg_config {
     double shiny_probability;      /* [0, 1]: chance an object gets a strong specular lobe */
 
     /* sensor */
-    double exposure;               /* [0.01, 100]: scale from radiance to 8-bit digital numbers */
+    double exposure;               /* [0.01, 100]: radiance to 8-bit digital numbers (x 255) at 0.5 m camera height;
+                                      scaled with the squared height, like the sensor's auto exposure */
     double gain;                   /* [0.1, 16] */
-    double shot_noise;             /* [0, 10]: std of shot noise at 255 DN before gain (Poisson-like) */
+    double shot_noise;             /* [0, 10]: shot noise std = shot_noise * sqrt(signal in DN), before gain */
     double read_noise;             /* [0, 50]: std in DN */
     int32_t supersampling;         /* [1, 4]: rays per pixel side */
 

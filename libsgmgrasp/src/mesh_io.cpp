@@ -2,11 +2,13 @@
 
 #include <algorithm>
 #include <assimp/Importer.hpp>
+#include <assimp/config.h>
 #include <assimp/postprocess.h>
 #include <assimp/scene.h>
 #include <cctype>
 #include <cmath>
 #include <filesystem>
+#include <fstream>
 
 #include "error.hpp"
 
@@ -48,14 +50,30 @@ void collect(const aiScene* scene, const aiNode* node, const aiMatrix4x4& parent
     for (unsigned c = 0; c < node->mNumChildren; ++c) collect(scene, node->mChildren[c], world, out);
 }
 
+// assimp 5.2 loops forever on a PLY header that never reaches end_header, so
+// such a file is rejected before assimp sees it.
+void check_ply_header(const std::string& path) {
+    std::ifstream file(path, std::ios::binary);
+    std::string head(64 * 1024, '\0');
+    file.read(head.data(), std::streamsize(head.size()));
+    head.resize(size_t(file.gcount()));
+    if (head.find("end_header") == std::string::npos)
+        throw Error(kBadMesh, "mesh file '" + path + "' is corrupt: its PLY header has no end_header line");
+}
+
 }  // namespace
 
 Mesh load_mesh_file(const std::string& path, double scale, double normalize_size) {
     if (!std::filesystem::is_regular_file(path))
         throw Error(kIo, "mesh file '" + path + "' does not exist or is not a regular file");
+    if (lower_extension(path) == ".ply") check_ply_header(path);
     Assimp::Importer importer;
-    // Welding identical vertices restores the topology that STL and some OBJ files lose.
-    const unsigned flags = aiProcess_Triangulate | aiProcess_JoinIdenticalVertices |
+    // Welding identical positions restores the topology that STL and some OBJ
+    // files lose; normals, UVs and colours would keep split vertices apart, so
+    // they are removed first (the renderer uses geometric normals anyway).
+    importer.SetPropertyInteger(AI_CONFIG_PP_RVC_FLAGS, aiComponent_NORMALS | aiComponent_TANGENTS_AND_BITANGENTS |
+                                                            aiComponent_COLORS | aiComponent_TEXCOORDS);
+    const unsigned flags = aiProcess_RemoveComponent | aiProcess_Triangulate | aiProcess_JoinIdenticalVertices |
                            aiProcess_SortByPType | aiProcess_FindInvalidData;
     const aiScene* scene = importer.ReadFile(path, flags);
     if (!scene || !scene->mRootNode || (scene->mFlags & AI_SCENE_FLAGS_INCOMPLETE))

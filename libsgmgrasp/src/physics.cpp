@@ -13,7 +13,7 @@ namespace sgg::detail {
 
 namespace {
 
-constexpr int kMaxContacts = 24;
+constexpr int kMaxContacts = 48;
 constexpr double kDensity = 600.0;          // kg/m^3: household plastics and wood
 constexpr int kRestStepsRequired = 12;       // consecutive quiet steps before "at rest"
 
@@ -51,7 +51,7 @@ void near_callback(void* data, dGeomID a, dGeomID b) {
         contact[i].surface.mu = 0.6;
         contact[i].surface.bounce = 0.1;
         contact[i].surface.bounce_vel = 0.2;
-        contact[i].surface.soft_erp = 0.6;
+        contact[i].surface.soft_erp = 0.8;
         contact[i].surface.soft_cfm = 1e-6;
         dJointID j = dJointCreateContact(w->world, w->contacts, &contact[i]);
         dJointAttach(j, ba, bb);
@@ -105,6 +105,12 @@ double support_penetration(const Scene& scene) {
 
 void simulate_drop(Scene& scene, const PhysicsParams& params) {
     ensure_ode_ready();
+    // ODE's quick-step solver shuffles constraints with a process-global random
+    // generator. Reseeding it per drop makes the result depend on the scene
+    // alone; the lock keeps concurrent contexts in one process from sharing it.
+    static std::mutex ode_random_lock;
+    std::lock_guard<std::mutex> lock(ode_random_lock);
+    dRandSetSeed(0x0DE5EED);
     World w;
     w.world = dWorldCreate();
     w.space = dHashSpaceCreate(nullptr);
@@ -118,7 +124,20 @@ void simulate_drop(Scene& scene, const PhysicsParams& params) {
     dWorldSetAngularDamping(w.world, 0.01);
 
     dCreatePlane(w.space, 0, 0, 1, 0);
-    for (const Mesh& part : scene.bin.parts()) add_trimesh(w, part);
+    // Bin walls collide as ODE boxes, thickened outwards so that a fast object
+    // cannot tunnel through a thin wall within one step (the inner faces stay
+    // put), and extended upwards so that a bouncing object stays in the bin.
+    constexpr double kWallPadding = 0.05, kWallTop = 1.5;
+    for (const Bin::Box& b : scene.bin.boxes()) {
+        Vec3d size = 2 * b.half + kWallPadding * b.outward.cwiseAbs();
+        Vec3d centre = b.centre + 0.5 * kWallPadding * b.outward;
+        if (b.outward.z() == 0) {
+            size.z() = kWallTop;
+            centre.z() = kWallTop / 2;
+        }
+        dGeomID box = dCreateBox(w.space, size.x(), size.y(), size.z());
+        dGeomSetPosition(box, centre.x(), centre.y(), centre.z());
+    }
 
     std::vector<dBodyID> bodies;
     for (auto& obj : scene.objects) {

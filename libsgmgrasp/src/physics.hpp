@@ -8,7 +8,7 @@
 namespace sgg::detail {
 
 struct PhysicsParams {
-    double step_s = 1.0 / 240.0;
+    double step_s = 1.0 / 400.0;
     double time_limit_s = 4.0;
     double rest_linear_velocity = 0.01;   // m/s
     double rest_angular_velocity = 0.1;   // rad/s

@@ -75,16 +75,22 @@ Mesh make_box_mesh(const Vec3d& half, const Vec3d& centre) {
     return m;
 }
 
-std::vector<Mesh> Bin::parts() const {
+std::vector<Bin::Box> Bin::boxes() const {
     if (!present) return {};
     const double hx = inner_x / 2, hy = inner_y / 2, t = wall;
     const double wall_h = inner_z + t;  // walls stand on the plane and reach inner_z above the floor
+    return {
+        {{hx + t, hy + t, t / 2}, {0, 0, t / 2}, {0, 0, -1}},
+        {{t / 2, hy + t, wall_h / 2}, {hx + t / 2, 0, wall_h / 2}, {1, 0, 0}},
+        {{t / 2, hy + t, wall_h / 2}, {-hx - t / 2, 0, wall_h / 2}, {-1, 0, 0}},
+        {{hx, t / 2, wall_h / 2}, {0, hy + t / 2, wall_h / 2}, {0, 1, 0}},
+        {{hx, t / 2, wall_h / 2}, {0, -hy - t / 2, wall_h / 2}, {0, -1, 0}},
+    };
+}
+
+std::vector<Mesh> Bin::parts() const {
     std::vector<Mesh> parts;
-    parts.push_back(make_box_mesh({hx + t, hy + t, t / 2}, {0, 0, t / 2}));
-    parts.push_back(make_box_mesh({t / 2, hy + t, wall_h / 2}, {hx + t / 2, 0, wall_h / 2}));
-    parts.push_back(make_box_mesh({t / 2, hy + t, wall_h / 2}, {-hx - t / 2, 0, wall_h / 2}));
-    parts.push_back(make_box_mesh({hx, t / 2, wall_h / 2}, {0, hy + t / 2, wall_h / 2}));
-    parts.push_back(make_box_mesh({hx, t / 2, wall_h / 2}, {0, -hy - t / 2, wall_h / 2}));
+    for (const Box& b : boxes()) parts.push_back(make_box_mesh(b.half, b.centre));
     return parts;
 }
 

@@ -42,7 +42,13 @@ struct SupportTexture {
 struct Bin {
     bool present = false;
     double inner_x = 0, inner_y = 0, inner_z = 0, wall = 0;
-    // Floor and four walls as closed boxes in the world frame (floor top at z = wall).
+    struct Box {
+        Vec3d half, centre;  // world frame, axis-aligned
+        Vec3d outward;       // unit direction away from the bin's inside
+    };
+    // Floor and four walls (floor top at z = wall); physics thickens them outwards.
+    std::vector<Box> boxes() const;
+    // The same boxes as closed meshes, for rendering.
     std::vector<Mesh> parts() const;
     double floor_top() const { return present ? wall : 0.0; }
 };

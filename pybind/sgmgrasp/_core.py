@@ -1,0 +1,358 @@
+"""Thin wrappers over the C handles: construction, error checks, zero-copy views."""
+import numpy as np
+
+from ._sgmgrasp_cffi import ffi, lib
+
+EXPECTED_MAJOR = 0
+if lib.sgg_version_number() // 10000 != EXPECTED_MAJOR:
+    raise ImportError(
+        f"libsgmgrasp {ffi.string(lib.sgg_version_string()).decode()} does not match "
+        f"this binding (major {EXPECTED_MAJOR}); rebuild with `make pybind`"
+    )
+
+FAMILY_COUNT = int(lib.sgg_family_count())
+
+_ENUMS = {
+    "sensor": {"rc_visard65": lib.SGG_SENSOR_RC_VISARD65, "rc_visard160": lib.SGG_SENSOR_RC_VISARD160},
+    "object_source": {"procedural": lib.SGG_OBJECTS_PROCEDURAL, "mesh_dir": lib.SGG_OBJECTS_MESH_DIR},
+    "matcher": {"none": lib.SGG_MATCHER_NONE, "sgm": lib.SGG_MATCHER_SGM, "opencv_sgbm": lib.SGG_MATCHER_OPENCV_SGBM},
+    "mode": {"sgbm": lib.SGG_SGBM_MODE_SGBM, "hh": lib.SGG_SGBM_MODE_HH,
+             "sgbm_3way": lib.SGG_SGBM_MODE_SGBM_3WAY, "hh4": lib.SGG_SGBM_MODE_HH4},
+}
+_NESTED = ("sgm", "sgbm", "annotation")
+_CATEGORIES = ["thin", "spherical", "cylindrical", "polyhedral", "bulky", "tool"]
+
+GRASP_DTYPE = np.dtype(
+    [
+        ("center_x", "<f4"), ("center_y", "<f4"), ("angle", "<f4"), ("opening", "<f4"), ("jaw", "<f4"),
+        ("antipodality", "<f4"), ("score", "<f4"), ("object", "<i4"),
+        ("contact_a", "<f4", (3,)), ("contact_b", "<f4", (3,)),
+    ]
+)
+assert GRASP_DTYPE.itemsize == ffi.sizeof("sgg_grasp")
+
+
+class SgmGraspError(Exception):
+    """A libsgmgrasp failure: .code (negative status), .status (its name) and .message."""
+
+    def __init__(self, code, message):
+        self.code = int(code)
+        self.status = ffi.string(lib.sgg_status_str(code)).decode()
+        self.message = message
+        super().__init__(f"{message} ({self.status}, {self.code})")
+
+
+class _InvalidArgument(SgmGraspError, ValueError):
+    pass
+
+
+class _NoMemory(SgmGraspError, MemoryError):
+    pass
+
+
+class _FileError(SgmGraspError, OSError):
+    pass
+
+
+def _error(code, message):
+    cls = {lib.SGG_EINVAL: _InvalidArgument, lib.SGG_ENOMEM: _NoMemory, lib.SGG_EIO: _FileError,
+           lib.SGG_EMESH: _FileError}.get(code, SgmGraspError)
+    return cls(code, message)
+
+
+def _check(rc, message_fn):
+    if rc != lib.SGG_OK:
+        raise _error(rc, ffi.string(message_fn()).decode(errors="replace"))
+
+
+def version():
+    return ffi.string(lib.sgg_version_string()).decode()
+
+
+def family_names():
+    return [ffi.string(lib.sgg_family_name(i)).decode() for i in range(FAMILY_COUNT)]
+
+
+def family_categories():
+    return [_CATEGORIES[lib.sgg_family_category(i)] for i in range(FAMILY_COUNT)]
+
+
+def _struct_to_dict(cdata, ctype):
+    out = {}
+    for name, field in ffi.typeof(ctype).fields:
+        value = getattr(cdata, name)
+        if field.type.kind == "struct":
+            out[name] = _struct_to_dict(value, field.type)
+        elif field.type.kind == "pointer":
+            out[name] = None if value == ffi.NULL else ffi.string(value).decode()
+        else:
+            out[name] = value
+    return out
+
+
+def default_config():
+    """The library's defaults as a nested dict (keys are sgg_config fields)."""
+    cfg = ffi.new("sgg_config*")
+    _check(lib.sgg_config_init(cfg), lib.sgg_last_error)
+    d = _struct_to_dict(cfg[0], "sgg_config")
+    del d["struct_size"]
+    return d
+
+
+def _set_field(target, key, value, keepalive):
+    fields = dict(ffi.typeof(target).item.fields) if ffi.typeof(target).kind == "pointer" else None
+    if key not in fields:
+        raise _InvalidArgument(lib.SGG_EINVAL, f"unknown config key '{key}'")
+    ftype = fields[key].type
+    if ftype.kind == "struct":
+        if not isinstance(value, dict):
+            raise _InvalidArgument(lib.SGG_EINVAL, f"config key '{key}' takes a dict")
+        sub = ffi.addressof(target[0], key)
+        for k, v in value.items():
+            _set_field(sub, k, v, keepalive)
+        return
+    if isinstance(value, str) and key in _ENUMS:
+        if value not in _ENUMS[key]:
+            raise _InvalidArgument(lib.SGG_EINVAL, f"{key} = '{value}' is not one of {sorted(_ENUMS[key])}")
+        value = _ENUMS[key][value]
+    if ftype.kind == "pointer":
+        buf = ffi.new("char[]", str(value).encode())
+        keepalive.append(buf)
+        value = buf
+    elif isinstance(value, bool):
+        value = int(value)
+    try:
+        setattr(target[0], key, value)
+    except (TypeError, OverflowError) as e:
+        raise _InvalidArgument(lib.SGG_EINVAL, f"config key '{key}' = {value!r}: {e}") from None
+
+
+def _make_config(config):
+    """sgg_config from a dict: 'sensor' first (a preset), then every other key;
+    nested dicts or dotted keys ('sgm.p2') for the sgm/sgbm/annotation groups;
+    'families' (list of ids) for family_mask."""
+    cfg = ffi.new("sgg_config*")
+    keepalive = []
+    _check(lib.sgg_config_init(cfg), lib.sgg_last_error)
+    config = dict(config or {})
+    sensor = config.pop("sensor", None)
+    if sensor is not None:
+        if isinstance(sensor, str):
+            if sensor not in _ENUMS["sensor"]:
+                raise _InvalidArgument(lib.SGG_EINVAL, f"sensor = '{sensor}' is not one of {sorted(_ENUMS['sensor'])}")
+            sensor = _ENUMS["sensor"][sensor]
+        _check(lib.sgg_config_set_sensor(cfg, sensor), lib.sgg_last_error)
+    families = config.pop("families", None)
+    if families is not None:
+        mask = 0
+        for f in families:
+            if not 0 <= int(f) < FAMILY_COUNT:
+                raise _InvalidArgument(lib.SGG_EINVAL, f"family id {f} is out of range [0, {FAMILY_COUNT - 1}]")
+            mask |= 1 << int(f)
+        config["family_mask"] = mask
+    for key, value in config.items():
+        if "." in key:
+            group, sub = key.split(".", 1)
+            _set_field(cfg, group, {sub: value}, keepalive)
+        else:
+            _set_field(cfg, key, value, keepalive)
+    return cfg, keepalive
+
+
+class _View:
+    """Exposes C-owned memory to numpy while keeping its owner alive."""
+
+    __slots__ = ("_owner", "__array_interface__")
+
+    def __init__(self, owner, ptr, shape, strides, typestr):
+        self._owner = owner
+        self.__array_interface__ = {
+            "shape": shape,
+            "strides": strides,
+            "typestr": typestr,
+            "data": (int(ffi.cast("uintptr_t", ptr)), True),  # read-only
+            "version": 3,
+        }
+
+
+def _pose(values):
+    return np.array(list(values), dtype=np.float64).reshape(4, 4)
+
+
+class Sample:
+    """One generated sample; its arrays are zero-copy views of native memory."""
+
+    _IMAGES = {
+        "left": lib.SGG_IMAGE_LEFT, "right": lib.SGG_IMAGE_RIGHT, "depth_gt": lib.SGG_IMAGE_DEPTH_GT,
+        "mask": lib.SGG_IMAGE_MASK, "disparity": lib.SGG_IMAGE_DISPARITY, "depth": lib.SGG_IMAGE_DEPTH,
+        "confidence": lib.SGG_IMAGE_CONFIDENCE,
+    }
+
+    def __init__(self):
+        ptr = lib.sgg_sample_new()
+        if ptr == ffi.NULL:
+            raise MemoryError("sgg_sample_new failed")
+        self._ptr = ffi.gc(ptr, lib.sgg_sample_free)
+        self._info = None
+
+    def _check(self, rc):
+        _check(rc, lambda: lib.sgg_sample_last_error(self._ptr))
+
+    @property
+    def info(self):
+        if self._info is None:
+            info = ffi.new("sgg_sample_info*")
+            self._check(lib.sgg_sample_info_get(self._ptr, info))
+            self._info = info
+        return self._info[0]
+
+    def image(self, name):
+        img = ffi.new("sgg_image*")
+        self._check(lib.sgg_sample_image(self._ptr, self._IMAGES[name], img))
+        typestr = "|u1" if img.format == lib.SGG_FORMAT_U8 else "<f4"
+        itemsize = 1 if img.format == lib.SGG_FORMAT_U8 else 4
+        view = _View(self, img.data, (img.height, img.width), (img.stride_bytes, itemsize), typestr)
+        return np.asarray(view)
+
+    left = property(lambda self: self.image("left"))
+    right = property(lambda self: self.image("right"))
+    depth_gt = property(lambda self: self.image("depth_gt"))
+    mask = property(lambda self: self.image("mask"))
+    disparity = property(lambda self: self.image("disparity"))
+    depth = property(lambda self: self.image("depth"))
+    confidence = property(lambda self: self.image("confidence"))
+
+    @property
+    def seed(self):
+        return int(self.info.seed)
+
+    @property
+    def intrinsics(self):
+        i = self.info
+        return {"width": i.width, "height": i.height, "fx": i.fx, "fy": i.fy, "cx": i.cx, "cy": i.cy,
+                "baseline": i.baseline_m}
+
+    @property
+    def camera_pose(self):
+        """world_from_left_camera, 4x4."""
+        return _pose(self.info.camera_pose)
+
+    @property
+    def objects(self):
+        out = []
+        obj = ffi.new("sgg_object_info*")
+        for k in range(self.info.object_count):
+            self._check(lib.sgg_sample_object(self._ptr, k, obj))
+            out.append({
+                "instance": obj.instance, "family_id": obj.family_id, "params": list(obj.params),
+                "pose_world": _pose(obj.pose_world), "pose_camera": _pose(obj.pose_camera),
+                "triangle_count": obj.triangle_count, "dark": bool(obj.material_dark),
+                "shiny": bool(obj.material_shiny), "albedo": obj.albedo, "specular": obj.specular,
+                "specular_exponent": obj.specular_exponent,
+            })
+        return out
+
+    @property
+    def grasps(self):
+        ptr = ffi.new("const sgg_grasp**")
+        count = ffi.new("uint32_t*")
+        self._check(lib.sgg_sample_grasps(self._ptr, ptr, count))
+        n = int(count[0])
+        if n == 0:
+            return np.zeros(0, dtype=GRASP_DTYPE)
+        view = _View(self, ptr[0], (n,), None, GRASP_DTYPE.str)
+        view.__array_interface__["descr"] = GRASP_DTYPE.descr
+        return np.asarray(view)
+
+    @property
+    def timings(self):
+        i = self.info
+        return {"scene": i.ms_scene, "physics": i.ms_physics, "render": i.ms_render, "match": i.ms_match,
+                "annotate": i.ms_annotate, "total": i.ms_total}
+
+    @property
+    def physics_settled(self):
+        return bool(self.info.physics_settled)
+
+
+class Generator:
+    """A native generation context. Not for use by two threads at once."""
+
+    def __init__(self, config=None):
+        cfg, self._keepalive = _make_config(config)
+        status = ffi.new("int*")
+        ptr = lib.sgg_ctx_new(cfg, status)
+        if ptr == ffi.NULL:
+            raise _error(status[0], ffi.string(lib.sgg_last_error()).decode(errors="replace"))
+        self._ptr = ffi.gc(ptr, lib.sgg_ctx_free)
+
+    def generate(self, seed):
+        if self._ptr is None:
+            raise ValueError("generate() on a closed Generator")
+        seed = int(seed)
+        if not 0 <= seed < 2**64:
+            raise _InvalidArgument(lib.SGG_EINVAL, f"seed = {seed} is out of range [0, 2**64)")
+        sample = Sample()
+        _check(lib.sgg_ctx_generate(self._ptr, seed, sample._ptr), lambda: lib.sgg_ctx_last_error(self._ptr))
+        return sample
+
+    @property
+    def mesh_count(self):
+        return int(lib.sgg_ctx_mesh_count(self._ptr))
+
+    def close(self):
+        if self._ptr is not None:
+            ffi.release(self._ptr)
+            self._ptr = None
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+
+
+class Matcher:
+    """The stereo matcher on its own, for any rectified uint8 pair."""
+
+    def __init__(self, config=None):
+        cfg, self._keepalive = _make_config(config)
+        status = ffi.new("int*")
+        ptr = lib.sgg_matcher_new(cfg, status)
+        if ptr == ffi.NULL:
+            raise _error(status[0], ffi.string(lib.sgg_last_error()).decode(errors="replace"))
+        self._ptr = ffi.gc(ptr, lib.sgg_matcher_free)
+        self._sgm = cfg.matcher == lib.SGG_MATCHER_SGM
+
+    def compute(self, left, right, *, confidence=False):
+        """Disparity (float32, 0 = invalid) and, for SGM with confidence=True, confidence."""
+        left = np.ascontiguousarray(left)
+        right = np.ascontiguousarray(right)
+        for name, a in (("left", left), ("right", right)):
+            if a.dtype != np.uint8 or a.ndim != 2:
+                raise _InvalidArgument(lib.SGG_EINVAL, f"{name} must be a 2-D uint8 array, got {a.dtype} {a.shape}")
+        if left.shape != right.shape:
+            raise _InvalidArgument(lib.SGG_EINVAL, f"left {left.shape} and right {right.shape} differ in shape")
+        h, w = left.shape
+        disparity = np.empty((h, w), np.float32)
+        conf = np.empty((h, w), np.float32) if confidence else None
+        rc = lib.sgg_matcher_compute(
+            self._ptr, ffi.from_buffer("uint8_t[]", left), left.strides[0],
+            ffi.from_buffer("uint8_t[]", right), right.strides[0], w, h,
+            ffi.from_buffer("float[]", disparity, require_writable=True), disparity.strides[0],
+            ffi.from_buffer("float[]", conf, require_writable=True) if conf is not None else ffi.NULL,
+            conf.strides[0] if conf is not None else 0,
+        )
+        _check(rc, lambda: lib.sgg_matcher_last_error(self._ptr))
+        return (disparity, conf) if confidence else disparity
+
+    def close(self):
+        if self._ptr is not None:
+            ffi.release(self._ptr)
+            self._ptr = None
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()

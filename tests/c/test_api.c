@@ -1,0 +1,180 @@
+/* A pure C consumer of libsgmgrasp, linked through pkg-config: exercises the
+ * ABI end to end, its error paths and free(NULL). argv[1] = a scratch directory. */
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "sgmgrasp.h"
+
+static int failures = 0;
+static int passes = 0;
+#define CHECK(cond)                                                          \
+    do {                                                                     \
+        if (cond) {                                                          \
+            ++passes;                                                        \
+        } else {                                                             \
+            ++failures;                                                      \
+            fprintf(stderr, "%s:%d: check failed: %s\n", __FILE__, __LINE__, #cond); \
+        }                                                                    \
+    } while (0)
+
+static void test_version_and_status(void) {
+    CHECK(sgg_version_number() == SGG_VERSION_NUMBER);
+    CHECK(strcmp(sgg_version_string(), SGG_VERSION_STRING) == 0);
+    CHECK(strcmp(sgg_status_str(SGG_OK), "ok") == 0);
+    CHECK(strlen(sgg_status_str(SGG_EINVAL)) > 0);
+    CHECK(strcmp(sgg_status_str(12345), "unknown status") == 0);
+}
+
+static void test_free_null_and_null_handles(void) {
+    sgg_image image;
+    sgg_ctx_free(NULL);
+    sgg_sample_free(NULL);
+    sgg_matcher_free(NULL);
+    CHECK(sgg_ctx_generate(NULL, 1, NULL) == SGG_ENULL);
+    CHECK(sgg_sample_image(NULL, SGG_IMAGE_LEFT, &image) == SGG_ENULL);
+    CHECK(sgg_config_init(NULL) == SGG_ENULL);
+    CHECK(strstr(sgg_last_error(), "NULL") != NULL);
+}
+
+static void test_config_errors(void) {
+    sgg_config config;
+    int status = 0;
+    sgg_ctx* ctx;
+    CHECK(sgg_config_init(&config) == SGG_OK);
+    CHECK(config.struct_size == sizeof(sgg_config));
+    CHECK(config.width == 640 && config.height == 480);
+    CHECK(fabs(config.baseline_m - 0.065) < 1e-12);
+    CHECK(sgg_config_set_sensor(&config, SGG_SENSOR_RC_VISARD160) == SGG_OK);
+    CHECK(fabs(config.baseline_m - 0.16) < 1e-12);
+    CHECK(sgg_config_set_sensor(&config, 7) == SGG_EINVAL);
+    CHECK(strstr(sgg_last_error(), "sensor") != NULL);
+
+    config.width = 100000;
+    ctx = sgg_ctx_new(&config, &status);
+    CHECK(ctx == NULL && status == SGG_EINVAL);
+    CHECK(strstr(sgg_last_error(), "width") != NULL);
+
+    sgg_config_init(&config);
+    config.camera_distance_min = NAN;
+    CHECK(sgg_config_validate(&config) == SGG_EINVAL);
+    CHECK(strstr(sgg_last_error(), "camera_distance_min") != NULL);
+
+    sgg_config_init(&config);
+    config.struct_size = 8;
+    CHECK(sgg_config_validate(&config) == SGG_EINVAL);
+    CHECK(strstr(sgg_last_error(), "struct_size") != NULL);
+
+    sgg_config_init(&config);
+    config.object_source = SGG_OBJECTS_MESH_DIR;
+    config.mesh_dir = "/nonexistent/sgmgrasp-meshes";
+    ctx = sgg_ctx_new(&config, &status);
+    CHECK(ctx == NULL && status == SGG_EIO);
+    CHECK(strstr(sgg_last_error(), "/nonexistent/sgmgrasp-meshes") != NULL);
+}
+
+static void test_generate(void) {
+    sgg_config config;
+    sgg_ctx* ctx;
+    sgg_sample* a;
+    sgg_sample* b;
+    sgg_image left_a, left_b, depth, mask;
+    sgg_sample_info info;
+    sgg_object_info object;
+    const sgg_grasp* grasps = NULL;
+    uint32_t count = 0;
+    int status = -1;
+    size_t row;
+    int same = 1;
+
+    sgg_config_init(&config);
+    config.width = 320;
+    config.height = 240;
+    config.focal_px = 271.5;
+    config.cx = 159.5;
+    config.cy = 119.5;
+    config.sgm.num_disparities = 64;
+    ctx = sgg_ctx_new(&config, &status);
+    CHECK(ctx != NULL && status == SGG_OK);
+    if (!ctx) {
+        fprintf(stderr, "sgg_ctx_new: %s\n", sgg_last_error());
+        return;
+    }
+    a = sgg_sample_new();
+    b = sgg_sample_new();
+    CHECK(sgg_sample_image(a, SGG_IMAGE_LEFT, &left_a) == SGG_ESTATE);
+    CHECK(sgg_ctx_generate(ctx, 7, a) == SGG_OK);
+    CHECK(sgg_ctx_generate(ctx, 7, b) == SGG_OK);
+    CHECK(sgg_sample_image(a, SGG_IMAGE_LEFT, &left_a) == SGG_OK);
+    CHECK(sgg_sample_image(b, SGG_IMAGE_LEFT, &left_b) == SGG_OK);
+    CHECK(left_a.width == 320 && left_a.height == 240 && left_a.format == SGG_FORMAT_U8);
+    CHECK(left_a.stride_bytes >= 320);
+    for (row = 0; row < 240; ++row)
+        if (memcmp((const uint8_t*)left_a.data + row * left_a.stride_bytes,
+                   (const uint8_t*)left_b.data + row * left_b.stride_bytes, 320) != 0)
+            same = 0;
+    CHECK(same);
+    CHECK(sgg_sample_image(a, SGG_IMAGE_DEPTH, &depth) == SGG_OK && depth.format == SGG_FORMAT_F32);
+    CHECK(sgg_sample_image(a, SGG_IMAGE_MASK, &mask) == SGG_OK);
+    CHECK(sgg_sample_image(a, 99, &mask) == SGG_EINVAL);
+    CHECK(strstr(sgg_sample_last_error(a), "kind") != NULL);
+    CHECK(sgg_sample_info_get(a, &info) == SGG_OK);
+    CHECK(info.seed == 7 && info.object_count == 1 && info.width == 320);
+    CHECK(info.ms_total > 0);
+    CHECK(sgg_sample_object(a, 0, &object) == SGG_OK && object.instance == 1);
+    CHECK(object.family_id >= 0 && object.family_id < sgg_family_count());
+    CHECK(sgg_sample_object(a, 5, &object) == SGG_EINVAL);
+    CHECK(sgg_sample_grasps(a, &grasps, &count) == SGG_OK);
+    CHECK(count == info.grasp_count);
+    CHECK(count == 0 || grasps != NULL);
+    sgg_sample_free(a);
+    sgg_sample_free(b);
+    sgg_ctx_free(ctx);
+}
+
+static void test_matcher(void) {
+    enum { W = 96, H = 64, SHIFT = 8 };
+    sgg_config config;
+    sgg_matcher* m;
+    int status;
+    static uint8_t left[H][W], right[H][W];
+    static float disparity[H][W];
+    int x, y, good = 0, valid = 0;
+    unsigned state = 12345u;
+    for (y = 0; y < H; ++y)
+        for (x = 0; x < W + SHIFT; ++x) {
+            state = state * 1103515245u + 12345u;
+            if (x < W) left[y][x] = (uint8_t)(state >> 24);
+            if (x - SHIFT >= 0 && x - SHIFT < W) right[y][x - SHIFT] = (uint8_t)(state >> 24);
+        }
+    sgg_config_init(&config);
+    config.sgm.num_disparities = 32;
+    m = sgg_matcher_new(&config, &status);
+    CHECK(m != NULL && status == SGG_OK);
+    if (!m) return;
+    CHECK(sgg_matcher_compute(m, &left[0][0], W, &right[0][0], W, W, H, &disparity[0][0], 4 * W, NULL, 0) == SGG_OK);
+    for (y = 8; y < H - 8; ++y)
+        for (x = 40; x < W - 8; ++x)
+            if (disparity[y][x] > 0) {
+                ++valid;
+                good += fabsf(disparity[y][x] - SHIFT) < 0.5f;
+            }
+    CHECK(valid > 0 && good > valid * 9 / 10);
+    CHECK(sgg_matcher_compute(m, &left[0][0], 2, &right[0][0], W, W, H, &disparity[0][0], 4 * W, NULL, 0) == SGG_EINVAL);
+    CHECK(strstr(sgg_matcher_last_error(m), "left_stride") != NULL);
+    CHECK(sgg_matcher_compute(m, NULL, W, &right[0][0], W, W, H, &disparity[0][0], 4 * W, NULL, 0) == SGG_ENULL);
+    sgg_matcher_free(m);
+}
+
+int main(int argc, char** argv) {
+    (void)argc;
+    (void)argv;
+    test_version_and_status();
+    test_free_null_and_null_handles();
+    test_config_errors();
+    test_generate();
+    test_matcher();
+    printf("test_api: %d passed, %d failed\n", passes, failures);
+    return failures ? 1 : 0;
+}

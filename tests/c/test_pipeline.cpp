@@ -1,0 +1,492 @@
+// End-to-end tests of the core pipeline: determinism, geometry, projector
+// shadows, physics at rest, mesh loading and config range errors.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+
+#include "config.hpp"
+#include "context.hpp"
+#include "embree_scene.hpp"
+#include "error.hpp"
+#include "mesh_io.hpp"
+#include "physics.hpp"
+#include "procedural.hpp"
+#include "render.hpp"
+#include "rng.hpp"
+#include "scene.hpp"
+
+using namespace sgg::detail;
+
+namespace {
+
+sgg_config small_config() {
+    sgg_config c = default_config();
+    c.width = 256;
+    c.height = 192;
+    c.focal_px = 217.2;  // same 61 degree field of view as the rc_visard at 640 px
+    c.cx = 127.5;
+    c.cy = 95.5;
+    c.sgm.num_disparities = 64;
+    return c;
+}
+
+bool same_images(const Sample& a, const Sample& b) {
+    return a.images.left == b.images.left && a.images.right == b.images.right &&
+           a.images.depth_gt == b.images.depth_gt && a.images.mask == b.images.mask && a.disparity == b.disparity &&
+           a.depth == b.depth && a.grasps.size() == b.grasps.size() &&
+           (a.grasps.empty() || std::memcmp(a.grasps.data(), b.grasps.data(), a.grasps.size() * sizeof(Grasp)) == 0);
+}
+
+// A plane facing the camera at depth z (left camera frame), big enough to fill the view.
+Mesh facing_plane(double z, double half = 5.0) {
+    Mesh m;
+    m.vertices = {Vec3f(-half, -half, z), Vec3f(half, -half, z), Vec3f(half, half, z), Vec3f(-half, half, z)};
+    m.triangles = {{0, 2, 1}, {0, 3, 2}};  // normal towards the camera (-z)
+    return m;
+}
+
+RenderSettings noiseless(const Intrinsics& K) {
+    RenderSettings s;
+    s.intrinsics = K;
+    s.shot_noise = 0;
+    s.read_noise = 0;
+    return s;
+}
+
+SurfaceMaterials grey_materials(size_t geometries) {
+    SurfaceMaterials m;
+    m.by_geometry.assign(geometries, Material{});
+    m.textured_support.assign(geometries, false);
+    return m;
+}
+
+}  // namespace
+
+TEST(Pipeline, SameSeedSameBytesAndThreadCountDoesNotMatter) {
+    sgg_config c = small_config();
+    c.max_objects = 3;
+    Context one(c);
+    c.threads = 2;
+    Context two(c);
+    for (uint64_t seed : {3ull, 1234567ull}) {
+        Sample a, b, again;
+        one.generate(seed, a);
+        two.generate(seed, b);
+        one.generate(seed, again);
+        EXPECT_TRUE(same_images(a, b)) << "seed " << seed << ": 1 vs 2 threads differ";
+        EXPECT_TRUE(same_images(a, again)) << "seed " << seed << ": repeat differs";
+    }
+}
+
+TEST(Pipeline, DifferentSeedsDiffer) {
+    Context ctx(small_config());
+    Sample a, b;
+    ctx.generate(1, a);
+    ctx.generate(2, b);
+    EXPECT_NE(a.images.left, b.images.left);
+    EXPECT_NE(a.images.depth_gt, b.images.depth_gt);
+}
+
+TEST(Pipeline, ViewsOfOneSceneShareObjectPosesButNotTheCamera) {
+    sgg_config c = small_config();
+    c.views_per_scene = 4;
+    c.max_objects = 2;
+    Context ctx(c);
+    Sample v0, v1, other;
+    ctx.generate(8, v0);   // scene 2, view 0
+    ctx.generate(9, v1);   // scene 2, view 1 (physics reused)
+    ctx.generate(12, other);
+    EXPECT_EQ(v0.scene_index, v1.scene_index);
+    EXPECT_EQ(v1.times.physics, 0.0);
+    ASSERT_EQ(v0.objects.size(), v1.objects.size());
+    for (size_t i = 0; i < v0.objects.size(); ++i)
+        EXPECT_TRUE(v0.objects[i].pose_world.isApprox(v1.objects[i].pose_world));
+    EXPECT_FALSE(v0.world_from_camera.isApprox(v1.world_from_camera));
+    EXPECT_NE(v0.scene_index, other.scene_index);
+    // A fresh context gives view 1 the same bytes without having seen view 0.
+    Context fresh(c);
+    Sample v1_fresh;
+    fresh.generate(9, v1_fresh);
+    EXPECT_TRUE(same_images(v1, v1_fresh));
+}
+
+TEST(Geometry, DepthOfAPlaneAtAKnownDistance) {
+    Intrinsics K;
+    K.width = 160;
+    K.height = 120;
+    K.fx = K.fy = 150;
+    K.cx = 79.5;
+    K.cy = 59.5;
+    EmbreeDevice device(1);
+    EmbreeScene scene(device);
+    scene.add_mesh(facing_plane(0.6123), kSupportInstance);
+    scene.commit();
+    Projector projector(1, 0.5, 2.0, Vec3d(0.0325, 0, 0), K.fx, K.width, K.height, 1.0);
+    StereoImages out;
+    render_stereo(scene, grey_materials(1), projector, noiseless(K), out);
+    for (float z : out.depth_gt) ASSERT_NEAR(z, 0.6123f, 0.0005f);
+}
+
+TEST(Geometry, WorldPointProjectsWithDisparityBfOverZ) {
+    // A small bright square in front of a dark plane: its column shift between
+    // left and right equals b*f/z.
+    Intrinsics K;
+    K.width = 200;
+    K.height = 100;
+    K.fx = K.fy = 200;
+    K.cx = 99.5;
+    K.cy = 49.5;
+    K.baseline = 0.1;
+    const double z = 0.5;  // disparity = 0.1 * 200 / 0.5 = 40 px
+    EmbreeDevice device(1);
+    EmbreeScene scene(device);
+    scene.add_mesh(facing_plane(2.0), kSupportInstance);
+    Mesh square = facing_plane(z, 0.02);
+    scene.add_mesh(square, 1);
+    scene.commit();
+    SurfaceMaterials materials = grey_materials(2);
+    materials.by_geometry[0].albedo = 0.0f;
+    materials.by_geometry[1].albedo = 1.0f;
+    RenderSettings settings = noiseless(K);
+    settings.ambient = 1.0;
+    Projector dark(1, 0.5, 2.0, Vec3d(0.05, 0, 0), K.fx, K.width, K.height, 0.0);
+    StereoImages out;
+    render_stereo(scene, materials, dark, settings, out);
+    auto centroid_x = [&](const std::vector<uint8_t>& img) {
+        double sum = 0, weight = 0;
+        for (int y = 0; y < K.height; ++y)
+            for (int x = 0; x < K.width; ++x) {
+                const double w = img[size_t(y) * K.width + x];
+                sum += w * x;
+                weight += w;
+            }
+        return sum / weight;
+    };
+    const double disparity = centroid_x(out.left) - centroid_x(out.right);
+    EXPECT_NEAR(disparity, K.disparity_at(z), 0.5);
+    // And a 3D point projects where Intrinsics::project says: the square's centre.
+    const Eigen::Vector2d uv = K.project(Vec3d(0, 0, z));
+    EXPECT_NEAR(centroid_x(out.left), uv.x(), 0.5);
+}
+
+TEST(Render, ProjectorShadowBesideAnObject) {
+    // A box in front of a plane, projector offset to +x: the plane strip just
+    // beside the box (seen by the left camera, hidden from the projector) gets no dots.
+    Intrinsics K;
+    K.width = 200;
+    K.height = 150;
+    K.fx = K.fy = 180;
+    K.cx = 99.5;
+    K.cy = 74.5;
+    EmbreeDevice device(1);
+    EmbreeScene scene(device);
+    scene.add_mesh(facing_plane(0.6), kSupportInstance);
+    scene.add_mesh(make_box_mesh({0.03, 0.03, 0.03}, {0.0, 0.0, 0.45}), 1);
+    scene.commit();
+    RenderSettings settings = noiseless(K);
+    settings.ambient = 0.0;
+    Projector projector(7, 0.5, 1.5, Vec3d(0.08, 0, 0), K.fx, K.width, K.height, 1.0);
+    StereoImages out;
+    render_stereo(scene, grey_materials(2), projector, settings, out);
+    // Column range of the box in the left image at the middle row.
+    const int row = K.height / 2;
+    int box_left = K.width, box_right = -1;
+    for (int x = 0; x < K.width; ++x)
+        if (out.mask[size_t(row) * K.width + x] == 1) {
+            box_left = std::min(box_left, x);
+            box_right = std::max(box_right, x);
+        }
+    ASSERT_LT(box_left, box_right);
+    // The shadow falls on the side away from the projector (left of the box).
+    double shadow_sum = 0, lit_sum = 0;
+    int n = 0;
+    for (int y = row - 10; y <= row + 10; ++y)
+        for (int dx = 2; dx <= 6; ++dx) {
+            shadow_sum += out.left[size_t(y) * K.width + size_t(box_left - dx)];
+            lit_sum += out.left[size_t(y) * K.width + size_t(box_right + dx)];
+            ++n;
+        }
+    EXPECT_LT(shadow_sum / n, 1.0) << "the strip left of the box should be in the projector's shadow";
+    EXPECT_GT(lit_sum / n, 20.0) << "the strip right of the box should carry the dot pattern";
+}
+
+TEST(Render, PatternFillIsAboutHalf) {
+    Projector projector(99, 0.5, 2.5, Vec3d::Zero(), 543, 640, 480, 1.0);
+    EXPECT_NEAR(projector.lit_fraction(), 0.5, 0.01);
+}
+
+namespace {
+
+// Depth by which a point lies inside a closed mesh (0 if outside), by ray
+// parity and the distance to the nearest face along +-x rays: an upper bound
+// check sufficient for "no more than 1 mm".
+bool inside(const EmbreeScene& scene, const Vec3f& p) {
+    int crossings = 0;
+    Vec3f origin = p;
+    const Vec3f dir(0.5773503f, 0.5773503f, 0.5773503f);
+    for (int guard = 0; guard < 64; ++guard) {
+        EmbreeScene::Hit hit;
+        if (!scene.intersect(origin, dir, 1e-6f, 1e3f, hit)) break;
+        ++crossings;
+        origin = origin + (hit.t + 1e-6f) * dir;
+    }
+    return crossings % 2 == 1;
+}
+
+}  // namespace
+
+TEST(Physics, AtRestWithoutInterpenetration) {
+    EmbreeDevice device(1);
+    for (int use_bin = 0; use_bin <= 1; ++use_bin)
+        for (uint64_t seed = 0; seed < 6; ++seed) {
+            sgg_config c = small_config();
+            c.min_objects = 3;
+            c.max_objects = 3;
+            c.use_bin = use_bin;
+            ObjectSource source;
+            for (int f = 0; f < kFamilyCount; ++f) source.families.push_back(f);
+            Scene scene = build_scene(c, source, seed);
+            simulate_drop(scene, physics_params_of(c));
+            EXPECT_TRUE(scene.settled) << "seed " << seed << " bin " << use_bin;
+            EXPECT_LE(support_penetration(scene), 1e-3) << "seed " << seed;
+            // Every vertex of each object must be outside the others by more than 1 mm:
+            // test the vertices pulled 1 mm towards their own centre (a vertex that is
+            // still inside another object penetrates it by more than 1 mm).
+            for (size_t a = 0; a < scene.objects.size(); ++a) {
+                EmbreeScene others(device);
+                for (size_t b = 0; b < scene.objects.size(); ++b) {
+                    if (b == a) continue;
+                    Mesh m = *scene.objects[b].mesh;
+                    m.transform(Eigen::Affine3d(scene.objects[b].pose_world.matrix()));
+                    others.add_mesh(m, int32_t(b + 1));
+                }
+                for (const Mesh& part : scene.bin.parts()) others.add_mesh(part, kBinInstance);
+                others.commit();
+                const auto& obj = scene.objects[a];
+                const Vec3d centre = obj.pose_world.translation();
+                int deep = 0;
+                for (const auto& v : obj.mesh->vertices) {
+                    const Vec3d w = obj.pose_world * v.cast<double>();
+                    const Vec3d pulled = w + 1e-3 * (centre - w).normalized();
+                    deep += inside(others, pulled.cast<float>());
+                }
+                EXPECT_EQ(deep, 0) << "seed " << seed << " bin " << use_bin << ": object " << a
+                                   << " has vertices more than 1 mm inside another body";
+            }
+            for (const auto& obj : scene.objects) {
+                const Vec3d p = obj.pose_world.translation();
+                EXPECT_LT(p.z(), 0.4) << "objects come to rest near the support";
+                if (use_bin) {
+                    EXPECT_LT(std::abs(p.x()), c.bin_inner_x / 2) << "inside the bin";
+                    EXPECT_LT(std::abs(p.y()), c.bin_inner_y / 2) << "inside the bin";
+                }
+            }
+        }
+}
+
+namespace {
+
+std::filesystem::path scratch_dir(const char* name) {
+    auto dir = std::filesystem::temp_directory_path() / ("sgmgrasp_test_" + std::string(name));
+    std::filesystem::remove_all(dir);
+    std::filesystem::create_directories(dir);
+    return dir;
+}
+
+void write_obj(const std::filesystem::path& path, const Mesh& m) {
+    std::ofstream f(path);
+    for (const auto& v : m.vertices) f << "v " << v.x() << " " << v.y() << " " << v.z() << "\n";
+    for (const auto& t : m.triangles) f << "f " << t[0] + 1 << " " << t[1] + 1 << " " << t[2] + 1 << "\n";
+}
+
+void write_ascii_stl(const std::filesystem::path& path, const Mesh& m) {
+    std::ofstream f(path);
+    f << "solid box\n";
+    for (size_t i = 0; i < m.triangles.size(); ++i) {
+        const Vec3f n = m.face_normal_area(i).normalized();
+        f << "facet normal " << n.x() << " " << n.y() << " " << n.z() << "\nouter loop\n";
+        for (int k = 0; k < 3; ++k) {
+            const Vec3f& v = m.vertices[m.triangles[i][k]];
+            f << "vertex " << v.x() << " " << v.y() << " " << v.z() << "\n";
+        }
+        f << "endloop\nendfacet\n";
+    }
+    f << "endsolid box\n";
+}
+
+void write_ascii_ply(const std::filesystem::path& path, const Mesh& m) {
+    std::ofstream f(path);
+    f << "ply\nformat ascii 1.0\nelement vertex " << m.vertices.size()
+      << "\nproperty float x\nproperty float y\nproperty float z\nelement face " << m.triangles.size()
+      << "\nproperty list uchar int vertex_indices\nend_header\n";
+    for (const auto& v : m.vertices) f << v.x() << " " << v.y() << " " << v.z() << "\n";
+    for (const auto& t : m.triangles) f << "3 " << t[0] << " " << t[1] << " " << t[2] << "\n";
+}
+
+}  // namespace
+
+TEST(MeshIo, LoadsObjStlPlyWithScaleAndNormalisation) {
+    const auto dir = scratch_dir("formats");
+    const Mesh box = make_box_mesh({20, 10, 5});  // millimetres: 40 x 20 x 10
+    write_obj(dir / "a.obj", box);
+    write_ascii_stl(dir / "b.stl", box);
+    write_ascii_ply(dir / "c.ply", box);
+    for (const char* name : {"a.obj", "b.stl", "c.ply"}) {
+        const Mesh m = load_mesh_file((dir / name).string(), 0.001, 0.0);
+        const Eigen::Vector3f size = m.bounds().sizes();
+        EXPECT_NEAR(size.x(), 0.040f, 1e-6f) << name;
+        EXPECT_NEAR(size.y(), 0.020f, 1e-6f) << name;
+        EXPECT_NEAR(m.signed_volume(), 0.04 * 0.02 * 0.01, 1e-9) << name;
+        EXPECT_TRUE(check_mesh(m).closed) << name << ": welded back into a closed mesh";
+        EXPECT_LT(m.volume_centroid().norm(), 1e-6) << name << ": centred";
+        const Mesh n = load_mesh_file((dir / name).string(), 0.001, 0.15);
+        EXPECT_NEAR(n.bounds().sizes().maxCoeff(), 0.15f, 1e-5f) << name;
+    }
+    EXPECT_EQ(list_mesh_files(dir.string()).size(), 3u);
+}
+
+TEST(MeshIo, LoadsGltfWritten) {
+    // A minimal glTF 2.0 file with an embedded base64 buffer: one triangle... as a
+    // closed tetrahedron so the loader's checks pass.
+    const auto dir = scratch_dir("gltf");
+    // 4 vertices (float32 x3) + 12 indices (uint16), base64 encoded below.
+    const float verts[12] = {0, 0, 0, 0.1f, 0, 0, 0, 0.1f, 0, 0, 0, 0.1f};
+    const uint16_t idx[12] = {0, 2, 1, 0, 1, 3, 0, 3, 2, 1, 2, 3};
+    std::string raw(reinterpret_cast<const char*>(verts), sizeof(verts));
+    raw.append(reinterpret_cast<const char*>(idx), sizeof(idx));
+    static const char* b64 = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+    std::string enc;
+    for (size_t i = 0; i < raw.size(); i += 3) {
+        uint32_t n = uint8_t(raw[i]) << 16;
+        if (i + 1 < raw.size()) n |= uint8_t(raw[i + 1]) << 8;
+        if (i + 2 < raw.size()) n |= uint8_t(raw[i + 2]);
+        enc += b64[(n >> 18) & 63];
+        enc += b64[(n >> 12) & 63];
+        enc += i + 1 < raw.size() ? b64[(n >> 6) & 63] : '=';
+        enc += i + 2 < raw.size() ? b64[n & 63] : '=';
+    }
+    std::ofstream(dir / "tet.gltf")
+        << R"({"asset":{"version":"2.0"},"scene":0,"scenes":[{"nodes":[0]}],"nodes":[{"mesh":0}],)"
+        << R"("meshes":[{"primitives":[{"attributes":{"POSITION":0},"indices":1}]}],)"
+        << R"("buffers":[{"byteLength":72,"uri":"data:application/octet-stream;base64,)" << enc << R"("}],)"
+        << R"("bufferViews":[{"buffer":0,"byteOffset":0,"byteLength":48},{"buffer":0,"byteOffset":48,"byteLength":24}],)"
+        << R"("accessors":[{"bufferView":0,"componentType":5126,"count":4,"type":"VEC3","min":[0,0,0],"max":[0.1,0.1,0.1]},)"
+        << R"({"bufferView":1,"componentType":5123,"count":12,"type":"SCALAR"}]})";
+    const Mesh m = load_mesh_file((dir / "tet.gltf").string(), 1.0, 0.0);
+    EXPECT_EQ(m.triangle_count(), 4u);
+    EXPECT_NEAR(std::abs(m.signed_volume()), 0.1 * 0.1 * 0.1 / 6, 1e-8);
+}
+
+TEST(MeshIo, BadFilesGiveErrorsNamingTheFile) {
+    const auto dir = scratch_dir("bad");
+    std::ofstream(dir / "corrupt.ply") << "ply\nformat ascii 1.0\nelement vertex 99\nthis is not a ply file\n";
+    std::ofstream(dir / "flat.obj") << "v 0 0 0\nv 1 0 0\nv 2 0 0\nf 1 2 3\n";  // collinear: degenerate
+    std::ofstream(dir / "empty.obj") << "# nothing\n";
+    for (const char* name : {"corrupt.ply", "flat.obj", "empty.obj"}) {
+        try {
+            load_mesh_file((dir / name).string(), 1.0, 0.0);
+            ADD_FAILURE() << name << " loaded";
+        } catch (const Error& e) {
+            EXPECT_NE(std::string(e.what()).find(name), std::string::npos) << e.what();
+            EXPECT_TRUE(e.status() == kIo || e.status() == kBadMesh) << e.what();
+        }
+    }
+    try {
+        load_mesh_file((dir / "missing.stl").string(), 1.0, 0.0);
+        ADD_FAILURE() << "missing file loaded";
+    } catch (const Error& e) {
+        EXPECT_EQ(e.status(), kIo);
+    }
+    const auto empty_dir = scratch_dir("empty_dir");
+    EXPECT_THROW(list_mesh_files(empty_dir.string()), Error);
+    sgg_config c = small_config();
+    c.object_source = SGG_OBJECTS_MESH_DIR;
+    const std::string bad_dir = dir.string();
+    c.mesh_dir = bad_dir.c_str();
+    try {
+        Context ctx(c);
+        ADD_FAILURE() << "context accepted a directory of broken meshes";
+    } catch (const Error& e) {
+        EXPECT_NE(std::string(e.what()).find(".ply"), std::string::npos) << e.what();
+    }
+}
+
+TEST(MeshIo, MeshDirectoryDrivesTheScene) {
+    const auto dir = scratch_dir("scene_meshes");
+    write_obj(dir / "box.obj", make_box_mesh({0.03, 0.02, 0.015}));
+    sgg_config c = small_config();
+    c.object_source = SGG_OBJECTS_MESH_DIR;
+    const std::string d = dir.string();
+    c.mesh_dir = d.c_str();
+    Context ctx(c);
+    EXPECT_EQ(ctx.mesh_count(), 1);
+    Sample s;
+    ctx.generate(5, s);
+    ASSERT_EQ(s.objects.size(), 1u);
+    EXPECT_EQ(s.objects[0].triangle_count, 12u);
+    size_t object_pixels = 0;
+    for (auto m : s.images.mask) object_pixels += m == 1;
+    EXPECT_GT(object_pixels, 50u);
+}
+
+TEST(Config, EveryRangeErrorNamesItsField) {
+    struct Case {
+        const char* field;
+        void (*set)(sgg_config&);
+    };
+    const Case cases[] = {
+        {"width", [](sgg_config& c) { c.width = 5000; }},
+        {"height", [](sgg_config& c) { c.height = 0; }},
+        {"focal_px", [](sgg_config& c) { c.focal_px = NAN; }},
+        {"cx", [](sgg_config& c) { c.cx = -1; }},
+        {"cy", [](sgg_config& c) { c.cy = 1e9; }},
+        {"baseline_m", [](sgg_config& c) { c.baseline_m = 0; }},
+        {"min_objects", [](sgg_config& c) { c.min_objects = 0; }},
+        {"max_objects", [](sgg_config& c) { c.max_objects = 17; }},
+        {"min_objects", [](sgg_config& c) { c.min_objects = 3; c.max_objects = 2; }},
+        {"object_source", [](sgg_config& c) { c.object_source = 5; }},
+        {"family_mask", [](sgg_config& c) { c.family_mask = 0; }},
+        {"family_mask", [](sgg_config& c) { c.family_mask = uint64_t(1) << 60; }},
+        {"procedural_detail", [](sgg_config& c) { c.procedural_detail = 2; }},
+        {"mesh_dir", [](sgg_config& c) { c.object_source = SGG_OBJECTS_MESH_DIR; }},
+        {"mesh_scale", [](sgg_config& c) { c.mesh_scale = -1; }},
+        {"mesh_normalize_size", [](sgg_config& c) { c.mesh_normalize_size = 7; }},
+        {"use_bin", [](sgg_config& c) { c.use_bin = 2; }},
+        {"bin_inner_x", [](sgg_config& c) { c.bin_inner_x = 0.01; }},
+        {"bin_wall", [](sgg_config& c) { c.bin_wall = 1; }},
+        {"views_per_scene", [](sgg_config& c) { c.views_per_scene = 0; }},
+        {"drop_height_max", [](sgg_config& c) { c.drop_height_max = INFINITY; }},
+        {"physics_step_s", [](sgg_config& c) { c.physics_step_s = 1; }},
+        {"physics_time_limit_s", [](sgg_config& c) { c.physics_time_limit_s = 0; }},
+        {"camera_distance_min", [](sgg_config& c) { c.camera_distance_min = 0.9; c.camera_distance_max = 0.5; }},
+        {"camera_tilt_max_deg", [](sgg_config& c) { c.camera_tilt_max_deg = 95; }},
+        {"projector_fill", [](sgg_config& c) { c.projector_fill = 1.0; }},
+        {"projector_dot_px", [](sgg_config& c) { c.projector_dot_px = 0; }},
+        {"ambient", [](sgg_config& c) { c.ambient = -0.1; }},
+        {"exposure", [](sgg_config& c) { c.exposure = 0; }},
+        {"read_noise", [](sgg_config& c) { c.read_noise = NAN; }},
+        {"supersampling", [](sgg_config& c) { c.supersampling = 9; }},
+        {"threads", [](sgg_config& c) { c.threads = 0; }},
+        {"matcher", [](sgg_config& c) { c.matcher = 9; }},
+        {"annotate", [](sgg_config& c) { c.annotate = 3; }},
+        {"num_disparities", [](sgg_config& c) { c.sgm.num_disparities = 100; }},
+        {"p2", [](sgg_config& c) { c.sgm.p2 = c.sgm.p1 - 1; }},
+        {"census_width", [](sgg_config& c) { c.sgm.census_width = 11; }},
+    };
+    for (const auto& tc : cases) {
+        sgg_config c = default_config();
+        tc.set(c);
+        try {
+            validate_config(c);
+            ADD_FAILURE() << tc.field << ": accepted";
+        } catch (const Error& e) {
+            EXPECT_EQ(e.status(), kInvalidArgument);
+            EXPECT_NE(std::string(e.what()).find(tc.field), std::string::npos)
+                << "message for " << tc.field << ": " << e.what();
+        }
+    }
+    EXPECT_NO_THROW(validate_config(default_config()));
+}

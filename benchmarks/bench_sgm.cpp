@@ -190,7 +190,7 @@ void run_row(const char* name, int threads, const std::vector<Pair>& pairs, int 
     }
     const double t = median(times);
     const Pair& p = pairs.front();
-    std::printf("%-16s %7d %9.2f %8.3f %8.1f%% %7.2f%% %7.2f%% %10.2f\n", name, threads, t * 1e3,
+    std::printf("%-16s %7d %9.2f %8.3f %8.2f%% %7.3f%% %7.3f%% %10.3f\n", name, threads, t * 1e3,
                 double(p.width) * p.height * kDisparities / t * 1e-9, 100 * q.valid / q.evaluated,
                 100 * q.bad1 / q.valid, 100 * q.bad2 / q.valid, 1e3 * q.depth_error / q.valid);
 }
@@ -225,7 +225,7 @@ int main(int argc, char** argv) {
     std::printf("%-16s %7s %9s %8s %9s %8s %8s %10s\n", "matcher", "threads", "ms", "Gdisp/s",
                 "density", "bad-1", "bad-2", "|dz| mm");
     for (int threads : {1, 2}) {
-        for (int paths : {8, 4}) {
+        for (int paths : {8, 5, 4}) {
             SgmParams params = sgm;
             params.paths = paths;
             params.threads = threads;

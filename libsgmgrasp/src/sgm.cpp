@@ -38,7 +38,7 @@ struct Direction {
 // directions that Hirschmüller steps as one axis plus one diagonal step.
 std::vector<Direction> downward_directions(int paths) {
     std::vector<Direction> dirs = {{0, 1}};
-    if (paths >= 8) dirs.insert(dirs.end(), {{1, 1}, {-1, 1}});
+    if (paths >= 5) dirs.insert(dirs.end(), {{1, 1}, {-1, 1}});
     if (paths >= 16) dirs.insert(dirs.end(), {{2, 1}, {-2, 1}, {1, 2}, {-1, 2}});
     return dirs;
 }
@@ -146,7 +146,11 @@ SGG_AVX2 void cost_row_avx2(const CostRowArgs& a) {
 // Path aggregation: one call per image row and sweep, whole-row loops inside
 // (sgm_kernels.hpp), instantiated for three vector-traits types.
 
-enum class SumMode { kNone, kStore, kAdd };  // warm-up rows / first sweep / second sweep
+// What a row adds to S: nothing (warm-up rows), S = sum (kStore; kStream with
+// non-temporal stores to 64-byte aligned memory, for the S volume that the bottom-up
+// sweep reads back long after it has left the cache, so fetching its lines before
+// writing them would be wasted), or S = sum_in + sum (kAdd).
+enum class SumMode { kNone, kStore, kStream, kAdd };
 
 // One row of one sweep. The horizontal path (predecessor x - 1, or x + 1 when
 // `reverse`) is kept in registers; the num_dirs others read the L' of their
@@ -165,7 +169,7 @@ struct AggregateRow {
     int p1;
     bool reverse;
     SumMode sum_mode;
-    uint16_t* sum;                // width x Dp: S = sum (kStore) or sum_in + sum (kAdd)
+    uint16_t* sum;                // width x Dp
     const uint16_t* sum_in;
     const uint8_t* pad_mask;      // Dp bytes, 0xFF on lanes >= num_disparities
 };
@@ -555,9 +559,9 @@ void validate_sgm_params(const SgmParams& p, int32_t width, int32_t height) {
         throw Error(kInvalidArgument, "sgm.census_height = " + std::to_string(p.census_height) +
                                           " must be odd (5 or 7)");
     check_range("sgm.bt_weight", p.bt_weight, 0.0f, 4.0f);
-    if (p.paths != 4 && p.paths != 8 && p.paths != 16)
+    if (p.paths != 4 && p.paths != 5 && p.paths != 8 && p.paths != 16)
         throw Error(kInvalidArgument,
-                    "sgm.paths = " + std::to_string(p.paths) + " must be 4, 8 or 16");
+                    "sgm.paths = " + std::to_string(p.paths) + " must be 4, 5, 8 or 16");
     check_range("sgm.p1", p.p1, 1, kSgmMaxP2);
     check_range("sgm.p2", p.p2, p.p1, kSgmMaxP2);  // P2 >= P1
     check_range("sgm.uniqueness_ratio", p.uniqueness_ratio, 0.0f, 0.5f);
@@ -575,8 +579,10 @@ size_t sgm_working_bytes(const SgmParams& p, int32_t width, int32_t height) {
     const size_t active = size_t(std::min(p.threads, stripes));
     const size_t census_bytes = size_t((p.census_width * p.census_height - 1 + 7) / 8);
     const size_t right_w = w + p.min_disparity + dp + 32;
-    const size_t dirs = size_t(p.paths / 2 - 1), slots = p.paths == 16 ? 3 : 2;
-    const size_t per_stripe = out_rows * w * dp * 2 +                              // S
+    const size_t dirs = p.paths == 4 ? 1 : p.paths == 16 ? 7 : 3;
+    const size_t slots = p.paths == 16 ? 3 : 2;
+    const size_t volume_rows = p.paths == 5 ? 0 : out_rows;  // 5 paths: one sweep, no S volume
+    const size_t per_stripe = volume_rows * w * dp * 2 + 64 +                      // S
                               (dirs * slots + 1) * (w + 2 * kGuardPixels) * (dp + 64) +  // L' rows
                               w * dp * 3 + (dirs + 1) * w + dp +                  // C, S rows, P2
                               right_w * 4 + w * 6;                                // WTA rows
@@ -772,7 +778,7 @@ void SgmMatcher::run_stripe(int stripe, int num_stripes, StripeBuffers& buf, flo
     // (cheaper than streaming a stored volume through memory twice), and the complete
     // S of one row lands in a row buffer that stays in cache for the WTA.
     // 64-byte aligned for the streaming stores of the top-down sweep.
-    buf.sum.resize(out_rows * cells + 32);
+    buf.sum.resize(p.paths == 5 ? 0 : out_rows * cells + 32);
     uint16_t* const sum_base = reinterpret_cast<uint16_t*>(
         (reinterpret_cast<uintptr_t>(buf.sum.data()) + 63) & ~uintptr_t(63));
     buf.cost_row.resize(cells);
@@ -826,12 +832,13 @@ void SgmMatcher::run_stripe(int stripe, int num_stripes, StripeBuffers& buf, flo
         }
         return static_cast<const uint8_t*>(dst);
     };
-    // P2 of every path at every pixel of row y; `down_sweep` selects the direction set.
+    // P2 of the first `dirs` non-horizontal paths and (at index dirs) the horizontal
+    // one at every pixel of row y; `down_sweep` selects the direction set.
     const uint8_t* grey = left_grey_.data();
-    auto fill_p2 = [&](int y, bool down_sweep) {
-        for (int k = 0; k <= num_dirs; ++k) {
-            const Direction d = k < num_dirs ? Direction{down[k].dx, down_sweep ? down[k].dy : -down[k].dy}
-                                             : Direction{down_sweep ? 1 : -1, 0};
+    auto fill_p2 = [&](int y, bool down_sweep, int dirs) {
+        for (int k = 0; k <= dirs; ++k) {
+            const Direction d = k < dirs ? Direction{down[k].dx, down_sweep ? down[k].dy : -down[k].dy}
+                                         : Direction{down_sweep ? 1 : -1, 0};
             const int py = y - d.dy;
             uint8_t* out = &buf.p2[size_t(k) * w];
             const bool row_inside = py >= row_begin && py < row_end;
@@ -843,21 +850,23 @@ void SgmMatcher::run_stripe(int stripe, int num_stripes, StripeBuffers& buf, flo
             }
         }
     };
-    auto aggregate_sweep_row = [&](int y, bool down_sweep, const uint8_t* cost, SumMode mode,
-                                   uint16_t* sum, const uint16_t* sum_in) {
-        fill_p2(y, down_sweep);
+    // One row of a sweep: the horizontal path (left to right when down_sweep, else right
+    // to left) and the first `dirs` non-horizontal paths of that sweep.
+    auto aggregate_sweep_row = [&](int y, bool down_sweep, int dirs, const uint8_t* cost,
+                                   SumMode mode, uint16_t* sum, const uint16_t* sum_in) {
+        fill_p2(y, down_sweep, dirs);
         AggregateRow a{};
         a.cost = cost;
         a.width = W;
         a.pixel_stride = pixel_stride;
-        a.num_dirs = num_dirs;
-        for (int k = 0; k < num_dirs; ++k) {
+        a.num_dirs = dirs;
+        for (int k = 0; k < dirs; ++k) {
             const int py = down_sweep ? y - down[k].dy : y + down[k].dy;
             a.pred[k] = py >= row_begin && py < row_end ? ring_row(k, py) : zero_row;
             a.pred_dx[k] = down[k].dx;
             a.out[k] = ring_row(k, y);
         }
-        for (int k = 0; k <= num_dirs; ++k) a.p2[k] = &buf.p2[size_t(k) * w];
+        for (int k = 0; k <= dirs; ++k) a.p2[k] = &buf.p2[size_t(k) * w];
         a.p1 = p.p1;
         a.reverse = !down_sweep;
         a.sum_mode = mode;
@@ -867,24 +876,9 @@ void SgmMatcher::run_stripe(int stripe, int num_stripes, StripeBuffers& buf, flo
         aggregate(a);
     };
 
-    // Top-down sweep from the first warm-up row to the last output row.
-    for (int y = row_begin; y < out_end; ++y) {
-        const bool output = y >= out_begin;
-        aggregate_sweep_row(y, true, compute_cost_row(y, buf.cost_row.data()),
-                            output ? SumMode::kStore : SumMode::kNone,
-                            output ? sum_base + size_t(y - out_begin) * cells : nullptr, nullptr);
-    }
-
-    // Bottom-up sweep from the last warm-up row; then each output row is complete.
     const bool full_strip = p.match_left_strip;
-    for (int y = row_end - 1; y >= out_begin; --y) {
-        const bool output = y < out_end;
-        uint16_t* sum_row = buf.sum_row.data();
-        aggregate_sweep_row(y, false, compute_cost_row(y, buf.cost_row.data()),
-                            output ? SumMode::kAdd : SumMode::kNone, sum_row,
-                            output ? sum_base + size_t(y - out_begin) * cells : nullptr);
-        if (!output) continue;
-
+    // WTA, uniqueness, sub-pixel and left-right check of output row y from its S.
+    auto finish_row = [&](int y, uint16_t* sum_row) {
         std::fill(buf.right_min.begin(), buf.right_min.end(), kNoRightMatch);
         std::fill(buf.right_arg.begin(), buf.right_arg.end(), 0);
         for (int x = 0; x < W; ++x) {
@@ -938,6 +932,40 @@ void SgmMatcher::run_stripe(int stripe, int num_stripes, StripeBuffers& buf, flo
                                     ? std::clamp(1.0f - best / second, 0.0f, 1.0f)
                                     : 1.0f;
         }
+    };
+
+    if (p.paths == 5) {
+        // One top-down sweep: left to right and the three paths from above, then right to
+        // left over the same row, so S never leaves the row buffer.
+        for (int y = row_begin; y < out_end; ++y) {
+            const bool output = y >= out_begin;
+            const uint8_t* cost = compute_cost_row(y, buf.cost_row.data());
+            uint16_t* sum_row = buf.sum_row.data();
+            aggregate_sweep_row(y, true, num_dirs, cost, output ? SumMode::kStore : SumMode::kNone,
+                                sum_row, nullptr);
+            if (!output) continue;
+            aggregate_sweep_row(y, false, 0, cost, SumMode::kAdd, sum_row, sum_row);
+            finish_row(y, sum_row);
+        }
+        return;
+    }
+
+    // Top-down sweep from the first warm-up row to the last output row.
+    for (int y = row_begin; y < out_end; ++y) {
+        const bool output = y >= out_begin;
+        aggregate_sweep_row(y, true, num_dirs, compute_cost_row(y, buf.cost_row.data()),
+                            output ? SumMode::kStream : SumMode::kNone,
+                            output ? sum_base + size_t(y - out_begin) * cells : nullptr, nullptr);
+    }
+
+    // Bottom-up sweep from the last warm-up row; then each output row is complete.
+    for (int y = row_end - 1; y >= out_begin; --y) {
+        const bool output = y < out_end;
+        uint16_t* sum_row = buf.sum_row.data();
+        aggregate_sweep_row(y, false, num_dirs, compute_cost_row(y, buf.cost_row.data()),
+                            output ? SumMode::kAdd : SumMode::kNone, sum_row,
+                            output ? sum_base + size_t(y - out_begin) * cells : nullptr);
+        if (output) finish_row(y, sum_row);
     }
 }
 

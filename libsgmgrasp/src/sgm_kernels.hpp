@@ -93,10 +93,10 @@ void aggregate_row(const AggregateRow& a) {
 
         if (a.sum_mode == SumMode::kNone) continue;
         uint16_t* sum = a.sum + size_t(x) * dp;
-        if (a.sum_mode == SumMode::kStore) {
-            // Streaming stores: S is read back only by the bottom-up sweep, long after it
-            // has left the cache, so fetching its lines before writing them is wasted.
+        if (a.sum_mode == SumMode::kStream) {
             for (int u = 0; u < 2 * kVec; ++u) V::stream16(sum + u * (V::kLanes / 2), acc[u]);
+        } else if (a.sum_mode == SumMode::kStore) {
+            for (int u = 0; u < 2 * kVec; ++u) V::store16(sum + u * (V::kLanes / 2), acc[u]);
         } else {
             const uint16_t* sum_in = a.sum_in + size_t(x) * dp;
             for (int u = 0; u < 2 * kVec; ++u)

@@ -71,7 +71,7 @@ const Scene& Context::scene_for(uint64_t scene_index, double& physics_ms, double
     Scene scene = build_scene(config_, source_, derive_seed(scene_index, kStreamScene));
     scene_ms = ms_since(t0);
     t0 = std::chrono::steady_clock::now();
-    simulate_drop(scene, physics_params_of(config_));
+    simulate_drop(scene, physics_params_of(config_), device_);
     physics_ms = ms_since(t0);
     cached_scene_ = std::move(scene);
     cached_scene_index_ = scene_index;

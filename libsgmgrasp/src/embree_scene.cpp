@@ -80,6 +80,19 @@ bool EmbreeScene::intersect(const Vec3f& origin, const Vec3f& direction, float t
     return true;
 }
 
+bool EmbreeScene::contains(const Vec3f& p) const {
+    // An oblique direction avoids grazing the axis-aligned faces of boxes.
+    const Vec3f dir = Vec3f(0.5345225f, 0.6681531f, 0.5175492f).normalized();
+    int crossings = 0;
+    Vec3f origin = p;
+    Hit hit;
+    for (int guard = 0; guard < 256 && intersect(origin, dir, 1e-7f, 1e3f, hit); ++guard) {
+        ++crossings;
+        origin = origin + (hit.t + 1e-6f) * dir;
+    }
+    return crossings % 2 == 1;
+}
+
 bool EmbreeScene::occluded(const Vec3f& origin, const Vec3f& direction, float t_near,
                            float t_far) const {
     RTCIntersectContext context;

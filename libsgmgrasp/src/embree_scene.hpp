@@ -50,6 +50,9 @@ public:
     };
     bool intersect(const Vec3f& origin, const Vec3f& direction, float t_near, float t_far,
                    Hit& hit) const;
+    // True if p lies inside the scene's closed surfaces (odd number of crossings
+    // along a fixed oblique ray).
+    bool contains(const Vec3f& p) const;
     // True if anything is hit within (t_near, t_far).
     bool occluded(const Vec3f& origin, const Vec3f& direction, float t_near, float t_far) const;
 

@@ -47,7 +47,12 @@ void near_callback(void* data, dGeomID a, dGeomID b) {
     dContact contact[kMaxContacts];
     const int n = dCollide(a, b, kMaxContacts, &contact[0].geom, sizeof(dContact));
     for (int i = 0; i < n; ++i) {
-        contact[i].surface.mode = dContactApprox1 | dContactSoftERP | dContactSoftCFM | dContactBounce;
+        // Rolling friction: without it a ball or can keeps rolling (and
+        // bouncing between bin walls) long after a real one would stop.
+        contact[i].surface.mode = dContactApprox1 | dContactSoftERP | dContactSoftCFM | dContactBounce | dContactRolling;
+        contact[i].surface.rho = 0.02;
+        contact[i].surface.rho2 = 0.02;
+        contact[i].surface.rhoN = 0.01;
         contact[i].surface.mu = 0.6;
         contact[i].surface.bounce = 0.1;
         contact[i].surface.bounce_vel = 0.2;
@@ -103,7 +108,103 @@ double support_penetration(const Scene& scene) {
     return worst;
 }
 
-void simulate_drop(Scene& scene, const PhysicsParams& params) {
+namespace {
+
+Mesh world_mesh(const SceneObject& obj) {
+    Mesh m = *obj.mesh;
+    m.transform(Eigen::Affine3d(obj.pose_world.matrix()));
+    return m;
+}
+
+double lowest_point(const SceneObject& obj) {
+    double lowest = std::numeric_limits<double>::infinity();
+    for (const auto& v : obj.mesh->vertices) lowest = std::min(lowest, (obj.pose_world * v.cast<double>()).z());
+    return lowest;
+}
+
+// Moves an object horizontally back inside the bin's inner walls where ODE's
+// box-mesh contacts left it poking into a wall (only below the wall tops).
+void push_inside_bin(const Bin& bin, SceneObject& obj) {
+    const double hx = bin.inner_x / 2, hy = bin.inner_y / 2, top = bin.inner_z + bin.wall;
+    double over_x = 0, under_x = 0, over_y = 0, under_y = 0;
+    for (const auto& v : obj.mesh->vertices) {
+        const Vec3d w = obj.pose_world * v.cast<double>();
+        if (w.z() > top) continue;
+        over_x = std::max(over_x, w.x() - hx);
+        under_x = std::max(under_x, -hx - w.x());
+        over_y = std::max(over_y, w.y() - hy);
+        under_y = std::max(under_y, -hy - w.y());
+    }
+    obj.pose_world.translation().x() += under_x - over_x;
+    obj.pose_world.translation().y() += under_y - over_y;
+}
+
+// Lifts objects, lowest first, out of the support and out of the objects
+// already placed beneath them.
+void separate_objects(Scene& scene, const EmbreeDevice& device) {
+    const double floor = scene.bin.floor_top();
+    std::vector<size_t> order(scene.objects.size());
+    for (size_t i = 0; i < order.size(); ++i) order[i] = i;
+    std::sort(order.begin(), order.end(), [&](size_t a, size_t b) {
+        return lowest_point(scene.objects[a]) < lowest_point(scene.objects[b]);
+    });
+    std::vector<bool> placed(scene.objects.size(), false);
+    constexpr double kLiftStep = 0.0005;
+    constexpr int kMaxLiftSteps = 400;  // 20 cm: beyond that the drop itself failed
+    for (size_t k : order) {
+        SceneObject& obj = scene.objects[k];
+        const double sink = floor - lowest_point(obj);
+        if (sink > 0) obj.pose_world.translation().z() += sink;
+        if (scene.bin.present) push_inside_bin(scene.bin, obj);
+        // Penetration is checked both ways: k's vertices inside the placed
+        // bodies, and the placed objects' vertices (a sharp corner) inside k.
+        auto penetrates = [&] {
+            if (count_deep_vertices(scene, k, kMaxPenetration, device, placed) > 0) return true;
+            std::vector<bool> only_k(scene.objects.size(), false);
+            only_k[k] = true;
+            for (size_t j = 0; j < scene.objects.size(); ++j)
+                if (placed[j] && count_deep_vertices(scene, j, kMaxPenetration, device, only_k, false) > 0)
+                    return true;
+            return false;
+        };
+        for (int step = 0; step < kMaxLiftSteps && penetrates(); ++step)
+            obj.pose_world.translation().z() += kLiftStep;
+        placed[k] = true;
+    }
+}
+
+}  // namespace
+
+size_t count_deep_vertices(const Scene& scene, size_t index, double depth, const EmbreeDevice& device,
+                           const std::vector<bool>& against, bool include_bin) {
+    EmbreeScene others(device);
+    bool any = false;
+    for (size_t b = 0; b < scene.objects.size(); ++b) {
+        if (b == index || !against[b]) continue;
+        others.add_mesh(world_mesh(scene.objects[b]), int32_t(b + 1));
+        any = true;
+    }
+    if (include_bin)
+        for (const Mesh& part : scene.bin.parts()) {
+            others.add_mesh(part, kBinInstance);
+            any = true;
+        }
+    if (!any) return 0;
+    others.commit();
+    const SceneObject& obj = scene.objects[index];
+    const Vec3d centre = obj.pose_world.translation();
+    size_t deep = 0;
+    for (const auto& v : obj.mesh->vertices) {
+        const Vec3d w = obj.pose_world * v.cast<double>();
+        const Vec3d to_centre = centre - w;
+        const double dist = to_centre.norm();
+        const Vec3d pulled = dist > depth ? Vec3d(w + depth * to_centre / dist) : centre;
+        deep += others.contains(pulled.cast<float>());
+    }
+    return deep;
+}
+
+void simulate_drop(Scene& scene, const PhysicsParams& params, const EmbreeDevice& device) {
     ensure_ode_ready();
     // ODE's quick-step solver shuffles constraints with a process-global random
     // generator. Reseeding it per drop makes the result depend on the scene
@@ -185,15 +286,7 @@ void simulate_drop(Scene& scene, const PhysicsParams& params) {
         pose.translation() = Vec3d(pos[0], pos[1], pos[2]);
         scene.objects[i].pose_world = pose;
     }
-    // Soft contacts leave a sub-millimetre sink into the support; lift each
-    // object so its lowest vertex rests exactly on the support surface.
-    const double floor = scene.bin.floor_top();
-    for (auto& obj : scene.objects) {
-        double lowest = std::numeric_limits<double>::infinity();
-        for (const auto& v : obj.mesh->vertices)
-            lowest = std::min(lowest, (obj.pose_world * v.cast<double>()).z());
-        if (lowest < floor) obj.pose_world.translation().z() += floor - lowest;
-    }
+    separate_objects(scene, device);
 }
 
 }  // namespace sgg::detail

@@ -3,20 +3,32 @@
 // limit is reached. Objects collide as their exact triangle meshes.
 #pragma once
 
+#include "embree_scene.hpp"
 #include "scene.hpp"
 
 namespace sgg::detail {
 
 struct PhysicsParams {
     double step_s = 1.0 / 400.0;
-    double time_limit_s = 4.0;
+    double time_limit_s = 6.0;
     double rest_linear_velocity = 0.01;   // m/s
     double rest_angular_velocity = 0.1;   // rad/s
 };
 
 // Moves scene.objects[i].pose_world to the rest poses; sets scene.settled and
 // scene.settle_time_s. Throws Error(kPhysics) if the simulation diverges.
-void simulate_drop(Scene& scene, const PhysicsParams& params);
+// ODE's soft contacts between triangle meshes can leave objects a few
+// millimetres inside each other; a final pass lifts each object (lowest first)
+// until none of its vertices lies more than kMaxPenetration inside the support,
+// the bin or an object below it, checked exactly on the meshes with Embree.
+constexpr double kMaxPenetration = 0.0005;
+void simulate_drop(Scene& scene, const PhysicsParams& params, const EmbreeDevice& device);
+
+// Number of vertices of object `index` that lie deeper than `depth` inside
+// the objects flagged in `against` or (with include_bin) the bin: a vertex
+// pulled `depth` towards the object's centre that is still inside another body.
+size_t count_deep_vertices(const Scene& scene, size_t index, double depth, const EmbreeDevice& device,
+                           const std::vector<bool>& against, bool include_bin = true);
 
 // Largest depth (metres) by which any object vertex lies below the support
 // surface (plane or bin floor); 0 if none. Used after the drop and in tests.

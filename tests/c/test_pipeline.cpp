@@ -218,26 +218,6 @@ TEST(Render, PatternFillIsAboutHalf) {
     EXPECT_NEAR(projector.lit_fraction(), 0.5, 0.01);
 }
 
-namespace {
-
-// Depth by which a point lies inside a closed mesh (0 if outside), by ray
-// parity and the distance to the nearest face along +-x rays: an upper bound
-// check sufficient for "no more than 1 mm".
-bool inside(const EmbreeScene& scene, const Vec3f& p) {
-    int crossings = 0;
-    Vec3f origin = p;
-    const Vec3f dir(0.5773503f, 0.5773503f, 0.5773503f);
-    for (int guard = 0; guard < 64; ++guard) {
-        EmbreeScene::Hit hit;
-        if (!scene.intersect(origin, dir, 1e-6f, 1e3f, hit)) break;
-        ++crossings;
-        origin = origin + (hit.t + 1e-6f) * dir;
-    }
-    return crossings % 2 == 1;
-}
-
-}  // namespace
-
 TEST(Physics, AtRestWithoutInterpenetration) {
     EmbreeDevice device(1);
     for (int use_bin = 0; use_bin <= 1; ++use_bin)
@@ -249,33 +229,14 @@ TEST(Physics, AtRestWithoutInterpenetration) {
             ObjectSource source;
             for (int f = 0; f < kFamilyCount; ++f) source.families.push_back(f);
             Scene scene = build_scene(c, source, seed);
-            simulate_drop(scene, physics_params_of(c));
+            simulate_drop(scene, physics_params_of(c), device);
             EXPECT_TRUE(scene.settled) << "seed " << seed << " bin " << use_bin;
             EXPECT_LE(support_penetration(scene), 1e-3) << "seed " << seed;
-            // Every vertex of each object must be outside the others by more than 1 mm:
-            // test the vertices pulled 1 mm towards their own centre (a vertex that is
-            // still inside another object penetrates it by more than 1 mm).
-            for (size_t a = 0; a < scene.objects.size(); ++a) {
-                EmbreeScene others(device);
-                for (size_t b = 0; b < scene.objects.size(); ++b) {
-                    if (b == a) continue;
-                    Mesh m = *scene.objects[b].mesh;
-                    m.transform(Eigen::Affine3d(scene.objects[b].pose_world.matrix()));
-                    others.add_mesh(m, int32_t(b + 1));
-                }
-                for (const Mesh& part : scene.bin.parts()) others.add_mesh(part, kBinInstance);
-                others.commit();
-                const auto& obj = scene.objects[a];
-                const Vec3d centre = obj.pose_world.translation();
-                int deep = 0;
-                for (const auto& v : obj.mesh->vertices) {
-                    const Vec3d w = obj.pose_world * v.cast<double>();
-                    const Vec3d pulled = w + 1e-3 * (centre - w).normalized();
-                    deep += inside(others, pulled.cast<float>());
-                }
-                EXPECT_EQ(deep, 0) << "seed " << seed << " bin " << use_bin << ": object " << a
-                                   << " has vertices more than 1 mm inside another body";
-            }
+            // No vertex lies more than 1 mm inside another object or the bin.
+            const std::vector<bool> all(scene.objects.size(), true);
+            for (size_t a = 0; a < scene.objects.size(); ++a)
+                EXPECT_EQ(count_deep_vertices(scene, a, 1e-3, device, all), 0u)
+                    << "seed " << seed << " bin " << use_bin << ": object " << a << " penetrates another body";
             for (const auto& obj : scene.objects) {
                 const Vec3d p = obj.pose_world.translation();
                 EXPECT_LT(p.z(), 0.4) << "objects come to rest near the support";

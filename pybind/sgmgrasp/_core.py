@@ -79,7 +79,8 @@ def family_categories():
 
 def _struct_to_dict(cdata, ctype):
     out = {}
-    for name, field in ffi.typeof(ctype).fields:
+    ctype = ctype if isinstance(ctype, ffi.CType) else ffi.typeof(ctype)
+    for name, field in ctype.fields:
         value = getattr(cdata, name)
         if field.type.kind == "struct":
             out[name] = _struct_to_dict(value, field.type)

@@ -1,0 +1,155 @@
+"""The cffi binding: zero-copy views, error mapping, lifetimes, the matcher on its own."""
+import gc
+
+import numpy as np
+import pytest
+from conftest import SMALL_CONFIG
+
+import sgmgrasp
+
+
+@pytest.fixture(scope="module")
+def gen():
+    with sgmgrasp.Generator(SMALL_CONFIG) as g:
+        yield g
+
+
+def test_version_and_families():
+    assert sgmgrasp.version() == sgmgrasp.__version__
+    names = sgmgrasp.family_names()
+    assert len(names) == sgmgrasp.FAMILY_COUNT == 49
+    assert len(set(names)) == 49
+    assert set(sgmgrasp.family_categories()) == {"thin", "spherical", "cylindrical", "polyhedral", "bulky", "tool"}
+
+
+def test_default_config_round_trips():
+    d = sgmgrasp.default_config()
+    assert d["width"] == 640 and d["height"] == 480
+    assert d["sgm"]["num_disparities"] == 128
+    assert "struct_size" not in d
+    # Every key of the defaults is accepted back.
+    with sgmgrasp.Generator({k: v for k, v in d.items() if v is not None}):
+        pass
+
+
+def test_arrays_are_zero_copy_read_only_views(gen):
+    s = gen.generate(11)
+    left = s.left
+    assert left.dtype == np.uint8 and left.shape == (240, 320)
+    assert not left.flags.writeable
+    # Two reads give views of the same native buffer, not copies.
+    assert left.__array_interface__["data"][0] == s.left.__array_interface__["data"][0]
+    assert np.shares_memory(s.depth, s.depth)
+    assert s.depth.dtype == np.float32 and s.depth_gt.dtype == np.float32
+    assert s.mask.dtype == np.uint8
+
+
+def test_views_keep_the_sample_alive(gen):
+    depth = gen.generate(12).depth
+    expected = depth.copy()
+    gc.collect()
+    for seed in range(13, 16):
+        gen.generate(seed)  # would reuse freed memory if the view did not hold the sample
+    gc.collect()
+    np.testing.assert_array_equal(depth, expected)
+
+
+def test_sample_metadata(gen):
+    s = gen.generate(21)
+    k = s.intrinsics
+    assert (k["width"], k["height"]) == (320, 240) and k["fx"] == 271.5 and k["baseline"] == 0.065
+    pose = s.camera_pose
+    assert pose.shape == (4, 4) and np.allclose(pose[3], [0, 0, 0, 1])
+    assert np.allclose(pose[:3, :3] @ pose[:3, :3].T, np.eye(3), atol=1e-9)
+    (obj,) = s.objects
+    # pose_camera = inverse(camera_pose) @ pose_world
+    np.testing.assert_allclose(np.linalg.inv(pose) @ obj["pose_world"], obj["pose_camera"], atol=1e-9)
+    assert 0 <= obj["family_id"] < 49
+    g = s.grasps
+    assert g.dtype.names[:3] == ("center_x", "center_y", "angle")
+    if len(g):
+        assert np.all(g["object"] == 1)
+        assert np.all((g["angle"] >= -np.pi / 2) & (g["angle"] < np.pi / 2))
+    t = s.timings
+    assert t["total"] >= t["render"] > 0
+
+
+def test_sgm_depth_is_bf_over_disparity(gen):
+    s = gen.generate(22)
+    d, z = s.disparity, s.depth
+    valid = d > 0
+    assert valid.mean() > 0.5
+    np.testing.assert_allclose(z[valid], 0.065 * 271.5 / d[valid], rtol=1e-6)
+    assert np.all(z[~valid] == 0)
+
+
+def test_same_seed_same_bytes_different_seed_differs(gen):
+    a, b, c = gen.generate(5), gen.generate(5), gen.generate(6)
+    for name in ("left", "right", "depth", "depth_gt", "mask"):
+        np.testing.assert_array_equal(getattr(a, name), getattr(b, name))
+    assert not np.array_equal(a.left, c.left)
+
+
+def test_bad_config_raises_value_error_naming_the_field():
+    with pytest.raises(ValueError, match="width") as e:
+        sgmgrasp.Generator({"width": 100000})
+    assert isinstance(e.value, sgmgrasp.SgmGraspError) and e.value.code == -1
+    with pytest.raises(ValueError, match="p2"):
+        sgmgrasp.Generator({"sgm.p2": 1, "sgm.p1": 10})
+    with pytest.raises(ValueError, match="unknown config key 'colour'"):
+        sgmgrasp.Generator({"colour": 1})
+    with pytest.raises(ValueError, match="sensor"):
+        sgmgrasp.Generator({"sensor": "kinect"})
+    with pytest.raises(ValueError, match="camera_distance_min"):
+        sgmgrasp.Generator({"camera_distance_min": float("nan")})
+    with pytest.raises(ValueError, match="seed"):
+        sgmgrasp.Generator(SMALL_CONFIG).generate(-1)
+
+
+def test_missing_mesh_dir_raises_os_error(tmp_path):
+    with pytest.raises(OSError, match="does-not-exist"):
+        sgmgrasp.Generator({"object_source": "mesh_dir", "mesh_dir": str(tmp_path / "does-not-exist")})
+    (tmp_path / "broken.obj").write_text("v 0 0 0\nv 1 0 0\nv 2 0 0\nf 1 2 3\n")
+    with pytest.raises(OSError, match="broken.obj"):
+        sgmgrasp.Generator({"object_source": "mesh_dir", "mesh_dir": str(tmp_path)})
+
+
+def test_mesh_dir_objects(tmp_path):
+    # A 4 x 3 x 2 cm box written as OBJ (metres).
+    v = [(x, y, z) for z in (-0.01, 0.01) for y in (-0.015, 0.015) for x in (-0.02, 0.02)]
+    faces = [(1, 3, 4, 2), (5, 6, 8, 7), (1, 2, 6, 5), (3, 7, 8, 4), (1, 5, 7, 3), (2, 4, 8, 6)]
+    lines = [f"v {x} {y} {z}" for x, y, z in v] + [f"f {a} {b} {c} {d}" for a, b, c, d in faces]
+    (tmp_path / "box.obj").write_text("\n".join(lines) + "\n")
+    with sgmgrasp.Generator({**SMALL_CONFIG, "object_source": "mesh_dir", "mesh_dir": str(tmp_path)}) as g:
+        assert g.mesh_count == 1
+        s = g.generate(3)
+        assert s.objects[0]["triangle_count"] == 12
+        assert (s.mask == 1).sum() > 30
+
+
+def test_close_is_idempotent_and_blocks_use():
+    g = sgmgrasp.Generator(SMALL_CONFIG)
+    g.close()
+    g.close()
+    with pytest.raises(ValueError):
+        g.generate(1)
+
+
+def test_matcher_on_a_user_pair():
+    rng = np.random.default_rng(0)
+    texture = rng.integers(0, 256, size=(60, 140), dtype=np.uint8)
+    left, right = texture[:, 20:120], texture[:, 32:132]  # right = left shifted by 12 px
+    with sgmgrasp.Matcher({"sgm": {"num_disparities": 32}}) as m:
+        disparity, confidence = m.compute(left, right, confidence=True)
+    assert disparity.shape == left.shape and disparity.dtype == np.float32
+    inner = disparity[5:-5, 40:-5]
+    assert (np.abs(inner - 12) < 0.5).mean() > 0.95
+    assert np.all(disparity[:, :31] == 0), "the left strip the right camera cannot see stays invalid"
+    assert confidence.min() >= 0 and confidence.max() <= 1
+    with pytest.raises(ValueError, match="uint8"):
+        sgmgrasp.Matcher().compute(left.astype(np.float32), right)
+    with pytest.raises(ValueError, match="shape"):
+        sgmgrasp.Matcher().compute(left, right[:, :50])
+    with sgmgrasp.Matcher({"matcher": "opencv_sgbm", "sgbm": {"num_disparities": 32}}) as m:
+        d = m.compute(left, right)
+    assert (np.abs(d[5:-5, 40:-5] - 12) < 1.0).mean() > 0.9

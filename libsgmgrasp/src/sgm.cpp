@@ -428,6 +428,66 @@ SGG_AVX2 void right_update_avx2(const uint16_t* sum, int lanes, uint16_t* right_
     }
 }
 
+#define SGG_AVX512 __attribute__((target("avx512f,avx512bw,avx512bitalg")))
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"  // see the AVX-512 traits
+
+SGG_AVX512 inline __mmask32 lane_mask(int lanes, int i) {
+    return lanes - i >= 32 ? __mmask32(0xFFFFFFFFu) : __mmask32((1u << (lanes - i)) - 1);
+}
+
+// winner_portable with 32 lanes per vector and mask registers (lanes <= 256).
+SGG_AVX512 Winner winner_avx512(const uint16_t* sum, int lanes) {
+    __m512i v[8];
+    const int vectors = (lanes + 31) / 32;
+    __m512i lowest = _mm512_set1_epi16(-1);
+    for (int k = 0; k < vectors; ++k) {
+        v[k] = _mm512_mask_loadu_epi16(_mm512_set1_epi16(-1), lane_mask(lanes, 32 * k), sum + 32 * k);
+        lowest = _mm512_min_epu16(lowest, v[k]);
+    }
+    const __m256i half = _mm256_min_epu16(_mm512_castsi512_si256(lowest), _mm512_extracti64x4_epi64(lowest, 1));
+    Winner w{0, horizontal_min_u16(half), kNoSecond};
+    const __m512i target = _mm512_set1_epi16(int16_t(w.cost));
+    for (int k = 0; k < vectors; ++k) {
+        const __mmask32 m = _mm512_cmpeq_epi16_mask(v[k], target) & lane_mask(lanes, 32 * k);
+        if (m) {
+            w.index = 32 * k + __builtin_ctz(m);
+            break;
+        }
+    }
+    // Lowest cost with |i - best| > 1: mask out best-1..best+1.
+    const __m512i iota = _mm512_set_epi16(31, 30, 29, 28, 27, 26, 25, 24, 23, 22, 21, 20, 19, 18,
+                                          17, 16, 15, 14, 13, 12, 11, 10, 9, 8, 7, 6, 5, 4, 3, 2, 1, 0);
+    __m512i second = _mm512_set1_epi16(-1);
+    for (int k = 0; k < vectors; ++k) {
+        const __m512i distance = _mm512_abs_epi16(
+            _mm512_sub_epi16(_mm512_add_epi16(iota, _mm512_set1_epi16(int16_t(32 * k))),
+                             _mm512_set1_epi16(int16_t(w.index))));
+        const __mmask32 far = _mm512_cmpgt_epi16_mask(distance, _mm512_set1_epi16(1));
+        second = _mm512_mask_min_epu16(second, far, second, v[k]);
+    }
+    w.second = horizontal_min_u16(
+        _mm256_min_epu16(_mm512_castsi512_si256(second), _mm512_extracti64x4_epi64(second, 1)));
+    return w;
+}
+
+// right_update_portable, 32 lanes per vector.
+SGG_AVX512 void right_update_avx512(const uint16_t* sum, int lanes, uint16_t* right_min,
+                                    uint16_t* right_arg) {
+    const __m512i iota = _mm512_set_epi16(31, 30, 29, 28, 27, 26, 25, 24, 23, 22, 21, 20, 19, 18,
+                                          17, 16, 15, 14, 13, 12, 11, 10, 9, 8, 7, 6, 5, 4, 3, 2, 1, 0);
+    for (int i = 0; i < lanes; i += 32) {
+        const __mmask32 valid = lane_mask(lanes, i);
+        const __m512i s = _mm512_maskz_loadu_epi16(valid, sum + i);
+        const __m512i r = _mm512_maskz_loadu_epi16(valid, right_min + i);
+        const __mmask32 better = _mm512_cmpgt_epi16_mask(r, s) & valid;
+        _mm512_mask_storeu_epi16(right_min + i, better, s);
+        _mm512_mask_storeu_epi16(right_arg + i, better,
+                                 _mm512_add_epi16(iota, _mm512_set1_epi16(int16_t(i))));
+    }
+}
+#pragma GCC diagnostic pop
+
 // Birchfield–Tomasi
 // Birchfield–Tomasi: min / max of a pixel and its two half-pixel interpolants.
 void bt_extrema(const uint8_t* row, int width, uint8_t* lo, uint8_t* hi) {
@@ -451,89 +511,13 @@ void require_stride(const char* what, size_t stride, int32_t width) {
                                           std::to_string(width));
 }
 
-// 3x3 median over the valid (non-zero) neighbours of each valid pixel; rows
-// [y_begin, y_end) of dst from src (both width x height, dense). Upper median for an
-// even count: always one of the inputs, so integer disparities stay integers. Pixels
-// go in blocks of kBlock lanes: invalid or outside neighbours become +FLT_MAX (sorted
-// last), an odd-even transposition network sorts the 9 values of every lane at once
-// (vectorisable min/max), and lane i takes sorted[valid_count / 2].
-void median3_rows(const float* src, int width, int height, int y_begin, int y_end, float* dst,
-                  size_t dst_stride) {
-    constexpr int kBlock = 8;
-    constexpr float kInvalid = std::numeric_limits<float>::max();
-    for (int y = y_begin; y < y_end; ++y) {
-        for (int x0 = 0; x0 < width; x0 += kBlock) {
-            const int lanes = std::min(kBlock, width - x0);
-            float v[9][kBlock];
-            int valid[kBlock] = {};
-            for (int k = 0; k < 9; ++k) {
-                const int yy = y + k / 3 - 1;
-                for (int i = 0; i < kBlock; ++i) {
-                    const int xx = x0 + i + k % 3 - 1;
-                    const bool inside = i < lanes && yy >= 0 && yy < height && xx >= 0 && xx < width;
-                    const float value = inside ? src[size_t(yy) * width + xx] : 0.0f;
-                    v[k][i] = value == 0.0f ? kInvalid : value;
-                    valid[i] += value != 0.0f;
-                }
-            }
-            for (int round = 0; round < 9; ++round)
-                for (int j = round % 2; j + 1 < 9; j += 2)
-                    for (int i = 0; i < kBlock; ++i) {
-                        const float lo = std::min(v[j][i], v[j + 1][i]);
-                        v[j + 1][i] = std::max(v[j][i], v[j + 1][i]);
-                        v[j][i] = lo;
-                    }
-            float* out = dst + size_t(y) * dst_stride + x0;
-            const float* centre = src + size_t(y) * width + x0;
-            for (int i = 0; i < lanes; ++i)
-                if (centre[i] != 0.0f) out[i] = v[valid[i] / 2][i];
-        }
-    }
-}
-
 }  // namespace
 
 void census_byte_planes(const uint8_t* image, size_t stride, int width, int height, int cw,
                         int ch, int y_begin, int y_end, bool reverse, size_t plane_row_length,
                         uint8_t* planes, size_t plane_size) {
-    std::vector<uint8_t> row_buf;
-    const int rx = cw / 2, ry = ch / 2;
-    const int padded_w = width + 2 * rx;
-    std::vector<const uint8_t*> rows(ch);
-    row_buf.resize(size_t(padded_w) * ch + width);
-    uint8_t* bits = row_buf.data() + size_t(padded_w) * ch;
-    for (int y = y_begin; y < y_end; ++y) {
-        // Replicate-padded copies of rows y - ry .. y + ry.
-        for (int r = 0; r < ch; ++r) {
-            const int sy = std::clamp(y - ry + r, 0, height - 1);
-            const uint8_t* src = image + size_t(sy) * stride;
-            uint8_t* dst = row_buf.data() + size_t(r) * padded_w;
-            std::memset(dst, src[0], rx);
-            std::memcpy(dst + rx, src, width);
-            std::memset(dst + rx + width, src[width - 1], rx);
-            rows[r] = dst;
-        }
-        const uint8_t* centre = rows[ry] + rx;
-        int neighbour = 0;
-        for (int wy = 0; wy < ch; ++wy) {
-            for (int wx = 0; wx < cw; ++wx) {
-                if (wy == ry && wx == rx) continue;
-                const int plane = neighbour / 8, bit = neighbour % 8;
-                if (bit == 0) std::memset(bits, 0, width);
-                const uint8_t* nb = rows[wy] + wx;
-                for (int x = 0; x < width; ++x) bits[x] |= uint8_t((nb[x] < centre[x]) << bit);
-                ++neighbour;
-                const bool plane_done = bit == 7 || neighbour == cw * ch - 1;
-                if (!plane_done) continue;
-                uint8_t* out = planes + plane * plane_size + size_t(y) * plane_row_length;
-                if (reverse) {
-                    for (int x = 0; x < width; ++x) out[width - 1 - x] = bits[x];
-                } else {
-                    std::memcpy(out, bits, width);
-                }
-            }
-        }
-    }
+    portable::census_planes(image, stride, width, height, cw, ch, y_begin, y_end, reverse,
+                            plane_row_length, planes, plane_size);
 }
 
 bool sgm_avx2_supported() { return __builtin_cpu_supports("avx2"); }
@@ -647,13 +631,19 @@ void SgmMatcher::match(const uint8_t* left, size_t left_stride, const uint8_t* r
     right_grey_rev_.assign(bt_size * right_w, 0);
     right_bt_min_rev_.assign(bt_size * right_w, 0);
     right_bt_max_rev_.assign(bt_size * right_w, 0);
+    const auto census = isa_ == SgmIsa::kAvx512 ? avx512::census_planes
+                        : isa_ == SgmIsa::kAvx2 ? avx2::census_planes
+                                                : portable::census_planes;
+    const auto median3 = isa_ == SgmIsa::kAvx512 ? avx512::median3_rows
+                         : isa_ == SgmIsa::kAvx2 ? avx2::median3_rows
+                                                 : portable::median3_rows;
     constexpr int kRowsPerTask = 16;
     const int row_tasks = (height + kRowsPerTask - 1) / kRowsPerTask;
     parallel_for(row_tasks, p.threads, [&](int task) {
         const int y0 = task * kRowsPerTask, y1 = std::min(height, y0 + kRowsPerTask);
-        census_byte_planes(left, left_stride, width, height, p.census_width, p.census_height,
+        census(left, left_stride, width, height, p.census_width, p.census_height,
                            y0, y1, false, w, left_planes_.data(), h * w);
-        census_byte_planes(right, right_stride, width, height, p.census_width, p.census_height,
+        census(right, right_stride, width, height, p.census_width, p.census_height,
                            y0, y1, true, right_w, right_planes_.data(), h * right_w);
         if (!use_bt) return;
         std::vector<uint8_t> lo(w), hi(w);
@@ -710,7 +700,7 @@ void SgmMatcher::match(const uint8_t* left, size_t left_stride, const uint8_t* r
             std::memcpy(&scratch_[y * w], disparity + y * disparity_stride, w * sizeof(float));
         parallel_for(row_tasks, p.threads, [&](int task) {
             const int y0 = task * kRowsPerTask, y1 = std::min(height, y0 + kRowsPerTask);
-            median3_rows(scratch_.data(), width, height, y0, y1, disparity, disparity_stride);
+            median3(scratch_.data(), width, height, y0, y1, disparity, disparity_stride);
         });
     }
     if (p.segment_min_size > 0) {
@@ -891,10 +881,13 @@ void SgmMatcher::run_stripe(int stripe, int num_stripes, StripeBuffers& buf, flo
             const bool full = lanes == D;
             // All D lanes: those past `lanes` only touch entries of right pixels left of
             // the image (x - min_d - i < 0), which are never read.
-            if (avx2) right_update_avx2(s, D, rmin, rarg);
+            if (isa_ == SgmIsa::kAvx512) right_update_avx512(s, D, rmin, rarg);
+            else if (avx2) right_update_avx2(s, D, rmin, rarg);
             else right_update_portable(s, D, rmin, rarg);
             if (!full && !full_strip) continue;
-            const Winner win = avx2 && full ? winner_avx2(s, lanes) : winner_portable(s, lanes);
+            const Winner win = isa_ == SgmIsa::kAvx512 ? winner_avx512(s, lanes)
+                               : avx2 && full            ? winner_avx2(s, lanes)
+                                                         : winner_portable(s, lanes);
             buf.best[x] = int16_t(win.index);
             buf.best_cost[x] = win.cost;
             buf.second_cost[x] = win.second;

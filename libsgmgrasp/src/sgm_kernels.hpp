@@ -116,3 +116,91 @@ inline AggregateRowFn aggregate_row_for(int padded_d, bool padded) {
         default: return padded ? aggregate_row<4, true> : aggregate_row<4, false>;
     }
 }
+
+// The scalar stages below are plain C++ here so that each instruction set gets its
+// own auto-vectorised copy.
+
+// 3x3 median over the valid (non-zero) neighbours of each valid pixel; rows
+// [y_begin, y_end) of dst from src (both width x height, dense). Upper median for an
+// even count: always one of the inputs, so integer disparities stay integers. Pixels
+// go in blocks of kBlock lanes: invalid or outside neighbours become +FLT_MAX (sorted
+// last), an odd-even transposition network sorts the 9 values of every lane at once
+// (vectorisable min/max), and lane i takes sorted[valid_count / 2].
+void median3_rows(const float* src, int width, int height, int y_begin, int y_end, float* dst,
+                  size_t dst_stride) {
+    constexpr int kBlock = 8;
+    constexpr float kInvalid = std::numeric_limits<float>::max();
+    for (int y = y_begin; y < y_end; ++y) {
+        for (int x0 = 0; x0 < width; x0 += kBlock) {
+            const int lanes = std::min(kBlock, width - x0);
+            float v[9][kBlock];
+            int valid[kBlock] = {};
+            for (int k = 0; k < 9; ++k) {
+                const int yy = y + k / 3 - 1;
+                for (int i = 0; i < kBlock; ++i) {
+                    const int xx = x0 + i + k % 3 - 1;
+                    const bool inside = i < lanes && yy >= 0 && yy < height && xx >= 0 && xx < width;
+                    const float value = inside ? src[size_t(yy) * width + xx] : 0.0f;
+                    v[k][i] = value == 0.0f ? kInvalid : value;
+                    valid[i] += value != 0.0f;
+                }
+            }
+            for (int round = 0; round < 9; ++round)
+                for (int j = round % 2; j + 1 < 9; j += 2)
+                    for (int i = 0; i < kBlock; ++i) {
+                        const float lo = std::min(v[j][i], v[j + 1][i]);
+                        v[j + 1][i] = std::max(v[j][i], v[j + 1][i]);
+                        v[j][i] = lo;
+                    }
+            float* out = dst + size_t(y) * dst_stride + x0;
+            const float* centre = src + size_t(y) * width + x0;
+            for (int i = 0; i < lanes; ++i)
+                if (centre[i] != 0.0f) out[i] = v[valid[i] / 2][i];
+        }
+    }
+}
+
+
+void census_planes(const uint8_t* image, size_t stride, int width, int height, int cw,
+                        int ch, int y_begin, int y_end, bool reverse, size_t plane_row_length,
+                        uint8_t* planes, size_t plane_size) {
+    std::vector<uint8_t> row_buf;
+    const int rx = cw / 2, ry = ch / 2;
+    const int padded_w = width + 2 * rx;
+    std::vector<const uint8_t*> rows(ch);
+    row_buf.resize(size_t(padded_w) * ch + width);
+    uint8_t* bits = row_buf.data() + size_t(padded_w) * ch;
+    for (int y = y_begin; y < y_end; ++y) {
+        // Replicate-padded copies of rows y - ry .. y + ry.
+        for (int r = 0; r < ch; ++r) {
+            const int sy = std::clamp(y - ry + r, 0, height - 1);
+            const uint8_t* src = image + size_t(sy) * stride;
+            uint8_t* dst = row_buf.data() + size_t(r) * padded_w;
+            std::memset(dst, src[0], rx);
+            std::memcpy(dst + rx, src, width);
+            std::memset(dst + rx + width, src[width - 1], rx);
+            rows[r] = dst;
+        }
+        const uint8_t* centre = rows[ry] + rx;
+        int neighbour = 0;
+        for (int wy = 0; wy < ch; ++wy) {
+            for (int wx = 0; wx < cw; ++wx) {
+                if (wy == ry && wx == rx) continue;
+                const int plane = neighbour / 8, bit = neighbour % 8;
+                if (bit == 0) std::memset(bits, 0, width);
+                const uint8_t* nb = rows[wy] + wx;
+                for (int x = 0; x < width; ++x) bits[x] |= uint8_t((nb[x] < centre[x]) << bit);
+                ++neighbour;
+                const bool plane_done = bit == 7 || neighbour == cw * ch - 1;
+                if (!plane_done) continue;
+                uint8_t* out = planes + plane * plane_size + size_t(y) * plane_row_length;
+                if (reverse) {
+                    for (int x = 0; x < width; ++x) out[width - 1 - x] = bits[x];
+                } else {
+                    std::memcpy(out, bits, width);
+                }
+            }
+        }
+    }
+}
+

@@ -1,0 +1,3 @@
+module sgmgrasp_test
+
+go 1.21

@@ -96,8 +96,8 @@ void Context::generate(uint64_t seed, Sample& out) {
     const Iso3d camera_from_world = out.world_from_camera.inverse();
     EmbreeScene rtc(device_);
     SurfaceMaterials materials;
-    materials.support = scene.support;
-    materials.world_from_camera = out.world_from_camera;
+    materials.support = &scene.support;
+    materials.world_from_camera = Eigen::Affine3f(out.world_from_camera.matrix().cast<float>());
     auto add = [&](const Mesh& world_mesh, int32_t instance, const Material& m, bool textured) {
         Mesh cam = world_mesh;
         cam.transform(Eigen::Affine3d(camera_from_world.matrix()));

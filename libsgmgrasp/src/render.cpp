@@ -19,11 +19,15 @@ struct Camera {
     float fx, fy, cx, cy;
 };
 
-// Gaussian from two counter-based uniforms (Box-Muller).
+// Approximately standard normal noise from one counter-based hash: the sum of
+// four 16-bit uniforms (Irwin-Hall), rescaled to unit variance. Sensor noise
+// needs the right variance, not exact tails, and this is 5x cheaper than
+// Box-Muller's log and cos.
 inline float hash_normal(uint64_t seed, uint64_t index) {
-    const float u1 = 1.0f - hash_uniform(seed, 2 * index);
-    const float u2 = hash_uniform(seed, 2 * index + 1);
-    return std::sqrt(-2.0f * std::log(u1)) * std::cos(6.2831853f * u2);
+    const uint64_t h = mix64(seed ^ mix64(index));
+    const float sum = float(h & 0xFFFF) + float((h >> 16) & 0xFFFF) + float((h >> 32) & 0xFFFF) + float(h >> 48);
+    constexpr float kScale = 1.7320508f / 32768.0f;  // sqrt(12 / 4) per 65536 units
+    return (sum - 4 * 32767.5f) * kScale;
 }
 
 // Per-lane shading inputs gathered from the primary-ray packet.
@@ -231,8 +235,8 @@ private:
         const Material& m = materials_.by_geometry[g];
         float albedo = m.albedo;
         if (materials_.textured_support[g]) {
-            const Vec3d w = materials_.world_from_camera * lanes.point[i].cast<double>();
-            albedo = materials_.support.at(w.x(), w.y());
+            const Vec3f w = materials_.world_from_camera * lanes.point[i];
+            albedo = materials_.support->at(w.x(), w.y());
         }
         const Vec3f& p = lanes.point[i];
         const Vec3f& n = lanes.normal[i];
@@ -244,7 +248,7 @@ private:
             // Irradiance normalised so that a lit dot at 0.5 m facing the projector gets `power`.
             const float irradiance = float(projector_.power()) * lanes.pattern[i] * 0.25f / dist2;
             projector_term = irradiance * std::max(0.0f, n.dot(l));
-            if (m.specular > 0) {
+            if (m.specular > 1e-3f) {
                 const Vec3f h = (l + lanes.view[i]).normalized();
                 specular_term = m.specular * irradiance * std::pow(std::max(0.0f, n.dot(h)), m.specular_exponent);
             }
@@ -264,7 +268,7 @@ private:
             dn += float(s_.shot_noise) * std::sqrt(std::max(0.0f, signal)) * hash_normal(s_.noise_seed, 2 * noise_index);
         dn *= float(s_.gain);
         if (s_.read_noise > 0) dn += float(s_.read_noise) * hash_normal(s_.noise_seed, 2 * noise_index + 1);
-        return uint8_t(std::clamp(std::lround(dn), 0L, 255L));
+        return uint8_t(std::clamp(dn + 0.5f, 0.0f, 255.0f));  // round to nearest, 8-bit quantisation
     }
 
     const EmbreeScene& scene_;

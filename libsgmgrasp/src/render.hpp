@@ -36,8 +36,8 @@ struct RenderSettings {
 struct SurfaceMaterials {
     std::vector<Material> by_geometry;     // index = geometry id
     std::vector<bool> textured_support;    // geometry uses the support texture
-    SupportTexture support;
-    Iso3d world_from_camera = Iso3d::Identity();
+    const SupportTexture* support = nullptr;  // for geometries with textured_support
+    Eigen::Affine3f world_from_camera = Eigen::Affine3f::Identity();  // texture lookups
 };
 
 struct StereoImages {

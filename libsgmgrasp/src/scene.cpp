@@ -35,26 +35,28 @@ Material random_material(const sgg_config& config, Rng& rng) {
     return m;
 }
 
-float lattice(uint64_t seed, int64_t ix, int64_t iy) {
-    return float(mix64(seed ^ mix64(uint64_t(ix) * 0x9E3779B97F4A7C15ull + uint64_t(iy))) >> 40) *
-           (1.0f / 16777216.0f);
-}
-
 }  // namespace
 
-float SupportTexture::at(double x, double y) const {
+void SupportTexture::set_seed(uint64_t seed) {
+    Rng rng(seed);
+    lattice.resize(size_t(kLattice) * kLattice);
+    for (auto& v : lattice) v = float(rng.uniform());
+}
+
+float SupportTexture::at(float x, float y) const {
     // Bilinear value noise, two octaves: a wood/cardboard-like low-contrast texture.
-    auto octave = [this](double px, double py, uint64_t salt) {
-        const double fx = std::floor(px), fy = std::floor(py);
-        const int64_t ix = int64_t(fx), iy = int64_t(fy);
-        const float tx = float(px - fx), ty = float(py - fy);
-        const uint64_t s = seed ^ salt;
-        const float a = lattice(s, ix, iy), b = lattice(s, ix + 1, iy);
-        const float c = lattice(s, ix, iy + 1), d = lattice(s, ix + 1, iy + 1);
-        return (a * (1 - tx) + b * tx) * (1 - ty) + (c * (1 - tx) + d * tx) * ty;
+    auto octave = [this](float px, float py) {
+        const float fx = std::floor(px), fy = std::floor(py);
+        const int ix = int(fx) & (kLattice - 1), iy = int(fy) & (kLattice - 1);
+        const int jx = (ix + 1) & (kLattice - 1), jy = (iy + 1) & (kLattice - 1);
+        const float tx = px - fx, ty = py - fy;
+        const float* row0 = &lattice[size_t(iy) * kLattice];
+        const float* row1 = &lattice[size_t(jy) * kLattice];
+        return (row0[ix] * (1 - tx) + row0[jx] * tx) * (1 - ty) + (row1[ix] * (1 - tx) + row1[jx] * tx) * ty;
     };
-    const double u = x / cell_m, v = y / cell_m;
-    const float n = 0.65f * octave(u, v, 0x51) + 0.35f * octave(u * 3.1, v * 3.1, 0xA7);
+    const float u = x / cell_m, v = y / cell_m;
+    // The second octave is offset so that its lattice does not align with the first.
+    const float n = 0.65f * octave(u, v) + 0.35f * octave(u * 3.1f + 17.3f, v * 3.1f + 41.9f);
     return std::clamp(albedo * (1.0f + contrast * 2.0f * (n - 0.5f)), 0.0f, 1.0f);
 }
 
@@ -129,7 +131,7 @@ Scene build_scene(const sgg_config& config, const ObjectSource& source, uint64_t
     scene.support.albedo = float(support_rng.uniform(config.support_albedo_min, config.support_albedo_max));
     scene.support.contrast = float(support_rng.uniform(0.0, 0.5));
     scene.support.cell_m = float(support_rng.uniform(0.005, 0.05));
-    scene.support.seed = support_rng.next_u64();
+    scene.support.set_seed(support_rng.next_u64());
 
     // Initial poses: random orientation, stacked in height so no two objects
     // overlap before the drop; spread over the bin floor or a disc on the plane.

@@ -30,13 +30,18 @@ struct SceneObject {
     Iso3d pose_world = Iso3d::Identity();  // world_from_object
 };
 
-// Value-noise texture of the support plane, evaluated in world x/y.
+// Value-noise texture of the support plane, evaluated in world x/y. The noise
+// lattice is a seeded table that tiles every kLattice cells (metres apart, so
+// the repetition is never in view); a table lookup is far cheaper per pixel
+// than hashing the lattice corners.
 struct SupportTexture {
+    static constexpr int kLattice = 256;
     float albedo = 0.5f;
     float contrast = 0.2f;     // relative amplitude of the texture
     float cell_m = 0.02f;      // size of one noise cell
-    uint64_t seed = 0;
-    float at(double x, double y) const;
+    std::vector<float> lattice; // kLattice^2 values in [0, 1)
+    void set_seed(uint64_t seed);
+    float at(float x, float y) const;
 };
 
 struct Bin {

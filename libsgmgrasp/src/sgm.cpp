@@ -695,9 +695,12 @@ void SgmMatcher::match(const uint8_t* left, size_t left_stride, const uint8_t* r
 
     // Post-processing on the whole image (needs neighbours across stripe seams).
     if (p.median3) {
-        scratch_.resize(w * h);
+        // A copy with a border of invalid (0) pixels and a block of slack at the end.
+        const size_t padded_w = w + 2;
+        scratch_.assign(padded_w * (h + 2) + 16, 0.0f);
         for (size_t y = 0; y < h; ++y)
-            std::memcpy(&scratch_[y * w], disparity + y * disparity_stride, w * sizeof(float));
+            std::memcpy(&scratch_[(y + 1) * padded_w + 1], disparity + y * disparity_stride,
+                        w * sizeof(float));
         parallel_for(row_tasks, p.threads, [&](int task) {
             const int y0 = task * kRowsPerTask, y1 = std::min(height, y0 + kRowsPerTask);
             median3(scratch_.data(), width, height, y0, y1, disparity, disparity_stride);

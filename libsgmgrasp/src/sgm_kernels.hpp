@@ -121,45 +121,53 @@ inline AggregateRowFn aggregate_row_for(int padded_d, bool padded) {
 // own auto-vectorised copy.
 
 // 3x3 median over the valid (non-zero) neighbours of each valid pixel; rows
-// [y_begin, y_end) of dst from src (both width x height, dense). Upper median for an
-// even count: always one of the inputs, so integer disparities stay integers. Pixels
-// go in blocks of kBlock lanes: invalid or outside neighbours become +FLT_MAX (sorted
+// [y_begin, y_end) of dst from src, a (width + 2) x (height + 2) copy of the image
+// with a border of invalid pixels (and 16 floats of slack after it). Upper median
+// for an even count: always one of the inputs, so integer disparities stay integers.
+// Pixels go in blocks of kBlock lanes: invalid neighbours become +FLT_MAX (sorted
 // last), an odd-even transposition network sorts the 9 values of every lane at once
 // (vectorisable min/max), and lane i takes sorted[valid_count / 2].
 void median3_rows(const float* src, int width, int height, int y_begin, int y_end, float* dst,
                   size_t dst_stride) {
-    constexpr int kBlock = 8;
-    constexpr float kInvalid = std::numeric_limits<float>::max();
+    // GCC vector extensions: one zmm, two ymm or four xmm registers per block.
+    constexpr int kBlock = 16;
+    using Floats = float __attribute__((vector_size(4 * kBlock)));
+    using Ints = int32_t __attribute__((vector_size(4 * kBlock)));
+    Floats invalid;
+    for (int i = 0; i < kBlock; ++i) invalid[i] = std::numeric_limits<float>::max();
+    const Floats zero = invalid - invalid;
+    const size_t padded_w = size_t(width) + 2;
     for (int y = y_begin; y < y_end; ++y) {
         for (int x0 = 0; x0 < width; x0 += kBlock) {
-            const int lanes = std::min(kBlock, width - x0);
-            float v[9][kBlock];
-            int valid[kBlock] = {};
+            Floats v[9];
+            Ints valid = {};
             for (int k = 0; k < 9; ++k) {
-                const int yy = y + k / 3 - 1;
-                for (int i = 0; i < kBlock; ++i) {
-                    const int xx = x0 + i + k % 3 - 1;
-                    const bool inside = i < lanes && yy >= 0 && yy < height && xx >= 0 && xx < width;
-                    const float value = inside ? src[size_t(yy) * width + xx] : 0.0f;
-                    v[k][i] = value == 0.0f ? kInvalid : value;
-                    valid[i] += value != 0.0f;
-                }
+                Floats row;
+                std::memcpy(&row, src + size_t(y + k / 3) * padded_w + size_t(x0 + k % 3), sizeof row);
+                const Ints present = row != zero;  // -1 where valid
+                v[k] = present ? row : invalid;
+                valid -= present;
             }
+            // Fully unrolled so that v stays in registers.
+#pragma GCC unroll 9
             for (int round = 0; round < 9; ++round)
-                for (int j = round % 2; j + 1 < 9; j += 2)
-                    for (int i = 0; i < kBlock; ++i) {
-                        const float lo = std::min(v[j][i], v[j + 1][i]);
-                        v[j + 1][i] = std::max(v[j][i], v[j + 1][i]);
-                        v[j][i] = lo;
-                    }
+#pragma GCC unroll 4
+                for (int j = round % 2; j + 1 < 9; j += 2) {
+                    const Floats lo = v[j + 1] < v[j] ? v[j + 1] : v[j];
+                    v[j + 1] = v[j + 1] < v[j] ? v[j] : v[j + 1];
+                    v[j] = lo;
+                }
+            const Ints rank = valid / 2;  // 0..4
+            Floats median = v[0];
+            for (int r = 1; r <= 4; ++r) median = rank == r ? v[r] : median;
             float* out = dst + size_t(y) * dst_stride + x0;
-            const float* centre = src + size_t(y) * width + x0;
+            const float* centre = src + size_t(y + 1) * padded_w + size_t(x0 + 1);
+            const int lanes = std::min(kBlock, width - x0);
             for (int i = 0; i < lanes; ++i)
-                if (centre[i] != 0.0f) out[i] = v[valid[i] / 2][i];
+                if (centre[i] != 0.0f) out[i] = median[i];
         }
     }
 }
-
 
 void census_planes(const uint8_t* image, size_t stride, int width, int height, int cw,
                         int ch, int y_begin, int y_end, bool reverse, size_t plane_row_length,

@@ -81,7 +81,7 @@ enum sgg_image_kind {
     SGG_IMAGE_LEFT = 0,      /* uint8, W x H, rectified left (reference) image */
     SGG_IMAGE_RIGHT = 1,     /* uint8, W x H, rectified right image */
     SGG_IMAGE_DEPTH_GT = 2,  /* float32 metres, z along the optical axis, 0 where nothing is hit */
-    SGG_IMAGE_MASK = 3,      /* uint8 instance mask: 0 background/support, 1..K object, 255 bin */
+    SGG_IMAGE_MASK = 3,      /* uint8 instance mask: 0 support (plane or bin floor), 1..K object, 255 bin walls */
     SGG_IMAGE_DISPARITY = 4, /* float32 pixels, 0 = invalid (only with a matcher) */
     SGG_IMAGE_DEPTH = 5,     /* float32 metres, z = b*f/D, 0 where unmatched (only with a matcher) */
     SGG_IMAGE_CONFIDENCE = 6 /* float32 in [0, 1], 0 where invalid (only with SGG_MATCHER_SGM) */

@@ -116,7 +116,11 @@ void Context::generate(uint64_t seed, Sample& out) {
     bin_material.albedo = 0.35f;
     bin_material.specular = 0.1f;
     bin_material.specular_exponent = 20.0f;
-    for (const Mesh& part : scene.bin.parts()) add(part, kBinInstance, bin_material, false);
+    // The bin floor is a support surface (mask 0, like the plane); the walls are
+    // the bin (mask 255), which grasps must keep their jaws clear of.
+    const std::vector<Mesh> bin_parts = scene.bin.parts();
+    for (size_t i = 0; i < bin_parts.size(); ++i)
+        add(bin_parts[i], i == Bin::kFloorIndex ? kSupportInstance : kBinInstance, bin_material, false);
 
     std::vector<Mesh> object_meshes_cam;
     object_meshes_cam.reserve(scene.objects.size());

@@ -1,6 +1,7 @@
 // RAII wrappers over Embree 3: one device per context, one scene per sample.
 // The scene is built in the left camera frame; each geometry carries the
-// instance id that the instance mask uses (0 support, 1..K objects, kBinInstance bin).
+// instance id that the instance mask uses (0 support: plane or bin floor, 1..K
+// objects, kBinInstance bin walls).
 #pragma once
 
 #include <embree3/rtcore.h>

@@ -51,7 +51,8 @@ struct Bin {
         Vec3d half, centre;  // world frame, axis-aligned
         Vec3d outward;       // unit direction away from the bin's inside
     };
-    // Floor and four walls (floor top at z = wall); physics thickens them outwards.
+    static constexpr size_t kFloorIndex = 0;
+    // Floor (first) and four walls (floor top at z = wall); physics thickens them outwards.
     std::vector<Box> boxes() const;
     // The same boxes as closed meshes, for rendering.
     std::vector<Mesh> parts() const;

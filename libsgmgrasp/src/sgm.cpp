@@ -312,8 +312,11 @@ struct V {
 };
 #include "sgm_kernels.hpp"
 
-// cost_row_avx2 on 64 lanes, with the byte popcount of AVX-512 BITALG.
-void cost_row(const CostRowArgs& a) {
+// cost_row_avx2 on 64 lanes, with the byte popcount of AVX-512 BITALG. kCensusBytes
+// > 0 fixes the census size at compile time (0: a.census_bytes).
+template <int kCensusBytes>
+void cost_row_for(const CostRowArgs& a) {
+    const int census_bytes = kCensusBytes > 0 ? kCensusBytes : a.census_bytes;
     const __m512i max_cost = _mm512_set1_epi8(char(kSgmMaxCost));
     const __m512i weight = _mm512_set1_epi16(int16_t(a.bt_weight_q));
     const __m512i zero = _mm512_setzero_si512();
@@ -321,11 +324,11 @@ void cost_row(const CostRowArgs& a) {
         const int j0 = a.width - 1 - x + a.min_disparity;
         uint8_t* out = a.cost + size_t(x) * a.padded_d;
         __m512i left_bytes[8];
-        for (int k = 0; k < a.census_bytes; ++k)
+        for (int k = 0; k < census_bytes; ++k)
             left_bytes[k] = _mm512_set1_epi8(char(a.left_planes[k][x]));
         for (int i = 0; i < a.padded_d; i += 64) {
             __m512i c = zero;
-            for (int k = 0; k < a.census_bytes; ++k) {
+            for (int k = 0; k < census_bytes; ++k) {
                 const __m512i r = _mm512_loadu_si512(a.right_planes[k] + j0 + i);
                 c = _mm512_add_epi8(c, _mm512_popcnt_epi8(_mm512_xor_si512(left_bytes[k], r)));
             }
@@ -350,6 +353,16 @@ void cost_row(const CostRowArgs& a) {
             }
             _mm512_storeu_si512(out + i, _mm512_min_epu8(c, max_cost));
         }
+    }
+}
+
+void cost_row(const CostRowArgs& a) {
+    switch (a.census_bytes) {  // 5x5 -> 3, 5x7 / 7x5 -> 5, 7x7 / 9x5 -> 6, 9x7 -> 8
+        case 3: return cost_row_for<3>(a);
+        case 5: return cost_row_for<5>(a);
+        case 6: return cost_row_for<6>(a);
+        case 8: return cost_row_for<8>(a);
+        default: return cost_row_for<0>(a);
     }
 }
 }  // namespace avx512

@@ -25,8 +25,9 @@ inline void path_recursion(const typename V::T* cost, const typename V::T* same,
     typename V::T lanes[kVec];
     typename V::T lowest = V::set1(0xFF);
     for (int v = 0; v < kVec; ++v) {
-        const typename V::T jump = V::min(V::min(same[v], p2),
-                                          V::min(V::adds(below[v], p1), V::adds(above[v], p1)));
+        // min(below + P1, above + P1) = min(below, above) + P1 (saturation is monotonic).
+        const typename V::T jump =
+            V::min(V::min(same[v], p2), V::adds(V::min(below[v], above[v]), p1));
         lanes[v] = V::adds(cost[v], jump);
         lowest = V::min(lowest, lanes[v]);
     }

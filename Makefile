@@ -156,7 +156,7 @@ test-go:
 	else echo "go not found: skipping the Go consumer"; fi
 
 test-python: pybind
-	$(Q)$(VPY) -m pytest -q tests/python
+	$(Q)$(PYENV) $(VPY) -m pytest -q tests/python
 
 ## test-sanitize: rebuild the C++ tests with ASan+UBSan in build/asan and run them
 test-sanitize: deps-system
@@ -174,12 +174,16 @@ test-all: test test-sanitize
 bench: lib pybind $(BENCH_BIN)
 	$(Q)for b in $(BENCH_BIN); do echo "== $$b"; $$b || exit 1; done
 
+PYENV := PYTHONPATH=$(CURDIR)/pybind:$(CURDIR)
+
 ## preview: write out/preview.png of a few seeded samples and print per-stage timings
 preview: pybind
-	$(Q)$(VPY) -m sgmgrasp.preview --out out/preview.png
+	$(Q)$(PYENV) $(VPY) -m sgmgrasp.preview --out out/preview.png
 
-## run: the main job (see README)
+## run: the main job: a short GG-CNN training on the stream (CPU, ~10 min), held-out IoU, curves
 run: preview
+	$(Q)$(PYENV) $(VPY) -m torch_data.train --epochs 4 --batches-per-epoch 40 --val-samples 48 \
+	  --workers 2 --out out/train
 
 ## install: install the library, header and pkg-config file under $(DESTDIR)$(PREFIX)
 install: lib

@@ -220,7 +220,7 @@ int main(int argc, char** argv) {
     two_threads.threads = 2;
     std::printf("ours: census %dx%d, P1 %d, P2 %d, %s kernels, working memory %.1f MB (8 paths, 2 threads)\n",
                 sgm.census_width, sgm.census_height, sgm.p1, sgm.p2,
-                sgm_avx2_supported() ? "AVX2" : "portable",
+                sgm_avx512_supported() ? "AVX-512" : sgm_avx2_supported() ? "AVX2" : "portable",
                 sgm_working_bytes(two_threads, pairs[0].width, pairs[0].height) / 1e6);
     std::printf("%-16s %7s %9s %8s %9s %8s %8s %10s\n", "matcher", "threads", "ms", "Gdisp/s",
                 "density", "bad-1", "bad-2", "|dz| mm");

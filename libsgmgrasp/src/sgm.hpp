@@ -3,10 +3,19 @@
 //
 // Pipeline: census transform (window census_width x census_height, bit = neighbour
 // darker than centre) -> matching cost C(x, d) = Hamming distance, optionally plus
-// bt_weight x Birchfield–Tomasi intensity dissimilarity -> aggregation along 4, 8 or
-// 16 paths with penalties P1 / P2 -> winner-takes-all, uniqueness ratio, equiangular
+// bt_weight x Birchfield–Tomasi intensity dissimilarity -> aggregation along 4, 5, 8
+// or 16 paths with penalties P1 / P2 -> winner-takes-all, uniqueness ratio, equiangular
 // (V-shaped) sub-pixel fit, left-right check (right disparities from the same aggregated volume)
 // -> optional 3x3 median -> small-segment removal.
+//
+// Paths and sweeps: 4, 8 and 16 paths run as two sweeps per stripe: top-down (left to
+// right plus the paths from above), storing their sum S_down for the output rows, then
+// bottom-up (right to left plus the paths from below) adding to it row by row, after
+// which each row's S is complete and goes straight to the WTA. 5 paths (OpenCV SGBM's
+// default set: left to right, up-left, up, up-right, right to left) need one top-down
+// sweep only and no stored S: faster (~1.6x at VGA) but a little less dense and
+// accurate than 8 (see bench_sgm). Each sweep processes whole rows (one call per row;
+// the horizontal path lives in registers), the cost row is recomputed per sweep.
 //
 // Cost scale: C = min(63, hamming + floor(bt * round(16·bt_weight) / 16)), so a 9x7
 // census gives 0..62 (a 5x5 one 0..24). Path costs are saturating uint8 with the
@@ -14,23 +23,33 @@
 // cost differences), so L' <= 63 + P2 <= 255 requires P2 <= 192. The sum S over the
 // paths is uint16 (<= 16 * 255).
 //
+// Defaults: 8 paths and lr_max_diff = 2 px. On the rendered VGA pairs of bench_sgm
+// these give bad-2 ~4x lower than OpenCV StereoSGBM and a density at least as high;
+// lr_max_diff = 1 or 5 paths lose ~0.1-0.3 % density against it.
+//
 // Threads and memory: the image is cut into a fixed number of horizontal stripes
-// (about 120 rows each; the count depends only on the height), each aggregated with
-// kSgmWarmupRows extra rows above and below so the vertical paths have warmed up at the
+// (about 120 rows each; the count depends only on the height); each sweep starts
+// kSgmWarmupRows rows outside the stripe so the vertical paths have warmed up at the
 // stripe seams. The split never depends on `threads`, so the output is bit-identical
 // for any thread count. Peak working memory (see sgm_working_bytes):
-//   active stripes x W x (stripe rows + 2 x 16) x Dp x 2 bytes   (the uint16 sum S)
-//   + 2 x ceil((cw·ch - 1) / 8) bytes per pixel                    (census planes)
-//   + per active stripe, path row buffers ~ paths x 2 x W x (Dp + 32) bytes,
-// with Dp = num_disparities rounded up to 32 and active stripes = min(threads, stripes).
-// i.e. ≈ 2.5 bytes per pixel per disparity of the stripes in flight (2·(120 + 32)/120);
-// 640x480x128 with 2 threads needs ~62 MB, with 1 thread ~36 MB.
+//   active stripes x W x stripe rows x Dp x 2 bytes   (S_down; none with 5 paths)
+//   + per active stripe: path rows (paths/2 - 1) x (2 or 3) x (W + 4) x (Dp + 64) bytes,
+//     one cost row W x Dp and one S row W x Dp x 2 bytes
+//   + 2 x ceil((cw·ch - 1) / 8) bytes per pixel (census planes) + post-processing images,
+// with Dp = num_disparities rounded up to 64 and active stripes = min(threads, stripes):
+// ≈ 2 bytes per pixel per disparity of the stripes in flight (8 paths) and a few MB
+// otherwise; 640x480x128 with 8 paths needs ~51 MB on 2 threads, ~30 MB on 1; with 5
+// paths ~10 MB.
 //
-// Instruction set: the cost and aggregation kernels exist twice, a portable C++
-// version (compiled for the library baseline) and an AVX2 version written with
-// intrinsics inside __attribute__((target("avx2"))) functions. SgmMatcher picks the
-// AVX2 kernels when __builtin_cpu_supports("avx2") is true at run time, so the library
-// needs no -mavx2 flag and still runs on CPUs without AVX2. Both give identical bytes.
+// Instruction set: the kernels exist three times: portable C++ (compiled for the
+// library baseline), AVX2 and AVX-512 (F + BW + BITALG). The path aggregation, the
+// median and the census are written once against small vector-traits types
+// (sgm_kernels.hpp, included once per instruction set inside `#pragma GCC target`
+// regions); the cost, WTA and right-image kernels have hand-written intrinsics in
+// __attribute__((target(...))) functions. SgmMatcher picks, at run time, AVX-512 when
+// __builtin_cpu_supports reports avx512f, avx512bw and avx512bitalg, else AVX2 when it
+// reports avx2, else the portable code, so the library needs no -mavx2/-mavx512 flag
+// and still runs on CPUs without them. All three give identical bytes (tested).
 #pragma once
 
 #include <cstddef>
@@ -41,7 +60,7 @@ namespace sgg::detail {
 
 constexpr int32_t kSgmMaxCost = 63;       // clamp of the per-pixel matching cost
 constexpr int32_t kSgmMaxP2 = 255 - kSgmMaxCost;
-constexpr int32_t kSgmWarmupRows = 16;    // extra rows aggregated above/below each stripe
+constexpr int32_t kSgmWarmupRows = 16;    // rows each sweep starts outside the stripe
 constexpr int32_t kSgmStripeRows = 120;   // nominal output rows per stripe
 
 struct SgmParams {
@@ -50,13 +69,13 @@ struct SgmParams {
     int32_t census_width = 9;          // odd, 5..9
     int32_t census_height = 7;         // odd, 5..7
     float bt_weight = 0.0f;            // [0, 4]; 0 = census only
-    int32_t paths = 8;                 // 4, 8 or 16
+    int32_t paths = 8;                 // 4, 5 (one sweep), 8 or 16
     int32_t p1 = 11;                   // [1, 192], in cost units (see the scale above)
     int32_t p2 = 110;                  // [p1, 192]
     bool p2_adaptive = true;           // P2·32/(32 + |ΔI|) along the path, never below P1
     float uniqueness_ratio = 0.05f;    // [0, 0.5]: best <= (1 - ratio) · second best (|Δd| > 1)
     bool lr_check = true;
-    int32_t lr_max_diff = 1;           // [0, 16] pixels
+    int32_t lr_max_diff = 2;           // [0, 16] pixels (see Defaults above)
     int32_t segment_min_size = 200;    // [0, 1e6] pixels (rc_visard "seg"); 0 = off
     float segment_max_diff = 1.0f;     // [0, 16] disparity step that still connects neighbours
     bool median3 = true;               // 3x3 median over the valid neighbours of valid pixels

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <functional>
 #include <string>
@@ -229,40 +230,45 @@ TEST(Sgm, FractionalShiftPlaneWithinQuarterPixel) {
 TEST(Sgm, StepKeepsEdgesAndInvalidatesOcclusions) {
     const int strip = 63;
     const Pair pair = make_step(240, 130, 20.0, 44.0, 120, 200, 30, 100);
-    const auto disp = run_sgm(pair, test_params());
-    // Away (3 px) from the box edges and the occluded band.
-    auto near_edge = [&](int x, int y) {
-        for (int dy = -3; dy <= 3; ++dy)
-            for (int dx = -3; dx <= 3; ++dx) {
-                const int xx = std::clamp(x + dx, 0, pair.width - 1);
-                const int yy = std::clamp(y + dy, 0, pair.height - 1);
-                if (pair.gt[yy * pair.width + xx] != pair.gt[y * pair.width + x] ||
-                    pair.occluded[yy * pair.width + xx])
-                    return true;
+    for (int paths : {5, 8}) {
+        SCOPED_TRACE("paths " + std::to_string(paths));
+        SgmParams params = test_params();
+        params.paths = paths;
+        const auto disp = run_sgm(pair, params);
+        // Away (3 px) from the box edges and the occluded band.
+        auto near_edge = [&](int x, int y) {
+            for (int dy = -3; dy <= 3; ++dy)
+                for (int dx = -3; dx <= 3; ++dx) {
+                    const int xx = std::clamp(x + dx, 0, pair.width - 1);
+                    const int yy = std::clamp(y + dy, 0, pair.height - 1);
+                    if (pair.gt[yy * pair.width + xx] != pair.gt[y * pair.width + x] ||
+                        pair.occluded[yy * pair.width + xx])
+                        return true;
+                }
+            return false;
+        };
+        const auto inside = interior(pair, strip);
+        const Score s = score(pair, disp, 0.25, [&](int x, int y) { return inside(x, y) && !near_edge(x, y); });
+        EXPECT_GT(s.density(), 0.95);
+        EXPECT_LE(s.max_error, 0.25);
+        // Occluded pixels (2 px margin for the edge) and the left strip are invalid.
+        size_t occluded = 0, occluded_valid = 0;
+        for (int y = 4; y < pair.height - 4; ++y)
+            for (int x = 0; x < pair.width; ++x) {
+                const float d = disp[y * pair.width + x];
+                if (x < strip) {
+                    EXPECT_EQ(d, 0.0f) << "left strip " << x << "," << y;
+                }
+                const bool deep_occluded = pair.occluded[y * pair.width + x] &&
+                                           pair.occluded[y * pair.width + std::max(0, x - 2)] &&
+                                           pair.occluded[y * pair.width + std::min(pair.width - 1, x + 2)];
+                if (!deep_occluded) continue;
+                ++occluded;
+                occluded_valid += d != 0.0f;
             }
-        return false;
-    };
-    const auto inside = interior(pair, strip);
-    const Score s = score(pair, disp, 0.25, [&](int x, int y) { return inside(x, y) && !near_edge(x, y); });
-    EXPECT_GT(s.density(), 0.95);
-    EXPECT_LE(s.max_error, 0.25);
-    // Occluded pixels (2 px margin for the edge) and the left strip are invalid.
-    size_t occluded = 0, occluded_valid = 0;
-    for (int y = 4; y < pair.height - 4; ++y)
-        for (int x = 0; x < pair.width; ++x) {
-            const float d = disp[y * pair.width + x];
-            if (x < strip) {
-                EXPECT_EQ(d, 0.0f) << "left strip " << x << "," << y;
-            }
-            const bool deep_occluded = pair.occluded[y * pair.width + x] &&
-                                       pair.occluded[y * pair.width + std::max(0, x - 2)] &&
-                                       pair.occluded[y * pair.width + std::min(pair.width - 1, x + 2)];
-            if (!deep_occluded) continue;
-            ++occluded;
-            occluded_valid += d != 0.0f;
-        }
-    ASSERT_GT(occluded, 1000u);
-    EXPECT_LT(double(occluded_valid) / occluded, 0.05);
+        ASSERT_GT(occluded, 1000u);
+        EXPECT_LT(double(occluded_valid) / occluded, 0.05);
+    }
 }
 
 TEST(Sgm, LeftStripMatchedWhenRequested) {
@@ -281,25 +287,32 @@ TEST(Sgm, LeftStripMatchedWhenRequested) {
 TEST(Sgm, BitIdenticalForAnyThreadCount) {
     // 301 rows -> 3 stripes, so the thread pool really splits the work.
     const Pair pair = make_step(150, 301, 10.0, 30.0, 60, 120, 40, 260);
-    SgmParams params = test_params();
-    std::vector<float> conf1, conf2, conf3;
-    params.threads = 1;
-    const auto d1 = run_sgm(pair, params, &conf1);
-    params.threads = 2;
-    const auto d2 = run_sgm(pair, params, &conf2);
-    params.threads = 3;
-    const auto d3 = run_sgm(pair, params, &conf3);
-    ASSERT_EQ(std::memcmp(d1.data(), d2.data(), d1.size() * sizeof(float)), 0);
-    ASSERT_EQ(std::memcmp(d1.data(), d3.data(), d1.size() * sizeof(float)), 0);
-    ASSERT_EQ(std::memcmp(conf1.data(), conf2.data(), conf1.size() * sizeof(float)), 0);
-    ASSERT_EQ(std::memcmp(conf1.data(), conf3.data(), conf1.size() * sizeof(float)), 0);
+    for (int paths : {5, 8}) {  // one sweep / two sweeps over a stored S
+        SgmParams params = test_params();
+        params.paths = paths;
+        std::vector<float> conf1, conf2, conf3;
+        params.threads = 1;
+        const auto d1 = run_sgm(pair, params, &conf1);
+        params.threads = 2;
+        const auto d2 = run_sgm(pair, params, &conf2);
+        params.threads = 3;
+        const auto d3 = run_sgm(pair, params, &conf3);
+        ASSERT_EQ(std::memcmp(d1.data(), d2.data(), d1.size() * sizeof(float)), 0) << paths;
+        ASSERT_EQ(std::memcmp(d1.data(), d3.data(), d1.size() * sizeof(float)), 0) << paths;
+        ASSERT_EQ(std::memcmp(conf1.data(), conf2.data(), conf1.size() * sizeof(float)), 0) << paths;
+        ASSERT_EQ(std::memcmp(conf1.data(), conf3.data(), conf1.size() * sizeof(float)), 0) << paths;
+    }
 }
 
-TEST(Sgm, Avx2AndPortableKernelsIdentical) {
+TEST(Sgm, PortableAvx2AndAvx512KernelsIdentical) {
     if (!sgm_avx2_supported()) GTEST_SKIP() << "CPU without AVX2";
+    std::vector<SgmIsa> simd = {SgmIsa::kAvx2};
+    if (sgm_avx512_supported()) simd.push_back(SgmIsa::kAvx512);
+    else std::printf("CPU without AVX-512BW/BITALG: comparing AVX2 only\n");
     const Pair pair = make_step(170, 131, 9.5, 27.25, 70, 130, 20, 100);
-    // Cover padding lanes (48 -> 64), BT blend, 4/16 paths, min disparity, left strip.
-    std::vector<SgmParams> variants(4, test_params());
+    // Cover padding lanes (48 -> 64, 80 -> 128), BT blend, 4/5/16 paths, min disparity,
+    // left strip (partial WTA lanes), census sizes.
+    std::vector<SgmParams> variants(5, test_params());
     variants[1].num_disparities = 48;
     variants[1].bt_weight = 0.5f;
     variants[1].paths = 16;
@@ -313,14 +326,23 @@ TEST(Sgm, Avx2AndPortableKernelsIdentical) {
     variants[3].lr_check = false;
     variants[3].median3 = false;
     variants[3].segment_min_size = 0;
+    variants[4].paths = 5;
+    variants[4].num_disparities = 80;
+    variants[4].census_width = 7;
+    variants[4].bt_weight = 1.0f;
+    variants[4].match_left_strip = true;
     for (size_t v = 0; v < variants.size(); ++v) {
-        SgmIsa portable = SgmIsa::kPortable, avx2 = SgmIsa::kAvx2;
-        std::vector<float> conf_p, conf_a;
+        SgmIsa portable = SgmIsa::kPortable;
+        std::vector<float> conf_p;
         const auto dp = run_sgm(pair, variants[v], &conf_p, &portable);
-        const auto da = run_sgm(pair, variants[v], &conf_a, &avx2);
-        EXPECT_EQ(std::memcmp(dp.data(), da.data(), dp.size() * sizeof(float)), 0) << "variant " << v;
-        EXPECT_EQ(std::memcmp(conf_p.data(), conf_a.data(), conf_p.size() * sizeof(float)), 0)
-            << "variant " << v;
+        for (SgmIsa isa : simd) {
+            std::vector<float> conf_s;
+            const auto ds = run_sgm(pair, variants[v], &conf_s, &isa);
+            EXPECT_EQ(std::memcmp(dp.data(), ds.data(), dp.size() * sizeof(float)), 0)
+                << "variant " << v << " isa " << int(isa);
+            EXPECT_EQ(std::memcmp(conf_p.data(), conf_s.data(), conf_p.size() * sizeof(float)), 0)
+                << "variant " << v << " isa " << int(isa);
+        }
     }
 }
 

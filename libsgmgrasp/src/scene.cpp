@@ -24,7 +24,7 @@ Material random_material(const sgg_config& config, Rng& rng) {
     Material m;
     m.dark = rng.bernoulli(config.dark_probability);
     m.shiny = rng.bernoulli(config.shiny_probability);
-    m.albedo = float(m.dark ? rng.uniform(0.02, 0.08) : rng.uniform(0.2, 0.9));
+    m.albedo = float(m.dark ? rng.uniform(0.008, 0.035) : rng.uniform(0.2, 0.9));
     if (m.shiny) {
         m.specular = float(rng.uniform(0.6, 1.5));
         m.specular_exponent = float(rng.uniform(60, 400));

@@ -34,6 +34,19 @@ def peak_rss_mib(pid):
     raise RuntimeError(f"no VmHWM for pid {pid}")
 
 
+def private_mib(pid):
+    """Memory private to a process (USS: Private_Clean + Private_Dirty), MiB. A
+    worker's RSS also counts the pages it shares with the main process, such as
+    the ~0.5 GB of torch's CUDA libraries that the PyPI wheel maps at import;
+    USS is what each extra worker really costs."""
+    total = 0
+    with open(f'/proc/{pid}/smaps_rollup') as handle:
+        for line in handle:
+            if line.startswith(('Private_Clean:', 'Private_Dirty:')):
+                total += int(line.split()[1])
+    return total / 1024
+
+
 def loader_rate(dataset, workers, batch_size, batches):
     loader = DataLoader(dataset, batch_size=batch_size, num_workers=workers)
     iterator = iter(loader)
@@ -44,10 +57,12 @@ def loader_rate(dataset, workers, batch_size, batches):
     seconds = time.perf_counter() - started
     if workers:
         rss = [peak_rss_mib(w.pid) for w in iterator._workers]
+        uss = [private_mib(w.pid) for w in iterator._workers]
     else:
         rss = [resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024]
+        uss = [private_mib(os.getpid())]
     del iterator
-    return batch_size * batches / seconds, rss
+    return batch_size * batches / seconds, rss, uss
 
 
 def training_rate(crop, batch_size, steps, device):
@@ -89,12 +104,14 @@ def main(argv=None):
     dataset = RcStreamDataset(0, crop=args.crop, config=args.config)
     results = {'loaders': [], 'cpu_count': os.cpu_count(), 'torch_threads':
                torch.get_num_threads()}
-    print(f"{'workers':>7} {'samples/s':>10} {'peak RSS per process [MiB]':>28}")
+    print(f"{'workers':>7} {'samples/s':>10} {'peak RSS per process [MiB]':>28} "
+          f"{'private (USS) [MiB]':>20}")
     for workers in args.workers:
-        rate, rss = loader_rate(dataset, workers, args.batch_size, args.batches)
+        rate, rss, uss = loader_rate(dataset, workers, args.batch_size, args.batches)
         results['loaders'].append({'workers': workers, 'samples_per_s': rate,
-                                   'peak_rss_mib': rss})
-        print(f"{workers:>7} {rate:>10.2f} {', '.join(f'{r:.0f}' for r in rss):>28}")
+                                   'peak_rss_mib': rss, 'private_mib': uss})
+        print(f"{workers:>7} {rate:>10.2f} {', '.join(f'{r:.0f}' for r in rss):>28} "
+              f"{', '.join(f'{u:.0f}' for u in uss):>20}")
     steps_per_s, samples_per_s = training_rate(args.crop, args.batch_size, args.train_steps,
                                                args.device)
     results['training'] = {'device': args.device, 'steps_per_s': steps_per_s,

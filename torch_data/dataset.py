@@ -48,11 +48,18 @@ def _hash64(person, *words):
     return int.from_bytes(digest, 'little')
 
 
-def sample_seed(seed, split, index, epoch=0, attempt=0):
-    """Native seed of sample ``index`` (documented in the module docstring)."""
+def sample_seed(seed, split, index, epoch=0, attempt=0, views_per_scene=1):
+    """Native seed of sample ``index`` (documented in the module docstring).
+
+    With ``views_per_scene = V`` the native library derives the scene from
+    ``native_seed // V`` and the viewpoint from ``native_seed % V``; consecutive
+    indices ``V*k .. V*k + V-1`` therefore get seeds with the same quotient (one
+    dropped scene, V viewpoints): the hash is taken of ``index // V``.
+    """
     if split not in SPLIT_TAGS:
         raise ValueError(f"split must be one of {sorted(SPLIT_TAGS)}, got {split!r}")
-    return _hash64(b'sgmgrasp.sample', seed, SPLIT_TAGS[split], epoch, index, attempt)
+    scene = _hash64(b'sgmgrasp.sample', seed, SPLIT_TAGS[split], epoch, index // views_per_scene, attempt)
+    return (scene // views_per_scene) * views_per_scene + index % views_per_scene
 
 
 def family_split(run=0):
@@ -231,7 +238,7 @@ class RcStreamDataset(IterableDataset):
             raise IndexError(f"index {index} out of range for length {self.length}")
         epoch = self.epoch if self.length is None else 0
         for attempt in range(MAX_ATTEMPTS):
-            seed = sample_seed(self.seed, self.split, index, epoch, attempt)
+            seed = sample_seed(self.seed, self.split, index, epoch, attempt, self.views_per_scene)
             sample = self._native().generate(seed)
             if len(sample.grasps) > 0 or not self.require_grasps:
                 break

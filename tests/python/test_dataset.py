@@ -230,3 +230,15 @@ def test_cornell_export_round_trips_through_the_folder_reader(tmp_path):
         assert torch.equal(theirs['crop_offset'], ours['crop_offset'])
         assert torch.equal(theirs['x'], ours['x'])
         assert torch.equal(theirs['pos'], ours['pos'])
+
+
+def test_views_per_scene_groups_consecutive_indices_into_one_scene():
+    assert sample_seed(0, 'train', 5) == sample_seed(0, 'train', 5, views_per_scene=1)
+    seeds = [sample_seed(3, 'train', i, views_per_scene=4) for i in range(8)]
+    assert [s // 4 for s in seeds[:4]] == [seeds[0] // 4] * 4, "indices 0..3 share a scene"
+    assert [s % 4 for s in seeds[:4]] == [0, 1, 2, 3], "and differ in viewpoint"
+    assert seeds[4] // 4 != seeds[0] // 4
+    ds = RcStreamDataset(3, views_per_scene=4, output='full', require_grasps=False, crop=CROP, config=SMALL)
+    a, b = ds.native_sample(0)[0], ds.native_sample(1)[0]
+    np.testing.assert_allclose(a.objects[0]['pose_world'], b.objects[0]['pose_world'])
+    assert not np.allclose(a.camera_pose, b.camera_pose)

@@ -61,19 +61,8 @@ float SupportTexture::at(float x, float y) const {
 }
 
 Mesh make_box_mesh(const Vec3d& half, const Vec3d& centre) {
-    Mesh m;
-    for (int i = 0; i < 8; ++i) {
-        const Vec3d corner((i & 1) ? half.x() : -half.x(), (i & 2) ? half.y() : -half.y(),
-                           (i & 4) ? half.z() : -half.z());
-        m.vertices.push_back((centre + corner).cast<float>());
-    }
-    // Two CCW (outward) triangles per face of the cube with vertex bits (x, y, z).
-    const int faces[6][4] = {{0, 2, 3, 1}, {4, 5, 7, 6}, {0, 1, 5, 4},
-                             {2, 6, 7, 3}, {0, 4, 6, 2}, {1, 3, 7, 5}};
-    for (const auto& f : faces) {
-        m.triangles.emplace_back(f[0], f[1], f[2]);
-        m.triangles.emplace_back(f[0], f[2], f[3]);
-    }
+    Mesh m = make_box(2 * half.x(), 2 * half.y(), 2 * half.z());
+    m.transform(Eigen::Affine3d(Eigen::Translation3d(centre)));
     return m;
 }
 

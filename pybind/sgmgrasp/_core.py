@@ -276,30 +276,22 @@ class Sample:
         return bool(self.info.physics_settled)
 
 
-class Generator:
-    """A native generation context. Not for use by two threads at once."""
+class _ConfiguredHandle:
+    """A native handle built from a config dict by `new` and released by `free`;
+    close() (or the with-statement) frees it deterministically, the GC otherwise."""
 
-    def __init__(self, config=None):
+    def __init__(self, config, new, free):
         cfg, self._keepalive = _make_config(config)
         status = ffi.new("int*")
-        ptr = lib.sgg_ctx_new(cfg, status)
+        ptr = new(cfg, status)
         if ptr == ffi.NULL:
             raise _error(status[0], ffi.string(lib.sgg_last_error()).decode(errors="replace"))
-        self._ptr = ffi.gc(ptr, lib.sgg_ctx_free)
+        self._ptr = ffi.gc(ptr, free)
 
-    def generate(self, seed):
+    def _live(self):
         if self._ptr is None:
-            raise ValueError("generate() on a closed Generator")
-        seed = int(seed)
-        if not 0 <= seed < 2**64:
-            raise _InvalidArgument(lib.SGG_EINVAL, f"seed = {seed} is out of range [0, 2**64)")
-        sample = Sample()
-        _check(lib.sgg_ctx_generate(self._ptr, seed, sample._ptr), lambda: lib.sgg_ctx_last_error(self._ptr))
-        return sample
-
-    @property
-    def mesh_count(self):
-        return int(lib.sgg_ctx_mesh_count(self._ptr))
+            raise ValueError(f"{type(self).__name__} is closed")
+        return self._ptr
 
     def close(self):
         if self._ptr is not None:
@@ -313,17 +305,32 @@ class Generator:
         self.close()
 
 
-class Matcher:
-    """The stereo matcher on its own, for any rectified uint8 pair."""
+class Generator(_ConfiguredHandle):
+    """A native generation context. Not for use by two threads at once."""
 
     def __init__(self, config=None):
-        cfg, self._keepalive = _make_config(config)
-        status = ffi.new("int*")
-        ptr = lib.sgg_matcher_new(cfg, status)
-        if ptr == ffi.NULL:
-            raise _error(status[0], ffi.string(lib.sgg_last_error()).decode(errors="replace"))
-        self._ptr = ffi.gc(ptr, lib.sgg_matcher_free)
-        self._sgm = cfg.matcher == lib.SGG_MATCHER_SGM
+        super().__init__(config, lib.sgg_ctx_new, lib.sgg_ctx_free)
+
+    def generate(self, seed):
+        ptr = self._live()
+        seed = int(seed)
+        if not 0 <= seed < 2**64:
+            raise _InvalidArgument(lib.SGG_EINVAL, f"seed = {seed} is out of range [0, 2**64)")
+        sample = Sample()
+        _check(lib.sgg_ctx_generate(ptr, seed, sample._ptr), lambda: lib.sgg_ctx_last_error(ptr))
+        return sample
+
+    @property
+    def mesh_count(self):
+        return int(lib.sgg_ctx_mesh_count(self._live()))
+
+
+class Matcher(_ConfiguredHandle):
+    """The stereo matcher on its own, for any rectified uint8 pair (config keys
+    'matcher', 'sgm', 'sgbm', 'threads'). Not for use by two threads at once."""
+
+    def __init__(self, config=None):
+        super().__init__(config, lib.sgg_matcher_new, lib.sgg_matcher_free)
 
     def compute(self, left, right, *, confidence=False):
         """Disparity (float32, 0 = invalid) and, for SGM with confidence=True, confidence."""
@@ -337,23 +344,13 @@ class Matcher:
         h, w = left.shape
         disparity = np.empty((h, w), np.float32)
         conf = np.empty((h, w), np.float32) if confidence else None
+        ptr = self._live()
         rc = lib.sgg_matcher_compute(
-            self._ptr, ffi.from_buffer("uint8_t[]", left), left.strides[0],
+            ptr, ffi.from_buffer("uint8_t[]", left), left.strides[0],
             ffi.from_buffer("uint8_t[]", right), right.strides[0], w, h,
             ffi.from_buffer("float[]", disparity, require_writable=True), disparity.strides[0],
             ffi.from_buffer("float[]", conf, require_writable=True) if conf is not None else ffi.NULL,
             conf.strides[0] if conf is not None else 0,
         )
-        _check(rc, lambda: lib.sgg_matcher_last_error(self._ptr))
+        _check(rc, lambda: lib.sgg_matcher_last_error(ptr))
         return (disparity, conf) if confidence else disparity
-
-    def close(self):
-        if self._ptr is not None:
-            ffi.release(self._ptr)
-            self._ptr = None
-
-    def __enter__(self):
-        return self
-
-    def __exit__(self, *exc):
-        self.close()

@@ -121,8 +121,9 @@ public:
 
     const SgmParams& params() const { return params_; }
 
-    // Kernel selection (default: AVX2 when the CPU has it). Requesting kAvx2 on a CPU
-    // without it throws Error(kUnsupported). Used by the tests to compare both paths.
+    // Kernel selection (default: the widest the CPU has, see the header comment).
+    // Requesting kAvx2 / kAvx512 on a CPU without it throws Error(kUnsupported). Used by
+    // the tests to compare the instruction sets.
     void set_isa(SgmIsa isa);
     SgmIsa isa() const { return isa_; }
 

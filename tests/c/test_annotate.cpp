@@ -12,150 +12,12 @@
 
 #include "annotate.hpp"
 #include "error.hpp"
+#include "test_scenes.hpp"
 
 using namespace sgg::detail;
+using namespace sgg::test_scenes;
 
 namespace {
-
-constexpr double kPi = 3.14159265358979323846;
-constexpr float kSupportZ = 0.55f;
-
-// Orients every triangle of a convex shape outward (away from its centroid), so the
-// shape helpers only have to get the connectivity right.
-void orient_outward(Mesh& m) {
-    Vec3f centre = Vec3f::Zero();
-    for (const auto& v : m.vertices) centre += v;
-    centre /= float(m.vertices.size());
-    for (size_t f = 0; f < m.triangles.size(); ++f) {
-        const auto& t = m.triangles[f];
-        const Vec3f mid = (m.vertices[t[0]] + m.vertices[t[1]] + m.vertices[t[2]]) / 3.0f;
-        if (m.face_normal_area(f).dot(mid - centre) < 0) std::swap(m.triangles[f][1], m.triangles[f][2]);
-    }
-}
-
-Eigen::Affine3d pose(const Vec3d& centre, double yaw = 0, double roll_x = 0) {
-    return Eigen::Translation3d(centre) * Eigen::AngleAxisd(yaw, Vec3d::UnitZ()) *
-           Eigen::AngleAxisd(roll_x, Vec3d::UnitX());
-}
-
-Mesh make_box(const Vec3f& half, const Eigen::Affine3d& t) {
-    Mesh m;
-    for (int i = 0; i < 8; ++i)
-        m.vertices.emplace_back((i & 1) ? half.x() : -half.x(), (i & 2) ? half.y() : -half.y(),
-                                (i & 4) ? half.z() : -half.z());
-    const int quads[6][4] = {{0, 2, 6, 4}, {1, 3, 7, 5}, {0, 1, 5, 4},
-                             {2, 3, 7, 6}, {0, 1, 3, 2}, {4, 5, 7, 6}};
-    for (const auto& q : quads) {
-        m.triangles.emplace_back(q[0], q[1], q[2]);
-        m.triangles.emplace_back(q[0], q[2], q[3]);
-    }
-    orient_outward(m);
-    m.transform(t);
-    return m;
-}
-
-// Axis along local z.
-Mesh make_cylinder(float radius, float half_length, int segments, const Eigen::Affine3d& t) {
-    Mesh m;
-    for (int k = 0; k < segments; ++k) {
-        const double a = 2 * kPi * k / segments;
-        m.vertices.emplace_back(radius * std::cos(a), radius * std::sin(a), -half_length);
-        m.vertices.emplace_back(radius * std::cos(a), radius * std::sin(a), half_length);
-    }
-    const int bottom = int(m.vertices.size()), top = bottom + 1;
-    m.vertices.emplace_back(0, 0, -half_length);
-    m.vertices.emplace_back(0, 0, half_length);
-    for (int k = 0; k < segments; ++k) {
-        const int a0 = 2 * k, a1 = 2 * k + 1, b0 = 2 * ((k + 1) % segments), b1 = b0 + 1;
-        m.triangles.emplace_back(a0, b0, b1);
-        m.triangles.emplace_back(a0, b1, a1);
-        m.triangles.emplace_back(bottom, b0, a0);
-        m.triangles.emplace_back(top, a1, b1);
-    }
-    orient_outward(m);
-    m.transform(t);
-    return m;
-}
-
-Mesh make_sphere(float radius, int stacks, int slices, const Vec3d& centre) {
-    Mesh m;
-    m.vertices.emplace_back(0, 0, -radius);
-    for (int s = 1; s < stacks; ++s) {
-        const double polar = kPi * s / stacks;
-        for (int k = 0; k < slices; ++k) {
-            const double a = 2 * kPi * k / slices;
-            m.vertices.emplace_back(radius * std::sin(polar) * std::cos(a),
-                                    radius * std::sin(polar) * std::sin(a),
-                                    -radius * std::cos(polar));
-        }
-    }
-    m.vertices.emplace_back(0, 0, radius);
-    const int last = int(m.vertices.size()) - 1;
-    auto ring = [&](int s, int k) { return 1 + (s - 1) * slices + (k % slices); };
-    for (int k = 0; k < slices; ++k) {
-        m.triangles.emplace_back(0, ring(1, k), ring(1, k + 1));
-        m.triangles.emplace_back(last, ring(stacks - 1, k), ring(stacks - 1, k + 1));
-        for (int s = 1; s + 1 < stacks; ++s) {
-            m.triangles.emplace_back(ring(s, k), ring(s + 1, k), ring(s + 1, k + 1));
-            m.triangles.emplace_back(ring(s, k), ring(s + 1, k + 1), ring(s, k + 1));
-        }
-    }
-    orient_outward(m);
-    m.transform(pose(centre));
-    return m;
-}
-
-Mesh make_support() {
-    Mesh m;
-    m.vertices = {{-2, -2, kSupportZ}, {2, -2, kSupportZ}, {2, 2, kSupportZ}, {-2, 2, kSupportZ}};
-    m.triangles = {{0, 2, 1}, {0, 3, 2}};  // normal -z: facing the camera
-    return m;
-}
-
-// Owns the meshes, the Embree scene and the ray-cast mask of one test scene.
-class TestScene {
-public:
-    TestScene() : device_(1) { add_obstacle(make_support(), kSupportInstance); }
-    void add_object(Mesh m, int32_t id) {
-        objects_.push_back(std::move(m));
-        ids_.push_back(id);
-    }
-    void add_obstacle(Mesh m, int32_t id) {
-        obstacles_.push_back(std::move(m));
-        obstacle_ids_.push_back(id);
-    }
-    const Mesh& object(size_t i) const { return objects_[i]; }
-    const std::vector<uint8_t>& mask() const { return mask_; }
-
-    const AnnotateInput& build() {
-        scene_ = std::make_unique<EmbreeScene>(device_);
-        for (size_t i = 0; i < objects_.size(); ++i) scene_->add_mesh(objects_[i], ids_[i]);
-        for (size_t i = 0; i < obstacles_.size(); ++i) scene_->add_mesh(obstacles_[i], obstacle_ids_[i]);
-        scene_->commit();
-        const Intrinsics& k = input_.intrinsics;
-        mask_.assign(size_t(k.width) * k.height, 0);
-        for (int v = 0; v < k.height; ++v)
-            for (int u = 0; u < k.width; ++u) {
-                const Vec3f dir = Vec3f(float((u - k.cx) / k.fx), float((v - k.cy) / k.fy), 1.0f).normalized();
-                EmbreeScene::Hit hit;
-                if (scene_->intersect(Vec3f::Zero(), dir, 0.0f, 10.0f, hit))
-                    mask_[size_t(v) * k.width + u] = uint8_t(scene_->instance_of(hit.geom_id));
-            }
-        input_.objects.clear();
-        for (size_t i = 0; i < objects_.size(); ++i) input_.objects.push_back({&objects_[i], ids_[i]});
-        input_.scene = scene_.get();
-        input_.mask = mask_.data();
-        return input_;
-    }
-
-private:
-    EmbreeDevice device_;
-    std::unique_ptr<EmbreeScene> scene_;
-    std::vector<Mesh> objects_, obstacles_;
-    std::vector<int32_t> ids_, obstacle_ids_;
-    std::vector<uint8_t> mask_;
-    AnnotateInput input_;
-};
 
 Vec3f contact_a(const Grasp& g) { return {g.contact_a[0], g.contact_a[1], g.contact_a[2]}; }
 Vec3f contact_b(const Grasp& g) { return {g.contact_b[0], g.contact_b[1], g.contact_b[2]}; }
@@ -240,9 +102,9 @@ Vec3f to_local(const Eigen::Affine3d& t, const Vec3f& p) {
 }  // namespace
 
 TEST(AnnotateHelpers, TestShapesAreClosedAndOutward) {
-    for (const Mesh& m : {make_box({0.03f, 0.02f, 0.015f}, pose({0, 0, 0.5}, 0.3)),
-                          make_cylinder(0.025f, 0.04f, 48, pose({0, 0, 0.5})),
-                          make_sphere(0.03f, 24, 48, {0, 0, 0.5})}) {
+    for (const Mesh& m : {box_at({0.03f, 0.02f, 0.015f}, pose({0, 0, 0.5}, 0.3)),
+                          cylinder_at(0.025f, 0.04f, 48, pose({0, 0, 0.5})),
+                          sphere_at(0.03f, 48, {0, 0, 0.5})}) {
         EXPECT_TRUE(check_mesh(m).closed);
         EXPECT_GT(m.signed_volume(), 0);
     }
@@ -263,7 +125,7 @@ TEST(Annotate, LyingBoxIsGraspedAcrossParallelSideFacesOnly) {
     const Vec3f half(0.03f, 0.02f, 0.015f);
     const Eigen::Affine3d t = pose({0.02, -0.01, kSupportZ - half.z()}, yaw);
     TestScene s;
-    s.add_object(make_box(half, t), 1);
+    s.add_object(box_at(half, t), 1);
     const AnnotateInput& in = s.build();
     AnnotateParams p;
     p.friction = 0.15f;  // nearly perpendicular grasps, so the contact distance is the face distance
@@ -290,7 +152,7 @@ TEST(Annotate, BoxContactDistanceFollowsFrictionAngle) {
     // At the default friction, oblique grasps between parallel faces are longer by 1/cos(phi).
     const Vec3f half(0.03f, 0.02f, 0.015f);
     TestScene s;
-    s.add_object(make_box(half, pose({0, 0, kSupportZ - half.z()}, -0.4)), 1);
+    s.add_object(box_at(half, pose({0, 0, kSupportZ - half.z()}, -0.4)), 1);
     const AnnotateInput& in = s.build();
     AnnotateParams p;
     p.tiles_x = 64;  // 10 px tiles: more grasps to check
@@ -314,9 +176,9 @@ TEST(Annotate, CylindersAndSphereAreGraspedAcrossTheirDiameter) {
     const Eigen::Affine3d lying = pose({0.01, 0.03, kSupportZ - r}, 0.7, kPi / 2);
     const Eigen::Affine3d ball = pose({0.0, -0.02, kSupportZ - 0.03});
     std::vector<Case> cases;
-    cases.push_back({"standing cylinder", make_cylinder(r, 0.04f, 48, standing), r, standing});
-    cases.push_back({"lying cylinder", make_cylinder(r, 0.06f, 48, lying), r, lying});
-    cases.push_back({"sphere", make_sphere(0.03f, 24, 48, ball.translation()), 0.03f, ball});
+    cases.push_back({"standing cylinder", cylinder_at(r, 0.04f, 48, standing), r, standing});
+    cases.push_back({"lying cylinder", cylinder_at(r, 0.06f, 48, lying), r, lying});
+    cases.push_back({"sphere", sphere_at(0.03f, 48, ball.translation()), 0.03f, ball});
     AnnotateParams p;
     p.friction = 0.15f;
     p.tiles_x = 64;  // diameter grasps all centre near the axis: small tiles keep several
@@ -331,12 +193,17 @@ TEST(Annotate, CylindersAndSphereAreGraspedAcrossTheirDiameter) {
         expect_valid_grasps(in, grasps, p);
         for (const Grasp& g : grasps) {
             const Vec3f a = to_local(c.pose, contact_a(g)), b = to_local(c.pose, contact_b(g));
-            // A chord making angle phi with both normals is 2 r cos(phi) long. Facets sag by
-            // 0.2% of r and tilt their normal by up to half a facet angle (3.75 deg) from the
-            // radial direction at their edges, hence 1.5% of r.
-            EXPECT_NEAR((b - a).norm(), 2 * c.radius * std::cos(g.antipodality), 0.015 * c.radius);
+            // A chord of length L whose inward normals both make angle phi with it has a part c
+            // across the axis with |c|^2 = 2 r L cos(phi) (every direction is across for the
+            // sphere): L = 2 r cos(phi) across the axis, 2 r / cos(phi) when tilted along it.
+            // Facets sag by 0.2% of r and tilt their normal by up to half a facet angle
+            // (3.75 deg) from the radial direction at their edges, hence 1.5% of r.
+            const bool sphere = std::string(c.name) == "sphere";
+            const Vec3f across = sphere ? Vec3f(b - a) : Vec3f(b.x() - a.x(), b.y() - a.y(), 0.0f);
+            EXPECT_NEAR(across.squaredNorm() / (2 * c.radius * std::cos(g.antipodality)), (b - a).norm(),
+                        0.015 * c.radius);
             EXPECT_GT((b - a).norm(), 2 * c.radius * 0.98);
-            if (std::string(c.name) != "sphere") {
+            if (!sphere) {
                 // Never across the flat caps (local z): those pairs are 12 cm apart, over the
                 // shape-derived maximum, or their normals face the camera.
                 EXPECT_LT(std::abs(a.z()), 0.06f);
@@ -353,7 +220,7 @@ TEST(Annotate, TessellationWidensTheNormalToleranceButCreasesDoNot) {
     p.normal_tolerance_deg = 5;
     {
         TestScene s;
-        s.add_object(make_sphere(0.03f, 8, 16, {0.0, 0.0, kSupportZ - 0.03}), 1);
+        s.add_object(sphere_at(0.03f, 16, {0.0, 0.0, kSupportZ - 0.03}), 1);
         const AnnotateInput& in = s.build();
         const auto grasps = annotate_grasps(in, p, 6);
         ASSERT_FALSE(grasps.empty());
@@ -364,7 +231,7 @@ TEST(Annotate, TessellationWidensTheNormalToleranceButCreasesDoNot) {
         // which is a real edge, so the y faces stay out; the x faces are vertical but 5 cm apart,
         // over the 1.2 x 3 cm (y-width) shape limit. Nothing is graspable.
         TestScene s;
-        s.add_object(make_box({0.025f, 0.015f, 0.015f}, pose({0.0, 0.0, kSupportZ - 0.03}, 0, 11.25 * kPi / 180)), 1);
+        s.add_object(box_at({0.025f, 0.015f, 0.015f}, pose({0.0, 0.0, kSupportZ - 0.03}, 0, 11.25 * kPi / 180)), 1);
         EXPECT_TRUE(annotate_grasps(s.build(), p, 6).empty());
         p.normal_tolerance_deg = 12;  // control: with the tolerance the faces pass
         EXPECT_FALSE(annotate_grasps(s.build(), p, 6).empty());
@@ -374,7 +241,7 @@ TEST(Annotate, TessellationWidensTheNormalToleranceButCreasesDoNot) {
 TEST(Annotate, ObjectWiderThanGripperGetsNoGrasp) {
     const Vec3f half(0.075f, 0.06f, 0.015f);
     TestScene s;
-    s.add_object(make_box(half, pose({0, 0, kSupportZ - half.z()}, 0.2)), 1);
+    s.add_object(box_at(half, pose({0, 0, kSupportZ - half.z()}, 0.2)), 1);
     const AnnotateInput& in = s.build();
     AnnotateParams p;
     EXPECT_TRUE(annotate_grasps(in, p, 5).empty());
@@ -389,7 +256,7 @@ TEST(Annotate, BoxAgainstBinWallGetsNoGraspIntoTheWall) {
     // the box and the mask and the 3D check agree. The 4 cm cube-like box touches it at x = 0.
     const Vec3f half(0.02f, 0.02f, 0.015f);
     const Eigen::Affine3d t = pose({-half.x(), 0.0, kSupportZ - half.z()});
-    const Mesh wall = make_box({0.005f, 0.1f, 0.04f}, pose({0.005, 0.0, kSupportZ - 0.04}));
+    const Mesh wall = box_at({0.005f, 0.1f, 0.04f}, pose({0.005, 0.0, kSupportZ - 0.04}));
     AnnotateParams p;
     auto wall_side_contacts = [&](const std::vector<Grasp>& grasps) {
         int count = 0;
@@ -399,12 +266,12 @@ TEST(Annotate, BoxAgainstBinWallGetsNoGraspIntoTheWall) {
     };
     {
         TestScene free_box;
-        free_box.add_object(make_box(half, t), 1);
+        free_box.add_object(box_at(half, t), 1);
         EXPECT_GT(wall_side_contacts(annotate_grasps(free_box.build(), p, 9)), 0)
             << "without the wall the box is grasped across x too";
     }
     TestScene s;
-    s.add_object(make_box(half, t), 1);
+    s.add_object(box_at(half, t), 1);
     s.add_obstacle(wall, kBinInstance);
     const AnnotateInput& in = s.build();
     // The mask alone already keeps jaws off the wall's pixels; a copy with the wall erased
@@ -450,9 +317,9 @@ TEST(Annotate, FingersMustNotHitTheObjectsOwnOverhang) {
     // which the mask cannot tell (the cap is the same object), so only the cap is grasped.
     const Vec3f stem_half(0.015f, 0.015f, 0.02f), cap_half(0.04f, 0.04f, 0.008f);
     const Vec3d stem_centre(0.0, 0.0, kSupportZ - stem_half.z());
-    Mesh stem = make_box(stem_half, pose(stem_centre));
+    Mesh stem = box_at(stem_half, pose(stem_centre));
     Mesh mushroom = stem;
-    mushroom.append(make_box(cap_half, pose(stem_centre - Vec3d(0, 0, stem_half.z() + cap_half.z()))));
+    mushroom.append(box_at(cap_half, pose(stem_centre - Vec3d(0, 0, stem_half.z() + cap_half.z()))));
     const float cap_bottom = kSupportZ - 2 * stem_half.z();
     AnnotateParams p;
     {
@@ -493,8 +360,8 @@ TEST(Annotate, JawsMustNotCoverAnotherObjectsPixels) {
     // which the paper's mask pruning forbids.
     const Vec3f box_half(0.02f, 0.02f, 0.03f), plate_half(0.04f, 0.04f, 0.0015f);
     TestScene s;
-    s.add_object(make_box(box_half, pose({-0.02, 0.0, kSupportZ - box_half.z()})), 1);
-    s.add_object(make_box(plate_half, pose({0.042, 0.0, kSupportZ - plate_half.z()})), 2);
+    s.add_object(box_at(box_half, pose({-0.02, 0.0, kSupportZ - box_half.z()})), 1);
+    s.add_object(box_at(plate_half, pose({0.042, 0.0, kSupportZ - plate_half.z()})), 2);
     const AnnotateInput& in = s.build();
     AnnotateParams p;
     p.tiles_x = 64;
@@ -512,9 +379,9 @@ TEST(Annotate, NeverGraspsTheInsideOfAU) {
     // signed friction-cone test rejects it.
     const float arm = 0.001f, gap_half = 0.015f, length_half = 0.02f, height_half = 0.015f;
     const double z = kSupportZ - height_half;
-    Mesh u = make_box({arm, length_half, height_half}, pose({-gap_half - arm, 0.0, z}));
-    u.append(make_box({arm, length_half, height_half}, pose({gap_half + arm, 0.0, z})));
-    u.append(make_box({gap_half + 2 * arm, 0.0025f, height_half}, pose({0.0, length_half + 0.0025, z})));
+    Mesh u = box_at({arm, length_half, height_half}, pose({-gap_half - arm, 0.0, z}));
+    u.append(box_at({arm, length_half, height_half}, pose({gap_half + arm, 0.0, z})));
+    u.append(box_at({gap_half + 2 * arm, 0.0025f, height_half}, pose({0.0, length_half + 0.0025, z})));
     TestScene s;
     s.add_object(u, 1);
     const AnnotateInput& in = s.build();
@@ -534,8 +401,8 @@ TEST(Annotate, NeverGraspsTheInsideOfAU) {
 TEST(Annotate, AtMostOneRectangleCentrePerTile) {
     const Vec3f half(0.05f, 0.02f, 0.015f);
     TestScene s;
-    s.add_object(make_box(half, pose({0, 0, kSupportZ - half.z()}, 0.1)), 1);
-    s.add_object(make_cylinder(0.02f, 0.03f, 32, pose({-0.12, 0.05, kSupportZ - 0.03})), 2);
+    s.add_object(box_at(half, pose({0, 0, kSupportZ - half.z()}, 0.1)), 1);
+    s.add_object(cylinder_at(0.02f, 0.03f, 32, pose({-0.12, 0.05, kSupportZ - 0.03})), 2);
     const AnnotateInput& in = s.build();
     AnnotateParams p;
     auto tiles_used = [&](const AnnotateParams& params) {
@@ -570,7 +437,7 @@ TEST(Annotate, ThreeObjectsNeverShareAGrasp) {
     const Vec3f half(0.02f, 0.03f, 0.015f);
     TestScene s;
     for (int i = 0; i < 3; ++i)
-        s.add_object(make_box(half, pose({-0.065 + 0.065 * i, 0.0, kSupportZ - half.z()})), 1 + i);
+        s.add_object(box_at(half, pose({-0.065 + 0.065 * i, 0.0, kSupportZ - half.z()})), 1 + i);
     const AnnotateInput& in = s.build();
     AnnotateParams p;
     const auto grasps = annotate_grasps(in, p, 21);
@@ -594,8 +461,8 @@ TEST(Annotate, ThreeObjectsNeverShareAGrasp) {
 
 TEST(Annotate, DeterministicFromSeed) {
     TestScene s;
-    s.add_object(make_sphere(0.03f, 16, 32, {0.0, 0.0, kSupportZ - 0.03}), 1);
-    s.add_object(make_box({0.02f, 0.03f, 0.02f}, pose({0.1, 0.0, kSupportZ - 0.02}, 0.5)), 2);
+    s.add_object(sphere_at(0.03f, 32, {0.0, 0.0, kSupportZ - 0.03}), 1);
+    s.add_object(box_at({0.02f, 0.03f, 0.02f}, pose({0.1, 0.0, kSupportZ - 0.02}, 0.5)), 2);
     const AnnotateInput& in = s.build();
     const AnnotateParams p;
     const auto first = annotate_grasps(in, p, 1234), again = annotate_grasps(in, p, 1234);
@@ -609,7 +476,7 @@ TEST(Annotate, DeterministicFromSeed) {
 
 TEST(Annotate, RejectsBadParametersNamingTheField) {
     TestScene s;
-    s.add_object(make_box({0.02f, 0.02f, 0.02f}, pose({0, 0, 0.53})), 1);
+    s.add_object(box_at({0.02f, 0.02f, 0.02f}, pose({0, 0, 0.53})), 1);
     const AnnotateInput& in = s.build();
     const float nan = std::nanf("");
     const std::vector<std::pair<std::string, std::function<void(AnnotateParams&)>>> bad = {

@@ -172,6 +172,11 @@ struct AggregateRow {
     uint16_t* sum;                // width x Dp
     const uint16_t* sum_in;
     const uint8_t* pad_mask;      // Dp bytes, 0xFF on lanes >= num_disparities
+    // Optional: also run a right-to-left path over another row (cost, P2 per pixel),
+    // adding its L' to that row's S in place. nullptr: none.
+    const uint8_t* trail_cost;
+    const uint8_t* trail_p2;
+    uint16_t* trail_sum;
 };
 using AggregateRowFn = void (*)(const AggregateRow&);
 
@@ -581,7 +586,8 @@ size_t sgm_working_bytes(const SgmParams& p, int32_t width, int32_t height) {
     const size_t volume_rows = p.paths == 5 ? 0 : out_rows;  // 5 paths: one sweep, no S volume
     const size_t per_stripe = volume_rows * w * dp * 2 + 64 +                      // S
                               (dirs * slots + 1) * (w + 2 * kGuardPixels) * (dp + 64) +  // L' rows
-                              w * dp * 3 + (dirs + 1) * w + dp +                  // C, S rows, P2
+                              w * dp * 3 * (p.paths == 5 ? 2 : 1) +               // C, S rows
+                              (dirs + 2) * w + dp +                               // P2, mask
                               right_w * 4 + w * 6;                                // WTA rows
     const size_t shared = census_bytes * size_t(height) * (w + right_w) +  // census planes
                           size_t(height) * (w + right_w) * 3 +             // grey + BT extrema
@@ -790,6 +796,7 @@ void SgmMatcher::run_stripe(int stripe, int num_stripes, StripeBuffers& buf, flo
     buf.cost_row.resize(cells);
     buf.sum_row.resize(cells);
     buf.p2.resize(size_t(num_dirs + 1) * w);
+    buf.trail_p2.resize(w);
     buf.pad_mask.assign(size_t(Dp), 0);
     std::fill(buf.pad_mask.begin() + D, buf.pad_mask.end(), 0xFF);
     // num_dirs x slots ring rows and one zero row (the predecessor outside the stripe).
@@ -859,7 +866,9 @@ void SgmMatcher::run_stripe(int stripe, int num_stripes, StripeBuffers& buf, flo
     // One row of a sweep: the horizontal path (left to right when down_sweep, else right
     // to left) and the first `dirs` non-horizontal paths of that sweep.
     auto aggregate_sweep_row = [&](int y, bool down_sweep, int dirs, const uint8_t* cost,
-                                   SumMode mode, uint16_t* sum, const uint16_t* sum_in) {
+                                   SumMode mode, uint16_t* sum, const uint16_t* sum_in,
+                                   const uint8_t* trail_cost = nullptr,
+                                   uint16_t* trail_sum = nullptr) {
         fill_p2(y, down_sweep, dirs);
         AggregateRow a{};
         a.cost = cost;
@@ -879,6 +888,9 @@ void SgmMatcher::run_stripe(int stripe, int num_stripes, StripeBuffers& buf, flo
         a.sum = sum;
         a.sum_in = sum_in;
         a.pad_mask = buf.pad_mask.data();
+        a.trail_cost = trail_cost;
+        a.trail_p2 = buf.trail_p2.data();
+        a.trail_sum = trail_sum;
         aggregate(a);
     };
 
@@ -944,18 +956,31 @@ void SgmMatcher::run_stripe(int stripe, int num_stripes, StripeBuffers& buf, flo
     };
 
     if (p.paths == 5) {
-        // One top-down sweep: left to right and the three paths from above, then right to
-        // left over the same row, so S never leaves the row buffer.
+        // One top-down sweep: left to right and the three paths from above; the right to
+        // left path of each output row runs fused with the next row's, and S never
+        // leaves the two row buffers.
+        buf.cost_row.resize(2 * cells);
+        buf.sum_row.resize(2 * cells);
+        auto cost_of = [&](int y) { return buf.cost_row.data() + size_t(y & 1) * cells; };
+        auto sum_of = [&](int y) { return buf.sum_row.data() + size_t(y & 1) * cells; };
+        auto fill_trail_p2 = [&](int y) {  // right to left: predecessor x + 1
+            const uint8_t* g = grey + size_t(y) * w;
+            for (int x = 0; x < W; ++x)
+                buf.trail_p2[x] = x + 1 < W ? p2_table_[std::abs(int(g[x]) - int(g[x + 1]))]
+                                            : uint8_t(p.p2);
+        };
         for (int y = row_begin; y < out_end; ++y) {
             const bool output = y >= out_begin;
-            const uint8_t* cost = compute_cost_row(y, buf.cost_row.data());
-            uint16_t* sum_row = buf.sum_row.data();
-            aggregate_sweep_row(y, true, num_dirs, cost, output ? SumMode::kStore : SumMode::kNone,
-                                sum_row, nullptr);
-            if (!output) continue;
-            aggregate_sweep_row(y, false, 0, cost, SumMode::kAdd, sum_row, sum_row);
-            finish_row(y, sum_row);
+            const bool trail = y - 1 >= out_begin;
+            if (trail) fill_trail_p2(y - 1);
+            aggregate_sweep_row(y, true, num_dirs, compute_cost_row(y, cost_of(y)),
+                                output ? SumMode::kStore : SumMode::kNone, sum_of(y), nullptr,
+                                trail ? cost_of(y - 1) : nullptr, trail ? sum_of(y - 1) : nullptr);
+            if (trail) finish_row(y - 1, sum_of(y - 1));
         }
+        const int last = out_end - 1;
+        aggregate_sweep_row(last, false, 0, cost_of(last), SumMode::kAdd, sum_of(last), sum_of(last));
+        finish_row(last, sum_of(last));
         return;
     }
 

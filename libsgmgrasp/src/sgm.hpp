@@ -134,6 +134,7 @@ private:
         std::vector<uint16_t> sum_row;     // complete S of one row
         std::vector<uint8_t> path_rows;    // L' ring rows per path, guards, a zero row
         std::vector<uint8_t> p2;           // P2 of one row, per path
+        std::vector<uint8_t> trail_p2;     // P2 of the fused right-to-left path (5 paths)
         std::vector<uint8_t> pad_mask;     // 0xFF on lanes >= num_disparities
         std::vector<uint16_t> right_min;   // right-image WTA, reversed x
         std::vector<uint16_t> right_arg;

@@ -56,7 +56,33 @@ void aggregate_row(const AggregateRow& a) {
     T horizontal[kVec];
     for (int v = 0; v < kVec; ++v) horizontal[v] = V::set1(0);
 
+    // Optional trailing right-to-left path on another row (5 paths: the row above),
+    // an independent dependency chain that fills the latency of this row's chains.
+    const bool trailing = a.trail_cost != nullptr;
+    T trail[kVec];
+    for (int v = 0; v < kVec; ++v) trail[v] = V::set1(0);
+
     for (int step = 0; step < width; ++step) {
+        if (trailing) {
+            const int xt = width - 1 - step;
+            T cost[kVec], below[kVec], above[kVec];
+            for (int v = 0; v < kVec; ++v) {
+                cost[v] = V::load(a.trail_cost + size_t(xt) * dp + v * V::kLanes);
+                below[v] = V::shift_in_low(v == 0 ? guard : trail[v - 1], trail[v]);
+                above[v] = V::shift_in_high(trail[v], v == kVec - 1 ? guard : trail[v + 1]);
+            }
+            path_recursion<kVec, kPad>(cost, trail, below, above, p1, V::set1(a.trail_p2[xt]),
+                                       pad, trail);
+            uint16_t* sum = a.trail_sum + size_t(xt) * dp;
+            for (int v = 0; v < kVec; ++v) {
+                U lo, hi;
+                V::widen(trail[v], lo, hi);
+                uint16_t* s = sum + 2 * v * (V::kLanes / 2);
+                V::store16(s, V::add16(lo, V::load16(s)));
+                V::store16(s + V::kLanes / 2, V::add16(hi, V::load16(s + V::kLanes / 2)));
+            }
+        }
+
         const int x = a.reverse ? width - 1 - step : step;
         T cost[kVec];
         for (int v = 0; v < kVec; ++v) cost[v] = V::load(a.cost + size_t(x) * dp + v * V::kLanes);

@@ -99,7 +99,7 @@ typedef struct sgg_sgm_params {
     int32_t census_width;       /* odd, [5, 9] */
     int32_t census_height;      /* odd, [5, 7] */
     float bt_weight;            /* [0, 16]: weight of a Birchfield-Tomasi term added to the census cost; 0 = off */
-    int32_t paths;              /* 4, 8 or 16 */
+    int32_t paths;              /* 4, 5 (OpenCV SGBM's set, one sweep), 8 or 16 */
     int32_t p1;                 /* small-step penalty, [1, 255] */
     int32_t p2;                 /* large-step penalty, [p1, 1023] */
     int32_t p2_adaptive;        /* 0/1: divide P2 by the intensity gradient (never below P1) */
@@ -142,6 +142,7 @@ typedef struct sgg_annotate_params {
     float weight_distance;         /* w1 */
     float weight_antipodality;     /* w2 */
     int32_t max_grasps;            /* per sample */
+    float min_opening;             /* metres, [0, gripper_max_opening): closer contacts are no grasp */
 } sgg_annotate_params;
 
 /*

@@ -19,8 +19,6 @@ constexpr double kDegToRad = kPi / 180.0;
 // Edges bending more than this are modelled features (box edges, rims), not the facets
 // of a tessellated curved surface, so they do not widen the normal tolerance.
 constexpr double kCreaseAngle = 30.0 * kDegToRad;
-// Contacts closer than this are one contact, not a grasp (Dex-Net's min_contact_dist).
-constexpr float kMinContactDistance = 0.0025f;
 // The shape-derived maximum opening is this factor times the object's footprint width
 // across its minor principal axis: wide enough for grasps oblique within the friction
 // cone, narrow enough to forbid end-to-end grasps along a long object.
@@ -203,7 +201,9 @@ public:
     void collect_pairs(int32_t object, const ObjectData& data, double max_opening,
                        std::vector<PairCandidate>& out) const {
         const Contacts& c = data.contacts;
-        const float min2 = kMinContactDistance * kMinContactDistance;
+        // At least the smallest positive float, so that min_opening = 0 still rejects a
+        // degenerate pair of coincident contacts (no contact line, phi-bar undefined).
+        const float min2 = std::max(p_.min_opening * p_.min_opening, std::numeric_limits<float>::min());
         const float max2 = float(max_opening * max_opening);
         const float cos_cone = float(std::cos(std::atan(double(p_.friction))));
         const float cos2_cone = cos_cone * cos_cone;
@@ -384,6 +384,10 @@ void validate_annotate_params(const AnnotateParams& p) {
     check_range("annotate.weight_distance", p.weight_distance, 0.0f, 1e3f);
     check_range("annotate.weight_antipodality", p.weight_antipodality, 0.0f, 1e3f);
     check_range("annotate.max_grasps", p.max_grasps, 1, 1 << 20);
+    if (!(p.min_opening >= 0.0f && p.min_opening < p.gripper_max_opening))
+        throw Error(kInvalidArgument, "annotate.min_opening = " + std::to_string(p.min_opening) +
+                                          " is out of range [0, annotate.gripper_max_opening = " +
+                                          std::to_string(p.gripper_max_opening) + ")");
 }
 
 std::vector<Grasp> annotate_grasps(const AnnotateInput& in, const AnnotateParams& p,

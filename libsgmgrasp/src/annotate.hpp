@@ -53,6 +53,13 @@ struct AnnotateParams {
     float weight_distance = 0.01f;        // per pixel
     float weight_antipodality = 1.0f;     // per radian
     int32_t max_grasps = 128;             // hard cap per sample (the lowest scores are kept)
+    // Metres, in [0, gripper_max_opening): contacts closer than this are no grasp. Pinching a
+    // mug's or vase's wall or rim (1.5-6 mm in the procedural families) is not a grasp a
+    // parallel-jaw gripper can close on reliably, and the sensor cannot show it either: at the
+    // 0.3-0.8 m working distance 6 mm is 4-11 px, under the 9x7 census window SGM matches with,
+    // so GG-CNN's width target would be fitted to structure the depth image blurs away. 6 mm
+    // still keeps pens and rods (>= 8 mm) and most allen keys (3-8 mm across flats) graspable.
+    float min_opening = 0.006f;
 };
 
 // Throws Error(kInvalidArgument, "annotate.<field> = v is out of range [lo, hi]").

@@ -64,6 +64,7 @@ sgg_annotate_params to_c(const AnnotateParams& p) {
     c.weight_distance = p.weight_distance;
     c.weight_antipodality = p.weight_antipodality;
     c.max_grasps = p.max_grasps;
+    c.min_opening = p.min_opening;
     return c;
 }
 
@@ -301,6 +302,7 @@ AnnotateParams annotate_params_of(const sgg_config& c) {
     p.weight_distance = a.weight_distance;
     p.weight_antipodality = a.weight_antipodality;
     p.max_grasps = a.max_grasps;
+    p.min_opening = a.min_opening;
     return p;
 }
 

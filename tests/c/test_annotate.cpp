@@ -398,6 +398,45 @@ TEST(Annotate, NeverGraspsTheInsideOfAU) {
             << "across the gap at y = " << g.contact_a[1];
 }
 
+TEST(Annotate, NoGraspNarrowerThanMinOpening) {
+    // A standing tube with a 3 mm wall (a mug without handle or bottom): besides grasps across
+    // its 9 cm diameter, a pair from the outer to the inner surface of the wall is antipodal,
+    // and narrow fingers leave room for one finger inside. No gripper closes on 3 mm.
+    const double outer = 0.045, inner = 0.042, half_height = 0.02;
+    Mesh tube = revolve_loop({{inner, -half_height}, {outer, -half_height}, {outer, half_height},
+                              {inner, half_height}}, 64, 2 * kPi);
+    tube.transform(pose({0.0, 0.0, kSupportZ - half_height}));
+    TestScene s;
+    s.add_object(tube, 1);
+    const AnnotateInput& in = s.build();
+    AnnotateParams p;
+    p.candidates_per_object = 1000;  // a pair across the wall needs two candidates ~1 mm apart
+    p.finger_width = 0.01f;          // fits inside the 84 mm bore beside the wall
+    p.tiles_x = 64;
+    p.tiles_y = 48;
+    auto across_the_wall = [&](const std::vector<Grasp>& grasps) {
+        int count = 0;
+        for (const Grasp& g : grasps) count += (contact_b(g) - contact_a(g)).norm() < 0.005f;
+        return count;
+    };
+    AnnotateParams pinching = p;
+    pinching.min_opening = 0.001f;
+    const auto pinches = annotate_grasps(in, pinching, 8);
+    expect_valid_grasps(in, pinches, pinching);
+    EXPECT_GT(across_the_wall(pinches), 0) << "control: with a 1 mm limit the wall is pinched";
+    ASSERT_GE(p.min_opening, 0.005f);
+    const auto grasps = annotate_grasps(in, p, 8);
+    ASSERT_FALSE(grasps.empty());
+    expect_valid_grasps(in, grasps, p);
+    for (const Grasp& g : grasps) {
+        const float distance = (contact_b(g) - contact_a(g)).norm();
+        EXPECT_GE(distance, p.min_opening);
+        // The only antipodal pairs wider than the wall are across the diameter, oblique by at
+        // most the friction angle.
+        EXPECT_GT(distance, 2 * outer * std::cos(std::atan(p.friction)) - 1e-3);
+    }
+}
+
 TEST(Annotate, AtMostOneRectangleCentrePerTile) {
     const Vec3f half(0.05f, 0.02f, 0.015f);
     TestScene s;
@@ -495,6 +534,9 @@ TEST(Annotate, RejectsBadParametersNamingTheField) {
         {"weight_distance", [](AnnotateParams& p) { p.weight_distance = -1; }},
         {"weight_antipodality", [](AnnotateParams& p) { p.weight_antipodality = 1e9f; }},
         {"max_grasps", [](AnnotateParams& p) { p.max_grasps = 0; }},
+        {"min_opening", [](AnnotateParams& p) { p.min_opening = -0.001f; }},
+        {"min_opening", [nan](AnnotateParams& p) { p.min_opening = nan; }},
+        {"min_opening", [](AnnotateParams& p) { p.min_opening = p.gripper_max_opening; }},
     };
     for (const auto& [field, spoil] : bad) {
         AnnotateParams p;

@@ -119,12 +119,12 @@ $(CFFI_STAMP): $(SHARED) pybind/build_sgmgrasp.py libsgmgrasp/include/sgmgrasp.h
 	$(Q)cd pybind && ../$(VPY) build_sgmgrasp.py >/dev/null
 	$(Q)touch $@
 
-$(BUILD)/tests/%: tests/c/%.cpp $(INTERNAL)
+$(BUILD)/tests/%: tests/c/%.cpp $(wildcard tests/c/*.hpp) $(INTERNAL)
 	@mkdir -p $(@D)
 	@echo "  TEST $@"
 	$(Q)$(CXX) $(ALL_CXXFLAGS) -Itests/c $< -o $@ $(INTERNAL) $(PKG_LIBS) -lgtest -lgtest_main -pthread $(ALL_LDFLAGS)
 
-$(BUILD)/bench/%: benchmarks/%.cpp $(INTERNAL)
+$(BUILD)/bench/%: benchmarks/%.cpp $(wildcard tests/c/*.hpp) $(INTERNAL)
 	@mkdir -p $(@D)
 	@echo "  BENCH $@"
 	$(Q)$(CXX) $(ALL_CXXFLAGS) $< -o $@ $(INTERNAL) $(PKG_LIBS) $(shell pkg-config --libs opencv4) -pthread $(ALL_LDFLAGS)

@@ -16,9 +16,11 @@
 #include "procedural.hpp"
 #include "render.hpp"
 #include "rng.hpp"
+#include "render_fixtures.hpp"
 #include "scene.hpp"
 
 using namespace sgg::detail;
+using namespace sgg::render_fixtures;
 
 namespace {
 
@@ -38,29 +40,6 @@ bool same_images(const Sample& a, const Sample& b) {
            a.images.depth_gt == b.images.depth_gt && a.images.mask == b.images.mask && a.disparity == b.disparity &&
            a.depth == b.depth && a.grasps.size() == b.grasps.size() &&
            (a.grasps.empty() || std::memcmp(a.grasps.data(), b.grasps.data(), a.grasps.size() * sizeof(Grasp)) == 0);
-}
-
-// A plane facing the camera at depth z (left camera frame), big enough to fill the view.
-Mesh facing_plane(double z, double half = 5.0) {
-    Mesh m;
-    m.vertices = {Vec3f(-half, -half, z), Vec3f(half, -half, z), Vec3f(half, half, z), Vec3f(-half, half, z)};
-    m.triangles = {{0, 2, 1}, {0, 3, 2}};  // normal towards the camera (-z)
-    return m;
-}
-
-RenderSettings noiseless(const Intrinsics& K) {
-    RenderSettings s;
-    s.intrinsics = K;
-    s.shot_noise = 0;
-    s.read_noise = 0;
-    return s;
-}
-
-SurfaceMaterials grey_materials(size_t geometries) {
-    SurfaceMaterials m;
-    m.by_geometry.assign(geometries, Material{});
-    m.textured_support.assign(geometries, false);
-    return m;
 }
 
 }  // namespace
@@ -114,12 +93,7 @@ TEST(Pipeline, ViewsOfOneSceneShareObjectPosesButNotTheCamera) {
 }
 
 TEST(Geometry, DepthOfAPlaneAtAKnownDistance) {
-    Intrinsics K;
-    K.width = 160;
-    K.height = 120;
-    K.fx = K.fy = 150;
-    K.cx = 79.5;
-    K.cy = 59.5;
+    const Intrinsics K = centred_intrinsics(160, 120, 150);
     EmbreeDevice device(1);
     EmbreeScene scene(device);
     scene.add_mesh(facing_plane(0.6123), kSupportInstance);
@@ -133,13 +107,7 @@ TEST(Geometry, DepthOfAPlaneAtAKnownDistance) {
 TEST(Geometry, WorldPointProjectsWithDisparityBfOverZ) {
     // A small bright square in front of a dark plane: its column shift between
     // left and right equals b*f/z.
-    Intrinsics K;
-    K.width = 200;
-    K.height = 100;
-    K.fx = K.fy = 200;
-    K.cx = 99.5;
-    K.cy = 49.5;
-    K.baseline = 0.1;
+    const Intrinsics K = centred_intrinsics(200, 100, 200, 0.1);
     const double z = 0.5;  // disparity = 0.1 * 200 / 0.5 = 40 px
     EmbreeDevice device(1);
     EmbreeScene scene(device);
@@ -175,12 +143,7 @@ TEST(Geometry, WorldPointProjectsWithDisparityBfOverZ) {
 TEST(Render, ProjectorShadowBesideAnObject) {
     // A box in front of a plane, projector offset to +x: the plane strip just
     // beside the box (seen by the left camera, hidden from the projector) gets no dots.
-    Intrinsics K;
-    K.width = 200;
-    K.height = 150;
-    K.fx = K.fy = 180;
-    K.cx = 99.5;
-    K.cy = 74.5;
+    const Intrinsics K = centred_intrinsics(200, 150, 180);
     EmbreeDevice device(1);
     EmbreeScene scene(device);
     scene.add_mesh(facing_plane(0.6), kSupportInstance);

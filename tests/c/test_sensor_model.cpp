@@ -9,10 +9,12 @@
 #include "config.hpp"
 #include "context.hpp"
 #include "render.hpp"
+#include "render_fixtures.hpp"
 #include "scene.hpp"
 #include "sgm.hpp"
 
 using namespace sgg::detail;
+using namespace sgg::render_fixtures;
 
 namespace {
 
@@ -98,31 +100,19 @@ TEST(SensorModel, DarkAndShinyObjectsFailMoreThanMatteOnes) {
 TEST(SensorModel, ProjectorShadowsAreUnmatched) {
     // A box in front of a plane: SGM fails in the projector's shadow beside the
     // box far more often than on the lit plane.
-    Intrinsics K;
-    K.width = 320;
-    K.height = 240;
-    K.fx = K.fy = 271.5;
-    K.cx = 159.5;
-    K.cy = 119.5;
-    K.baseline = 0.065;
+    const Intrinsics K = centred_intrinsics(320, 240, 271.5);
     EmbreeDevice device(1);
     EmbreeScene scene(device);
-    Mesh plane;
-    plane.vertices = {Vec3f(-5, -5, 0.7f), Vec3f(5, -5, 0.7f), Vec3f(5, 5, 0.7f), Vec3f(-5, 5, 0.7f)};
-    plane.triangles = {{0, 2, 1}, {0, 3, 2}};
-    scene.add_mesh(plane, kSupportInstance);
+    scene.add_mesh(facing_plane(0.7), kSupportInstance);
     scene.add_mesh(make_box_mesh({0.04, 0.05, 0.1}, {0.0, 0.0, 0.55}), 1);
     scene.commit();
-    SurfaceMaterials materials;
-    materials.by_geometry.assign(2, Material{});
-    materials.textured_support.assign(2, false);
     RenderSettings settings;
     settings.intrinsics = K;
     settings.ambient = 0.02;
     // Projector well to the right, so its shadow falls left of the box.
     Projector projector(3, 0.5, 2.0, Vec3d(0.12, 0, 0), K.fx, K.width, K.height, 1.0);
     StereoImages out;
-    render_stereo(scene, materials, projector, settings, out);
+    render_stereo(scene, grey_materials(2), projector, settings, out);
     SgmParams p;
     p.num_disparities = 64;
     SgmMatcher matcher(p);

@@ -182,7 +182,7 @@ preview: pybind
 
 ## run: the main job: a short GG-CNN training on the stream (CPU, ~10 min), held-out IoU, curves
 run: preview
-	$(Q)$(PYENV) $(VPY) -m torch_data.train --epochs 4 --batches-per-epoch 40 --val-samples 48 \
+	$(Q)$(PYENV) $(VPY) -m torch_data.train --epochs 5 --batches-per-epoch 60 --val-samples 48 \
 	  --workers 2 --out out/train
 
 ## install: install the library, header and pkg-config file under $(DESTDIR)$(PREFIX)

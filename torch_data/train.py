@@ -64,7 +64,9 @@ def train(model, train_loader, val_loader, *, epochs=30, batches_per_epoch=1000,
     Returns a dict with 'history' (per epoch: loss, iou_success, correct, total), 'samples',
     'train_seconds' and 'samples_per_second' (training steps only, validation excluded).
     """
-    model.to(device)
+    # channels_last halves the step time of GG-CNN's large-kernel (transposed)
+    # convolutions on CPU (oneDNN), the same arithmetic in another memory layout.
+    model.to(device, memory_format=torch.channels_last)
     optimiser = torch.optim.Adam(model.parameters(), lr=lr)
     batches = _batches(train_loader)
     history, samples, train_seconds, step, best = [], 0, 0.0, 0, -1.0
@@ -80,7 +82,7 @@ def train(model, train_loader, val_loader, *, epochs=30, batches_per_epoch=1000,
         bar = tqdm(range(count), desc=f"epoch {epoch}", disable=not progress, leave=False)
         for _ in bar:
             batch = next(batches)
-            x = batch['x'].to(device, non_blocking=True)
+            x = batch['x'].to(device, non_blocking=True, memory_format=torch.channels_last)
             targets = [batch[k].to(device, non_blocking=True)
                        for k in ('pos', 'cos', 'sin', 'width')]
             loss, _, _ = model.compute_loss(x, targets)

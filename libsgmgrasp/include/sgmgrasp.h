@@ -92,7 +92,11 @@ enum sgg_shape_category {
     SGG_SHAPE_POLYHEDRAL = 3, SGG_SHAPE_BULKY = 4, SGG_SHAPE_TOOL = 5
 };
 
-/* ---- Semi-Global Matching parameters (our matcher) ---- */
+/* ---- Semi-Global Matching parameters (our matcher) ----
+ * Peak working memory: about 2 bytes per pixel per disparity of the image
+ * stripes in flight (one stripe of ~120 rows per thread) with 8 paths, e.g.
+ * 51 MB for 640x480 with 128 disparities on 2 threads; 5 paths need no stored
+ * sum (~10 MB). Exact formula: libsgmgrasp/src/sgm.hpp. */
 typedef struct sgg_sgm_params {
     int32_t min_disparity;      /* [0, 1024] */
     int32_t num_disparities;    /* multiple of 16 in [16, 256] */

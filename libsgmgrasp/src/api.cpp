@@ -186,8 +186,7 @@ SGG_API const char* sgg_sample_last_error(const sgg_sample* sample) {
 
 SGG_API int sgg_sample_info_get(const sgg_sample* sample, sgg_sample_info* info) {
     if (!sample) return SGG_ENULL;
-    auto* mutable_sample = const_cast<sgg_sample*>(sample);  // only its message buffer changes
-    return guarded(mutable_sample->impl.last_error, [&] {
+    return guarded(sample->impl.last_error, [&] {
         require(info, "info");
         const Sample& s = generated(sample);
         *info = sgg_sample_info{};
@@ -216,8 +215,7 @@ SGG_API int sgg_sample_info_get(const sgg_sample* sample, sgg_sample_info* info)
 
 SGG_API int sgg_sample_image(const sgg_sample* sample, int32_t kind, sgg_image* image) {
     if (!sample) return SGG_ENULL;
-    auto* mutable_sample = const_cast<sgg_sample*>(sample);
-    return guarded(mutable_sample->impl.last_error, [&] {
+    return guarded(sample->impl.last_error, [&] {
         require(image, "image");
         const Sample& s = generated(sample);
         const Intrinsics& K = s.intrinsics;
@@ -243,8 +241,7 @@ SGG_API int sgg_sample_image(const sgg_sample* sample, int32_t kind, sgg_image* 
 
 SGG_API int sgg_sample_object(const sgg_sample* sample, uint32_t index, sgg_object_info* info) {
     if (!sample) return SGG_ENULL;
-    auto* mutable_sample = const_cast<sgg_sample*>(sample);
-    return guarded(mutable_sample->impl.last_error, [&] {
+    return guarded(sample->impl.last_error, [&] {
         require(info, "info");
         const Sample& s = generated(sample);
         if (index >= s.objects.size())
@@ -268,8 +265,7 @@ SGG_API int sgg_sample_object(const sgg_sample* sample, uint32_t index, sgg_obje
 
 SGG_API int sgg_sample_grasps(const sgg_sample* sample, const sgg_grasp** grasps, uint32_t* count) {
     if (!sample) return SGG_ENULL;
-    auto* mutable_sample = const_cast<sgg_sample*>(sample);
-    return guarded(mutable_sample->impl.last_error, [&] {
+    return guarded(sample->impl.last_error, [&] {
         require(grasps, "grasps");
         require(count, "count");
         const Sample& s = generated(sample);

@@ -48,7 +48,7 @@ struct Sample {
     std::vector<Grasp> grasps;
     bool physics_settled = false;
     StageTimes times;
-    std::string last_error;
+    mutable std::string last_error;  // reading a const sample may still record why it failed
 };
 
 class Context {

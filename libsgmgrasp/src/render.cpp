@@ -30,6 +30,38 @@ inline float hash_normal(uint64_t seed, uint64_t index) {
     return (sum - 4 * 32767.5f) * kScale;
 }
 
+// Fills lane i of a shadow-ray packet from a surface point (offset along its
+// normal to avoid self-hits) towards a light at `target`, stopping just short of it.
+inline void set_shadow_lane(RTCRay16& ray, int i, const Vec3f& point, const Vec3f& normal, const Vec3f& target) {
+    const Vec3f to_target = target - point;
+    const float dist = to_target.norm();
+    const Vec3f dir = to_target / dist;
+    const Vec3f o = point + kShadowEpsilon * normal;
+    ray.org_x[i] = o.x();
+    ray.org_y[i] = o.y();
+    ray.org_z[i] = o.z();
+    ray.dir_x[i] = dir.x();
+    ray.dir_y[i] = dir.y();
+    ray.dir_z[i] = dir.z();
+    ray.tnear[i] = 0.0f;
+    ray.tfar[i] = dist * (1.0f - kShadowEpsilon);
+    ray.time[i] = 0.0f;
+    ray.mask[i] = 0xFFFFFFFFu;
+    ray.id[i] = unsigned(i);
+    ray.flags[i] = 0;
+}
+
+// Traces the valid lanes of a shadow packet and zeroes `light[i]` where the
+// path to the light is blocked.
+inline void apply_shadows(RTCScene scene, int valid[16], RTCRay16& ray, float light[16]) {
+    if (std::none_of(valid, valid + 16, [](int v) { return v != 0; })) return;
+    RTCIntersectContext context;
+    rtcInitIntersectContext(&context);
+    rtcOccluded16(valid, scene, &context, &ray);
+    for (int i = 0; i < 16; ++i)
+        if (valid[i] && ray.tfar[i] < 0) light[i] = 0.0f;  // Embree sets tfar to -inf on a hit
+}
+
 // Per-lane shading inputs gathered from the primary-ray packet.
 struct Lanes {
     bool hit[16];
@@ -101,31 +133,11 @@ public:
             const Vec3f to_proj = proj - p;
             if (pattern > 0 && n.dot(to_proj) > 0) {
                 lanes.pattern[i] = pattern;
-                const float dist = to_proj.norm();
-                const Vec3f l = to_proj / dist;
-                const Vec3f o = p + kShadowEpsilon * n;
-                shadow.org_x[i] = o.x();
-                shadow.org_y[i] = o.y();
-                shadow.org_z[i] = o.z();
-                shadow.dir_x[i] = l.x();
-                shadow.dir_y[i] = l.y();
-                shadow.dir_z[i] = l.z();
-                shadow.tnear[i] = 0.0f;
-                shadow.tfar[i] = dist * (1.0f - kShadowEpsilon);
-                shadow.time[i] = 0.0f;
-                shadow.mask[i] = 0xFFFFFFFFu;
-                shadow.id[i] = unsigned(i);
-                shadow.flags[i] = 0;
+                set_shadow_lane(shadow, i, p, n, proj);
                 shadow_valid[i] = -1;
             }
         }
-        if (std::any_of(shadow_valid, shadow_valid + 16, [](int v) { return v != 0; })) {
-            RTCIntersectContext sc;
-            rtcInitIntersectContext(&sc);
-            rtcOccluded16(shadow_valid, scene_.get(), &sc, &shadow);
-            for (int i = 0; i < 16; ++i)
-                if (shadow_valid[i] && shadow.tfar[i] < 0) lanes.pattern[i] = 0.0f;  // projector shadow
-        }
+        apply_shadows(scene_.get(), shadow_valid, shadow, lanes.pattern);  // projector shadows
         float second_lit[16];
         shade_second_light(lanes, second_lit);
 
@@ -204,30 +216,13 @@ private:
             valid[i] = 0;
             if (!lanes.hit[i]) continue;
             const Vec3f to_light = light - lanes.point[i];
-            const float dist = to_light.norm();
-            const float cosine = lanes.normal[i].dot(to_light) / dist;
+            const float cosine = lanes.normal[i].dot(to_light) / to_light.norm();
             if (cosine <= 0) continue;
             lit[i] = cosine;
-            const Vec3f o = lanes.point[i] + kShadowEpsilon * lanes.normal[i];
-            ray.org_x[i] = o.x();
-            ray.org_y[i] = o.y();
-            ray.org_z[i] = o.z();
-            ray.dir_x[i] = to_light.x() / dist;
-            ray.dir_y[i] = to_light.y() / dist;
-            ray.dir_z[i] = to_light.z() / dist;
-            ray.tnear[i] = 0.0f;
-            ray.tfar[i] = dist * (1.0f - kShadowEpsilon);
-            ray.time[i] = 0.0f;
-            ray.mask[i] = 0xFFFFFFFFu;
-            ray.id[i] = unsigned(i);
-            ray.flags[i] = 0;
+            set_shadow_lane(ray, i, lanes.point[i], lanes.normal[i], light);
             valid[i] = -1;
         }
-        RTCIntersectContext context;
-        rtcInitIntersectContext(&context);
-        rtcOccluded16(valid, scene_.get(), &context, &ray);
-        for (int i = 0; i < 16; ++i)
-            if (valid[i] && ray.tfar[i] < 0) lit[i] = 0.0f;
+        apply_shadows(scene_.get(), valid, ray, lit);
     }
 
     float shade(const Lanes& lanes, int i, float second_cosine) const {

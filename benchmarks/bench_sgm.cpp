@@ -1,6 +1,8 @@
 // Side-by-side benchmark of our SGM and OpenCV StereoSGBM (3WAY, SGBM, HH) on
 // rendered 640x480 pairs, 128 disparities, 1 and 2 threads.
-//   build/bench/bench_sgm [--frames N] [--repeats R] [--synthetic]
+//   build/bench/bench_sgm [--frames N] [--repeats R] [--synthetic] [--only NAME] [--threads T]
+// --only keeps the rows whose matcher name contains NAME, --threads one thread count
+// (for profiling a single configuration, e.g. perf record ... --only sgm-5path --threads 1).
 // Prints ms (median of R runs after a warm-up), Gdisp/s = W·H·D/s, density, bad-1 and
 // bad-2 (|d - gt| > 1 / 2 px, share of valid pixels) and mean absolute depth error on
 // non-occluded pixels right of the left strip (x >= D), where the GT depth is known.
@@ -200,13 +202,19 @@ void run_row(const char* name, int threads, const std::vector<Pair>& pairs, int 
 int main(int argc, char** argv) {
     int frames = 3, repeats = 5;
     bool synthetic = false;
+    std::string only;
+    std::vector<int> thread_counts = {1, 2};
     for (int i = 1; i < argc; ++i) {
         const std::string a = argv[i];
         if (a == "--frames" && i + 1 < argc) frames = std::max(1, std::atoi(argv[++i]));
         else if (a == "--repeats" && i + 1 < argc) repeats = std::max(1, std::atoi(argv[++i]));
         else if (a == "--synthetic") synthetic = true;
+        else if (a == "--only" && i + 1 < argc) only = argv[++i];
+        else if (a == "--threads" && i + 1 < argc) thread_counts = {std::max(1, std::atoi(argv[++i]))};
         else {
-            std::fprintf(stderr, "usage: %s [--frames N] [--repeats R] [--synthetic]\n", argv[0]);
+            std::fprintf(stderr,
+                         "usage: %s [--frames N] [--repeats R] [--synthetic] [--only NAME] [--threads T]\n",
+                         argv[0]);
             return 2;
         }
     }
@@ -224,13 +232,15 @@ int main(int argc, char** argv) {
                 sgm_working_bytes(two_threads, pairs[0].width, pairs[0].height) / 1e6);
     std::printf("%-16s %7s %9s %8s %9s %8s %8s %10s\n", "matcher", "threads", "ms", "Gdisp/s",
                 "density", "bad-1", "bad-2", "|dz| mm");
-    for (int threads : {1, 2}) {
+    auto selected = [&](const std::string& name) { return name.find(only) != std::string::npos; };
+    for (int threads : thread_counts) {
         for (int paths : {8, 5, 4}) {
             SgmParams params = sgm;
             params.paths = paths;
             params.threads = threads;
             SgmMatcher matcher(params);
             const std::string name = "sgm-" + std::to_string(paths) + "path";
+            if (!selected(name)) continue;
             run_row(name.c_str(), threads, pairs, repeats, [&](const Pair& p, std::vector<float>& d) {
                 matcher.match(p.left.data(), p.width, p.right.data(), p.width, p.width, p.height,
                               d.data(), p.width, nullptr, 0);
@@ -238,6 +248,7 @@ int main(int argc, char** argv) {
         }
         const std::pair<int, const char*> modes[] = {{2, "opencv-3way"}, {0, "opencv-sgbm"}, {1, "opencv-hh"}};
         for (const auto& [mode, name] : modes) {
+            if (!selected(name)) continue;
             SgbmParams params;  // block 5, P1 8·25, P2 32·25, uniqueness 5 %, speckle 200 / 1 px
             params.mode = mode;
             params.num_disparities = kDisparities;

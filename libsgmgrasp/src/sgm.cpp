@@ -64,7 +64,7 @@ struct CostRowArgs {
     const uint8_t* right_min;
     const uint8_t* right_max;
     int bt_weight_q;  // round(16 · bt_weight)
-    int width, min_disparity, padded_d;
+    int x_begin, width, min_disparity, padded_d;  // columns [x_begin, width)
     uint8_t* cost;  // width x padded_d
 };
 
@@ -75,7 +75,7 @@ inline int bt_dissimilarity(int il, int lmin, int lmax, int ir, int rmin, int rm
 }
 
 void cost_row_portable(const CostRowArgs& a) {
-    for (int x = 0; x < a.width; ++x) {
+    for (int x = a.x_begin; x < a.width; ++x) {
         // Right pixel x - min_d - i sits at reversed index j0 + i.
         const int j0 = a.width - 1 - x + a.min_disparity;
         uint8_t* out = a.cost + size_t(x) * a.padded_d;
@@ -107,7 +107,7 @@ SGG_AVX2 void cost_row_avx2(const CostRowArgs& a) {
     const __m256i max_cost = _mm256_set1_epi8(char(kSgmMaxCost));
     const __m256i weight = _mm256_set1_epi16(int16_t(a.bt_weight_q));
     const __m256i zero = _mm256_setzero_si256();
-    for (int x = 0; x < a.width; ++x) {
+    for (int x = a.x_begin; x < a.width; ++x) {
         const int j0 = a.width - 1 - x + a.min_disparity;
         uint8_t* out = a.cost + size_t(x) * a.padded_d;
         __m256i left_bytes[8];
@@ -159,7 +159,7 @@ enum class SumMode { kNone, kStore, kStream, kAdd };
 // guard pixels at each end, so x - dx is always addressable.
 struct AggregateRow {
     const uint8_t* cost;          // width x Dp matching costs of the row
-    int width;
+    int x_begin, width;           // the columns [x_begin, width) are aggregated
     size_t pixel_stride;
     int num_dirs;                 // non-horizontal paths of this sweep (1, 3 or 7)
     const uint8_t* pred[7];       // lane 0 of pixel 0 of each predecessor row
@@ -325,7 +325,7 @@ void cost_row_for(const CostRowArgs& a) {
     const __m512i max_cost = _mm512_set1_epi8(char(kSgmMaxCost));
     const __m512i weight = _mm512_set1_epi16(int16_t(a.bt_weight_q));
     const __m512i zero = _mm512_setzero_si512();
-    for (int x = 0; x < a.width; ++x) {
+    for (int x = a.x_begin; x < a.width; ++x) {
         const int j0 = a.width - 1 - x + a.min_disparity;
         uint8_t* out = a.cost + size_t(x) * a.padded_d;
         __m512i left_bytes[8];
@@ -529,6 +529,52 @@ void require_stride(const char* what, size_t stride, int32_t width) {
                                           std::to_string(width));
 }
 
+// Invalidates the 4-connected segments (neighbours connect when both are valid and
+// differ by <= max_diff) that have fewer than min_size pixels. Union-find over one
+// row-major scan: every root is the smallest index of its tree (the larger root is
+// linked below the smaller), so one forward pass then resolves each pixel's root.
+void remove_small_segments(float* disparity, size_t stride, float* confidence,
+                           size_t confidence_stride, int width, int height, int min_size,
+                           float max_diff, std::vector<int32_t>& parent,
+                           std::vector<int32_t>& size) {
+    const size_t w = size_t(width), n = w * size_t(height);
+    parent.resize(n);
+    size.assign(n, 0);
+    auto root = [&](int32_t i) {
+        while (parent[i] != i) i = parent[i] = parent[parent[i]];  // path halving
+        return i;
+    };
+    auto join = [&](int32_t a, int32_t b) {
+        a = root(a), b = root(b);
+        if (a != b) parent[std::max(a, b)] = std::min(a, b);
+    };
+    for (int y = 0; y < height; ++y) {
+        const float* row = disparity + size_t(y) * stride;
+        const float* up = y > 0 ? row - stride : nullptr;
+        for (int x = 0; x < width; ++x) {
+            const int32_t i = int32_t(size_t(y) * w + size_t(x));
+            parent[i] = i;
+            const float v = row[x];
+            if (v == 0.0f) continue;
+            if (x > 0 && row[x - 1] != 0.0f && std::fabs(row[x - 1] - v) <= max_diff) join(i, i - 1);
+            if (up && up[x] != 0.0f && std::fabs(up[x] - v) <= max_diff) join(i, int32_t(i - w));
+        }
+    }
+    for (size_t i = 0; i < n; ++i) {
+        parent[i] = parent[parent[i]];  // parent[i] <= i, already resolved
+        ++size[size_t(parent[i])];
+    }
+    for (int y = 0; y < height; ++y) {
+        float* row = disparity + size_t(y) * stride;
+        float* conf = confidence ? confidence + size_t(y) * confidence_stride : nullptr;
+        for (int x = 0; x < width; ++x) {
+            if (row[x] == 0.0f || size[size_t(parent[size_t(y) * w + size_t(x)])] >= min_size) continue;
+            row[x] = 0.0f;
+            if (conf) conf[x] = 0.0f;
+        }
+    }
+}
+
 }  // namespace
 
 void census_byte_planes(const uint8_t* image, size_t stride, int width, int height, int cw,
@@ -591,7 +637,7 @@ size_t sgm_working_bytes(const SgmParams& p, int32_t width, int32_t height) {
                               right_w * 4 + w * 6;                                // WTA rows
     const size_t shared = census_bytes * size_t(height) * (w + right_w) +  // census planes
                           size_t(height) * (w + right_w) * 3 +             // grey + BT extrema
-                          w * size_t(height) * (sizeof(float) + 1);  // post
+                          w * size_t(height) * (sizeof(float) + 2 * sizeof(int32_t));  // post
     return active * per_stripe + shared;
 }
 
@@ -600,13 +646,6 @@ SgmMatcher::SgmMatcher(const SgmParams& p) : params_(p) {
     isa_ = sgm_avx512_supported() ? SgmIsa::kAvx512
            : sgm_avx2_supported() ? SgmIsa::kAvx2
                                   : SgmIsa::kPortable;
-    p2_table_.resize(256);
-    for (int g = 0; g < 256; ++g) {
-        // Hirschmüller's P2 adaptation, bounded: a strong intensity edge along the path
-        // makes a depth jump cheaper, P2·32/(32 + |ΔI|), never below P1.
-        const int adapted = p.p2_adaptive ? p.p2 * 32 / (32 + g) : p.p2;
-        p2_table_[g] = uint8_t(std::max(p.p1, adapted));
-    }
 }
 
 void SgmMatcher::set_isa(SgmIsa isa) {
@@ -725,40 +764,10 @@ void SgmMatcher::match(const uint8_t* left, size_t left_stride, const uint8_t* r
             median3(scratch_.data(), width, height, y0, y1, disparity, disparity_stride);
         });
     }
-    if (p.segment_min_size > 0) {
-        // Flood fill of 4-connected segments whose neighbour steps are <= segment_max_diff.
-        segment_visited_.assign(w * h, 0);
-        std::vector<int32_t> stack, members;
-        auto value = [&](size_t idx) { return disparity[(idx / w) * disparity_stride + idx % w]; };
-        for (size_t seed = 0; seed < w * h; ++seed) {
-            if (segment_visited_[seed] || value(seed) == 0.0f) continue;
-            members.clear();
-            stack.assign(1, int32_t(seed));
-            segment_visited_[seed] = 1;
-            while (!stack.empty()) {
-                const size_t idx = size_t(stack.back());
-                stack.pop_back();
-                members.push_back(int32_t(idx));
-                const size_t x = idx % w, y = idx / w;
-                const float v = value(idx);
-                const size_t neighbours[4] = {x > 0 ? idx - 1 : idx, x + 1 < w ? idx + 1 : idx,
-                                              y > 0 ? idx - w : idx, y + 1 < h ? idx + w : idx};
-                for (size_t n : neighbours) {
-                    if (segment_visited_[n]) continue;
-                    const float nv = value(n);
-                    if (nv == 0.0f || std::fabs(nv - v) > p.segment_max_diff) continue;
-                    segment_visited_[n] = 1;
-                    stack.push_back(int32_t(n));
-                }
-            }
-            if (int32_t(members.size()) >= p.segment_min_size) continue;
-            for (int32_t idx : members) {
-                const size_t x = size_t(idx) % w, y = size_t(idx) / w;
-                disparity[y * disparity_stride + x] = 0.0f;
-                if (confidence) confidence[y * confidence_stride + x] = 0.0f;
-            }
-        }
-    }
+    if (p.segment_min_size > 0)
+        remove_small_segments(disparity, disparity_stride, confidence, confidence_stride, width,
+                              height, p.segment_min_size, p.segment_max_diff, segment_parent_,
+                              segment_size_);
 }
 
 void SgmMatcher::run_stripe(int stripe, int num_stripes, StripeBuffers& buf, float* disparity,
@@ -778,6 +787,10 @@ void SgmMatcher::run_stripe(int stripe, int num_stripes, StripeBuffers& buf, flo
     const size_t pixel_stride = size_t(Dp) + 64;
     const size_t row_bytes = (w + 2 * kGuardPixels) * pixel_stride;
     const bool avx2 = isa_ != SgmIsa::kPortable;  // cost and WTA kernels
+    // Columns left of the first full-range column are invalid unless match_left_strip;
+    // the sweeps start kSgmWarmupCols before it so the paths from the left have warmed up.
+    const int x_begin =
+        p.match_left_strip ? 0 : std::clamp(min_d + D - 1 - kSgmWarmupCols, 0, W);
     const bool padded = D != Dp;
     const AggregateRowFn aggregate = isa_ == SgmIsa::kAvx512 ? avx512::aggregate_row_for(Dp, padded)
                                      : isa_ == SgmIsa::kAvx2 ? avx2::aggregate_row_for(Dp, padded)
@@ -831,13 +844,13 @@ void SgmMatcher::run_stripe(int stripe, int num_stripes, StripeBuffers& buf, flo
                       bt ? &left_bt_max_[li] : nullptr, bt ? &right_grey_rev_[ri] : nullptr,
                       bt ? &right_bt_min_rev_[ri] : nullptr,
                       bt ? &right_bt_max_rev_[ri] : nullptr,
-                      bt ? int(std::lround(p.bt_weight * 16.0f)) : 0, W, min_d, Dp, dst};
+                      bt ? int(std::lround(p.bt_weight * 16.0f)) : 0, x_begin, W, min_d, Dp, dst};
         if (isa_ == SgmIsa::kAvx512) avx512::cost_row(a);
         else if (avx2) cost_row_avx2(a);
         else cost_row_portable(a);
         // Disparities whose right pixel is outside the image get the maximum cost,
         // padding lanes 255 (their L then saturates and never wins).
-        for (int x = 0; x < W; ++x) {
+        for (int x = x_begin; x < W; ++x) {
             uint8_t* c = dst + size_t(x) * Dp;
             const int first_outside = std::max(0, x - min_d + 1);
             if (first_outside < D) std::memset(c + first_outside, kSgmMaxCost, size_t(D - first_outside));
@@ -845,22 +858,32 @@ void SgmMatcher::run_stripe(int stripe, int num_stripes, StripeBuffers& buf, flo
         }
         return static_cast<const uint8_t*>(dst);
     };
+    // P2 at the columns [x_begin, W) of row y along direction d (predecessor
+    // (x - dx, y - dy)); plain P2 where the predecessor lies outside the sweep.
+    const uint8_t* grey = left_grey_.data();
+    const auto adaptive_p2 = isa_ == SgmIsa::kAvx512 ? avx512::adaptive_p2_row
+                             : isa_ == SgmIsa::kAvx2 ? avx2::adaptive_p2_row
+                                                     : portable::adaptive_p2_row;
+    auto p2_along = [&](int y, Direction d, uint8_t* out) {
+        const int py = y - d.dy;
+        // Columns whose predecessor column is inside the image.
+        const int lo = std::max(x_begin, d.dx), hi = std::min(W, W + d.dx);
+        if (!p.p2_adaptive || py < row_begin || py >= row_end || lo >= hi) {
+            std::memset(out + x_begin, p.p2, size_t(W - x_begin));
+            return;
+        }
+        std::memset(out + x_begin, p.p2, size_t(lo - x_begin));
+        std::memset(out + hi, p.p2, size_t(W - hi));
+        adaptive_p2(grey + size_t(y) * w + lo, grey + size_t(py) * w + (lo - d.dx), hi - lo, p.p1,
+                    p.p2, out + lo);
+    };
     // P2 of the first `dirs` non-horizontal paths and (at index dirs) the horizontal
     // one at every pixel of row y; `down_sweep` selects the direction set.
-    const uint8_t* grey = left_grey_.data();
     auto fill_p2 = [&](int y, bool down_sweep, int dirs) {
         for (int k = 0; k <= dirs; ++k) {
             const Direction d = k < dirs ? Direction{down[k].dx, down_sweep ? down[k].dy : -down[k].dy}
                                          : Direction{down_sweep ? 1 : -1, 0};
-            const int py = y - d.dy;
-            uint8_t* out = &buf.p2[size_t(k) * w];
-            const bool row_inside = py >= row_begin && py < row_end;
-            for (int x = 0; x < W; ++x) {
-                const int px = x - d.dx;
-                out[x] = row_inside && px >= 0 && px < W
-                             ? p2_table_[std::abs(int(grey[size_t(y) * w + x]) - int(grey[size_t(py) * w + px]))]
-                             : uint8_t(p.p2);
-            }
+            p2_along(y, d, &buf.p2[size_t(k) * w]);
         }
     };
     // One row of a sweep: the horizontal path (left to right when down_sweep, else right
@@ -872,6 +895,7 @@ void SgmMatcher::run_stripe(int stripe, int num_stripes, StripeBuffers& buf, flo
         fill_p2(y, down_sweep, dirs);
         AggregateRow a{};
         a.cost = cost;
+        a.x_begin = x_begin;
         a.width = W;
         a.pixel_stride = pixel_stride;
         a.num_dirs = dirs;
@@ -899,7 +923,8 @@ void SgmMatcher::run_stripe(int stripe, int num_stripes, StripeBuffers& buf, flo
     auto finish_row = [&](int y, uint16_t* sum_row) {
         std::fill(buf.right_min.begin(), buf.right_min.end(), kNoRightMatch);
         std::fill(buf.right_arg.begin(), buf.right_arg.end(), 0);
-        for (int x = 0; x < W; ++x) {
+        std::fill(buf.best.begin(), buf.best.begin() + x_begin, int16_t(-1));
+        for (int x = x_begin; x < W; ++x) {
             uint16_t* s = sum_row + size_t(x) * Dp;
             const int lanes = std::min(D, x - min_d + 1);  // right pixel inside the image
             buf.best[x] = -1;
@@ -963,12 +988,7 @@ void SgmMatcher::run_stripe(int stripe, int num_stripes, StripeBuffers& buf, flo
         buf.sum_row.resize(2 * cells);
         auto cost_of = [&](int y) { return buf.cost_row.data() + size_t(y & 1) * cells; };
         auto sum_of = [&](int y) { return buf.sum_row.data() + size_t(y & 1) * cells; };
-        auto fill_trail_p2 = [&](int y) {  // right to left: predecessor x + 1
-            const uint8_t* g = grey + size_t(y) * w;
-            for (int x = 0; x < W; ++x)
-                buf.trail_p2[x] = x + 1 < W ? p2_table_[std::abs(int(g[x]) - int(g[x + 1]))]
-                                            : uint8_t(p.p2);
-        };
+        auto fill_trail_p2 = [&](int y) { p2_along(y, Direction{-1, 0}, buf.trail_p2.data()); };
         for (int y = row_begin; y < out_end; ++y) {
             const bool output = y >= out_begin;
             const bool trail = y - 1 >= out_begin;

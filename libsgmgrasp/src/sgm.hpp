@@ -62,6 +62,7 @@ constexpr int32_t kSgmMaxCost = 63;       // clamp of the per-pixel matching cos
 constexpr int32_t kSgmMaxP2 = 255 - kSgmMaxCost;
 constexpr int32_t kSgmWarmupRows = 16;    // rows each sweep starts outside the stripe
 constexpr int32_t kSgmStripeRows = 120;   // nominal output rows per stripe
+constexpr int32_t kSgmWarmupCols = 32;    // columns the sweeps start left of the first valid one
 
 struct SgmParams {
     int32_t min_disparity = 0;         // [0, 512]
@@ -155,9 +156,8 @@ private:
     std::vector<uint8_t> left_grey_, right_grey_rev_;
     std::vector<uint8_t> left_bt_min_, left_bt_max_, right_bt_min_rev_, right_bt_max_rev_;
     std::vector<StripeBuffers> stripe_buffers_;
-    std::vector<uint8_t> p2_table_;          // P2 by |ΔI|
-    std::vector<float> scratch_;             // median / segment work image
-    std::vector<uint8_t> segment_visited_;
+    std::vector<float> scratch_;             // median work image
+    std::vector<int32_t> segment_parent_, segment_size_;  // segment union-find
 };
 
 }  // namespace sgg::detail

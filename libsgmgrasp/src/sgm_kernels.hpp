@@ -62,7 +62,8 @@ void aggregate_row(const AggregateRow& a) {
     T trail[kVec];
     for (int v = 0; v < kVec; ++v) trail[v] = V::set1(0);
 
-    for (int step = 0; step < width; ++step) {
+    const int x_begin = a.x_begin;
+    for (int step = 0; step < width - x_begin; ++step) {
         if (trailing) {
             const int xt = width - 1 - step;
             T cost[kVec], below[kVec], above[kVec];
@@ -83,7 +84,7 @@ void aggregate_row(const AggregateRow& a) {
             }
         }
 
-        const int x = a.reverse ? width - 1 - step : step;
+        const int x = a.reverse ? width - 1 - step : x_begin + step;
         T cost[kVec];
         for (int v = 0; v < kVec; ++v) cost[v] = V::load(a.cost + size_t(x) * dp + v * V::kLanes);
         U acc[2 * kVec];
@@ -146,6 +147,20 @@ inline AggregateRowFn aggregate_row_for(int padded_d, bool padded) {
 
 // The scalar stages below are plain C++ here so that each instruction set gets its
 // own auto-vectorised copy.
+
+// Adaptive P2 between n pixels and their predecessors along a path:
+// max(P1, P2·32 / (32 + |ΔI|)) (Hirschmüller's adaptation, bounded below by P1).
+// The float division gives the integer quotient exactly: P2·32 <= 6144 and the
+// divisor is in [32, 287], so a non-integer quotient is >= 1/287 away from an integer,
+// far more than the float rounding error; that keeps every instruction set identical.
+void adaptive_p2_row(const uint8_t* grey, const uint8_t* pred, int n, int p1, int p2,
+                     uint8_t* out) {
+    const float numerator = float(p2 * 32);
+    for (int i = 0; i < n; ++i) {
+        const int gradient = std::abs(int(grey[i]) - int(pred[i]));
+        out[i] = uint8_t(std::max(p1, int(numerator / float(32 + gradient))));
+    }
+}
 
 // 3x3 median over the valid (non-zero) neighbours of each valid pixel; rows
 // [y_begin, y_end) of dst from src, a (width + 2) x (height + 2) copy of the image

@@ -10,6 +10,7 @@
 #include <limits>
 #include <mutex>
 #include <string>
+#include <type_traits>
 
 #include "error.hpp"
 #include "parallel.hpp"
@@ -169,16 +170,33 @@ struct AggregateRow {
     int p1;
     bool reverse;
     SumMode sum_mode;
-    uint16_t* sum;                // width x Dp
-    const uint16_t* sum_in;
+    void* sum;                    // width x Dp of the kernel's Sum type (uint16_t or uint8_t)
+    const void* sum_in;
     const uint8_t* pad_mask;      // Dp bytes, 0xFF on lanes >= num_disparities
     // Optional: also run a right-to-left path over another row (cost, P2 per pixel),
     // adding its L' to that row's S in place. nullptr: none.
     const uint8_t* trail_cost;
     const uint8_t* trail_p2;
-    uint16_t* trail_sum;
+    void* trail_sum;
 };
 using AggregateRowFn = void (*)(const AggregateRow&);
+
+// Winner-takes-all result of one pixel: the best index (first minimum; -1: none), its
+// cost and the lowest cost with |i - best| > 1.
+struct Winner {
+    int index;
+    uint16_t cost, second;
+};
+
+// 0, 1, ..., 255: the lane index vectors of the 8-bit right-image WTA.
+struct LaneIndex {
+    alignas(64) uint8_t v[256];
+    constexpr LaneIndex() : v() {
+        for (int i = 0; i < 256; ++i) v[i] = uint8_t(i);
+    }
+};
+constexpr LaneIndex kLaneIndices{};
+constexpr const uint8_t* kLaneIndex = kLaneIndices.v;
 
 namespace portable {
 // Plain C++ on 16-lane arrays (the compiler vectorises them for the baseline ISA).
@@ -229,6 +247,19 @@ struct V {
     static void store16(uint16_t* p, U u) { std::memcpy(p, u.h, 16); }
     static void stream16(uint16_t* p, U u) { store16(p, u); }
     static void fence() {}
+    static int first_eq(T a, uint8_t value) {
+        for (int i = 0; i < 16; ++i)
+            if (a.b[i] == value) return i;
+        return -1;
+    }
+    static T lt(T a, T b) {
+        for (int i = 0; i < 16; ++i) a.b[i] = a.b[i] < b.b[i] ? 0xFF : 0;
+        return a;
+    }
+    static T select(T mask, T a, T b) {
+        for (int i = 0; i < 16; ++i) a.b[i] = mask.b[i] ? a.b[i] : b.b[i];
+        return a;
+    }
 };
 #include "sgm_kernels.hpp"
 }  // namespace portable
@@ -270,6 +301,15 @@ struct V {
     static void store16(uint16_t* p, U u) { _mm256_storeu_si256((__m256i*)p, u); }
     static void stream16(uint16_t* p, U u) { _mm256_stream_si256((__m256i*)p, u); }
     static void fence() { _mm_sfence(); }
+    static int first_eq(T a, uint8_t value) {
+        const unsigned m = unsigned(_mm256_movemask_epi8(_mm256_cmpeq_epi8(a, set1(value))));
+        return m ? __builtin_ctz(m) : -1;
+    }
+    static T lt(T a, T b) {  // unsigned: flip the sign bits for the signed compare
+        const __m256i bias = _mm256_set1_epi8(char(0x80));
+        return _mm256_cmpgt_epi8(_mm256_xor_si256(b, bias), _mm256_xor_si256(a, bias));
+    }
+    static T select(T mask, T a, T b) { return _mm256_blendv_epi8(b, a, mask); }
 };
 #include "sgm_kernels.hpp"
 }  // namespace avx2
@@ -278,9 +318,10 @@ struct V {
 #pragma GCC push_options
 #pragma GCC target("avx512f,avx512bw,avx512bitalg")
 // GCC 12's AVX-512 cast/extract intrinsics start from _mm*_undefined_*() and trip a
-// false -Wmaybe-uninitialized.
+// false -Wmaybe-uninitialized (and -Wuninitialized once inlined into the WTA).
 #pragma GCC diagnostic push
 #pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+#pragma GCC diagnostic ignored "-Wuninitialized"
 namespace avx512 {
 struct V {
     static constexpr int kLanes = 64;
@@ -314,6 +355,14 @@ struct V {
     static void store16(uint16_t* p, U u) { _mm512_storeu_si512(p, u); }
     static void stream16(uint16_t* p, U u) { _mm512_stream_si512((__m512i*)p, u); }
     static void fence() { _mm_sfence(); }
+    static int first_eq(T a, uint8_t value) {
+        const uint64_t m = _mm512_cmpeq_epi8_mask(a, set1(value));
+        return m ? __builtin_ctzll(m) : -1;
+    }
+    static T lt(T a, T b) { return _mm512_movm_epi8(_mm512_cmplt_epu8_mask(a, b)); }
+    static T select(T mask, T a, T b) {
+        return _mm512_mask_blend_epi8(_mm512_movepi8_mask(mask), b, a);
+    }
 };
 #include "sgm_kernels.hpp"
 
@@ -373,12 +422,7 @@ void cost_row(const CostRowArgs& a) {
 }  // namespace avx512
 #pragma GCC diagnostic pop
 #pragma GCC pop_options
-// Winner-takes-all over the first `lanes` disparities of one pixel's S: the best
-// index (first minimum), its cost and the lowest cost with |i - best| > 1.
-struct Winner {
-    int index;
-    uint16_t cost, second;
-};
+// Winner-takes-all over the first `lanes` disparities of one pixel's 16-bit S.
 
 Winner winner_portable(const uint16_t* sum, int lanes) {
     Winner w{0, sum[0], kNoSecond};
@@ -792,9 +836,22 @@ void SgmMatcher::run_stripe(int stripe, int num_stripes, StripeBuffers& buf, flo
     const int x_begin =
         p.match_left_strip ? 0 : std::clamp(min_d + D - 1 - kSgmWarmupCols, 0, W);
     const bool padded = D != Dp;
-    const AggregateRowFn aggregate = isa_ == SgmIsa::kAvx512 ? avx512::aggregate_row_for(Dp, padded)
-                                     : isa_ == SgmIsa::kAvx2 ? avx2::aggregate_row_for(Dp, padded)
-                                                             : portable::aggregate_row_for(Dp, padded);
+    // The single sweep (5 paths) keeps S in 8 bits, the two-sweep path sets in 16.
+    const bool bytes_sum = p.paths == 5;
+    const AggregateRowFn aggregate =
+        isa_ == SgmIsa::kAvx512
+            ? (bytes_sum ? avx512::aggregate_row_for<uint8_t>(Dp, padded)
+                         : avx512::aggregate_row_for<uint16_t>(Dp, padded))
+        : isa_ == SgmIsa::kAvx2 ? (bytes_sum ? avx2::aggregate_row_for<uint8_t>(Dp, padded)
+                                             : avx2::aggregate_row_for<uint16_t>(Dp, padded))
+                                : (bytes_sum ? portable::aggregate_row_for<uint8_t>(Dp, padded)
+                                             : portable::aggregate_row_for<uint16_t>(Dp, padded));
+    const auto winner_u8 = isa_ == SgmIsa::kAvx512 ? avx512::winner_u8_for(Dp)
+                           : isa_ == SgmIsa::kAvx2 ? avx2::winner_u8_for(Dp)
+                                                   : portable::winner_u8_for(Dp);
+    const auto right_update_u8 = isa_ == SgmIsa::kAvx512 ? avx512::right_update_u8_for(Dp)
+                                 : isa_ == SgmIsa::kAvx2 ? avx2::right_update_u8_for(Dp)
+                                                         : portable::right_update_u8_for(Dp);
 
     const std::vector<Direction> down = downward_directions(p.paths);
     const int num_dirs = int(down.size());
@@ -889,9 +946,9 @@ void SgmMatcher::run_stripe(int stripe, int num_stripes, StripeBuffers& buf, flo
     // One row of a sweep: the horizontal path (left to right when down_sweep, else right
     // to left) and the first `dirs` non-horizontal paths of that sweep.
     auto aggregate_sweep_row = [&](int y, bool down_sweep, int dirs, const uint8_t* cost,
-                                   SumMode mode, uint16_t* sum, const uint16_t* sum_in,
+                                   SumMode mode, void* sum, const void* sum_in,
                                    const uint8_t* trail_cost = nullptr,
-                                   uint16_t* trail_sum = nullptr) {
+                                   void* trail_sum = nullptr) {
         fill_p2(y, down_sweep, dirs);
         AggregateRow a{};
         a.cost = cost;
@@ -920,27 +977,50 @@ void SgmMatcher::run_stripe(int stripe, int num_stripes, StripeBuffers& buf, flo
 
     const bool full_strip = p.match_left_strip;
     // WTA, uniqueness, sub-pixel and left-right check of output row y from its S.
-    auto finish_row = [&](int y, uint16_t* sum_row) {
-        std::fill(buf.right_min.begin(), buf.right_min.end(), kNoRightMatch);
-        std::fill(buf.right_arg.begin(), buf.right_arg.end(), 0);
+    // 8-bit WTA: 0xFF past a pixel's lanes, from exclude.data() + Dp - lanes on.
+    if (bytes_sum) {
+        buf.exclude.assign(size_t(2 * Dp), 0);
+        std::fill(buf.exclude.begin() + Dp, buf.exclude.end(), 0xFF);
+        buf.right_min8.resize(right_w);
+        buf.right_arg8.resize(right_w);
+    }
+    // WTA, uniqueness, sub-pixel and left-right check of output row y from its S
+    // (uint16_t or, for the single sweep, uint8_t).
+    auto finish_row = [&](int y, auto* sum_row) {
+        constexpr bool kBytesSum = std::is_same_v<std::remove_pointer_t<decltype(sum_row)>, uint8_t>;
+        if constexpr (kBytesSum) {
+            std::fill(buf.right_min8.begin(), buf.right_min8.end(), uint8_t(0xFF));
+            std::fill(buf.right_arg8.begin(), buf.right_arg8.end(), uint8_t(0));
+        } else {
+            std::fill(buf.right_min.begin(), buf.right_min.end(), kNoRightMatch);
+            std::fill(buf.right_arg.begin(), buf.right_arg.end(), 0);
+        }
         std::fill(buf.best.begin(), buf.best.begin() + x_begin, int16_t(-1));
         for (int x = x_begin; x < W; ++x) {
-            uint16_t* s = sum_row + size_t(x) * Dp;
+            auto* s = sum_row + size_t(x) * Dp;
             const int lanes = std::min(D, x - min_d + 1);  // right pixel inside the image
             buf.best[x] = -1;
             if (lanes <= 0) continue;
-            uint16_t* rmin = &buf.right_min[size_t(W - 1 - x + min_d)];
-            uint16_t* rarg = &buf.right_arg[size_t(W - 1 - x + min_d)];
+            const size_t right_index = size_t(W - 1 - x + min_d);
             const bool full = lanes == D;
-            // All D lanes: those past `lanes` only touch entries of right pixels left of
+            Winner win{-1, 0, kNoSecond};
+            // All lanes: those past `lanes` only touch entries of right pixels left of
             // the image (x - min_d - i < 0), which are never read.
-            if (isa_ == SgmIsa::kAvx512) right_update_avx512(s, D, rmin, rarg);
-            else if (avx2) right_update_avx2(s, D, rmin, rarg);
-            else right_update_portable(s, D, rmin, rarg);
-            if (!full && !full_strip) continue;
-            const Winner win = isa_ == SgmIsa::kAvx512 ? winner_avx512(s, lanes)
-                               : avx2 && full            ? winner_avx2(s, lanes)
-                                                         : winner_portable(s, lanes);
+            if constexpr (kBytesSum) {
+                right_update_u8(s, &buf.right_min8[right_index], &buf.right_arg8[right_index]);
+                if (!full && !full_strip) continue;
+                win = winner_u8(s, buf.exclude.data() + (Dp - lanes), lanes);
+            } else {
+                uint16_t* rmin = &buf.right_min[right_index];
+                uint16_t* rarg = &buf.right_arg[right_index];
+                if (isa_ == SgmIsa::kAvx512) right_update_avx512(s, D, rmin, rarg);
+                else if (avx2) right_update_avx2(s, D, rmin, rarg);
+                else right_update_portable(s, D, rmin, rarg);
+                if (!full && !full_strip) continue;
+                win = isa_ == SgmIsa::kAvx512 ? winner_avx512(s, lanes)
+                      : avx2 && full            ? winner_avx2(s, lanes)
+                                                : winner_portable(s, lanes);
+            }
             buf.best[x] = int16_t(win.index);
             buf.best_cost[x] = win.cost;
             buf.second_cost[x] = win.second;
@@ -953,13 +1033,14 @@ void SgmMatcher::run_stripe(int stripe, int num_stripes, StripeBuffers& buf, flo
             if (conf) conf[x] = 0.0f;
             const int i = buf.best[x];
             if (i < 0) continue;
-            const uint16_t* s = sum_row + size_t(x) * Dp;
+            const auto* s = sum_row + size_t(x) * Dp;
             const float best = buf.best_cost[x], second = buf.second_cost[x];
             if (p.uniqueness_ratio > 0.0f && buf.second_cost[x] != kNoSecond &&
                 best > (1.0f - p.uniqueness_ratio) * second)
                 continue;
             if (p.lr_check) {
-                const int right_i = buf.right_arg[size_t(W - 1 - (x - min_d - i))];
+                const size_t right_index = size_t(W - 1 - (x - min_d - i));
+                const int right_i = kBytesSum ? buf.right_arg8[right_index] : buf.right_arg[right_index];
                 if (std::abs(right_i - i) > p.lr_max_diff) continue;
             }
             const int lanes = std::min(D, x - min_d + 1);
@@ -985,9 +1066,9 @@ void SgmMatcher::run_stripe(int stripe, int num_stripes, StripeBuffers& buf, flo
         // left path of each output row runs fused with the next row's, and S never
         // leaves the two row buffers.
         buf.cost_row.resize(2 * cells);
-        buf.sum_row.resize(2 * cells);
+        buf.sum_row8.resize(2 * cells);
         auto cost_of = [&](int y) { return buf.cost_row.data() + size_t(y & 1) * cells; };
-        auto sum_of = [&](int y) { return buf.sum_row.data() + size_t(y & 1) * cells; };
+        auto sum_of = [&](int y) { return buf.sum_row8.data() + size_t(y & 1) * cells; };
         auto fill_trail_p2 = [&](int y) { p2_along(y, Direction{-1, 0}, buf.trail_p2.data()); };
         for (int y = row_begin; y < out_end; ++y) {
             const bool output = y >= out_begin;

@@ -133,12 +133,16 @@ private:
         std::vector<uint16_t> sum;         // top-down S of the stripe's output rows
         std::vector<uint8_t> cost_row;     // C of one row
         std::vector<uint16_t> sum_row;     // complete S of one row
+        std::vector<uint8_t> sum_row8;     // single sweep: 8-bit S of two rows
         std::vector<uint8_t> path_rows;    // L' ring rows per path, guards, a zero row
         std::vector<uint8_t> p2;           // P2 of one row, per path
         std::vector<uint8_t> trail_p2;     // P2 of the fused right-to-left path (5 paths)
         std::vector<uint8_t> pad_mask;     // 0xFF on lanes >= num_disparities
         std::vector<uint16_t> right_min;   // right-image WTA, reversed x
         std::vector<uint16_t> right_arg;
+        std::vector<uint8_t> right_min8;   // the same for the 8-bit S
+        std::vector<uint8_t> right_arg8;
+        std::vector<uint8_t> exclude;      // Dp zero bytes, then Dp 0xFF (8-bit WTA lanes)
         std::vector<int16_t> best;         // left WTA of one row
         std::vector<uint16_t> best_cost;
         std::vector<uint16_t> second_cost;

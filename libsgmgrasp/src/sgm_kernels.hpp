@@ -3,15 +3,16 @@
 // includes it several times, each time inside its own namespace that first defines
 // `V` (portable arrays, AVX2, AVX-512BW) and, for the SIMD ones, inside a
 // `#pragma GCC target(...)` region, so every function here is compiled for that
-// instruction set. Hence no include guard. Needs <cstdint>, <cstddef> and
-// AggregateRow (sgm.cpp) in scope.
+// instruction set. Hence no include guard. Needs <cstdint>, <cstddef>, <type_traits>,
+// AggregateRow, Winner, kNoSecond and kLaneIndex (sgm.cpp) in scope.
 //
 // V provides: kLanes (uint8 lanes per vector), T (vector of uint8), U (vector of
 // kLanes / 2 uint16), load/store (unaligned), set1, adds/subs (saturating u8), min, or_,
 // shift_in_low(prev, a) = {prev[last], a[0..last-1]}, shift_in_high(a, next) =
 // {a[1..last], next[0]}, hmin (horizontal min), widen (u8 -> two U, lane order kept),
-// add16, load16, store16, stream16 (non-temporal store to 64-byte aligned memory) and
-// fence (orders the streaming stores).
+// add16, load16, store16, stream16 (non-temporal store to 64-byte aligned memory),
+// fence (orders the streaming stores), first_eq (index of the first lane equal to a
+// value, -1 if none), lt (0xFF where a < b, unsigned) and select (mask ? a : b).
 
 // One step of the path recursion for the kVec vectors of one pixel:
 //   L(d) = C(d) + min(L'p(d), L'p(d-1) + P1, L'p(d+1) + P1, P2),  L' = L - min_d L,
@@ -39,11 +40,13 @@ inline void path_recursion(const typename V::T* cost, const typename V::T* same,
 }
 
 // Aggregates one row along every path of one sweep (see AggregateRow) and adds the
-// L' of all of them to S. kBytes = padded disparities / 64.
-template <int kBytes, bool kPad>
+// L' of all of them to S. kBytes = padded disparities / 64. Sum = uint16_t: S is exact;
+// uint8_t: S = min(255, sum of L'), saturating adds without widening (one sweep).
+template <int kBytes, bool kPad, typename Sum>
 void aggregate_row(const AggregateRow& a) {
     using T = typename V::T;
     using U = typename V::U;
+    constexpr bool kBytesSum = std::is_same_v<Sum, uint8_t>;
     constexpr int kVec = kBytes * 64 / V::kLanes;
     const int width = a.width;
     const size_t dp = size_t(kBytes) * 64;
@@ -74,20 +77,26 @@ void aggregate_row(const AggregateRow& a) {
             }
             path_recursion<kVec, kPad>(cost, trail, below, above, p1, V::set1(a.trail_p2[xt]),
                                        pad, trail);
-            uint16_t* sum = a.trail_sum + size_t(xt) * dp;
+            Sum* sum = static_cast<Sum*>(a.trail_sum) + size_t(xt) * dp;
             for (int v = 0; v < kVec; ++v) {
-                U lo, hi;
-                V::widen(trail[v], lo, hi);
-                uint16_t* s = sum + 2 * v * (V::kLanes / 2);
-                V::store16(s, V::add16(lo, V::load16(s)));
-                V::store16(s + V::kLanes / 2, V::add16(hi, V::load16(s + V::kLanes / 2)));
+                if constexpr (kBytesSum) {
+                    uint8_t* s = sum + v * V::kLanes;
+                    V::store(s, V::adds(trail[v], V::load(s)));
+                } else {
+                    U lo, hi;
+                    V::widen(trail[v], lo, hi);
+                    uint16_t* s = sum + 2 * v * (V::kLanes / 2);
+                    V::store16(s, V::add16(lo, V::load16(s)));
+                    V::store16(s + V::kLanes / 2, V::add16(hi, V::load16(s + V::kLanes / 2)));
+                }
             }
         }
 
         const int x = a.reverse ? width - 1 - step : x_begin + step;
         T cost[kVec];
         for (int v = 0; v < kVec; ++v) cost[v] = V::load(a.cost + size_t(x) * dp + v * V::kLanes);
-        U acc[2 * kVec];
+        U acc[2 * kVec];  // S of this pixel: 16-bit
+        T acc8[kVec];     // or 8-bit
 
         {
             T below[kVec], above[kVec];
@@ -97,7 +106,10 @@ void aggregate_row(const AggregateRow& a) {
             }
             path_recursion<kVec, kPad>(cost, horizontal, below, above, p1,
                                        V::set1(a.p2[a.num_dirs][x]), pad, horizontal);
-            for (int v = 0; v < kVec; ++v) V::widen(horizontal[v], acc[2 * v], acc[2 * v + 1]);
+            for (int v = 0; v < kVec; ++v) {
+                if constexpr (kBytesSum) acc8[v] = horizontal[v];
+                else V::widen(horizontal[v], acc[2 * v], acc[2 * v + 1]);
+            }
         }
 
         for (int k = 0; k < a.num_dirs; ++k) {
@@ -112,21 +124,31 @@ void aggregate_row(const AggregateRow& a) {
             uint8_t* dst = a.out[k] + size_t(x) * a.pixel_stride;
             for (int v = 0; v < kVec; ++v) {
                 V::store(dst + v * V::kLanes, out[v]);
-                U lo, hi;
-                V::widen(out[v], lo, hi);
-                acc[2 * v] = V::add16(acc[2 * v], lo);
-                acc[2 * v + 1] = V::add16(acc[2 * v + 1], hi);
+                if constexpr (kBytesSum) {
+                    acc8[v] = V::adds(acc8[v], out[v]);
+                } else {
+                    U lo, hi;
+                    V::widen(out[v], lo, hi);
+                    acc[2 * v] = V::add16(acc[2 * v], lo);
+                    acc[2 * v + 1] = V::add16(acc[2 * v + 1], hi);
+                }
             }
         }
 
         if (a.sum_mode == SumMode::kNone) continue;
-        uint16_t* sum = a.sum + size_t(x) * dp;
-        if (a.sum_mode == SumMode::kStream) {
+        Sum* sum = static_cast<Sum*>(a.sum) + size_t(x) * dp;
+        if constexpr (kBytesSum) {
+            const uint8_t* sum_in = static_cast<const uint8_t*>(a.sum_in) + size_t(x) * dp;
+            for (int v = 0; v < kVec; ++v)
+                V::store(sum + v * V::kLanes, a.sum_mode == SumMode::kAdd
+                                                  ? V::adds(acc8[v], V::load(sum_in + v * V::kLanes))
+                                                  : acc8[v]);
+        } else if (a.sum_mode == SumMode::kStream) {
             for (int u = 0; u < 2 * kVec; ++u) V::stream16(sum + u * (V::kLanes / 2), acc[u]);
         } else if (a.sum_mode == SumMode::kStore) {
             for (int u = 0; u < 2 * kVec; ++u) V::store16(sum + u * (V::kLanes / 2), acc[u]);
         } else {
-            const uint16_t* sum_in = a.sum_in + size_t(x) * dp;
+            const uint16_t* sum_in = static_cast<const uint16_t*>(a.sum_in) + size_t(x) * dp;
             for (int u = 0; u < 2 * kVec; ++u)
                 V::store16(sum + u * (V::kLanes / 2),
                            V::add16(acc[u], V::load16(sum_in + u * (V::kLanes / 2))));
@@ -136,12 +158,83 @@ void aggregate_row(const AggregateRow& a) {
 }
 
 // The instantiation for a padded disparity count (a multiple of 64 up to 256).
-inline AggregateRowFn aggregate_row_for(int padded_d, bool padded) {
+template <typename Sum>
+AggregateRowFn aggregate_row_for(int padded_d, bool padded) {
     switch (padded_d / 64) {
-        case 1: return padded ? aggregate_row<1, true> : aggregate_row<1, false>;
-        case 2: return padded ? aggregate_row<2, true> : aggregate_row<2, false>;
-        case 3: return padded ? aggregate_row<3, true> : aggregate_row<3, false>;
-        default: return padded ? aggregate_row<4, true> : aggregate_row<4, false>;
+        case 1: return padded ? aggregate_row<1, true, Sum> : aggregate_row<1, false, Sum>;
+        case 2: return padded ? aggregate_row<2, true, Sum> : aggregate_row<2, false, Sum>;
+        case 3: return padded ? aggregate_row<3, true, Sum> : aggregate_row<3, false, Sum>;
+        default: return padded ? aggregate_row<4, true, Sum> : aggregate_row<4, false, Sum>;
+    }
+}
+
+// Winner-takes-all over one pixel's 8-bit S; lanes where `exclude` is 0xFF (past the
+// pixel's range, padding) do not take part. 255 means "255 or more", so a pixel whose
+// lowest S is 255 has no winner (index -1). Otherwise: the first lowest lane, its S and
+// the lowest S with |i - index| > 1 (kNoSecond when no such lane exists).
+template <int kBytes>
+Winner winner_u8(const uint8_t* sum, const uint8_t* exclude, int lanes) {
+    using T = typename V::T;
+    constexpr int kVec = kBytes * 64 / V::kLanes;
+    T v[kVec];
+    T lowest = V::set1(0xFF);
+    for (int k = 0; k < kVec; ++k) {
+        v[k] = V::or_(V::load(sum + k * V::kLanes), V::load(exclude + k * V::kLanes));
+        lowest = V::min(lowest, v[k]);
+    }
+    Winner w{-1, V::hmin(lowest), kNoSecond};
+    if (w.cost == 0xFF) return w;
+    for (int k = 0; k < kVec; ++k) {
+        const int i = V::first_eq(v[k], uint8_t(w.cost));
+        if (i >= 0) {
+            w.index = k * V::kLanes + i;
+            break;
+        }
+    }
+    const int lo = std::max(0, w.index - 1), hi = std::min(lanes - 1, w.index + 1);
+    if (hi - lo + 1 == lanes) return w;
+    // Lanes in [lo, hi] become 255 (a select on the lane indices: no byte stores).
+    const T first = V::set1(uint8_t(lo)), last = V::set1(uint8_t(hi)), none = V::set1(0xFF);
+    lowest = none;
+    for (int k = 0; k < kVec; ++k) {
+        const T index = V::load(kLaneIndex + k * V::kLanes);
+        const T outside = V::or_(V::lt(index, first), V::lt(last, index));
+        lowest = V::min(lowest, V::select(outside, v[k], none));
+    }
+    w.second = V::hmin(lowest);
+    return w;
+}
+
+// Right-image WTA from the 8-bit S of one left pixel x (all padded lanes; see
+// right_update_portable): right pixel x - min_d - i keeps the lowest S and its i.
+template <int kBytes>
+void right_update_u8(const uint8_t* sum, uint8_t* right_min, uint8_t* right_arg) {
+    using T = typename V::T;
+    constexpr int kVec = kBytes * 64 / V::kLanes;
+    for (int k = 0; k < kVec; ++k) {
+        const size_t o = size_t(k) * V::kLanes;
+        const T s = V::load(sum + o), r = V::load(right_min + o);
+        V::store(right_min + o, V::min(s, r));
+        V::store(right_arg + o, V::select(V::lt(s, r), V::load(kLaneIndex + o), V::load(right_arg + o)));
+    }
+}
+
+using WinnerU8Fn = Winner (*)(const uint8_t*, const uint8_t*, int);
+using RightUpdateU8Fn = void (*)(const uint8_t*, uint8_t*, uint8_t*);
+inline WinnerU8Fn winner_u8_for(int padded_d) {
+    switch (padded_d / 64) {
+        case 1: return winner_u8<1>;
+        case 2: return winner_u8<2>;
+        case 3: return winner_u8<3>;
+        default: return winner_u8<4>;
+    }
+}
+inline RightUpdateU8Fn right_update_u8_for(int padded_d) {
+    switch (padded_d / 64) {
+        case 1: return right_update_u8<1>;
+        case 2: return right_update_u8<2>;
+        case 3: return right_update_u8<3>;
+        default: return right_update_u8<4>;
     }
 }
 

@@ -20,11 +20,13 @@ namespace {
 
 #define SGG_AVX2 __attribute__((target("avx2")))
 
-// Path rows: each pixel's Dp lanes start kLaneOffset bytes into a slot of Dp + 64
-// bytes whose other bytes are 0xFF, so that the d-1 / d+1 neighbours of the first /
-// last lane read 255 (and P1 + 255 saturates, never winning the min). Two guard
-// pixels with zero lanes (a predecessor outside the image: L' = 0) sit at each end.
-constexpr int kLaneOffset = 32;
+// Path rows: each pixel's Dp lanes fill the start of a 64-byte aligned slot of Dp + 64
+// bytes whose last 64 bytes are 0xFF (and a 0xFF lead of kPathRowLead bytes precedes
+// the first slot), so that the d-1 / d+1 neighbours of the first / last lane read 255
+// (and P1 + 255 saturates, never winning the min) while the loads and stores of the
+// lanes themselves never split a cache line. Two guard pixels with zero lanes (a
+// predecessor outside the image: L' = 0) sit at each end of a row.
+constexpr size_t kPathRowLead = 64;
 constexpr int kGuardPixels = 2;
 constexpr uint16_t kNoRightMatch = 0x7FFF;  // above any sum (16 x 255), signed-safe
 constexpr uint16_t kNoSecond = 0xFFFF;
@@ -156,7 +158,7 @@ enum class SumMode { kNone, kStore, kStream, kAdd };
 // One row of one sweep. The horizontal path (predecessor x - 1, or x + 1 when
 // `reverse`) is kept in registers; the num_dirs others read the L' of their
 // predecessor row and write this row's. Path rows hold one slot of pixel_stride bytes
-// per pixel (lanes at +kLaneOffset, 0xFF guard bytes around them) and two zero-lane
+// per pixel (lanes first, then 0xFF guard bytes) and two zero-lane
 // guard pixels at each end, so x - dx is always addressable.
 struct AggregateRow {
     const uint8_t* cost;          // width x Dp matching costs of the row
@@ -223,6 +225,14 @@ struct V {
         for (int i = 0; i < 16; ++i) a.b[i] |= b.b[i];
         return a;
     }
+    static T and_(T a, T b) {
+        for (int i = 0; i < 16; ++i) a.b[i] &= b.b[i];
+        return a;
+    }
+    static T reverse(T a) {
+        std::reverse(a.b, a.b + 16);
+        return a;
+    }
     static T shift_in_low(T prev, T a) {
         T t;
         t.b[0] = prev.b[15];
@@ -285,6 +295,13 @@ struct V {
     static T subs(T a, T b) { return _mm256_subs_epu8(a, b); }
     static T min(T a, T b) { return _mm256_min_epu8(a, b); }
     static T or_(T a, T b) { return _mm256_or_si256(a, b); }
+    static T and_(T a, T b) { return _mm256_and_si256(a, b); }
+    static T reverse(T a) {  // bytes within each 128-bit lane, then the two lanes
+        const __m256i r = _mm256_shuffle_epi8(
+            a, _mm256_setr_epi8(15, 14, 13, 12, 11, 10, 9, 8, 7, 6, 5, 4, 3, 2, 1, 0, 15, 14, 13,
+                                12, 11, 10, 9, 8, 7, 6, 5, 4, 3, 2, 1, 0));
+        return _mm256_permute4x64_epi64(r, 0x4E);
+    }
     static T shift_in_low(T prev, T a) {
         return _mm256_alignr_epi8(a, _mm256_permute2x128_si256(prev, a, 0x21), 15);
     }
@@ -334,6 +351,12 @@ struct V {
     static T subs(T a, T b) { return _mm512_subs_epu8(a, b); }
     static T min(T a, T b) { return _mm512_min_epu8(a, b); }
     static T or_(T a, T b) { return _mm512_or_si512(a, b); }
+    static T and_(T a, T b) { return _mm512_and_si512(a, b); }
+    static T reverse(T a) {  // bytes within each 128-bit lane, then the four lanes
+        const __m512i within = _mm512_set4_epi32(0x00010203, 0x04050607, 0x08090A0B, 0x0C0D0E0F);
+        return _mm512_shuffle_i64x2(_mm512_shuffle_epi8(a, within), _mm512_shuffle_epi8(a, within),
+                                    0x1B);
+    }
     // Byte shifts across the 128-bit lanes: alignr_epi32 moves whole lanes, then
     // alignr_epi8 shifts within each lane.
     static T shift_in_low(T prev, T a) {
@@ -574,45 +597,74 @@ void require_stride(const char* what, size_t stride, int32_t width) {
 }
 
 // Invalidates the 4-connected segments (neighbours connect when both are valid and
-// differ by <= max_diff) that have fewer than min_size pixels. Union-find over one
-// row-major scan: every root is the smallest index of its tree (the larger root is
-// linked below the smaller), so one forward pass then resolves each pixel's root.
+// differ by <= max_diff) that have fewer than min_size pixels. One row-major scan gives
+// each pixel a provisional label: its left or upper neighbour's when connected, a new
+// one otherwise, and when both connect their labels are merged (union-find over labels,
+// the larger root linked below the smaller, so a forward pass then resolves every label
+// to its root). Sizes are counted per root, small segments cleared in a last pass.
 void remove_small_segments(float* disparity, size_t stride, float* confidence,
                            size_t confidence_stride, int width, int height, int min_size,
-                           float max_diff, std::vector<int32_t>& parent,
-                           std::vector<int32_t>& size) {
+                           float max_diff, std::vector<int32_t>& labels,
+                           std::vector<int32_t>& parent) {
     const size_t w = size_t(width), n = w * size_t(height);
-    parent.resize(n);
-    size.assign(n, 0);
-    auto root = [&](int32_t i) {
-        while (parent[i] != i) i = parent[i] = parent[parent[i]];  // path halving
-        return i;
-    };
-    auto join = [&](int32_t a, int32_t b) {
-        a = root(a), b = root(b);
-        if (a != b) parent[std::max(a, b)] = std::min(a, b);
+    labels.resize(n);
+    parent.resize(n + 1);
+    parent[0] = 0;  // label 0: invalid pixel
+    int32_t next = 1;
+    auto root = [&](int32_t l) {
+        while (parent[l] != l) l = parent[l] = parent[parent[l]];  // path halving
+        return l;
     };
     for (int y = 0; y < height; ++y) {
         const float* row = disparity + size_t(y) * stride;
         const float* up = y > 0 ? row - stride : nullptr;
+        int32_t* label = &labels[size_t(y) * w];
+        const int32_t* label_up = y > 0 ? label - w : nullptr;
         for (int x = 0; x < width; ++x) {
-            const int32_t i = int32_t(size_t(y) * w + size_t(x));
-            parent[i] = i;
             const float v = row[x];
-            if (v == 0.0f) continue;
-            if (x > 0 && row[x - 1] != 0.0f && std::fabs(row[x - 1] - v) <= max_diff) join(i, i - 1);
-            if (up && up[x] != 0.0f && std::fabs(up[x] - v) <= max_diff) join(i, int32_t(i - w));
+            if (v == 0.0f) {
+                label[x] = 0;
+                continue;
+            }
+            const bool left = x > 0 && label[x - 1] != 0 && std::fabs(row[x - 1] - v) <= max_diff;
+            const bool above = up && label_up[x] != 0 && std::fabs(up[x] - v) <= max_diff;
+            if (left && above) {
+                label[x] = label[x - 1];
+                if (label[x - 1] == label_up[x]) continue;
+                const int32_t a = root(label[x - 1]), b = root(label_up[x]);
+                if (a != b) parent[std::max(a, b)] = std::min(a, b);
+            } else if (left) {
+                label[x] = label[x - 1];
+            } else if (above) {
+                label[x] = label_up[x];
+            } else {
+                parent[next] = next;
+                label[x] = next++;
+            }
         }
     }
+    // Resolve every label to its root (parent[l] <= l), then count pixels per root.
+    std::vector<int32_t> count(size_t(next), 0);
+    for (int32_t l = 1; l < next; ++l) parent[l] = parent[parent[l]];
+    // Counted run by run: one increment per pixel would chain through memory.
+    int32_t run_root = 0, run_length = 0;
     for (size_t i = 0; i < n; ++i) {
-        parent[i] = parent[parent[i]];  // parent[i] <= i, already resolved
-        ++size[size_t(parent[i])];
+        const int32_t r = parent[labels[i]];
+        if (r == run_root) {
+            ++run_length;
+            continue;
+        }
+        count[size_t(run_root)] += run_length;
+        run_root = r;
+        run_length = 1;
     }
+    count[size_t(run_root)] += run_length;
     for (int y = 0; y < height; ++y) {
         float* row = disparity + size_t(y) * stride;
         float* conf = confidence ? confidence + size_t(y) * confidence_stride : nullptr;
+        const int32_t* label = &labels[size_t(y) * w];
         for (int x = 0; x < width; ++x) {
-            if (row[x] == 0.0f || size[size_t(parent[size_t(y) * w + size_t(x)])] >= min_size) continue;
+            if (label[x] == 0 || count[size_t(parent[label[x]])] >= min_size) continue;
             row[x] = 0.0f;
             if (conf) conf[x] = 0.0f;
         }
@@ -623,9 +675,12 @@ void remove_small_segments(float* disparity, size_t stride, float* confidence,
 
 void census_byte_planes(const uint8_t* image, size_t stride, int width, int height, int cw,
                         int ch, int y_begin, int y_end, bool reverse, size_t plane_row_length,
-                        uint8_t* planes, size_t plane_size) {
-    portable::census_planes(image, stride, width, height, cw, ch, y_begin, y_end, reverse,
-                            plane_row_length, planes, plane_size);
+                        uint8_t* planes, size_t plane_size, SgmIsa isa) {
+    const auto census = isa == SgmIsa::kAvx512 ? avx512::census_planes
+                        : isa == SgmIsa::kAvx2 ? avx2::census_planes
+                                               : portable::census_planes;
+    census(image, stride, width, height, cw, ch, y_begin, y_end, reverse, plane_row_length,
+           planes, plane_size);
 }
 
 bool sgm_avx2_supported() { return __builtin_cpu_supports("avx2"); }
@@ -675,7 +730,7 @@ size_t sgm_working_bytes(const SgmParams& p, int32_t width, int32_t height) {
     const size_t slots = p.paths == 16 ? 3 : 2;
     const size_t volume_rows = p.paths == 5 ? 0 : out_rows;  // 5 paths: one sweep, no S volume
     const size_t per_stripe = volume_rows * w * dp * 2 + 64 +                      // S
-                              (dirs * slots + 1) * (w + 2 * kGuardPixels) * (dp + 64) +  // L' rows
+                              (dirs * slots + 1) * (w + 2 * kGuardPixels) * (dp + 64) + 64 +  // L' rows
                               w * dp * 3 * (p.paths == 5 ? 2 : 1) +               // C, S rows
                               (dirs + 2) * w + dp +                               // P2, mask
                               right_w * 4 + w * 6;                                // WTA rows
@@ -810,8 +865,8 @@ void SgmMatcher::match(const uint8_t* left, size_t left_stride, const uint8_t* r
     }
     if (p.segment_min_size > 0)
         remove_small_segments(disparity, disparity_stride, confidence, confidence_stride, width,
-                              height, p.segment_min_size, p.segment_max_diff, segment_parent_,
-                              segment_size_);
+                              height, p.segment_min_size, p.segment_max_diff, segment_labels_,
+                              segment_parent_);
 }
 
 void SgmMatcher::run_stripe(int stripe, int num_stripes, StripeBuffers& buf, float* disparity,
@@ -859,10 +914,9 @@ void SgmMatcher::run_stripe(int stripe, int num_stripes, StripeBuffers& buf, flo
     // S of the top-down sweep for the output rows; C is computed per row in each sweep
     // (cheaper than streaming a stored volume through memory twice), and the complete
     // S of one row lands in a row buffer that stays in cache for the WTA.
-    // 64-byte aligned for the streaming stores of the top-down sweep.
-    buf.sum.resize(p.paths == 5 ? 0 : out_rows * cells + 32);
-    uint16_t* const sum_base = reinterpret_cast<uint16_t*>(
-        (reinterpret_cast<uintptr_t>(buf.sum.data()) + 63) & ~uintptr_t(63));
+    // (64-byte aligned, as the streaming stores of the top-down sweep need.)
+    buf.sum.resize(p.paths == 5 ? 0 : out_rows * cells);
+    uint16_t* const sum_base = buf.sum.data();
     buf.cost_row.resize(cells);
     buf.sum_row.resize(cells);
     buf.p2.resize(size_t(num_dirs + 1) * w);
@@ -871,14 +925,14 @@ void SgmMatcher::run_stripe(int stripe, int num_stripes, StripeBuffers& buf, flo
     std::fill(buf.pad_mask.begin() + D, buf.pad_mask.end(), 0xFF);
     // num_dirs x slots ring rows and one zero row (the predecessor outside the stripe).
     const size_t path_row_count = size_t(num_dirs * slots + 1);
-    buf.path_rows.assign(path_row_count * row_bytes, 0xFF);
+    buf.path_rows.assign(kPathRowLead + path_row_count * row_bytes, 0xFF);
+    uint8_t* const slots_begin = buf.path_rows.data() + kPathRowLead;
     for (size_t r = 0; r < path_row_count; ++r)
         for (size_t px = 0; px < w + 2 * kGuardPixels; ++px)
             if (r + 1 == path_row_count || px < kGuardPixels || px >= w + kGuardPixels)
-                std::memset(&buf.path_rows[r * row_bytes + px * pixel_stride + kLaneOffset], 0,
-                            size_t(Dp));
+                std::memset(slots_begin + r * row_bytes + px * pixel_stride, 0, size_t(Dp));
     auto lanes_of_row = [&](size_t row) {
-        return buf.path_rows.data() + row * row_bytes + kGuardPixels * pixel_stride + kLaneOffset;
+        return slots_begin + row * row_bytes + kGuardPixels * pixel_stride;
     };
     uint8_t* const zero_row = lanes_of_row(path_row_count - 1);
     auto ring_row = [&](int dir, int y) { return lanes_of_row(size_t(dir * slots + y % slots)); };

@@ -54,6 +54,7 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <new>
 #include <vector>
 
 namespace sgg::detail {
@@ -91,6 +92,8 @@ void validate_sgm_params(const SgmParams& p, int32_t width, int32_t height);
 // Peak working memory in bytes of SgmMatcher::match for this image size.
 size_t sgm_working_bytes(const SgmParams& p, int32_t width, int32_t height);
 
+enum class SgmIsa { kPortable, kAvx2, kAvx512 };
+
 // Census transform of rows [y_begin, y_end) into byte-planes: bit b of plane k is
 // neighbour 8k + b of the cw x ch window in raster order (centre skipped), set when
 // that neighbour is darker than the centre; borders replicate the edge pixels.
@@ -99,9 +102,26 @@ size_t sgm_working_bytes(const SgmParams& p, int32_t width, int32_t height);
 // makes the disparities of one left pixel consecutive in memory).
 void census_byte_planes(const uint8_t* image, size_t stride, int width, int height, int cw,
                         int ch, int y_begin, int y_end, bool reverse, size_t plane_row_length,
-                        uint8_t* planes, size_t plane_size);
+                        uint8_t* planes, size_t plane_size, SgmIsa isa = SgmIsa::kPortable);
 
-enum class SgmIsa { kPortable, kAvx2, kAvx512 };
+// Storage for the SIMD rows, 64-byte aligned so that whole-vector loads and stores of
+// aligned offsets never split a cache line.
+template <typename T>
+struct CacheLineAllocator {
+    using value_type = T;
+    CacheLineAllocator() = default;
+    template <typename U>
+    CacheLineAllocator(const CacheLineAllocator<U>&) {}
+    T* allocate(size_t n) { return static_cast<T*>(::operator new(n * sizeof(T), std::align_val_t(64))); }
+    void deallocate(T* p, size_t) { ::operator delete(p, std::align_val_t(64)); }
+    template <typename U>
+    bool operator==(const CacheLineAllocator<U>&) const { return true; }
+    template <typename U>
+    bool operator!=(const CacheLineAllocator<U>&) const { return false; }
+};
+template <typename T>
+using AlignedVector = std::vector<T, CacheLineAllocator<T>>;
+
 bool sgm_avx2_supported();
 bool sgm_avx512_supported();  // AVX-512F + BW + BITALG
 
@@ -130,11 +150,11 @@ public:
 
 private:
     struct StripeBuffers {
-        std::vector<uint16_t> sum;         // top-down S of the stripe's output rows
-        std::vector<uint8_t> cost_row;     // C of one row
-        std::vector<uint16_t> sum_row;     // complete S of one row
-        std::vector<uint8_t> sum_row8;     // single sweep: 8-bit S of two rows
-        std::vector<uint8_t> path_rows;    // L' ring rows per path, guards, a zero row
+        AlignedVector<uint16_t> sum;       // top-down S of the stripe's output rows
+        AlignedVector<uint8_t> cost_row;   // C of one row
+        AlignedVector<uint16_t> sum_row;   // complete S of one row
+        AlignedVector<uint8_t> sum_row8;   // single sweep: 8-bit S of two rows
+        AlignedVector<uint8_t> path_rows;  // L' ring rows per path, guards, a zero row
         std::vector<uint8_t> p2;           // P2 of one row, per path
         std::vector<uint8_t> trail_p2;     // P2 of the fused right-to-left path (5 paths)
         std::vector<uint8_t> pad_mask;     // 0xFF on lanes >= num_disparities
@@ -161,7 +181,7 @@ private:
     std::vector<uint8_t> left_bt_min_, left_bt_max_, right_bt_min_rev_, right_bt_max_rev_;
     std::vector<StripeBuffers> stripe_buffers_;
     std::vector<float> scratch_;             // median work image
-    std::vector<int32_t> segment_parent_, segment_size_;  // segment union-find
+    std::vector<int32_t> segment_labels_, segment_parent_;  // segment labelling
 };
 
 }  // namespace sgg::detail

@@ -304,45 +304,62 @@ void median3_rows(const float* src, int width, int height, int y_begin, int y_en
     }
 }
 
+// Census byte-planes of rows [y_begin, y_end) (see census_byte_planes in sgm.hpp),
+// kLanes pixels at a time: the 8 comparisons of one plane accumulate in a register.
 void census_planes(const uint8_t* image, size_t stride, int width, int height, int cw,
-                        int ch, int y_begin, int y_end, bool reverse, size_t plane_row_length,
-                        uint8_t* planes, size_t plane_size) {
-    std::vector<uint8_t> row_buf;
+                   int ch, int y_begin, int y_end, bool reverse, size_t plane_row_length,
+                   uint8_t* planes, size_t plane_size) {
+    using T = typename V::T;
     const int rx = cw / 2, ry = ch / 2;
-    const int padded_w = width + 2 * rx;
+    const int blocks = (width + V::kLanes - 1) / V::kLanes;
+    const size_t block_w = size_t(blocks) * V::kLanes;
+    // Replicate-padded rows (plus slack for the last block's loads) and the planes of
+    // one row, block_w bytes each.
+    const size_t padded_w = block_w + 2 * size_t(rx);
+    const int num_planes = (cw * ch - 1 + 7) / 8;
+    std::vector<uint8_t> row_buf(padded_w * size_t(ch) + block_w * size_t(num_planes));
+    uint8_t* const bits = row_buf.data() + padded_w * size_t(ch);
     std::vector<const uint8_t*> rows(ch);
-    row_buf.resize(size_t(padded_w) * ch + width);
-    uint8_t* bits = row_buf.data() + size_t(padded_w) * ch;
     for (int y = y_begin; y < y_end; ++y) {
-        // Replicate-padded copies of rows y - ry .. y + ry.
         for (int r = 0; r < ch; ++r) {
             const int sy = std::clamp(y - ry + r, 0, height - 1);
             const uint8_t* src = image + size_t(sy) * stride;
             uint8_t* dst = row_buf.data() + size_t(r) * padded_w;
-            std::memset(dst, src[0], rx);
-            std::memcpy(dst + rx, src, width);
-            std::memset(dst + rx + width, src[width - 1], rx);
+            std::memset(dst, src[0], size_t(rx));
+            std::memcpy(dst + rx, src, size_t(width));
+            std::memset(dst + rx + width, src[width - 1], padded_w - size_t(rx) - size_t(width));
             rows[r] = dst;
         }
-        const uint8_t* centre = rows[ry] + rx;
-        int neighbour = 0;
-        for (int wy = 0; wy < ch; ++wy) {
-            for (int wx = 0; wx < cw; ++wx) {
-                if (wy == ry && wx == rx) continue;
-                const int plane = neighbour / 8, bit = neighbour % 8;
-                if (bit == 0) std::memset(bits, 0, width);
-                const uint8_t* nb = rows[wy] + wx;
-                for (int x = 0; x < width; ++x) bits[x] |= uint8_t((nb[x] < centre[x]) << bit);
-                ++neighbour;
-                const bool plane_done = bit == 7 || neighbour == cw * ch - 1;
-                if (!plane_done) continue;
-                uint8_t* out = planes + plane * plane_size + size_t(y) * plane_row_length;
-                if (reverse) {
-                    for (int x = 0; x < width; ++x) out[width - 1 - x] = bits[x];
-                } else {
-                    std::memcpy(out, bits, width);
+        for (int b = 0; b < blocks; ++b) {
+            const size_t x0 = size_t(b) * V::kLanes;
+            const T centre = V::load(rows[ry] + rx + x0);
+            T acc = V::set1(0);
+            int neighbour = 0;
+            for (int wy = 0; wy < ch; ++wy)
+                for (int wx = 0; wx < cw; ++wx) {
+                    if (wy == ry && wx == rx) continue;
+                    const int bit = neighbour % 8;
+                    const T darker = V::lt(V::load(rows[wy] + wx + x0), centre);
+                    acc = V::or_(acc, V::and_(darker, V::set1(uint8_t(1u << bit))));
+                    ++neighbour;
+                    if (bit == 7 || neighbour == cw * ch - 1) {
+                        V::store(bits + size_t(neighbour - 1) / 8 * block_w + x0, acc);
+                        acc = V::set1(0);
+                    }
                 }
+        }
+        for (int k = 0; k < num_planes; ++k) {
+            const uint8_t* src = bits + size_t(k) * block_w;
+            uint8_t* out = planes + size_t(k) * plane_size + size_t(y) * plane_row_length;
+            if (!reverse) {
+                std::memcpy(out, src, size_t(width));
+                continue;
             }
+            // Whole reversed blocks from the right end; the leftover head pixel by pixel.
+            int x = 0;
+            for (; x + V::kLanes <= width; x += V::kLanes)
+                V::store(out + (width - x - V::kLanes), V::reverse(V::load(src + x)));
+            for (; x < width; ++x) out[width - 1 - x] = src[x];
         }
     }
 }

@@ -167,40 +167,49 @@ std::function<bool(int, int)> interior(const Pair& pair, int strip) {
 // ---------------------------------------------------------------------------
 
 TEST(Census, MatchesNaiveReferenceOnOddSizesAndStrides) {
-    const int width = 37, height = 23;
-    const size_t stride = 41;
-    Rng rng(3);
-    std::vector<uint8_t> image(stride * height);
-    for (auto& v : image) v = uint8_t(rng.uniform_int(0, 255));
-    for (int cw : {5, 7, 9})
-        for (int ch : {5, 7}) {
-            const int bytes = (cw * ch - 1 + 7) / 8;
-            for (bool reverse : {false, true}) {
-                const size_t row_len = width + 5, plane_size = row_len * height + 3;
-                std::vector<uint8_t> planes(plane_size * bytes, 0xAB);
-                census_byte_planes(image.data(), stride, width, height, cw, ch, 0, height, reverse,
-                                   row_len, planes.data(), plane_size);
-                for (int y = 0; y < height; ++y)
-                    for (int x = 0; x < width; ++x) {
-                        uint64_t expected = 0;
-                        int n = 0;
-                        const int c = image[y * stride + x];
-                        for (int wy = -ch / 2; wy <= ch / 2; ++wy)
-                            for (int wx = -cw / 2; wx <= cw / 2; ++wx) {
-                                if (wx == 0 && wy == 0) continue;
-                                const int sx = std::clamp(x + wx, 0, width - 1);
-                                const int sy = std::clamp(y + wy, 0, height - 1);
-                                if (image[sy * stride + sx] < c) expected |= uint64_t(1) << n;
-                                ++n;
+    std::vector<SgmIsa> isas = {SgmIsa::kPortable};
+    if (sgm_avx2_supported()) isas.push_back(SgmIsa::kAvx2);
+    if (sgm_avx512_supported()) isas.push_back(SgmIsa::kAvx512);
+    // 37: narrower than one vector of every instruction set; 133: whole vectors and a tail.
+    for (const int width : {37, 133}) {
+        const int height = 23;
+        const size_t stride = size_t(width) + 4;
+        Rng rng(3);
+        std::vector<uint8_t> image(stride * height);
+        for (auto& v : image) v = uint8_t(rng.uniform_int(0, 255));
+        for (SgmIsa isa : isas)
+            for (int cw : {5, 7, 9})
+                for (int ch : {5, 7}) {
+                    const int bytes = (cw * ch - 1 + 7) / 8;
+                    for (bool reverse : {false, true}) {
+                        const size_t row_len = width + 5, plane_size = row_len * height + 3;
+                        std::vector<uint8_t> planes(plane_size * bytes, 0xAB);
+                        census_byte_planes(image.data(), stride, width, height, cw, ch, 0, height,
+                                           reverse, row_len, planes.data(), plane_size, isa);
+                        for (int y = 0; y < height; ++y)
+                            for (int x = 0; x < width; ++x) {
+                                uint64_t expected = 0;
+                                int n = 0;
+                                const int c = image[y * stride + x];
+                                for (int wy = -ch / 2; wy <= ch / 2; ++wy)
+                                    for (int wx = -cw / 2; wx <= cw / 2; ++wx) {
+                                        if (wx == 0 && wy == 0) continue;
+                                        const int sx = std::clamp(x + wx, 0, width - 1);
+                                        const int sy = std::clamp(y + wy, 0, height - 1);
+                                        if (image[sy * stride + sx] < c) expected |= uint64_t(1) << n;
+                                        ++n;
+                                    }
+                                uint64_t got = 0;
+                                const int col = reverse ? width - 1 - x : x;
+                                for (int k = 0; k < bytes; ++k)
+                                    got |= uint64_t(planes[k * plane_size + y * row_len + col]) << (8 * k);
+                                ASSERT_EQ(got, expected) << "isa " << int(isa) << " width " << width
+                                                         << " " << cw << "x" << ch << " at " << x
+                                                         << "," << y << (reverse ? " reversed" : "");
                             }
-                        uint64_t got = 0;
-                        const int col = reverse ? width - 1 - x : x;
-                        for (int k = 0; k < bytes; ++k)
-                            got |= uint64_t(planes[k * plane_size + y * row_len + col]) << (8 * k);
-                        ASSERT_EQ(got, expected) << cw << "x" << ch << " at " << x << "," << y;
                     }
-            }
-        }
+                }
+    }
 }
 
 TEST(Sgm, IntegerShiftPlaneIsExactAndDense) {

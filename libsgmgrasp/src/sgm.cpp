@@ -246,6 +246,10 @@ struct V {
         return t;
     }
     static uint8_t hmin(T a) { return *std::min_element(a.b, a.b + 16); }
+    static T hmin_splat(T a) { return set1(hmin(a)); }
+    static void hmin4(T a, T b, T c, T d, T* out) {
+        out[0] = hmin_splat(a), out[1] = hmin_splat(b), out[2] = hmin_splat(c), out[3] = hmin_splat(d);
+    }
     static void widen(T a, U& lo, U& hi) {
         for (int i = 0; i < 8; ++i) lo.h[i] = a.b[i], hi.h[i] = a.b[i + 8];
     }
@@ -274,11 +278,14 @@ struct V {
 #include "sgm_kernels.hpp"
 }  // namespace portable
 
-SGG_AVX2 inline int horizontal_min_u8(__m256i v) {
+// The minimum of the 32 bytes of v in the low 16-bit lane (so also in byte 0).
+SGG_AVX2 inline __m128i horizontal_min_u8_lane0(__m256i v) {
     __m128i m = _mm_min_epu8(_mm256_castsi256_si128(v), _mm256_extracti128_si256(v, 1));
     m = _mm_min_epu8(m, _mm_srli_epi16(m, 8));
-    m = _mm_minpos_epu16(_mm_and_si128(m, _mm_set1_epi16(0xFF)));
-    return _mm_cvtsi128_si32(m) & 0xFFFF;
+    return _mm_minpos_epu16(_mm_and_si128(m, _mm_set1_epi16(0xFF)));
+}
+SGG_AVX2 inline int horizontal_min_u8(__m256i v) {
+    return _mm_cvtsi128_si32(horizontal_min_u8_lane0(v)) & 0xFFFF;
 }
 
 #pragma GCC push_options
@@ -309,6 +316,10 @@ struct V {
         return _mm256_alignr_epi8(_mm256_permute2x128_si256(a, next, 0x21), a, 1);
     }
     static uint8_t hmin(T a) { return uint8_t(horizontal_min_u8(a)); }
+    static T hmin_splat(T a) { return _mm256_broadcastb_epi8(horizontal_min_u8_lane0(a)); }
+    static void hmin4(T a, T b, T c, T d, T* out) {
+        out[0] = hmin_splat(a), out[1] = hmin_splat(b), out[2] = hmin_splat(c), out[3] = hmin_splat(d);
+    }
     static void widen(T a, U& lo, U& hi) {
         lo = _mm256_cvtepu8_epi16(_mm256_castsi256_si128(a));
         hi = _mm256_cvtepu8_epi16(_mm256_extracti128_si256(a, 1));
@@ -368,6 +379,27 @@ struct V {
     static uint8_t hmin(T a) {
         return uint8_t(horizontal_min_u8(
             _mm256_min_epu8(_mm512_castsi512_si256(a), _mm512_extracti64x4_epi64(a, 1))));
+    }
+    static T hmin_splat(T a) {
+        return _mm512_broadcastb_epi8(horizontal_min_u8_lane0(
+            _mm256_min_epu8(_mm512_castsi512_si256(a), _mm512_extracti64x4_epi64(a, 1))));
+    }
+    // Four reductions in one: pair the 256-bit halves of a|b and c|d, then the 128-bit
+    // lanes, so that lane j of m holds the 16 partial minima of input j; then within the
+    // lanes (byte 0 ends up the minimum; the zeros shifted in never reach it).
+    static void hmin4(T a, T b, T c, T d, T* out) {
+        const __m512i ab = _mm512_min_epu8(_mm512_shuffle_i64x2(a, b, 0x44), _mm512_shuffle_i64x2(a, b, 0xEE));
+        const __m512i cd = _mm512_min_epu8(_mm512_shuffle_i64x2(c, d, 0x44), _mm512_shuffle_i64x2(c, d, 0xEE));
+        __m512i m = _mm512_min_epu8(_mm512_shuffle_i64x2(ab, cd, 0x88), _mm512_shuffle_i64x2(ab, cd, 0xDD));
+        m = _mm512_min_epu8(m, _mm512_bsrli_epi128(m, 8));
+        m = _mm512_min_epu8(m, _mm512_srli_epi64(m, 32));
+        m = _mm512_min_epu8(m, _mm512_srli_epi32(m, 16));
+        m = _mm512_min_epu8(m, _mm512_srli_epi16(m, 8));
+        const __m512i splat = _mm512_shuffle_epi8(m, _mm512_setzero_si512());
+        out[0] = _mm512_shuffle_i64x2(splat, splat, 0x00);
+        out[1] = _mm512_shuffle_i64x2(splat, splat, 0x55);
+        out[2] = _mm512_shuffle_i64x2(splat, splat, 0xAA);
+        out[3] = _mm512_shuffle_i64x2(splat, splat, 0xFF);
     }
     static void widen(T a, U& lo, U& hi) {
         lo = _mm512_cvtepu8_epi16(_mm512_castsi512_si256(a));
@@ -893,14 +925,11 @@ void SgmMatcher::run_stripe(int stripe, int num_stripes, StripeBuffers& buf, flo
     const bool padded = D != Dp;
     // The single sweep (5 paths) keeps S in 8 bits, the two-sweep path sets in 16.
     const bool bytes_sum = p.paths == 5;
-    const AggregateRowFn aggregate =
-        isa_ == SgmIsa::kAvx512
-            ? (bytes_sum ? avx512::aggregate_row_for<uint8_t>(Dp, padded)
-                         : avx512::aggregate_row_for<uint16_t>(Dp, padded))
-        : isa_ == SgmIsa::kAvx2 ? (bytes_sum ? avx2::aggregate_row_for<uint8_t>(Dp, padded)
-                                             : avx2::aggregate_row_for<uint16_t>(Dp, padded))
-                                : (bytes_sum ? portable::aggregate_row_for<uint8_t>(Dp, padded)
-                                             : portable::aggregate_row_for<uint16_t>(Dp, padded));
+    auto aggregate_kernel = [&](int dirs, bool trailing) {
+        return isa_ == SgmIsa::kAvx512 ? avx512::aggregate_row_for(Dp, padded, bytes_sum, dirs, trailing)
+               : isa_ == SgmIsa::kAvx2 ? avx2::aggregate_row_for(Dp, padded, bytes_sum, dirs, trailing)
+                                       : portable::aggregate_row_for(Dp, padded, bytes_sum, dirs, trailing);
+    };
     const auto winner_u8 = isa_ == SgmIsa::kAvx512 ? avx512::winner_u8_for(Dp)
                            : isa_ == SgmIsa::kAvx2 ? avx2::winner_u8_for(Dp)
                                                    : portable::winner_u8_for(Dp);
@@ -1026,7 +1055,7 @@ void SgmMatcher::run_stripe(int stripe, int num_stripes, StripeBuffers& buf, flo
         a.trail_cost = trail_cost;
         a.trail_p2 = buf.trail_p2.data();
         a.trail_sum = trail_sum;
-        aggregate(a);
+        aggregate_kernel(dirs, trail_cost != nullptr)(a);
     };
 
     const bool full_strip = p.match_left_strip;

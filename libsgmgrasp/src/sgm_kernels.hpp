@@ -9,21 +9,21 @@
 // V provides: kLanes (uint8 lanes per vector), T (vector of uint8), U (vector of
 // kLanes / 2 uint16), load/store (unaligned), set1, adds/subs (saturating u8), min, or_,
 // shift_in_low(prev, a) = {prev[last], a[0..last-1]}, shift_in_high(a, next) =
-// {a[1..last], next[0]}, hmin (horizontal min), widen (u8 -> two U, lane order kept),
+// {a[1..last], next[0]}, hmin (horizontal min), hmin_splat (every lane = the horizontal
+// min), hmin4 (hmin_splat of four vectors at once), widen (u8 -> two U, lane order kept),
 // add16, load16, store16, stream16 (non-temporal store to 64-byte aligned memory),
 // fence (orders the streaming stores), first_eq (index of the first lane equal to a
 // value, -1 if none), lt (0xFF where a < b, unsigned) and select (mask ? a : b).
 
-// One step of the path recursion for the kVec vectors of one pixel:
+// The path recursion for the kVec vectors of one pixel, in two halves so that the
+// horizontal minima of several paths can be taken together (V::hmin4):
 //   L(d) = C(d) + min(L'p(d), L'p(d-1) + P1, L'p(d+1) + P1, P2),  L' = L - min_d L,
 // saturating, with the padding lanes (d >= num_disparities) forced to 255 so that they
 // never win a min nor leak into real lanes. below/above are L'p(d-1) / L'p(d+1).
-template <int kVec, bool kPad>
-inline void path_recursion(const typename V::T* cost, const typename V::T* same,
-                           const typename V::T* below, const typename V::T* above,
-                           typename V::T p1, typename V::T p2, const typename V::T* pad,
-                           typename V::T* out) {
-    typename V::T lanes[kVec];
+template <int kVec>
+inline typename V::T path_lanes(const typename V::T* cost, const typename V::T* same,
+                                const typename V::T* below, const typename V::T* above,
+                                typename V::T p1, typename V::T p2, typename V::T* lanes) {
     typename V::T lowest = V::set1(0xFF);
     for (int v = 0; v < kVec; ++v) {
         // min(below + P1, above + P1) = min(below, above) + P1 (saturation is monotonic).
@@ -32,22 +32,41 @@ inline void path_recursion(const typename V::T* cost, const typename V::T* same,
         lanes[v] = V::adds(cost[v], jump);
         lowest = V::min(lowest, lanes[v]);
     }
-    const typename V::T m = V::set1(V::hmin(lowest));
+    return lowest;  // per-lane minimum over the vectors; its horizontal min is min_d L
+}
+
+template <int kVec, bool kPad>
+inline void normalise(const typename V::T* lanes, typename V::T minimum,
+                      const typename V::T* pad, typename V::T* out) {
     for (int v = 0; v < kVec; ++v) {
-        out[v] = V::subs(lanes[v], m);
+        out[v] = V::subs(lanes[v], minimum);
         if (kPad) out[v] = V::or_(out[v], pad[v]);
     }
 }
 
+// minimum[i] = every lane set to the horizontal min of lowest[i], four at a time.
+template <int kCount>
+inline void splat_minima(const typename V::T* lowest, typename V::T* minimum) {
+    int i = 0;
+    for (; i + 4 <= kCount; i += 4)
+        V::hmin4(lowest[i], lowest[i + 1], lowest[i + 2], lowest[i + 3], minimum + i);
+    for (; i < kCount; ++i) minimum[i] = V::hmin_splat(lowest[i]);
+}
+
 // Aggregates one row along every path of one sweep (see AggregateRow) and adds the
-// L' of all of them to S. kBytes = padded disparities / 64. Sum = uint16_t: S is exact;
-// uint8_t: S = min(255, sum of L'), saturating adds without widening (one sweep).
-template <int kBytes, bool kPad, typename Sum>
+// L' of all of them to S: the horizontal path, kDirs paths from the previous row and,
+// with kTrail, a trailing right-to-left path on another row. kBytes = padded
+// disparities / 64. Sum = uint16_t: S is exact; uint8_t: S = min(255, sum of L'),
+// saturating adds without widening (the single sweep).
+template <int kBytes, bool kPad, typename Sum, int kDirs, bool kTrail>
 void aggregate_row(const AggregateRow& a) {
     using T = typename V::T;
     using U = typename V::U;
     constexpr bool kBytesSum = std::is_same_v<Sum, uint8_t>;
     constexpr int kVec = kBytes * 64 / V::kLanes;
+    // Path slots: 0 horizontal, 1..kDirs from the previous row, then the trailing one.
+    constexpr int kPaths = 1 + kDirs + (kTrail ? 1 : 0);
+    constexpr int kTrailSlot = 1 + kDirs;
     const int width = a.width;
     const size_t dp = size_t(kBytes) * 64;
     const T p1 = V::set1(uint8_t(a.p1));
@@ -55,28 +74,77 @@ void aggregate_row(const AggregateRow& a) {
     for (int v = 0; v < kVec; ++v) pad[v] = V::load(a.pad_mask + v * V::kLanes);
     const T guard = V::set1(0xFF);
 
-    // The horizontal path lives in registers: its predecessor is the previous pixel.
-    T horizontal[kVec];
-    for (int v = 0; v < kVec; ++v) horizontal[v] = V::set1(0);
-
-    // Optional trailing right-to-left path on another row (5 paths: the row above),
-    // an independent dependency chain that fills the latency of this row's chains.
-    const bool trailing = a.trail_cost != nullptr;
-    T trail[kVec];
-    for (int v = 0; v < kVec; ++v) trail[v] = V::set1(0);
+    // The horizontal paths live in registers: their predecessor is the previous pixel.
+    T horizontal[kVec], trail[kVec];
+    for (int v = 0; v < kVec; ++v) horizontal[v] = trail[v] = V::set1(0);
+    auto shifted = [&](const T* state, T* below, T* above) {
+        for (int v = 0; v < kVec; ++v) {
+            below[v] = V::shift_in_low(v == 0 ? guard : state[v - 1], state[v]);
+            above[v] = V::shift_in_high(state[v], v == kVec - 1 ? guard : state[v + 1]);
+        }
+    };
 
     const int x_begin = a.x_begin;
     for (int step = 0; step < width - x_begin; ++step) {
-        if (trailing) {
-            const int xt = width - 1 - step;
-            T cost[kVec], below[kVec], above[kVec];
+        const int x = a.reverse ? width - 1 - step : x_begin + step;
+        const int xt = width - 1 - step;  // trailing path (right to left on its row)
+        T lanes[kPaths][kVec], lowest[kPaths], minimum[kPaths];
+
+        T cost[kVec];
+        for (int v = 0; v < kVec; ++v) cost[v] = V::load(a.cost + size_t(x) * dp + v * V::kLanes);
+        {
+            T below[kVec], above[kVec];
+            shifted(horizontal, below, above);
+            lowest[0] = path_lanes<kVec>(cost, horizontal, below, above, p1,
+                                         V::set1(a.p2[kDirs][x]), lanes[0]);
+        }
+        for (int k = 0; k < kDirs; ++k) {
+            const uint8_t* pred = a.pred[k] + ptrdiff_t(x - a.pred_dx[k]) * ptrdiff_t(a.pixel_stride);
+            T same[kVec], below[kVec], above[kVec];
             for (int v = 0; v < kVec; ++v) {
-                cost[v] = V::load(a.trail_cost + size_t(xt) * dp + v * V::kLanes);
-                below[v] = V::shift_in_low(v == 0 ? guard : trail[v - 1], trail[v]);
-                above[v] = V::shift_in_high(trail[v], v == kVec - 1 ? guard : trail[v + 1]);
+                same[v] = V::load(pred + v * V::kLanes);
+                below[v] = V::load(pred + v * V::kLanes - 1);
+                above[v] = V::load(pred + v * V::kLanes + 1);
             }
-            path_recursion<kVec, kPad>(cost, trail, below, above, p1, V::set1(a.trail_p2[xt]),
-                                       pad, trail);
+            lowest[1 + k] = path_lanes<kVec>(cost, same, below, above, p1, V::set1(a.p2[k][x]),
+                                             lanes[1 + k]);
+        }
+        if constexpr (kTrail) {
+            T trail_cost[kVec], below[kVec], above[kVec];
+            for (int v = 0; v < kVec; ++v)
+                trail_cost[v] = V::load(a.trail_cost + size_t(xt) * dp + v * V::kLanes);
+            shifted(trail, below, above);
+            lowest[kTrailSlot] = path_lanes<kVec>(trail_cost, trail, below, above, p1,
+                                                  V::set1(a.trail_p2[xt]), lanes[kTrailSlot]);
+        }
+
+        splat_minima<kPaths>(lowest, minimum);
+
+        U acc[2 * kVec];  // S of this pixel: 16-bit
+        T acc8[kVec];     // or 8-bit
+        normalise<kVec, kPad>(lanes[0], minimum[0], pad, horizontal);
+        for (int v = 0; v < kVec; ++v) {
+            if constexpr (kBytesSum) acc8[v] = horizontal[v];
+            else V::widen(horizontal[v], acc[2 * v], acc[2 * v + 1]);
+        }
+        for (int k = 0; k < kDirs; ++k) {
+            T out[kVec];
+            normalise<kVec, kPad>(lanes[1 + k], minimum[1 + k], pad, out);
+            uint8_t* dst = a.out[k] + size_t(x) * a.pixel_stride;
+            for (int v = 0; v < kVec; ++v) {
+                V::store(dst + v * V::kLanes, out[v]);
+                if constexpr (kBytesSum) {
+                    acc8[v] = V::adds(acc8[v], out[v]);
+                } else {
+                    U lo, hi;
+                    V::widen(out[v], lo, hi);
+                    acc[2 * v] = V::add16(acc[2 * v], lo);
+                    acc[2 * v + 1] = V::add16(acc[2 * v + 1], hi);
+                }
+            }
+        }
+        if constexpr (kTrail) {
+            normalise<kVec, kPad>(lanes[kTrailSlot], minimum[kTrailSlot], pad, trail);
             Sum* sum = static_cast<Sum*>(a.trail_sum) + size_t(xt) * dp;
             for (int v = 0; v < kVec; ++v) {
                 if constexpr (kBytesSum) {
@@ -88,49 +156,6 @@ void aggregate_row(const AggregateRow& a) {
                     uint16_t* s = sum + 2 * v * (V::kLanes / 2);
                     V::store16(s, V::add16(lo, V::load16(s)));
                     V::store16(s + V::kLanes / 2, V::add16(hi, V::load16(s + V::kLanes / 2)));
-                }
-            }
-        }
-
-        const int x = a.reverse ? width - 1 - step : x_begin + step;
-        T cost[kVec];
-        for (int v = 0; v < kVec; ++v) cost[v] = V::load(a.cost + size_t(x) * dp + v * V::kLanes);
-        U acc[2 * kVec];  // S of this pixel: 16-bit
-        T acc8[kVec];     // or 8-bit
-
-        {
-            T below[kVec], above[kVec];
-            for (int v = 0; v < kVec; ++v) {
-                below[v] = V::shift_in_low(v == 0 ? guard : horizontal[v - 1], horizontal[v]);
-                above[v] = V::shift_in_high(horizontal[v], v == kVec - 1 ? guard : horizontal[v + 1]);
-            }
-            path_recursion<kVec, kPad>(cost, horizontal, below, above, p1,
-                                       V::set1(a.p2[a.num_dirs][x]), pad, horizontal);
-            for (int v = 0; v < kVec; ++v) {
-                if constexpr (kBytesSum) acc8[v] = horizontal[v];
-                else V::widen(horizontal[v], acc[2 * v], acc[2 * v + 1]);
-            }
-        }
-
-        for (int k = 0; k < a.num_dirs; ++k) {
-            const uint8_t* pred = a.pred[k] + ptrdiff_t(x - a.pred_dx[k]) * ptrdiff_t(a.pixel_stride);
-            T same[kVec], below[kVec], above[kVec], out[kVec];
-            for (int v = 0; v < kVec; ++v) {
-                same[v] = V::load(pred + v * V::kLanes);
-                below[v] = V::load(pred + v * V::kLanes - 1);
-                above[v] = V::load(pred + v * V::kLanes + 1);
-            }
-            path_recursion<kVec, kPad>(cost, same, below, above, p1, V::set1(a.p2[k][x]), pad, out);
-            uint8_t* dst = a.out[k] + size_t(x) * a.pixel_stride;
-            for (int v = 0; v < kVec; ++v) {
-                V::store(dst + v * V::kLanes, out[v]);
-                if constexpr (kBytesSum) {
-                    acc8[v] = V::adds(acc8[v], out[v]);
-                } else {
-                    U lo, hi;
-                    V::widen(out[v], lo, hi);
-                    acc[2 * v] = V::add16(acc[2 * v], lo);
-                    acc[2 * v + 1] = V::add16(acc[2 * v + 1], hi);
                 }
             }
         }
@@ -157,14 +182,33 @@ void aggregate_row(const AggregateRow& a) {
     V::fence();
 }
 
-// The instantiation for a padded disparity count (a multiple of 64 up to 256).
-template <typename Sum>
-AggregateRowFn aggregate_row_for(int padded_d, bool padded) {
+// The instantiation for a sweep: padded disparity count (a multiple of 64 up to 256),
+// whether it pads, and its paths. The single sweep (8-bit S) runs the horizontal path
+// plus the 3 from above (with a trailing one after its first output row), and its last
+// row the horizontal path alone; the two-sweep path sets (16-bit S) 1, 3 or 7 paths
+// besides the horizontal.
+template <int kBytes, bool kPad>
+AggregateRowFn aggregate_row_paths(bool bytes_sum, int dirs, bool trailing) {
+    if (bytes_sum)
+        return trailing    ? aggregate_row<kBytes, kPad, uint8_t, 3, true>
+               : dirs == 3 ? aggregate_row<kBytes, kPad, uint8_t, 3, false>
+                           : aggregate_row<kBytes, kPad, uint8_t, 0, false>;
+    return dirs == 1   ? aggregate_row<kBytes, kPad, uint16_t, 1, false>
+           : dirs == 3 ? aggregate_row<kBytes, kPad, uint16_t, 3, false>
+                       : aggregate_row<kBytes, kPad, uint16_t, 7, false>;
+}
+
+inline AggregateRowFn aggregate_row_for(int padded_d, bool padded, bool bytes_sum, int dirs,
+                                        bool trailing) {
     switch (padded_d / 64) {
-        case 1: return padded ? aggregate_row<1, true, Sum> : aggregate_row<1, false, Sum>;
-        case 2: return padded ? aggregate_row<2, true, Sum> : aggregate_row<2, false, Sum>;
-        case 3: return padded ? aggregate_row<3, true, Sum> : aggregate_row<3, false, Sum>;
-        default: return padded ? aggregate_row<4, true, Sum> : aggregate_row<4, false, Sum>;
+        case 1: return padded ? aggregate_row_paths<1, true>(bytes_sum, dirs, trailing)
+                              : aggregate_row_paths<1, false>(bytes_sum, dirs, trailing);
+        case 2: return padded ? aggregate_row_paths<2, true>(bytes_sum, dirs, trailing)
+                              : aggregate_row_paths<2, false>(bytes_sum, dirs, trailing);
+        case 3: return padded ? aggregate_row_paths<3, true>(bytes_sum, dirs, trailing)
+                              : aggregate_row_paths<3, false>(bytes_sum, dirs, trailing);
+        default: return padded ? aggregate_row_paths<4, true>(bytes_sum, dirs, trailing)
+                               : aggregate_row_paths<4, false>(bytes_sum, dirs, trailing);
     }
 }
 

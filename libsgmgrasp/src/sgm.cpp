@@ -183,6 +183,21 @@ struct AggregateRow {
 };
 using AggregateRowFn = void (*)(const AggregateRow&);
 
+// Winner-takes-all and right-image WTA of one row of 8-bit S (the single sweep).
+struct WtaRowU8 {
+    const uint8_t* sum;        // width x Dp
+    int x_begin, width, num_disparities, min_disparity;
+    bool full_strip;           // also the pixels whose range is cut by the left image edge
+    const uint8_t* exclude;    // Dp zero bytes, then Dp 0xFF
+    const uint8_t* window;     // Dp zero bytes, three 0xFF, Dp zero bytes
+    uint8_t* right_min;        // by reversed right x (see right_update_portable), 0xFF-filled
+    uint8_t* right_arg;
+    int16_t* best;             // per x: index (-1: none), its S, the second lowest S with
+    uint16_t* best_cost;       // |i - index| > 1 (kNoSecond: no such lane)
+    uint16_t* second_cost;
+};
+using WtaRowU8Fn = void (*)(const WtaRowU8&);
+
 // Winner-takes-all result of one pixel: the best index (first minimum; -1: none), its
 // cost and the lowest cost with |i - best| > 1.
 struct Winner {
@@ -930,12 +945,9 @@ void SgmMatcher::run_stripe(int stripe, int num_stripes, StripeBuffers& buf, flo
                : isa_ == SgmIsa::kAvx2 ? avx2::aggregate_row_for(Dp, padded, bytes_sum, dirs, trailing)
                                        : portable::aggregate_row_for(Dp, padded, bytes_sum, dirs, trailing);
     };
-    const auto winner_u8 = isa_ == SgmIsa::kAvx512 ? avx512::winner_u8_for(Dp)
-                           : isa_ == SgmIsa::kAvx2 ? avx2::winner_u8_for(Dp)
-                                                   : portable::winner_u8_for(Dp);
-    const auto right_update_u8 = isa_ == SgmIsa::kAvx512 ? avx512::right_update_u8_for(Dp)
-                                 : isa_ == SgmIsa::kAvx2 ? avx2::right_update_u8_for(Dp)
-                                                         : portable::right_update_u8_for(Dp);
+    const auto wta_row_u8 = isa_ == SgmIsa::kAvx512 ? avx512::wta_row_u8_for(Dp)
+                            : isa_ == SgmIsa::kAvx2 ? avx2::wta_row_u8_for(Dp)
+                                                    : portable::wta_row_u8_for(Dp);
 
     const std::vector<Direction> down = downward_directions(p.paths);
     const int num_dirs = int(down.size());
@@ -1060,10 +1072,13 @@ void SgmMatcher::run_stripe(int stripe, int num_stripes, StripeBuffers& buf, flo
 
     const bool full_strip = p.match_left_strip;
     // WTA, uniqueness, sub-pixel and left-right check of output row y from its S.
-    // 8-bit WTA: 0xFF past a pixel's lanes, from exclude.data() + Dp - lanes on.
+    // 8-bit WTA masks (see WtaRowU8): 0xFF past a pixel's lanes from exclude.data() +
+    // Dp - lanes on, and around lane i from window.data() + Dp + 1 - i on.
     if (bytes_sum) {
         buf.exclude.assign(size_t(2 * Dp), 0);
         std::fill(buf.exclude.begin() + Dp, buf.exclude.end(), 0xFF);
+        buf.window.assign(size_t(2 * Dp + 3), 0);
+        std::fill(buf.window.begin() + Dp, buf.window.begin() + Dp + 3, 0xFF);
         buf.right_min8.resize(right_w);
         buf.right_arg8.resize(right_w);
     }
@@ -1079,34 +1094,33 @@ void SgmMatcher::run_stripe(int stripe, int num_stripes, StripeBuffers& buf, flo
             std::fill(buf.right_arg.begin(), buf.right_arg.end(), 0);
         }
         std::fill(buf.best.begin(), buf.best.begin() + x_begin, int16_t(-1));
-        for (int x = x_begin; x < W; ++x) {
-            auto* s = sum_row + size_t(x) * Dp;
-            const int lanes = std::min(D, x - min_d + 1);  // right pixel inside the image
-            buf.best[x] = -1;
-            if (lanes <= 0) continue;
-            const size_t right_index = size_t(W - 1 - x + min_d);
-            const bool full = lanes == D;
-            Winner win{-1, 0, kNoSecond};
-            // All lanes: those past `lanes` only touch entries of right pixels left of
-            // the image (x - min_d - i < 0), which are never read.
-            if constexpr (kBytesSum) {
-                right_update_u8(s, &buf.right_min8[right_index], &buf.right_arg8[right_index]);
-                if (!full && !full_strip) continue;
-                win = winner_u8(s, buf.exclude.data() + (Dp - lanes), lanes);
-            } else {
-                uint16_t* rmin = &buf.right_min[right_index];
-                uint16_t* rarg = &buf.right_arg[right_index];
+        if constexpr (kBytesSum) {
+            WtaRowU8 a{sum_row, x_begin, W, D, min_d, full_strip, buf.exclude.data(),
+                       buf.window.data(), buf.right_min8.data(), buf.right_arg8.data(),
+                       buf.best.data(), buf.best_cost.data(), buf.second_cost.data()};
+            wta_row_u8(a);
+        } else {
+            for (int x = x_begin; x < W; ++x) {
+                uint16_t* s = sum_row + size_t(x) * Dp;
+                const int lanes = std::min(D, x - min_d + 1);  // right pixel inside the image
+                buf.best[x] = -1;
+                if (lanes <= 0) continue;
+                uint16_t* rmin = &buf.right_min[size_t(W - 1 - x + min_d)];
+                uint16_t* rarg = &buf.right_arg[size_t(W - 1 - x + min_d)];
+                const bool full = lanes == D;
+                // All D lanes: those past `lanes` only touch entries of right pixels left
+                // of the image (x - min_d - i < 0), which are never read.
                 if (isa_ == SgmIsa::kAvx512) right_update_avx512(s, D, rmin, rarg);
                 else if (avx2) right_update_avx2(s, D, rmin, rarg);
                 else right_update_portable(s, D, rmin, rarg);
                 if (!full && !full_strip) continue;
-                win = isa_ == SgmIsa::kAvx512 ? winner_avx512(s, lanes)
-                      : avx2 && full            ? winner_avx2(s, lanes)
-                                                : winner_portable(s, lanes);
+                const Winner win = isa_ == SgmIsa::kAvx512 ? winner_avx512(s, lanes)
+                                   : avx2 && full            ? winner_avx2(s, lanes)
+                                                             : winner_portable(s, lanes);
+                buf.best[x] = int16_t(win.index);
+                buf.best_cost[x] = win.cost;
+                buf.second_cost[x] = win.second;
             }
-            buf.best[x] = int16_t(win.index);
-            buf.best_cost[x] = win.cost;
-            buf.second_cost[x] = win.second;
         }
 
         float* out = disparity + size_t(y) * disparity_stride;

@@ -162,7 +162,8 @@ private:
         std::vector<uint16_t> right_arg;
         std::vector<uint8_t> right_min8;   // the same for the 8-bit S
         std::vector<uint8_t> right_arg8;
-        std::vector<uint8_t> exclude;      // Dp zero bytes, then Dp 0xFF (8-bit WTA lanes)
+        std::vector<uint8_t> exclude;      // 8-bit WTA lane masks (see WtaRowU8)
+        std::vector<uint8_t> window;
         std::vector<int16_t> best;         // left WTA of one row
         std::vector<uint16_t> best_cost;
         std::vector<uint16_t> second_cost;

@@ -4,7 +4,7 @@
 // `V` (portable arrays, AVX2, AVX-512BW) and, for the SIMD ones, inside a
 // `#pragma GCC target(...)` region, so every function here is compiled for that
 // instruction set. Hence no include guard. Needs <cstdint>, <cstddef>, <type_traits>,
-// AggregateRow, Winner, kNoSecond and kLaneIndex (sgm.cpp) in scope.
+// AggregateRow, WtaRowU8, kNoSecond and kLaneIndex (sgm.cpp) in scope.
 //
 // V provides: kLanes (uint8 lanes per vector), T (vector of uint8), U (vector of
 // kLanes / 2 uint16), load/store (unaligned), set1, adds/subs (saturating u8), min, or_,
@@ -212,73 +212,70 @@ inline AggregateRowFn aggregate_row_for(int padded_d, bool padded, bool bytes_su
     }
 }
 
-// Winner-takes-all over one pixel's 8-bit S; lanes where `exclude` is 0xFF (past the
-// pixel's range, padding) do not take part. 255 means "255 or more", so a pixel whose
-// lowest S is 255 has no winner (index -1). Otherwise: the first lowest lane, its S and
-// the lowest S with |i - index| > 1 (kNoSecond when no such lane exists).
+
+// For every pixel x of the row: right pixel x - min_d - i keeps the lowest S(x, i) and
+// its i (all padded lanes: those past the pixel's range only touch right pixels left of
+// the image, never read; padding lanes are 255 and never win). Then the left WTA over
+// the lanes inside the image: 255 means "255 or more", so a pixel whose lowest S is 255
+// has no winner.
 template <int kBytes>
-Winner winner_u8(const uint8_t* sum, const uint8_t* exclude, int lanes) {
+void wta_row_u8(const WtaRowU8& a) {
     using T = typename V::T;
     constexpr int kVec = kBytes * 64 / V::kLanes;
-    T v[kVec];
-    T lowest = V::set1(0xFF);
-    for (int k = 0; k < kVec; ++k) {
-        v[k] = V::or_(V::load(sum + k * V::kLanes), V::load(exclude + k * V::kLanes));
-        lowest = V::min(lowest, v[k]);
-    }
-    Winner w{-1, V::hmin(lowest), kNoSecond};
-    if (w.cost == 0xFF) return w;
-    for (int k = 0; k < kVec; ++k) {
-        const int i = V::first_eq(v[k], uint8_t(w.cost));
-        if (i >= 0) {
-            w.index = k * V::kLanes + i;
-            break;
+    const size_t dp = size_t(kBytes) * 64;
+    const int D = a.num_disparities;
+    const T none = V::set1(0xFF);
+    T index[kVec];
+    for (int k = 0; k < kVec; ++k) index[k] = V::load(kLaneIndex + k * V::kLanes);
+    for (int x = a.x_begin; x < a.width; ++x) {
+        a.best[x] = -1;
+        const int lanes = std::min(D, x - a.min_disparity + 1);  // right pixel inside the image
+        if (lanes <= 0) continue;
+        const uint8_t* s = a.sum + size_t(x) * dp;
+        const size_t right = size_t(a.width - 1 - x + a.min_disparity);
+        T v[kVec];
+        for (int k = 0; k < kVec; ++k) {
+            const size_t o = size_t(k) * V::kLanes;
+            v[k] = V::load(s + o);
+            const T r = V::load(a.right_min + right + o);
+            V::store(a.right_min + right + o, V::min(v[k], r));
+            V::store(a.right_arg + right + o,
+                     V::select(V::lt(v[k], r), index[k], V::load(a.right_arg + right + o)));
         }
+        if (lanes < D && !a.full_strip) continue;
+
+        T lowest = none;
+        for (int k = 0; k < kVec; ++k) {
+            v[k] = V::or_(v[k], V::load(a.exclude + (dp - size_t(lanes)) + k * V::kLanes));
+            lowest = V::min(lowest, v[k]);
+        }
+        const uint8_t cost = V::hmin(lowest);
+        if (cost == 0xFF) continue;
+        int i = -1;
+        for (int k = 0; k < kVec && i < 0; ++k) {
+            const int lane = V::first_eq(v[k], cost);
+            if (lane >= 0) i = k * V::kLanes + lane;
+        }
+        a.best[x] = int16_t(i);
+        a.best_cost[x] = cost;
+        a.second_cost[x] = kNoSecond;
+        // The lowest S with |lane - i| > 1: lanes i-1..i+1 masked by the sliding window.
+        const int lo = std::max(0, i - 1), hi = std::min(lanes - 1, i + 1);
+        if (hi - lo + 1 == lanes) continue;
+        const uint8_t* window = a.window + (dp + 1 - size_t(i));
+        lowest = none;
+        for (int k = 0; k < kVec; ++k)
+            lowest = V::min(lowest, V::or_(v[k], V::load(window + k * V::kLanes)));
+        a.second_cost[x] = V::hmin(lowest);
     }
-    const int lo = std::max(0, w.index - 1), hi = std::min(lanes - 1, w.index + 1);
-    if (hi - lo + 1 == lanes) return w;
-    // Lanes in [lo, hi] become 255 (a select on the lane indices: no byte stores).
-    const T first = V::set1(uint8_t(lo)), last = V::set1(uint8_t(hi)), none = V::set1(0xFF);
-    lowest = none;
-    for (int k = 0; k < kVec; ++k) {
-        const T index = V::load(kLaneIndex + k * V::kLanes);
-        const T outside = V::or_(V::lt(index, first), V::lt(last, index));
-        lowest = V::min(lowest, V::select(outside, v[k], none));
-    }
-    w.second = V::hmin(lowest);
-    return w;
 }
 
-// Right-image WTA from the 8-bit S of one left pixel x (all padded lanes; see
-// right_update_portable): right pixel x - min_d - i keeps the lowest S and its i.
-template <int kBytes>
-void right_update_u8(const uint8_t* sum, uint8_t* right_min, uint8_t* right_arg) {
-    using T = typename V::T;
-    constexpr int kVec = kBytes * 64 / V::kLanes;
-    for (int k = 0; k < kVec; ++k) {
-        const size_t o = size_t(k) * V::kLanes;
-        const T s = V::load(sum + o), r = V::load(right_min + o);
-        V::store(right_min + o, V::min(s, r));
-        V::store(right_arg + o, V::select(V::lt(s, r), V::load(kLaneIndex + o), V::load(right_arg + o)));
-    }
-}
-
-using WinnerU8Fn = Winner (*)(const uint8_t*, const uint8_t*, int);
-using RightUpdateU8Fn = void (*)(const uint8_t*, uint8_t*, uint8_t*);
-inline WinnerU8Fn winner_u8_for(int padded_d) {
+inline WtaRowU8Fn wta_row_u8_for(int padded_d) {
     switch (padded_d / 64) {
-        case 1: return winner_u8<1>;
-        case 2: return winner_u8<2>;
-        case 3: return winner_u8<3>;
-        default: return winner_u8<4>;
-    }
-}
-inline RightUpdateU8Fn right_update_u8_for(int padded_d) {
-    switch (padded_d / 64) {
-        case 1: return right_update_u8<1>;
-        case 2: return right_update_u8<2>;
-        case 3: return right_update_u8<3>;
-        default: return right_update_u8<4>;
+        case 1: return wta_row_u8<1>;
+        case 2: return wta_row_u8<2>;
+        case 3: return wta_row_u8<3>;
+        default: return wta_row_u8<4>;
     }
 }
 

@@ -644,78 +644,115 @@ void require_stride(const char* what, size_t stride, int32_t width) {
 }
 
 // Invalidates the 4-connected segments (neighbours connect when both are valid and
-// differ by <= max_diff) that have fewer than min_size pixels. One row-major scan gives
-// each pixel a provisional label: its left or upper neighbour's when connected, a new
-// one otherwise, and when both connect their labels are merged (union-find over labels,
-// the larger root linked below the smaller, so a forward pass then resolves every label
-// to its root). Sizes are counted per root, small segments cleared in a last pass.
+// differ by <= max_diff) that have fewer than min_size pixels.
+//
+// Bands of rows are labelled in parallel: a row-major scan gives each pixel a
+// provisional label (its left or upper neighbour's when connected, a new one
+// otherwise, from the band's own range, which starts at its first pixel index + 1),
+// merging the two labels when both neighbours connect (union-find; the larger root is
+// linked below the smaller, so parent[l] <= l always). The band seams are then merged,
+// every label resolved to its root in one forward pass, pixels counted per root and
+// small segments cleared, again band by band. The segments, and so the result, do not
+// depend on the band split.
 void remove_small_segments(float* disparity, size_t stride, float* confidence,
                            size_t confidence_stride, int width, int height, int min_size,
-                           float max_diff, std::vector<int32_t>& labels,
-                           std::vector<int32_t>& parent) {
+                           float max_diff, int threads, std::vector<int32_t>& labels,
+                           std::vector<int32_t>& parent, std::vector<int32_t>& used,
+                           std::vector<int32_t>& count) {
     const size_t w = size_t(width), n = w * size_t(height);
+    const int bands = stripe_count(height);
+    auto band_begin = [&](int b) { return int(int64_t(b) * height / bands); };
     labels.resize(n);
     parent.resize(n + 1);
+    used.resize(size_t(bands));  // labels used by band b: [first + 1, used[b])
+    count.assign(n + 1, 0);
     parent[0] = 0;  // label 0: invalid pixel
-    int32_t next = 1;
     auto root = [&](int32_t l) {
         while (parent[l] != l) l = parent[l] = parent[parent[l]];  // path halving
         return l;
     };
-    for (int y = 0; y < height; ++y) {
+    auto join = [&](int32_t a, int32_t b) {
+        a = root(a), b = root(b);
+        if (a != b) parent[std::max(a, b)] = std::min(a, b);
+    };
+    auto connected = [&](float a, float b) { return std::fabs(a - b) <= max_diff; };
+
+    parallel_for(bands, threads, [&](int b) {
+        const int y0 = band_begin(b), y1 = band_begin(b + 1);
+        int32_t next = int32_t(size_t(y0) * w) + 1;
+        for (int y = y0; y < y1; ++y) {
+            const float* row = disparity + size_t(y) * stride;
+            const float* up = y > y0 ? row - stride : nullptr;
+            int32_t* label = &labels[size_t(y) * w];
+            const int32_t* label_up = up ? label - w : nullptr;
+            for (int x = 0; x < width; ++x) {
+                const float v = row[x];
+                if (v == 0.0f) {
+                    label[x] = 0;
+                    continue;
+                }
+                const bool left = x > 0 && label[x - 1] != 0 && connected(row[x - 1], v);
+                const bool above = up && label_up[x] != 0 && connected(up[x], v);
+                if (left && above) {
+                    label[x] = label[x - 1];
+                    if (label[x - 1] != label_up[x]) join(label[x - 1], label_up[x]);
+                } else if (left) {
+                    label[x] = label[x - 1];
+                } else if (above) {
+                    label[x] = label_up[x];
+                } else {
+                    parent[next] = next;
+                    label[x] = next++;
+                }
+            }
+        }
+        used[size_t(b)] = next;
+    });
+    for (int b = 1; b < bands; ++b) {
+        const int y = band_begin(b);
         const float* row = disparity + size_t(y) * stride;
-        const float* up = y > 0 ? row - stride : nullptr;
-        int32_t* label = &labels[size_t(y) * w];
-        const int32_t* label_up = y > 0 ? label - w : nullptr;
-        for (int x = 0; x < width; ++x) {
-            const float v = row[x];
-            if (v == 0.0f) {
-                label[x] = 0;
+        const int32_t* label = &labels[size_t(y) * w];
+        for (int x = 0; x < width; ++x)
+            if (label[x] != 0 && label[x - int(w)] != 0 && connected(row[x - stride], row[x]))
+                join(label[x], label[x - int(w)]);
+    }
+    for (int b = 0; b < bands; ++b)
+        for (int32_t l = int32_t(size_t(band_begin(b)) * w) + 1; l < used[size_t(b)]; ++l)
+            parent[l] = parent[parent[l]];
+
+    // Counted run by run (one increment per pixel would chain through memory), each
+    // band into its own counts first, then added up; small segments cleared.
+    std::mutex count_mutex;
+    parallel_for(bands, threads, [&](int b) {
+        const size_t i0 = size_t(band_begin(b)) * w, i1 = size_t(band_begin(b + 1)) * w;
+        std::vector<std::pair<int32_t, int32_t>> runs;  // (root, pixels)
+        int32_t run_root = 0, run_length = 0;
+        for (size_t i = i0; i < i1; ++i) {
+            const int32_t r = parent[labels[i]];
+            if (r == run_root) {
+                ++run_length;
                 continue;
             }
-            const bool left = x > 0 && label[x - 1] != 0 && std::fabs(row[x - 1] - v) <= max_diff;
-            const bool above = up && label_up[x] != 0 && std::fabs(up[x] - v) <= max_diff;
-            if (left && above) {
-                label[x] = label[x - 1];
-                if (label[x - 1] == label_up[x]) continue;
-                const int32_t a = root(label[x - 1]), b = root(label_up[x]);
-                if (a != b) parent[std::max(a, b)] = std::min(a, b);
-            } else if (left) {
-                label[x] = label[x - 1];
-            } else if (above) {
-                label[x] = label_up[x];
-            } else {
-                parent[next] = next;
-                label[x] = next++;
+            if (run_root != 0) runs.emplace_back(run_root, run_length);
+            run_root = r;
+            run_length = 1;
+        }
+        if (run_root != 0) runs.emplace_back(run_root, run_length);
+        std::lock_guard<std::mutex> lock(count_mutex);
+        for (const auto& [r, pixels] : runs) count[size_t(r)] += pixels;
+    });
+    parallel_for(bands, threads, [&](int b) {
+        for (int y = band_begin(b); y < band_begin(b + 1); ++y) {
+            float* row = disparity + size_t(y) * stride;
+            float* conf = confidence ? confidence + size_t(y) * confidence_stride : nullptr;
+            const int32_t* label = &labels[size_t(y) * w];
+            for (int x = 0; x < width; ++x) {
+                if (label[x] == 0 || count[size_t(parent[label[x]])] >= min_size) continue;
+                row[x] = 0.0f;
+                if (conf) conf[x] = 0.0f;
             }
         }
-    }
-    // Resolve every label to its root (parent[l] <= l), then count pixels per root.
-    std::vector<int32_t> count(size_t(next), 0);
-    for (int32_t l = 1; l < next; ++l) parent[l] = parent[parent[l]];
-    // Counted run by run: one increment per pixel would chain through memory.
-    int32_t run_root = 0, run_length = 0;
-    for (size_t i = 0; i < n; ++i) {
-        const int32_t r = parent[labels[i]];
-        if (r == run_root) {
-            ++run_length;
-            continue;
-        }
-        count[size_t(run_root)] += run_length;
-        run_root = r;
-        run_length = 1;
-    }
-    count[size_t(run_root)] += run_length;
-    for (int y = 0; y < height; ++y) {
-        float* row = disparity + size_t(y) * stride;
-        float* conf = confidence ? confidence + size_t(y) * confidence_stride : nullptr;
-        const int32_t* label = &labels[size_t(y) * w];
-        for (int x = 0; x < width; ++x) {
-            if (label[x] == 0 || count[size_t(parent[label[x]])] >= min_size) continue;
-            row[x] = 0.0f;
-            if (conf) conf[x] = 0.0f;
-        }
-    }
+    });
 }
 
 }  // namespace
@@ -783,7 +820,7 @@ size_t sgm_working_bytes(const SgmParams& p, int32_t width, int32_t height) {
                               right_w * 4 + w * 6;                                // WTA rows
     const size_t shared = census_bytes * size_t(height) * (w + right_w) +  // census planes
                           size_t(height) * (w + right_w) * 3 +             // grey + BT extrema
-                          w * size_t(height) * (sizeof(float) + 2 * sizeof(int32_t));  // post
+                          w * size_t(height) * (sizeof(float) + 3 * sizeof(int32_t));  // post
     return active * per_stripe + shared;
 }
 
@@ -824,9 +861,10 @@ void SgmMatcher::match(const uint8_t* left, size_t left_stride, const uint8_t* r
     const size_t right_w = w + size_t(p.min_disparity) + size_t(padded_d_) + 32;
 
     // Census planes (right rows reversed and zero padded past the left image edge;
-    // those lanes are overwritten with the maximum cost later).
-    left_planes_.assign(size_t(census_bytes_) * h * w, 0);
-    right_planes_.assign(size_t(census_bytes_) * h * right_w, 0);
+    // those lanes are overwritten with the maximum cost later). Every byte is written
+    // by the census tasks below, so no clearing here.
+    left_planes_.resize(size_t(census_bytes_) * h * w);
+    right_planes_.resize(size_t(census_bytes_) * h * right_w);
     const bool use_bt = p.bt_weight > 0.0f;
     const size_t bt_size = use_bt ? h : 0;
     left_grey_.assign(bt_size * w, 0);
@@ -849,6 +887,9 @@ void SgmMatcher::match(const uint8_t* left, size_t left_stride, const uint8_t* r
                            y0, y1, false, w, left_planes_.data(), h * w);
         census(right, right_stride, width, height, p.census_width, p.census_height,
                            y0, y1, true, right_w, right_planes_.data(), h * right_w);
+        for (int k = 0; k < census_bytes_; ++k)
+            for (int y = y0; y < y1; ++y)
+                std::memset(&right_planes_[(size_t(k) * h + size_t(y)) * right_w + w], 0, right_w - w);
         if (!use_bt) return;
         std::vector<uint8_t> lo(w), hi(w);
         for (int y = y0; y < y1; ++y) {
@@ -901,10 +942,17 @@ void SgmMatcher::match(const uint8_t* left, size_t left_stride, const uint8_t* r
     if (p.median3) {
         // A copy with a border of invalid (0) pixels and a block of slack at the end.
         const size_t padded_w = w + 2;
-        scratch_.assign(padded_w * (h + 2) + 16, 0.0f);
-        for (size_t y = 0; y < h; ++y)
-            std::memcpy(&scratch_[(y + 1) * padded_w + 1], disparity + y * disparity_stride,
-                        w * sizeof(float));
+        scratch_.resize(padded_w * (h + 2) + 16);
+        std::fill_n(scratch_.begin(), padded_w, 0.0f);
+        std::fill(scratch_.begin() + (h + 1) * padded_w, scratch_.end(), 0.0f);
+        parallel_for(row_tasks, p.threads, [&](int task) {
+            const int y0 = task * kRowsPerTask, y1 = std::min(height, y0 + kRowsPerTask);
+            for (int y = y0; y < y1; ++y) {
+                float* row = &scratch_[size_t(y + 1) * padded_w];
+                row[0] = row[w + 1] = 0.0f;
+                std::memcpy(row + 1, disparity + size_t(y) * disparity_stride, w * sizeof(float));
+            }
+        });
         parallel_for(row_tasks, p.threads, [&](int task) {
             const int y0 = task * kRowsPerTask, y1 = std::min(height, y0 + kRowsPerTask);
             median3(scratch_.data(), width, height, y0, y1, disparity, disparity_stride);
@@ -912,8 +960,8 @@ void SgmMatcher::match(const uint8_t* left, size_t left_stride, const uint8_t* r
     }
     if (p.segment_min_size > 0)
         remove_small_segments(disparity, disparity_stride, confidence, confidence_stride, width,
-                              height, p.segment_min_size, p.segment_max_diff, segment_labels_,
-                              segment_parent_);
+                              height, p.segment_min_size, p.segment_max_diff, p.threads,
+                              segment_labels_, segment_parent_, segment_used_, segment_count_);
 }
 
 void SgmMatcher::run_stripe(int stripe, int num_stripes, StripeBuffers& buf, float* disparity,

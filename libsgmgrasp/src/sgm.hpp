@@ -182,7 +182,7 @@ private:
     std::vector<uint8_t> left_bt_min_, left_bt_max_, right_bt_min_rev_, right_bt_max_rev_;
     std::vector<StripeBuffers> stripe_buffers_;
     std::vector<float> scratch_;             // median work image
-    std::vector<int32_t> segment_labels_, segment_parent_;  // segment labelling
+    std::vector<int32_t> segment_labels_, segment_parent_, segment_used_, segment_count_;
 };
 
 }  // namespace sgg::detail

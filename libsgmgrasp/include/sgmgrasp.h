@@ -112,7 +112,8 @@ typedef struct sgg_sgm_params {
     int32_t lr_max_diff;        /* [0, 16] pixels */
     int32_t segment_min_size;   /* remove connected segments smaller than this many pixels, [0, 1e6]; 0 = off */
     float segment_max_diff;     /* disparity step that still connects neighbours, [0, 16] */
-    int32_t median3;            /* 0/1: 3x3 median filter on the result */
+    int32_t median3;            /* 0/1: 3x3 median over the valid pixels of each window; it also
+                                   fills an invalid pixel whose window has >= 5 valid ones */
     int32_t subpixel;           /* 0/1: parabola fit */
     int32_t match_left_strip;   /* 0: the left strip the right camera cannot see stays invalid; 1: matched with the reduced range */
 } sgg_sgm_params;

@@ -956,6 +956,20 @@ void SgmMatcher::match(const uint8_t* left, size_t left_stride, const uint8_t* r
         parallel_for(row_tasks, p.threads, [&](int task) {
             const int y0 = task * kRowsPerTask, y1 = std::min(height, y0 + kRowsPerTask);
             median3(scratch_.data(), width, height, y0, y1, disparity, disparity_stride);
+            if (!confidence) return;
+            // A pixel the median filled takes the lowest confidence of its valid window.
+            for (int y = y0; y < y1; ++y)
+                for (int x = 0; x < width; ++x) {
+                    if (scratch_[size_t(y + 1) * padded_w + size_t(x) + 1] != 0.0f ||
+                        disparity[size_t(y) * disparity_stride + size_t(x)] == 0.0f)
+                        continue;
+                    float lowest = 1.0f;
+                    for (int wy = std::max(0, y - 1); wy <= std::min(height - 1, y + 1); ++wy)
+                        for (int wx = std::max(0, x - 1); wx <= std::min(width - 1, x + 1); ++wx)
+                            if (scratch_[size_t(wy + 1) * padded_w + size_t(wx) + 1] != 0.0f)
+                                lowest = std::min(lowest, confidence[size_t(wy) * confidence_stride + size_t(wx)]);
+                    confidence[size_t(y) * confidence_stride + size_t(x)] = lowest;
+                }
         });
     }
     if (p.segment_min_size > 0)

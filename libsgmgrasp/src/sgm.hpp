@@ -64,6 +64,7 @@ constexpr int32_t kSgmMaxP2 = 255 - kSgmMaxCost;
 constexpr int32_t kSgmWarmupRows = 16;    // rows each sweep starts outside the stripe
 constexpr int32_t kSgmStripeRows = 120;   // nominal output rows per stripe
 constexpr int32_t kSgmWarmupCols = 32;    // columns the sweeps start left of the first valid one
+constexpr int32_t kMedianFillCount = 5;   // valid pixels of a 3x3 window that fill its invalid centre
 
 struct SgmParams {
     int32_t min_disparity = 0;         // [0, 512]
@@ -80,7 +81,7 @@ struct SgmParams {
     int32_t lr_max_diff = 2;           // [0, 16] pixels (see Defaults above)
     int32_t segment_min_size = 200;    // [0, 1e6] pixels (rc_visard "seg"); 0 = off
     float segment_max_diff = 1.0f;     // [0, 16] disparity step that still connects neighbours
-    bool median3 = true;               // 3x3 median over the valid neighbours of valid pixels
+    bool median3 = true;               // 3x3 median over the valid pixels (see median3_rows)
     bool subpixel = true;              // equiangular fit through S(d-1), S(d), S(d+1)
     bool match_left_strip = false;     // see header of SgmMatcher::match
     int32_t threads = 1;               // [1, 256]

@@ -296,7 +296,10 @@ void adaptive_p2_row(const uint8_t* grey, const uint8_t* pred, int n, int p1, in
     }
 }
 
-// 3x3 median over the valid (non-zero) neighbours of each valid pixel; rows
+// 3x3 median over the valid (non-zero) pixels of the window, for each valid pixel and
+// for each invalid one whose window holds at least kMedianFillCount valid pixels (a
+// pinhole inside a matched surface closes, as under the median that OpenCV SGBM and
+// libSGM run over the raw disparity, while edges of wider holes stay); rows
 // [y_begin, y_end) of dst from src, a (width + 2) x (height + 2) copy of the image
 // with a border of invalid pixels (and 16 floats of slack after it). Upper median
 // for an even count: always one of the inputs, so integer disparities stay integers.
@@ -340,7 +343,7 @@ void median3_rows(const float* src, int width, int height, int y_begin, int y_en
             const float* centre = src + size_t(y + 1) * padded_w + size_t(x0 + 1);
             const int lanes = std::min(kBlock, width - x0);
             for (int i = 0; i < lanes; ++i)
-                if (centre[i] != 0.0f) out[i] = median[i];
+                if (centre[i] != 0.0f || valid[i] >= kMedianFillCount) out[i] = median[i];
         }
     }
 }

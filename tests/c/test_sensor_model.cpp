@@ -119,18 +119,31 @@ TEST(SensorModel, ProjectorShadowsAreUnmatched) {
     std::vector<float> disparity(size_t(K.width) * K.height);
     matcher.match(out.left.data(), size_t(K.width), out.right.data(), size_t(K.width), K.width, K.height,
                   disparity.data(), size_t(K.width), nullptr, 0);
-    // Shadow pixels on the plane: no direct path to the projector.
-    size_t shadow = 0, shadow_invalid = 0, lit = 0, lit_invalid = 0;
-    for (int y = 20; y < K.height - 20; ++y)
-        for (int x = 80; x < K.width - 10; ++x) {
+    // Shadow pixels on the plane: no direct path to the projector. Compared like for
+    // like: pixels whose whole census window (9 x 7) is in the shadow, or is lit.
+    std::vector<int8_t> state(size_t(K.width) * K.height, -1);  // -1 other, 0 lit, 1 shadow
+    for (int y = 0; y < K.height; ++y)
+        for (int x = 0; x < K.width; ++x) {
             const size_t i = size_t(y) * K.width + x;
             if (out.mask[i] != kSupportInstance) continue;
             const Vec3f dir = Vec3f(float((x - K.cx) / K.fx), float((y - K.cy) / K.fy), 1.0f).normalized();
             const Vec3f p3 = dir * (out.depth_gt[i] / dir.z());
             const Vec3f to_proj = projector.position() - p3;
-            const bool in_shadow = scene.occluded(p3, to_proj.normalized(), 1e-4f, to_proj.norm() * 0.999f);
+            state[i] = scene.occluded(p3, to_proj.normalized(), 1e-4f, to_proj.norm() * 0.999f) ? 1 : 0;
+        }
+    size_t shadow = 0, shadow_invalid = 0, lit = 0, lit_invalid = 0;
+    for (int y = 20; y < K.height - 20; ++y)
+        for (int x = 80; x < K.width - 10; ++x) {
+            const int8_t s = state[size_t(y) * K.width + x];
+            if (s < 0) continue;
+            bool uniform = true;
+            for (int wy = -3; wy <= 3 && uniform; ++wy)
+                for (int wx = -4; wx <= 4 && uniform; ++wx)
+                    uniform = state[size_t(y + wy) * K.width + x + wx] == s;
+            if (!uniform) continue;
+            const bool in_shadow = s == 1;
             (in_shadow ? shadow : lit) += 1;
-            (in_shadow ? shadow_invalid : lit_invalid) += disparity[i] == 0.0f;
+            (in_shadow ? shadow_invalid : lit_invalid) += disparity[size_t(y) * K.width + x] == 0.0f;
         }
     ASSERT_GT(shadow, 200u);
     const double shadow_rate = double(shadow_invalid) / double(shadow);

@@ -289,6 +289,10 @@ struct V {
         for (int i = 0; i < 16; ++i) a.b[i] = mask.b[i] ? a.b[i] : b.b[i];
         return a;
     }
+    static void keep_lower(T s, T index, uint8_t* min, uint8_t* arg) {
+        for (int i = 0; i < 16; ++i)
+            if (s.b[i] < min[i]) min[i] = s.b[i], arg[i] = index.b[i];
+    }
 };
 #include "sgm_kernels.hpp"
 }  // namespace portable
@@ -353,6 +357,11 @@ struct V {
         return _mm256_cmpgt_epi8(_mm256_xor_si256(b, bias), _mm256_xor_si256(a, bias));
     }
     static T select(T mask, T a, T b) { return _mm256_blendv_epi8(b, a, mask); }
+    static void keep_lower(T s, T index, uint8_t* min, uint8_t* arg) {
+        const T m = load(min);
+        store(min, _mm256_min_epu8(s, m));
+        store(arg, select(lt(s, m), index, load(arg)));
+    }
 };
 #include "sgm_kernels.hpp"
 }  // namespace avx2
@@ -432,6 +441,11 @@ struct V {
     static T lt(T a, T b) { return _mm512_movm_epi8(_mm512_cmplt_epu8_mask(a, b)); }
     static T select(T mask, T a, T b) {
         return _mm512_mask_blend_epi8(_mm512_movepi8_mask(mask), b, a);
+    }
+    static void keep_lower(T s, T index, uint8_t* min, uint8_t* arg) {
+        const __mmask64 lower = _mm512_cmplt_epu8_mask(s, load(min));
+        _mm512_mask_storeu_epi8(min, lower, s);
+        _mm512_mask_storeu_epi8(arg, lower, index);
     }
 };
 #include "sgm_kernels.hpp"
@@ -1027,13 +1041,20 @@ void SgmMatcher::run_stripe(int stripe, int num_stripes, StripeBuffers& buf, flo
     buf.pad_mask.assign(size_t(Dp), 0);
     std::fill(buf.pad_mask.begin() + D, buf.pad_mask.end(), 0xFF);
     // num_dirs x slots ring rows and one zero row (the predecessor outside the stripe).
+    // Set up once per geometry: a sweep writes every lane it later reads, except those
+    // of the guards, the zero row and the columns left of x_begin, which it never writes.
     const size_t path_row_count = size_t(num_dirs * slots + 1);
-    buf.path_rows.assign(kPathRowLead + path_row_count * row_bytes, 0xFF);
-    uint8_t* const slots_begin = buf.path_rows.data() + kPathRowLead;
-    for (size_t r = 0; r < path_row_count; ++r)
-        for (size_t px = 0; px < w + 2 * kGuardPixels; ++px)
-            if (r + 1 == path_row_count || px < kGuardPixels || px >= w + kGuardPixels)
-                std::memset(slots_begin + r * row_bytes + px * pixel_stride, 0, size_t(Dp));
+    const std::vector<size_t> geometry = {path_row_count, row_bytes, size_t(Dp), w, size_t(x_begin)};
+    uint8_t* slots_begin = buf.path_rows.data() + kPathRowLead;
+    if (buf.path_rows_geometry != geometry) {
+        buf.path_rows.assign(kPathRowLead + path_row_count * row_bytes, 0xFF);
+        slots_begin = buf.path_rows.data() + kPathRowLead;
+        for (size_t r = 0; r < path_row_count; ++r)
+            for (size_t px = 0; px < w + 2 * kGuardPixels; ++px)
+                if (r + 1 == path_row_count || px < kGuardPixels || px >= w + kGuardPixels)
+                    std::memset(slots_begin + r * row_bytes + px * pixel_stride, 0, size_t(Dp));
+        buf.path_rows_geometry = geometry;
+    }
     auto lanes_of_row = [&](size_t row) {
         return slots_begin + row * row_bytes + kGuardPixels * pixel_stride;
     };

@@ -156,6 +156,7 @@ private:
         AlignedVector<uint16_t> sum_row;   // complete S of one row
         AlignedVector<uint8_t> sum_row8;   // single sweep: 8-bit S of two rows
         AlignedVector<uint8_t> path_rows;  // L' ring rows per path, guards, a zero row
+        std::vector<size_t> path_rows_geometry;  // what path_rows was set up for
         std::vector<uint8_t> p2;           // P2 of one row, per path
         std::vector<uint8_t> trail_p2;     // P2 of the fused right-to-left path (5 paths)
         std::vector<uint8_t> pad_mask;     // 0xFF on lanes >= num_disparities

@@ -13,7 +13,8 @@
 // min), hmin4 (hmin_splat of four vectors at once), widen (u8 -> two U, lane order kept),
 // add16, load16, store16, stream16 (non-temporal store to 64-byte aligned memory),
 // fence (orders the streaming stores), first_eq (index of the first lane equal to a
-// value, -1 if none), lt (0xFF where a < b, unsigned) and select (mask ? a : b).
+// value, -1 if none), lt (0xFF where a < b, unsigned), select (mask ? a : b) and
+// keep_lower(s, i, min, arg) (where s < min[lane]: min[lane] = s, arg[lane] = i).
 
 // The path recursion for the kVec vectors of one pixel, in two halves so that the
 // horizontal minima of several paths can be taken together (V::hmin4):
@@ -237,18 +238,16 @@ void wta_row_u8(const WtaRowU8& a) {
         for (int k = 0; k < kVec; ++k) {
             const size_t o = size_t(k) * V::kLanes;
             v[k] = V::load(s + o);
-            const T r = V::load(a.right_min + right + o);
-            V::store(a.right_min + right + o, V::min(v[k], r));
-            V::store(a.right_arg + right + o,
-                     V::select(V::lt(v[k], r), index[k], V::load(a.right_arg + right + o)));
+            V::keep_lower(v[k], index[k], a.right_min + right + o, a.right_arg + right + o);
         }
         if (lanes < D && !a.full_strip) continue;
 
-        T lowest = none;
-        for (int k = 0; k < kVec; ++k) {
-            v[k] = V::or_(v[k], V::load(a.exclude + (dp - size_t(lanes)) + k * V::kLanes));
-            lowest = V::min(lowest, v[k]);
-        }
+        // Lanes past the range (padding lanes are 255 already).
+        if (lanes < D)
+            for (int k = 0; k < kVec; ++k)
+                v[k] = V::or_(v[k], V::load(a.exclude + (dp - size_t(lanes)) + k * V::kLanes));
+        T lowest = v[0];
+        for (int k = 1; k < kVec; ++k) lowest = V::min(lowest, v[k]);
         const uint8_t cost = V::hmin(lowest);
         if (cost == 0xFF) continue;
         int i = -1;

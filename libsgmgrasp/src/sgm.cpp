@@ -487,9 +487,10 @@ void cost_row_for(const CostRowArgs& a) {
                     _mm512_mullo_epi16(_mm512_unpacklo_epi8(bt, zero), weight), 4);
                 const __m512i hi = _mm512_srli_epi16(
                     _mm512_mullo_epi16(_mm512_unpackhi_epi8(bt, zero), weight), 4);
-                c = _mm512_adds_epu8(c, _mm512_packus_epi16(lo, hi));
+                c = _mm512_min_epu8(_mm512_adds_epu8(c, _mm512_packus_epi16(lo, hi)), max_cost);
             }
-            _mm512_storeu_si512(out + i, _mm512_min_epu8(c, max_cost));
+            // A census alone counts at most 62 bits: below the clamp already.
+            _mm512_storeu_si512(out + i, c);
         }
     }
 }

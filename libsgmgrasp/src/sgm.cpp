@@ -193,8 +193,10 @@ struct WtaRowU8 {
     uint8_t* right_min;        // by reversed right x (see right_update_portable), 0xFF-filled
     uint8_t* right_arg;
     int16_t* best;             // per x: index (-1: none), its S, the second lowest S with
-    uint16_t* best_cost;       // |i - index| > 1 (kNoSecond: no such lane)
-    uint16_t* second_cost;
+    uint16_t* best_cost;       // |i - index| > 1 (kNoSecond: no such lane), and the S of
+    uint16_t* second_cost;     // index - 1 and index + 1 (0 outside the pixel's lanes)
+    uint16_t* below_cost;
+    uint16_t* above_cost;
 };
 using WtaRowU8Fn = void (*)(const WtaRowU8&);
 
@@ -1066,6 +1068,8 @@ void SgmMatcher::run_stripe(int stripe, int num_stripes, StripeBuffers& buf, flo
     buf.best.resize(w);
     buf.best_cost.resize(w);
     buf.second_cost.resize(w);
+    buf.below_cost.resize(w);
+    buf.above_cost.resize(w);
 
     std::vector<const uint8_t*> left_planes(census_bytes_), right_planes(census_bytes_);
     auto compute_cost_row = [&](int y, uint8_t* dst) {
@@ -1181,7 +1185,8 @@ void SgmMatcher::run_stripe(int stripe, int num_stripes, StripeBuffers& buf, flo
         if constexpr (kBytesSum) {
             WtaRowU8 a{sum_row, x_begin, W, D, min_d, full_strip, buf.exclude.data(),
                        buf.window.data(), buf.right_min8.data(), buf.right_arg8.data(),
-                       buf.best.data(), buf.best_cost.data(), buf.second_cost.data()};
+                       buf.best.data(), buf.best_cost.data(), buf.second_cost.data(),
+                       buf.below_cost.data(), buf.above_cost.data()};
             wta_row_u8(a);
         } else {
             for (int x = x_begin; x < W; ++x) {
@@ -1204,6 +1209,8 @@ void SgmMatcher::run_stripe(int stripe, int num_stripes, StripeBuffers& buf, flo
                 buf.best[x] = int16_t(win.index);
                 buf.best_cost[x] = win.cost;
                 buf.second_cost[x] = win.second;
+                buf.below_cost[x] = win.index > 0 ? s[win.index - 1] : uint16_t(0);
+                buf.above_cost[x] = win.index + 1 < lanes ? s[win.index + 1] : uint16_t(0);
             }
         }
 
@@ -1214,7 +1221,6 @@ void SgmMatcher::run_stripe(int stripe, int num_stripes, StripeBuffers& buf, flo
             if (conf) conf[x] = 0.0f;
             const int i = buf.best[x];
             if (i < 0) continue;
-            const auto* s = sum_row + size_t(x) * Dp;
             const float best = buf.best_cost[x], second = buf.second_cost[x];
             if (p.uniqueness_ratio > 0.0f && buf.second_cost[x] != kNoSecond &&
                 best > (1.0f - p.uniqueness_ratio) * second)
@@ -1230,7 +1236,8 @@ void SgmMatcher::run_stripe(int stripe, int num_stripes, StripeBuffers& buf, flo
                 // Equiangular (V) fit: census costs grow linearly away from the match,
                 // and a parabola through them locks onto integers (measured on the
                 // fractional-shift test: mean error 0.18-0.22 px vs 0.12-0.18 px).
-                const int below = s[i - 1], centre = s[i], above = s[i + 1];
+                const int below = buf.below_cost[x], centre = buf.best_cost[x],
+                          above = buf.above_cost[x];
                 const int slope = std::max(below, above) - centre;
                 if (slope > 0) d += 0.5f * float(below - above) / float(slope);
             }

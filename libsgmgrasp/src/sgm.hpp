@@ -169,6 +169,8 @@ private:
         std::vector<int16_t> best;         // left WTA of one row
         std::vector<uint16_t> best_cost;
         std::vector<uint16_t> second_cost;
+        std::vector<uint16_t> below_cost;  // S at best - 1 and best + 1 (sub-pixel fit)
+        std::vector<uint16_t> above_cost;
     };
 
     void run_stripe(int stripe, int num_stripes, StripeBuffers& buf, float* disparity,

@@ -258,6 +258,8 @@ void wta_row_u8(const WtaRowU8& a) {
         a.best[x] = int16_t(i);
         a.best_cost[x] = cost;
         a.second_cost[x] = kNoSecond;
+        a.below_cost[x] = i > 0 ? s[i - 1] : uint16_t(0);
+        a.above_cost[x] = i + 1 < lanes ? s[i + 1] : uint16_t(0);
         // The lowest S with |lane - i| > 1: lanes i-1..i+1 masked by the sliding window.
         const int lo = std::max(0, i - 1), hi = std::min(lanes - 1, i + 1);
         if (hi - lo + 1 == lanes) continue;
@@ -362,17 +364,23 @@ void census_planes(const uint8_t* image, size_t stride, int width, int height, i
     const int num_planes = (cw * ch - 1 + 7) / 8;
     std::vector<uint8_t> row_buf(padded_w * size_t(ch) + block_w * size_t(num_planes));
     uint8_t* const bits = row_buf.data() + padded_w * size_t(ch);
+    // A ring of ch padded rows: image row sy lives in slot sy % ch, so each output row
+    // pads one new image row (clamped rows repeat at the borders).
     std::vector<const uint8_t*> rows(ch);
-    for (int y = y_begin; y < y_end; ++y) {
-        for (int r = 0; r < ch; ++r) {
-            const int sy = std::clamp(y - ry + r, 0, height - 1);
+    std::vector<int> slot_row(size_t(ch), -1);
+    auto padded_row = [&](int sy) {
+        uint8_t* dst = row_buf.data() + size_t(sy % ch) * padded_w;
+        if (slot_row[size_t(sy % ch)] != sy) {
             const uint8_t* src = image + size_t(sy) * stride;
-            uint8_t* dst = row_buf.data() + size_t(r) * padded_w;
             std::memset(dst, src[0], size_t(rx));
             std::memcpy(dst + rx, src, size_t(width));
             std::memset(dst + rx + width, src[width - 1], padded_w - size_t(rx) - size_t(width));
-            rows[r] = dst;
+            slot_row[size_t(sy % ch)] = sy;
         }
+        return static_cast<const uint8_t*>(dst);
+    };
+    for (int y = y_begin; y < y_end; ++y) {
+        for (int r = 0; r < ch; ++r) rows[r] = padded_row(std::clamp(y - ry + r, 0, height - 1));
         for (int b = 0; b < blocks; ++b) {
             const size_t x0 = size_t(b) * V::kLanes;
             const T centre = V::load(rows[ry] + rx + x0);

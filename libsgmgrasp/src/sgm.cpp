@@ -295,6 +295,7 @@ struct V {
         for (int i = 0; i < 16; ++i)
             if (s.b[i] < min[i]) min[i] = s.b[i], arg[i] = index.b[i];
     }
+    static T set_where_less(T acc, T a, T b, T bits) { return or_(acc, and_(lt(a, b), bits)); }
 };
 #include "sgm_kernels.hpp"
 }  // namespace portable
@@ -364,13 +365,14 @@ struct V {
         store(min, _mm256_min_epu8(s, m));
         store(arg, select(lt(s, m), index, load(arg)));
     }
+    static T set_where_less(T acc, T a, T b, T bits) { return or_(acc, and_(lt(a, b), bits)); }
 };
 #include "sgm_kernels.hpp"
 }  // namespace avx2
 #pragma GCC pop_options
 
 #pragma GCC push_options
-#pragma GCC target("avx512f,avx512bw,avx512bitalg")
+#pragma GCC target("avx512f,avx512bw,avx512bitalg,avx512vbmi")
 // GCC 12's AVX-512 cast/extract intrinsics start from _mm*_undefined_*() and trip a
 // false -Wmaybe-uninitialized (and -Wuninitialized once inlined into the WTA).
 #pragma GCC diagnostic push
@@ -394,13 +396,20 @@ struct V {
         return _mm512_shuffle_i64x2(_mm512_shuffle_epi8(a, within), _mm512_shuffle_epi8(a, within),
                                     0x1B);
     }
-    // Byte shifts across the 128-bit lanes: alignr_epi32 moves whole lanes, then
-    // alignr_epi8 shifts within each lane.
-    static T shift_in_low(T prev, T a) {
-        return _mm512_alignr_epi8(a, _mm512_alignr_epi32(a, prev, 12), 15);
+    // Byte shifts across the whole vector: one two-source byte permute (VBMI) each.
+    static T shift_in_low(T prev, T a) {  // index 127: byte 63 of prev, j - 1: byte j - 1 of a
+        const __m512i index = _mm512_set_epi8(
+            62, 61, 60, 59, 58, 57, 56, 55, 54, 53, 52, 51, 50, 49, 48, 47, 46, 45, 44, 43, 42,
+            41, 40, 39, 38, 37, 36, 35, 34, 33, 32, 31, 30, 29, 28, 27, 26, 25, 24, 23, 22, 21,
+            20, 19, 18, 17, 16, 15, 14, 13, 12, 11, 10, 9, 8, 7, 6, 5, 4, 3, 2, 1, 0, 127);
+        return _mm512_permutex2var_epi8(a, index, prev);
     }
-    static T shift_in_high(T a, T next) {
-        return _mm512_alignr_epi8(_mm512_alignr_epi32(next, a, 4), a, 1);
+    static T shift_in_high(T a, T next) {  // j + 1: byte j + 1 of a, index 64: byte 0 of next
+        const __m512i index = _mm512_set_epi8(
+            64, 63, 62, 61, 60, 59, 58, 57, 56, 55, 54, 53, 52, 51, 50, 49, 48, 47, 46, 45, 44,
+            43, 42, 41, 40, 39, 38, 37, 36, 35, 34, 33, 32, 31, 30, 29, 28, 27, 26, 25, 24, 23,
+            22, 21, 20, 19, 18, 17, 16, 15, 14, 13, 12, 11, 10, 9, 8, 7, 6, 5, 4, 3, 2, 1);
+        return _mm512_permutex2var_epi8(a, index, next);
     }
     static uint8_t hmin(T a) {
         return uint8_t(horizontal_min_u8(
@@ -448,6 +457,9 @@ struct V {
         const __mmask64 lower = _mm512_cmplt_epu8_mask(s, load(min));
         _mm512_mask_storeu_epi8(min, lower, s);
         _mm512_mask_storeu_epi8(arg, lower, index);
+    }
+    static T set_where_less(T acc, T a, T b, T bits) {
+        return _mm512_mask_add_epi8(acc, _mm512_cmplt_epu8_mask(a, b), acc, bits);  // add = or here
     }
 };
 #include "sgm_kernels.hpp"
@@ -577,7 +589,7 @@ SGG_AVX2 void right_update_avx2(const uint16_t* sum, int lanes, uint16_t* right_
     }
 }
 
-#define SGG_AVX512 __attribute__((target("avx512f,avx512bw,avx512bitalg")))
+#define SGG_AVX512 __attribute__((target("avx512f,avx512bw,avx512bitalg,avx512vbmi")))
 #pragma GCC diagnostic push
 #pragma GCC diagnostic ignored "-Wmaybe-uninitialized"  // see the AVX-512 traits
 
@@ -787,7 +799,7 @@ void census_byte_planes(const uint8_t* image, size_t stride, int width, int heig
 bool sgm_avx2_supported() { return __builtin_cpu_supports("avx2"); }
 bool sgm_avx512_supported() {
     return __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512bw") &&
-           __builtin_cpu_supports("avx512bitalg");
+           __builtin_cpu_supports("avx512bitalg") && __builtin_cpu_supports("avx512vbmi");
 }
 
 void validate_sgm_params(const SgmParams& p, int32_t width, int32_t height) {
@@ -853,7 +865,7 @@ void SgmMatcher::set_isa(SgmIsa isa) {
         throw Error(kUnsupported, "sgm: the AVX2 kernels were requested but this CPU lacks AVX2");
     if (isa == SgmIsa::kAvx512 && !sgm_avx512_supported())
         throw Error(kUnsupported,
-                    "sgm: the AVX-512 kernels were requested but this CPU lacks AVX-512BW/BITALG");
+                    "sgm: the AVX-512 kernels were requested but this CPU lacks AVX-512BW/BITALG/VBMI");
     isa_ = isa;
 }
 

@@ -42,12 +42,12 @@
 // paths ~10 MB.
 //
 // Instruction set: the kernels exist three times: portable C++ (compiled for the
-// library baseline), AVX2 and AVX-512 (F + BW + BITALG). The path aggregation, the
+// library baseline), AVX2 and AVX-512 (F + BW + BITALG + VBMI). The path aggregation, the
 // median and the census are written once against small vector-traits types
 // (sgm_kernels.hpp, included once per instruction set inside `#pragma GCC target`
 // regions); the cost, WTA and right-image kernels have hand-written intrinsics in
 // __attribute__((target(...))) functions. SgmMatcher picks, at run time, AVX-512 when
-// __builtin_cpu_supports reports avx512f, avx512bw and avx512bitalg, else AVX2 when it
+// __builtin_cpu_supports reports avx512f, avx512bw, avx512bitalg and avx512vbmi, else AVX2 when it
 // reports avx2, else the portable code, so the library needs no -mavx2/-mavx512 flag
 // and still runs on CPUs without them. All three give identical bytes (tested).
 #pragma once
@@ -124,7 +124,7 @@ template <typename T>
 using AlignedVector = std::vector<T, CacheLineAllocator<T>>;
 
 bool sgm_avx2_supported();
-bool sgm_avx512_supported();  // AVX-512F + BW + BITALG
+bool sgm_avx512_supported();  // AVX-512F + BW + BITALG + VBMI
 
 class SgmMatcher {
 public:

@@ -14,7 +14,8 @@
 // add16, load16, store16, stream16 (non-temporal store to 64-byte aligned memory),
 // fence (orders the streaming stores), first_eq (index of the first lane equal to a
 // value, -1 if none), lt (0xFF where a < b, unsigned), select (mask ? a : b) and
-// keep_lower(s, i, min, arg) (where s < min[lane]: min[lane] = s, arg[lane] = i).
+// keep_lower(s, i, min, arg) (where s < min[lane]: min[lane] = s, arg[lane] = i) and
+// set_where_less(acc, a, b, bits) = acc | (a < b ? bits : 0) (bits not yet set in acc).
 
 // The path recursion for the kVec vectors of one pixel, in two halves so that the
 // horizontal minima of several paths can be taken together (V::hmin4):
@@ -390,8 +391,8 @@ void census_planes(const uint8_t* image, size_t stride, int width, int height, i
                 for (int wx = 0; wx < cw; ++wx) {
                     if (wy == ry && wx == rx) continue;
                     const int bit = neighbour % 8;
-                    const T darker = V::lt(V::load(rows[wy] + wx + x0), centre);
-                    acc = V::or_(acc, V::and_(darker, V::set1(uint8_t(1u << bit))));
+                    acc = V::set_where_less(acc, V::load(rows[wy] + wx + x0), centre,
+                                            V::set1(uint8_t(1u << bit)));
                     ++neighbour;
                     if (bit == 7 || neighbour == cw * ch - 1) {
                         V::store(bits + size_t(neighbour - 1) / 8 * block_w + x0, acc);

@@ -3,7 +3,9 @@
 //   build/bench/bench_sgm [--frames N] [--repeats R] [--synthetic] [--only NAME] [--threads T]
 // --only keeps the rows whose matcher name contains NAME, --threads one thread count
 // (for profiling a single configuration, e.g. perf record ... --only sgm-5path --threads 1).
-// Prints ms (median of R runs after a warm-up), Gdisp/s = W·H·D/s, density, bad-1 and
+// The matchers of one thread count run interleaved, R rounds of every pair each (see
+// run_round_robin). Prints ms (median over the rounds of the mean per pair, after a
+// warm-up), Gdisp/s = W·H·D/s, density, bad-1 and
 // bad-2 (|d - gt| > 1 / 2 px, share of valid pixels) and mean absolute depth error on
 // non-occluded pixels right of the left strip (x >= D), where the GT depth is known.
 #include <algorithm>
@@ -12,6 +14,7 @@
 #include <cstdio>
 #include <cstring>
 #include <functional>
+#include <memory>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -175,26 +178,57 @@ double median(std::vector<double> v) {
     return v[v.size() / 2];
 }
 
-void run_row(const char* name, int threads, const std::vector<Pair>& pairs, int repeats,
-             const std::function<void(const Pair&, std::vector<float>&)>& match) {
-    Quality q;
-    std::vector<double> times;
-    std::vector<float> disp;
-    for (const Pair& p : pairs) {
-        disp.assign(size_t(p.width) * p.height, 0.0f);
-        match(p, disp);  // warm-up (allocations, OpenCV thread pool)
-        for (int r = 0; r < repeats; ++r) {
-            const auto t0 = std::chrono::steady_clock::now();
-            match(p, disp);
-            times.push_back(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
-        }
-        accumulate(p, disp, q);
+struct Contender {
+    std::string name;
+    std::function<void(const Pair&, std::vector<float>&)> match;
+    std::vector<double> times;  // [round][pair], seconds
+    Quality quality;
+};
+
+// Times the contenders of one thread count interleaved: every round runs each of them
+// once on every pair, so a slow spell of this shared machine hits all of them alike;
+// the speed-up over OpenCV's fastest mode is the median of the per-round ratios.
+void run_round_robin(int threads, const std::vector<Pair>& pairs, int repeats,
+                     std::vector<Contender>& contenders) {
+    std::vector<std::vector<float>> disp(contenders.size());
+    for (size_t c = 0; c < contenders.size(); ++c) {
+        disp[c].assign(size_t(pairs[0].width) * pairs[0].height, 0.0f);
+        contenders[c].match(pairs[0], disp[c]);  // warm-up (allocations, OpenCV thread pool)
     }
-    const double t = median(times);
+    for (int r = 0; r < repeats; ++r)
+        for (size_t c = 0; c < contenders.size(); ++c) {
+            double round = 0;
+            for (const Pair& p : pairs) {
+                const auto t0 = std::chrono::steady_clock::now();
+                contenders[c].match(p, disp[c]);
+                round += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+                if (r == 0) accumulate(p, disp[c], contenders[c].quality);
+            }
+            contenders[c].times.push_back(round / double(pairs.size()));
+        }
     const Pair& p = pairs.front();
-    std::printf("%-16s %7d %9.2f %8.3f %8.2f%% %7.3f%% %7.3f%% %10.3f\n", name, threads, t * 1e3,
-                double(p.width) * p.height * kDisparities / t * 1e-9, 100 * q.valid / q.evaluated,
-                100 * q.bad1 / q.valid, 100 * q.bad2 / q.valid, 1e3 * q.depth_error / q.valid);
+    const Contender* fastest_opencv = nullptr;
+    for (const Contender& c : contenders) {
+        const double t = median(c.times);
+        const Quality& q = c.quality;
+        std::printf("%-16s %7d %9.2f %8.3f %8.2f%% %7.3f%% %7.3f%% %10.3f\n", c.name.c_str(), threads,
+                    t * 1e3, double(p.width) * p.height * kDisparities / t * 1e-9,
+                    100 * q.valid / q.evaluated, 100 * q.bad1 / q.valid, 100 * q.bad2 / q.valid,
+                    1e3 * q.depth_error / q.valid);
+        if (c.name.rfind("opencv", 0) == 0 &&
+            (!fastest_opencv || t < median(fastest_opencv->times)))
+            fastest_opencv = &c;
+    }
+    if (!fastest_opencv) return;
+    for (const Contender& c : contenders) {
+        if (c.name.rfind("sgm", 0) != 0) continue;
+        std::vector<double> ratios;
+        for (size_t r = 0; r < c.times.size(); ++r) ratios.push_back(fastest_opencv->times[r] / c.times[r]);
+        std::sort(ratios.begin(), ratios.end());
+        std::printf("  %s vs %s, %d threads: %.2fx faster (median of %zu paired rounds, range %.2f-%.2f)\n",
+                    c.name.c_str(), fastest_opencv->name.c_str(), threads, median(ratios),
+                    ratios.size(), ratios.front(), ratios.back());
+    }
 }
 
 }  // namespace
@@ -234,17 +268,18 @@ int main(int argc, char** argv) {
                 "density", "bad-1", "bad-2", "|dz| mm");
     auto selected = [&](const std::string& name) { return name.find(only) != std::string::npos; };
     for (int threads : thread_counts) {
+        std::vector<Contender> contenders;
         for (int paths : {8, 5, 4}) {
             SgmParams params = sgm;
             params.paths = paths;
             params.threads = threads;
-            SgmMatcher matcher(params);
             const std::string name = "sgm-" + std::to_string(paths) + "path";
             if (!selected(name)) continue;
-            run_row(name.c_str(), threads, pairs, repeats, [&](const Pair& p, std::vector<float>& d) {
-                matcher.match(p.left.data(), p.width, p.right.data(), p.width, p.width, p.height,
-                              d.data(), p.width, nullptr, 0);
-            });
+            auto matcher = std::make_shared<SgmMatcher>(params);
+            contenders.push_back({name, [matcher](const Pair& p, std::vector<float>& d) {
+                matcher->match(p.left.data(), p.width, p.right.data(), p.width, p.width, p.height,
+                               d.data(), p.width, nullptr, 0);
+            }, {}, {}});
         }
         const std::pair<int, const char*> modes[] = {{2, "opencv-3way"}, {0, "opencv-sgbm"}, {1, "opencv-hh"}};
         for (const auto& [mode, name] : modes) {
@@ -253,11 +288,12 @@ int main(int argc, char** argv) {
             params.mode = mode;
             params.num_disparities = kDisparities;
             params.threads = threads;
-            run_row(name, threads, pairs, repeats, [&](const Pair& p, std::vector<float>& d) {
+            contenders.push_back({name, [params](const Pair& p, std::vector<float>& d) {
                 sgbm_match(p.left.data(), p.width, p.right.data(), p.width, p.width, p.height,
                            params, d.data(), p.width);
-            });
+            }, {}, {}});
         }
+        if (!contenders.empty()) run_round_robin(threads, pairs, repeats, contenders);
     }
     return 0;
 }

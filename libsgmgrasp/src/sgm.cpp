@@ -796,6 +796,21 @@ void census_byte_planes(const uint8_t* image, size_t stride, int width, int heig
            planes, plane_size);
 }
 
+std::vector<float> median3_filter(const std::vector<float>& image, int width, int height,
+                                  SgmIsa isa) {
+    const size_t padded_w = size_t(width) + 2;
+    std::vector<float> padded(padded_w * size_t(height + 2) + 16, 0.0f);
+    for (int y = 0; y < height; ++y)
+        std::memcpy(&padded[size_t(y + 1) * padded_w + 1], &image[size_t(y) * width],
+                    size_t(width) * sizeof(float));
+    std::vector<float> out = image;
+    const auto median3 = isa == SgmIsa::kAvx512 ? avx512::median3_rows
+                         : isa == SgmIsa::kAvx2 ? avx2::median3_rows
+                                                : portable::median3_rows;
+    median3(padded.data(), width, height, 0, height, out.data(), size_t(width));
+    return out;
+}
+
 bool sgm_avx2_supported() { return __builtin_cpu_supports("avx2"); }
 bool sgm_avx512_supported() {
     return __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512bw") &&

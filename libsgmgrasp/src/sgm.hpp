@@ -123,6 +123,11 @@ struct CacheLineAllocator {
 template <typename T>
 using AlignedVector = std::vector<T, CacheLineAllocator<T>>;
 
+// The matcher's 3x3 median (see SgmParams::median3) on a width x height float image,
+// 0 = invalid; for the tests.
+std::vector<float> median3_filter(const std::vector<float>& image, int width, int height,
+                                  SgmIsa isa = SgmIsa::kPortable);
+
 bool sgm_avx2_supported();
 bool sgm_avx512_supported();  // AVX-512F + BW + BITALG + VBMI
 

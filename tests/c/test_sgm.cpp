@@ -212,6 +212,39 @@ TEST(Census, MatchesNaiveReferenceOnOddSizesAndStrides) {
     }
 }
 
+TEST(Sgm, MedianFillsPinholesButNotWiderHoles) {
+    std::vector<SgmIsa> isas = {SgmIsa::kPortable};
+    if (sgm_avx2_supported()) isas.push_back(SgmIsa::kAvx2);
+    if (sgm_avx512_supported()) isas.push_back(SgmIsa::kAvx512);
+    const int width = 37, height = 12;  // not a multiple of any vector width
+    std::vector<float> image(size_t(width) * height, 0.0f);
+    auto at = [&](std::vector<float>& im, int x, int y) -> float& { return im[size_t(y) * width + x]; };
+    for (int y = 0; y < height; ++y)
+        for (int x = 0; x < width; ++x) at(image, x, y) = 20.0f + float((x * 7 + y * 3) % 5);
+    at(image, 5, 5) = 0.0f;                               // a pinhole: 8 valid neighbours
+    for (int y = 0; y < height; ++y)                      // a 3-column hole: 3 valid at most
+        for (int x = 20; x < 23; ++x) at(image, x, y) = 0.0f;
+    at(image, 10, 3) = 90.0f;                             // an outlier among valid pixels
+    for (SgmIsa isa : isas) {
+        SCOPED_TRACE("isa " + std::to_string(int(isa)));
+        std::vector<float> out = median3_filter(image, width, height, isa);
+        EXPECT_GT(at(out, 5, 5), 0.0f) << "pinhole not filled";
+        // The median of its valid window: the 8 neighbours' 5th smallest (upper median).
+        std::vector<float> window;
+        for (int y = 4; y <= 6; ++y)
+            for (int x = 4; x <= 6; ++x)
+                if (x != 5 || y != 5) window.push_back(at(image, x, y));
+        std::sort(window.begin(), window.end());
+        EXPECT_EQ(at(out, 5, 5), window[4]);
+        for (int y = 0; y < height; ++y)
+            for (int x = 20; x < 23; ++x) EXPECT_EQ(at(out, x, y), 0.0f) << x << "," << y;
+        EXPECT_LT(at(out, 10, 3), 30.0f) << "outlier survived the median";
+        for (size_t i = 0; i < out.size(); ++i) {
+            if (image[i] != 0.0f) EXPECT_GT(out[i], 0.0f) << "a valid pixel became invalid";
+        }
+    }
+}
+
 TEST(Sgm, IntegerShiftPlaneIsExactAndDense) {
     const Pair pair = make_plane(211, 97, 23.0, 5);
     const SgmParams params = test_params();
@@ -320,8 +353,8 @@ TEST(Sgm, PortableAvx2AndAvx512KernelsIdentical) {
     else std::printf("CPU without AVX-512BW/BITALG/VBMI: comparing AVX2 only\n");
     const Pair pair = make_step(170, 131, 9.5, 27.25, 70, 130, 20, 100);
     // Cover padding lanes (48 -> 64, 80 -> 128), BT blend, 4/5/16 paths, min disparity,
-    // left strip (partial WTA lanes), census sizes.
-    std::vector<SgmParams> variants(5, test_params());
+    // left strip (partial WTA lanes), census sizes, the default single sweep.
+    std::vector<SgmParams> variants(6, test_params());
     variants[1].num_disparities = 48;
     variants[1].bt_weight = 0.5f;
     variants[1].paths = 16;
@@ -340,6 +373,7 @@ TEST(Sgm, PortableAvx2AndAvx512KernelsIdentical) {
     variants[4].census_width = 7;
     variants[4].bt_weight = 1.0f;
     variants[4].match_left_strip = true;
+    variants[5].paths = 5;  // the single sweep as used: left strip skipped, 8-bit S
     for (size_t v = 0; v < variants.size(); ++v) {
         SgmIsa portable = SgmIsa::kPortable;
         std::vector<float> conf_p;

@@ -240,7 +240,8 @@ TEST(Sgm, MedianFillsPinholesButNotWiderHoles) {
             for (int x = 20; x < 23; ++x) EXPECT_EQ(at(out, x, y), 0.0f) << x << "," << y;
         EXPECT_LT(at(out, 10, 3), 30.0f) << "outlier survived the median";
         for (size_t i = 0; i < out.size(); ++i) {
-            if (image[i] != 0.0f) EXPECT_GT(out[i], 0.0f) << "a valid pixel became invalid";
+            if (image[i] == 0.0f) continue;
+            EXPECT_GT(out[i], 0.0f) << "a valid pixel became invalid";
         }
     }
 }

@@ -197,6 +197,11 @@ struct WtaRowU8 {
     uint16_t* second_cost;     // index - 1 and index + 1 (0 outside the pixel's lanes)
     uint16_t* below_cost;
     uint16_t* above_cost;
+    // nullptr: second_cost is the exact second best. Else the uniqueness test is done
+    // here (and second_cost stays kNoSecond): a pixel whose best S is b keeps its
+    // winner only if no lane outside the window is below unique_bound[b] (> 255: none
+    // may exist), the smallest second best that passes the test of finish_row.
+    const uint16_t* unique_bound;
 };
 using WtaRowU8Fn = void (*)(const WtaRowU8&);
 
@@ -296,6 +301,11 @@ struct V {
             if (s.b[i] < min[i]) min[i] = s.b[i], arg[i] = index.b[i];
     }
     static T set_where_less(T acc, T a, T b, T bits) { return or_(acc, and_(lt(a, b), bits)); }
+    static bool any_lt(T a, T b) {
+        for (int i = 0; i < 16; ++i)
+            if (a.b[i] < b.b[i]) return true;
+        return false;
+    }
 };
 #include "sgm_kernels.hpp"
 }  // namespace portable
@@ -366,6 +376,7 @@ struct V {
         store(arg, select(lt(s, m), index, load(arg)));
     }
     static T set_where_less(T acc, T a, T b, T bits) { return or_(acc, and_(lt(a, b), bits)); }
+    static bool any_lt(T a, T b) { return _mm256_movemask_epi8(lt(a, b)) != 0; }
 };
 #include "sgm_kernels.hpp"
 }  // namespace avx2
@@ -461,6 +472,7 @@ struct V {
     static T set_where_less(T acc, T a, T b, T bits) {
         return _mm512_mask_add_epi8(acc, _mm512_cmplt_epu8_mask(a, b), acc, bits);  // add = or here
     }
+    static bool any_lt(T a, T b) { return _mm512_cmplt_epu8_mask(a, b) != 0; }
 };
 #include "sgm_kernels.hpp"
 
@@ -859,9 +871,9 @@ size_t sgm_working_bytes(const SgmParams& p, int32_t width, int32_t height) {
     const size_t volume_rows = p.paths == 5 ? 0 : out_rows;  // 5 paths: one sweep, no S volume
     const size_t per_stripe = volume_rows * w * dp * 2 + 64 +                      // S
                               (dirs * slots + 1) * (w + 2 * kGuardPixels) * (dp + 64) + 64 +  // L' rows
-                              w * dp * 3 * (p.paths == 5 ? 2 : 1) +               // C, S rows
+                              w * dp * (p.paths == 5 ? 4 : 3) +                   // C, S rows
                               (dirs + 2) * w + dp +                               // P2, mask
-                              right_w * 4 + w * 6;                                // WTA rows
+                              right_w * 6 + w * 10 + 4 * dp + 3;                  // WTA rows
     const size_t shared = census_bytes * size_t(height) * (w + right_w) +  // census planes
                           size_t(height) * (w + right_w) * 3 +             // grey + BT extrema
                           w * size_t(height) * (sizeof(float) + 3 * sizeof(int32_t));  // post
@@ -1065,7 +1077,7 @@ void SgmMatcher::run_stripe(int stripe, int num_stripes, StripeBuffers& buf, flo
     buf.sum.resize(p.paths == 5 ? 0 : out_rows * cells);
     uint16_t* const sum_base = buf.sum.data();
     buf.cost_row.resize(cells);
-    buf.sum_row.resize(cells);
+    if (!bytes_sum) buf.sum_row.resize(cells);
     buf.p2.resize(size_t(num_dirs + 1) * w);
     buf.trail_p2.resize(w);
     buf.pad_mask.assign(size_t(Dp), 0);
@@ -1190,6 +1202,15 @@ void SgmMatcher::run_stripe(int stripe, int num_stripes, StripeBuffers& buf, flo
     // 8-bit WTA masks (see WtaRowU8): 0xFF past a pixel's lanes from exclude.data() +
     // Dp - lanes on, and around lane i from window.data() + Dp + 1 - i on.
     if (bytes_sum) {
+        // The smallest second best that passes the uniqueness test for each best S (the
+        // same float comparison as finish_row's; 256: none; 0 without the test).
+        buf.unique_bound.resize(256);
+        for (int best = 0; best < 256; ++best) {
+            int bound = 0;
+            if (p.uniqueness_ratio > 0.0f)
+                while (bound < 256 && float(best) > (1.0f - p.uniqueness_ratio) * float(bound)) ++bound;
+            buf.unique_bound[size_t(best)] = uint16_t(bound);
+        }
         buf.exclude.assign(size_t(2 * Dp), 0);
         std::fill(buf.exclude.begin() + Dp, buf.exclude.end(), 0xFF);
         buf.window.assign(size_t(2 * Dp + 3), 0);
@@ -1213,7 +1234,8 @@ void SgmMatcher::run_stripe(int stripe, int num_stripes, StripeBuffers& buf, flo
             WtaRowU8 a{sum_row, x_begin, W, D, min_d, full_strip, buf.exclude.data(),
                        buf.window.data(), buf.right_min8.data(), buf.right_arg8.data(),
                        buf.best.data(), buf.best_cost.data(), buf.second_cost.data(),
-                       buf.below_cost.data(), buf.above_cost.data()};
+                       buf.below_cost.data(), buf.above_cost.data(),
+                       confidence ? nullptr : buf.unique_bound.data()};
             wta_row_u8(a);
         } else {
             for (int x = x_begin; x < W; ++x) {

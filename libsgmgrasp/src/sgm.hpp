@@ -6,26 +6,31 @@
 // bt_weight x Birchfield–Tomasi intensity dissimilarity -> aggregation along 4, 5, 8
 // or 16 paths with penalties P1 / P2 -> winner-takes-all, uniqueness ratio, equiangular
 // (V-shaped) sub-pixel fit, left-right check (right disparities from the same aggregated volume)
-// -> optional 3x3 median -> small-segment removal.
+// -> optional 3x3 median (which also closes pinholes, see median3_rows) -> small-segment
+// removal.
 //
 // Paths and sweeps: 4, 8 and 16 paths run as two sweeps per stripe: top-down (left to
 // right plus the paths from above), storing their sum S_down for the output rows, then
 // bottom-up (right to left plus the paths from below) adding to it row by row, after
 // which each row's S is complete and goes straight to the WTA. 5 paths (OpenCV SGBM's
-// default set: left to right, up-left, up, up-right, right to left) need one top-down
-// sweep only and no stored S: faster (~1.6x at VGA) but a little less dense and
-// accurate than 8 (see bench_sgm). Each sweep processes whole rows (one call per row;
-// the horizontal path lives in registers), the cost row is recomputed per sweep.
+// set: left to right, up-left, up, up-right, right to left) need one top-down sweep
+// only and no stored S: the fast choice (~2.2x faster than 8 at VGA, a little less
+// accurate; see bench_sgm). Each sweep processes whole rows (one call per row; the
+// horizontal paths live in registers), the cost row is recomputed per sweep. Columns
+// left of the first full-range one (min_disparity + num_disparities - 1) are only
+// swept from kSgmWarmupCols before it on, unless match_left_strip.
 //
 // Cost scale: C = min(63, hamming + floor(bt * round(16·bt_weight) / 16)), so a 9x7
 // census gives 0..62 (a 5x5 one 0..24). Path costs are saturating uint8 with the
 // per-pixel minimum subtracted (L' = L - min_d L, which changes neither argmin nor
 // cost differences), so L' <= 63 + P2 <= 255 requires P2 <= 192. The sum S over the
-// paths is uint16 (<= 16 * 255).
+// paths is uint16 (<= 16 * 255) for the two sweeps; the single sweep keeps it in 8 bits,
+// S = min(255, sum of L'), with 255 read as "unknown" (no winner): on the rendered
+// pairs of bench_sgm this gives the same disparities as the 16-bit sum.
 //
 // Defaults: 8 paths and lr_max_diff = 2 px. On the rendered VGA pairs of bench_sgm
-// these give bad-2 ~4x lower than OpenCV StereoSGBM and a density at least as high;
-// lr_max_diff = 1 or 5 paths lose ~0.1-0.3 % density against it.
+// both 8 and 5 paths give a lower bad-2 and a higher density than every OpenCV
+// StereoSGBM mode.
 //
 // Threads and memory: the image is cut into a fixed number of horizontal stripes
 // (about 120 rows each; the count depends only on the height); each sweep starts
@@ -34,22 +39,23 @@
 // for any thread count. Peak working memory (see sgm_working_bytes):
 //   active stripes x W x stripe rows x Dp x 2 bytes   (S_down; none with 5 paths)
 //   + per active stripe: path rows (paths/2 - 1) x (2 or 3) x (W + 4) x (Dp + 64) bytes,
-//     one cost row W x Dp and one S row W x Dp x 2 bytes
+//     cost and S rows: W x Dp x 3 bytes (5 paths: x 4, two rows of each in 8 bits)
 //   + 2 x ceil((cw·ch - 1) / 8) bytes per pixel (census planes) + post-processing images,
 // with Dp = num_disparities rounded up to 64 and active stripes = min(threads, stripes):
 // ≈ 2 bytes per pixel per disparity of the stripes in flight (8 paths) and a few MB
-// otherwise; 640x480x128 with 8 paths needs ~51 MB on 2 threads, ~30 MB on 1; with 5
-// paths ~10 MB.
+// otherwise; 640x480x128 with 8 paths needs ~54 MB on 2 threads, ~32 MB on 1; with 5
+// paths ~12 MB.
 //
 // Instruction set: the kernels exist three times: portable C++ (compiled for the
-// library baseline), AVX2 and AVX-512 (F + BW + BITALG + VBMI). The path aggregation, the
-// median and the census are written once against small vector-traits types
-// (sgm_kernels.hpp, included once per instruction set inside `#pragma GCC target`
-// regions); the cost, WTA and right-image kernels have hand-written intrinsics in
-// __attribute__((target(...))) functions. SgmMatcher picks, at run time, AVX-512 when
-// __builtin_cpu_supports reports avx512f, avx512bw, avx512bitalg and avx512vbmi, else AVX2 when it
-// reports avx2, else the portable code, so the library needs no -mavx2/-mavx512 flag
-// and still runs on CPUs without them. All three give identical bytes (tested).
+// library baseline), AVX2 and AVX-512 (F + BW + BITALG + VBMI). The path aggregation,
+// the WTA of the single sweep, the census, the adaptive P2 and the median are written
+// once against small vector-traits types (sgm_kernels.hpp, included once per
+// instruction set inside `#pragma GCC target` regions); the cost and the 16-bit WTA
+// kernels have hand-written intrinsics in __attribute__((target(...))) functions.
+// SgmMatcher picks, at run time, AVX-512 when __builtin_cpu_supports reports avx512f,
+// avx512bw, avx512bitalg and avx512vbmi, else AVX2 when it reports avx2, else the
+// portable code, so the library needs no -mavx2/-mavx512 flag and still runs on CPUs
+// without them. All three give identical bytes (tested).
 #pragma once
 
 #include <cstddef>
@@ -171,6 +177,7 @@ private:
         std::vector<uint8_t> right_arg8;
         std::vector<uint8_t> exclude;      // 8-bit WTA lane masks (see WtaRowU8)
         std::vector<uint8_t> window;
+        std::vector<uint16_t> unique_bound;  // per best S: smallest passing second best
         std::vector<int16_t> best;         // left WTA of one row
         std::vector<uint16_t> best_cost;
         std::vector<uint16_t> second_cost;

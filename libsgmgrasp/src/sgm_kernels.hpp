@@ -15,7 +15,8 @@
 // fence (orders the streaming stores), first_eq (index of the first lane equal to a
 // value, -1 if none), lt (0xFF where a < b, unsigned), select (mask ? a : b) and
 // keep_lower(s, i, min, arg) (where s < min[lane]: min[lane] = s, arg[lane] = i) and
-// set_where_less(acc, a, b, bits) = acc | (a < b ? bits : 0) (bits not yet set in acc).
+// set_where_less(acc, a, b, bits) = acc | (a < b ? bits : 0) (bits not yet set in acc)
+// and any_lt(a, b) (some lane of a below b's).
 
 // The path recursion for the kVec vectors of one pixel, in two halves so that the
 // horizontal minima of several paths can be taken together (V::hmin4):
@@ -268,7 +269,14 @@ void wta_row_u8(const WtaRowU8& a) {
         lowest = none;
         for (int k = 0; k < kVec; ++k)
             lowest = V::min(lowest, V::or_(v[k], V::load(window + k * V::kLanes)));
-        a.second_cost[x] = V::hmin(lowest);
+        if (!a.unique_bound) {
+            a.second_cost[x] = V::hmin(lowest);
+            continue;
+        }
+        // Only the uniqueness test needs the second best: it fails when some lane lies
+        // below the bound, which a compare tells without the horizontal minimum.
+        const uint16_t bound = a.unique_bound[cost];
+        if (bound > 0xFF || V::any_lt(lowest, V::set1(uint8_t(bound)))) a.best[x] = -1;
     }
 }
 

@@ -386,6 +386,10 @@ TEST(Sgm, PortableAvx2AndAvx512KernelsIdentical) {
                 << "variant " << v << " isa " << int(isa);
             EXPECT_EQ(std::memcmp(conf_p.data(), conf_s.data(), conf_p.size() * sizeof(float)), 0)
                 << "variant " << v << " isa " << int(isa);
+            // Without a confidence output the single sweep decides uniqueness in its WTA.
+            const auto dn = run_sgm(pair, variants[v], nullptr, &isa);
+            EXPECT_EQ(std::memcmp(dp.data(), dn.data(), dp.size() * sizeof(float)), 0)
+                << "variant " << v << " isa " << int(isa) << " without confidence";
         }
     }
 }

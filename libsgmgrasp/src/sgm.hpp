@@ -67,9 +67,9 @@ namespace sgg::detail {
 
 constexpr int32_t kSgmMaxCost = 63;       // clamp of the per-pixel matching cost
 constexpr int32_t kSgmMaxP2 = 255 - kSgmMaxCost;
-constexpr int32_t kSgmWarmupRows = 8;     // rows each sweep starts outside the stripe
+constexpr int32_t kSgmWarmupRows = 4;     // rows each sweep starts outside the stripe
 constexpr int32_t kSgmStripeRows = 120;   // nominal output rows per stripe
-constexpr int32_t kSgmWarmupCols = 16;    // columns the sweeps start left of the first valid one
+constexpr int32_t kSgmWarmupCols = 8;     // columns the sweeps start left of the first valid one
 constexpr int32_t kMedianFillCount = 5;   // valid pixels of a 3x3 window that fill its invalid centre
 
 struct SgmParams {

@@ -93,28 +93,31 @@ enum sgg_shape_category {
 };
 
 /* ---- Semi-Global Matching parameters (our matcher) ----
- * Peak working memory: about 2 bytes per pixel per disparity of the image
+ * paths = 8 (the default) is the most accurate; paths = 5 is one top-down sweep,
+ * about 2.2x faster at VGA (3x faster than OpenCV's SGBM_3WAY on 2 threads, and
+ * still denser and more accurate than every OpenCV mode on rendered pairs; see the
+ * README). Peak working memory: about 2 bytes per pixel per disparity of the image
  * stripes in flight (one stripe of ~120 rows per thread) with 8 paths, e.g.
- * 51 MB for 640x480 with 128 disparities on 2 threads; 5 paths need no stored
- * sum (~10 MB). Exact formula: libsgmgrasp/src/sgm.hpp. */
+ * 54 MB for 640x480 with 128 disparities on 2 threads; 5 paths need no stored
+ * sum (~12 MB). Exact formula: libsgmgrasp/src/sgm.hpp. */
 typedef struct sgg_sgm_params {
-    int32_t min_disparity;      /* [0, 1024] */
+    int32_t min_disparity;      /* [0, 512] */
     int32_t num_disparities;    /* multiple of 16 in [16, 256] */
     int32_t census_width;       /* odd, [5, 9] */
     int32_t census_height;      /* odd, [5, 7] */
-    float bt_weight;            /* [0, 16]: weight of a Birchfield-Tomasi term added to the census cost; 0 = off */
+    float bt_weight;            /* [0, 4]: weight of a Birchfield-Tomasi term added to the census cost; 0 = off */
     int32_t paths;              /* 4, 5 (OpenCV SGBM's set, one sweep), 8 or 16 */
-    int32_t p1;                 /* small-step penalty, [1, 255] */
-    int32_t p2;                 /* large-step penalty, [p1, 1023] */
+    int32_t p1;                 /* small-step penalty, [1, 192], in census-bit units */
+    int32_t p2;                 /* large-step penalty, [p1, 192] */
     int32_t p2_adaptive;        /* 0/1: divide P2 by the intensity gradient (never below P1) */
-    float uniqueness_ratio;     /* [0, 1): best cost must beat the second best by this fraction */
+    float uniqueness_ratio;     /* [0, 0.5]: best cost must beat the second best by this fraction */
     int32_t lr_check;           /* 0/1: left-right consistency check */
     int32_t lr_max_diff;        /* [0, 16] pixels */
     int32_t segment_min_size;   /* remove connected segments smaller than this many pixels, [0, 1e6]; 0 = off */
     float segment_max_diff;     /* disparity step that still connects neighbours, [0, 16] */
     int32_t median3;            /* 0/1: 3x3 median over the valid pixels of each window; it also
                                    fills an invalid pixel whose window has >= 5 valid ones */
-    int32_t subpixel;           /* 0/1: parabola fit */
+    int32_t subpixel;           /* 0/1: equiangular (V-shaped) sub-pixel fit */
     int32_t match_left_strip;   /* 0: the left strip the right camera cannot see stays invalid; 1: matched with the reduced range */
 } sgg_sgm_params;
 

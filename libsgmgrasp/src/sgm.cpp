@@ -110,19 +110,27 @@ SGG_AVX2 void cost_row_avx2(const CostRowArgs& a) {
     const __m256i max_cost = _mm256_set1_epi8(char(kSgmMaxCost));
     const __m256i weight = _mm256_set1_epi16(int16_t(a.bt_weight_q));
     const __m256i zero = _mm256_setzero_si256();
+    // Locals, so the stores to the cost row cannot make the compiler reload them.
+    const int census_bytes = a.census_bytes;
+    const uint8_t* left_planes[8];
+    const uint8_t* right_planes[8];
+    for (int k = 0; k < census_bytes; ++k)
+        left_planes[k] = a.left_planes[k], right_planes[k] = a.right_planes[k];
+    const bool bt = a.bt_weight_q > 0;
+    const int padded_d = a.padded_d;
     for (int x = a.x_begin; x < a.width; ++x) {
         const int j0 = a.width - 1 - x + a.min_disparity;
-        uint8_t* out = a.cost + size_t(x) * a.padded_d;
+        uint8_t* out = a.cost + size_t(x) * size_t(padded_d);
         __m256i left_bytes[8];
-        for (int k = 0; k < a.census_bytes; ++k)
-            left_bytes[k] = _mm256_set1_epi8(char(a.left_planes[k][x]));
-        for (int i = 0; i < a.padded_d; i += 32) {
+        for (int k = 0; k < census_bytes; ++k)
+            left_bytes[k] = _mm256_set1_epi8(char(left_planes[k][x]));
+        for (int i = 0; i < padded_d; i += 32) {
             __m256i c = zero;
-            for (int k = 0; k < a.census_bytes; ++k) {
-                const __m256i r = _mm256_loadu_si256((const __m256i*)(a.right_planes[k] + j0 + i));
+            for (int k = 0; k < census_bytes; ++k) {
+                const __m256i r = _mm256_loadu_si256((const __m256i*)(right_planes[k] + j0 + i));
                 c = _mm256_add_epi8(c, popcount_bytes(_mm256_xor_si256(left_bytes[k], r)));
             }
-            if (a.bt_weight_q > 0) {
+            if (bt) {
                 const __m256i il = _mm256_set1_epi8(char(a.left_grey[x]));
                 const __m256i lmin = _mm256_set1_epi8(char(a.left_min[x]));
                 const __m256i lmax = _mm256_set1_epi8(char(a.left_max[x]));
@@ -484,19 +492,26 @@ void cost_row_for(const CostRowArgs& a) {
     const __m512i max_cost = _mm512_set1_epi8(char(kSgmMaxCost));
     const __m512i weight = _mm512_set1_epi16(int16_t(a.bt_weight_q));
     const __m512i zero = _mm512_setzero_si512();
+    // Locals, so the stores to the cost row cannot make the compiler reload them.
+    const uint8_t* left_planes[8];
+    const uint8_t* right_planes[8];
+    for (int k = 0; k < census_bytes; ++k)
+        left_planes[k] = a.left_planes[k], right_planes[k] = a.right_planes[k];
+    const bool bt = a.bt_weight_q > 0;
+    const int padded_d = a.padded_d;
     for (int x = a.x_begin; x < a.width; ++x) {
         const int j0 = a.width - 1 - x + a.min_disparity;
-        uint8_t* out = a.cost + size_t(x) * a.padded_d;
+        uint8_t* out = a.cost + size_t(x) * size_t(padded_d);
         __m512i left_bytes[8];
         for (int k = 0; k < census_bytes; ++k)
-            left_bytes[k] = _mm512_set1_epi8(char(a.left_planes[k][x]));
-        for (int i = 0; i < a.padded_d; i += 64) {
+            left_bytes[k] = _mm512_set1_epi8(char(left_planes[k][x]));
+        for (int i = 0; i < padded_d; i += 64) {
             __m512i c = zero;
             for (int k = 0; k < census_bytes; ++k) {
-                const __m512i r = _mm512_loadu_si512(a.right_planes[k] + j0 + i);
+                const __m512i r = _mm512_loadu_si512(right_planes[k] + j0 + i);
                 c = _mm512_add_epi8(c, _mm512_popcnt_epi8(_mm512_xor_si512(left_bytes[k], r)));
             }
-            if (a.bt_weight_q > 0) {
+            if (bt) {
                 const __m512i il = _mm512_set1_epi8(char(a.left_grey[x]));
                 const __m512i lmin = _mm512_set1_epi8(char(a.left_min[x]));
                 const __m512i lmax = _mm512_set1_epi8(char(a.left_max[x]));

@@ -253,7 +253,7 @@ int main(int argc, char** argv) {
         }
     }
     const std::vector<Pair> pairs = synthetic ? synthetic_pairs(frames) : rendered_pairs(frames);
-    std::printf("SGM vs OpenCV StereoSGBM: %d %s %dx%d pairs, %d disparities, median of %d runs\n",
+    std::printf("SGM vs OpenCV StereoSGBM: %d %s %dx%d pairs, %d disparities, median of %d interleaved rounds\n",
                 frames, synthetic ? "synthetic random-dot" : "rendered", pairs[0].width,
                 pairs[0].height, kDisparities, repeats);
     SgmParams sgm;

@@ -99,7 +99,7 @@ enum sgg_shape_category {
  * README). Peak working memory: about 2 bytes per pixel per disparity of the image
  * stripes in flight (one stripe of ~120 rows per thread) with 8 paths, e.g.
  * 54 MB for 640x480 with 128 disparities on 2 threads; 5 paths need no stored
- * sum (~12 MB). Exact formula: libsgmgrasp/src/sgm.hpp. */
+ * sum (~15 MB). Exact formula: libsgmgrasp/src/sgm.hpp. */
 typedef struct sgg_sgm_params {
     int32_t min_disparity;      /* [0, 512] */
     int32_t num_disparities;    /* multiple of 16 in [16, 256] */

@@ -43,8 +43,8 @@
 //   + 2 x ceil((cw·ch - 1) / 8) bytes per pixel (census planes) + post-processing images,
 // with Dp = num_disparities rounded up to 64 and active stripes = min(threads, stripes):
 // ≈ 2 bytes per pixel per disparity of the stripes in flight (8 paths) and a few MB
-// otherwise; 640x480x128 with 8 paths needs ~54 MB on 2 threads, ~32 MB on 1; with 5
-// paths ~12 MB.
+// otherwise; 640x480x128 with 8 paths needs ~54 MB on 2 threads, ~33 MB on 1; with 5
+// paths ~15 MB.
 //
 // Instruction set: the kernels exist three times: portable C++ (compiled for the
 // library baseline), AVX2 and AVX-512 (F + BW + BITALG + VBMI). The path aggregation,

@@ -181,7 +181,7 @@ double median(std::vector<double> v) {
 struct Contender {
     std::string name;
     std::function<void(const Pair&, std::vector<float>&)> match;
-    std::vector<double> times;  // [round][pair], seconds
+    std::vector<double> times;  // per round: mean seconds per pair
     Quality quality;
 };
 

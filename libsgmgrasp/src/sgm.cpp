@@ -48,6 +48,10 @@ std::vector<Direction> downward_directions(int paths) {
 
 int round_up(int v, int m) { return (v + m - 1) / m * m; }
 
+// First row of band `band` of `bands` equal bands of `height` rows (the stripes, and
+// the bands of the segment labelling).
+int band_begin(int band, int bands, int height) { return int(int64_t(band) * height / bands); }
+
 int stripe_count(int height) {
     return std::max(1, (height + kSgmStripeRows / 2) / kSgmStripeRows);
 }
@@ -213,13 +217,6 @@ struct WtaRowU8 {
 };
 using WtaRowU8Fn = void (*)(const WtaRowU8&);
 
-// Winner-takes-all result of one pixel: the best index (first minimum; -1: none), its
-// cost and the lowest cost with |i - best| > 1.
-struct Winner {
-    int index;
-    uint16_t cost, second;
-};
-
 // 0, 1, ..., 255: the lane index vectors of the 8-bit right-image WTA.
 struct LaneIndex {
     alignas(64) uint8_t v[256];
@@ -298,10 +295,6 @@ struct V {
     }
     static T lt(T a, T b) {
         for (int i = 0; i < 16; ++i) a.b[i] = a.b[i] < b.b[i] ? 0xFF : 0;
-        return a;
-    }
-    static T select(T mask, T a, T b) {
-        for (int i = 0; i < 16; ++i) a.b[i] = mask.b[i] ? a.b[i] : b.b[i];
         return a;
     }
     static void keep_lower(T s, T index, uint8_t* min, uint8_t* arg) {
@@ -409,7 +402,6 @@ struct V {
     static T subs(T a, T b) { return _mm512_subs_epu8(a, b); }
     static T min(T a, T b) { return _mm512_min_epu8(a, b); }
     static T or_(T a, T b) { return _mm512_or_si512(a, b); }
-    static T and_(T a, T b) { return _mm512_and_si512(a, b); }
     static T reverse(T a) {  // bytes within each 128-bit lane, then the four lanes
         const __m512i within = _mm512_set4_epi32(0x00010203, 0x04050607, 0x08090A0B, 0x0C0D0E0F);
         return _mm512_shuffle_i64x2(_mm512_shuffle_epi8(a, within), _mm512_shuffle_epi8(a, within),
@@ -467,10 +459,6 @@ struct V {
     static int first_eq(T a, uint8_t value) {
         const uint64_t m = _mm512_cmpeq_epi8_mask(a, set1(value));
         return m ? __builtin_ctzll(m) : -1;
-    }
-    static T lt(T a, T b) { return _mm512_movm_epi8(_mm512_cmplt_epu8_mask(a, b)); }
-    static T select(T mask, T a, T b) {
-        return _mm512_mask_blend_epi8(_mm512_movepi8_mask(mask), b, a);
     }
     static void keep_lower(T s, T index, uint8_t* min, uint8_t* arg) {
         const __mmask64 lower = _mm512_cmplt_epu8_mask(s, load(min));
@@ -548,7 +536,13 @@ void cost_row(const CostRowArgs& a) {
 }  // namespace avx512
 #pragma GCC diagnostic pop
 #pragma GCC pop_options
-// Winner-takes-all over the first `lanes` disparities of one pixel's 16-bit S.
+// Winner-takes-all over the first `lanes` disparities of one pixel's 16-bit S: the best
+// index (first minimum), its cost and the lowest cost with |i - best| > 1.
+struct Winner {
+    int index;
+    uint16_t cost, second;
+};
+
 
 Winner winner_portable(const uint16_t* sum, int lanes) {
     Winner w{0, sum[0], kNoSecond};
@@ -717,7 +711,7 @@ void remove_small_segments(float* disparity, size_t stride, float* confidence,
                            std::vector<int32_t>& count) {
     const size_t w = size_t(width), n = w * size_t(height);
     const int bands = stripe_count(height);
-    auto band_begin = [&](int b) { return int(int64_t(b) * height / bands); };
+    auto first_row = [&](int b) { return band_begin(b, bands, height); };
     labels.resize(n);
     parent.resize(n + 1);
     used.resize(size_t(bands));  // labels used by band b: [first + 1, used[b])
@@ -734,7 +728,7 @@ void remove_small_segments(float* disparity, size_t stride, float* confidence,
     auto connected = [&](float a, float b) { return std::fabs(a - b) <= max_diff; };
 
     parallel_for(bands, threads, [&](int b) {
-        const int y0 = band_begin(b), y1 = band_begin(b + 1);
+        const int y0 = first_row(b), y1 = first_row(b + 1);
         int32_t next = int32_t(size_t(y0) * w) + 1;
         for (int y = y0; y < y1; ++y) {
             const float* row = disparity + size_t(y) * stride;
@@ -765,7 +759,7 @@ void remove_small_segments(float* disparity, size_t stride, float* confidence,
         used[size_t(b)] = next;
     });
     for (int b = 1; b < bands; ++b) {
-        const int y = band_begin(b);
+        const int y = first_row(b);
         const float* row = disparity + size_t(y) * stride;
         const int32_t* label = &labels[size_t(y) * w];
         for (int x = 0; x < width; ++x)
@@ -773,14 +767,14 @@ void remove_small_segments(float* disparity, size_t stride, float* confidence,
                 join(label[x], label[x - int(w)]);
     }
     for (int b = 0; b < bands; ++b)
-        for (int32_t l = int32_t(size_t(band_begin(b)) * w) + 1; l < used[size_t(b)]; ++l)
+        for (int32_t l = int32_t(size_t(first_row(b)) * w) + 1; l < used[size_t(b)]; ++l)
             parent[l] = parent[parent[l]];
 
     // Counted run by run (one increment per pixel would chain through memory), each
     // band into its own counts first, then added up; small segments cleared.
     std::mutex count_mutex;
     parallel_for(bands, threads, [&](int b) {
-        const size_t i0 = size_t(band_begin(b)) * w, i1 = size_t(band_begin(b + 1)) * w;
+        const size_t i0 = size_t(first_row(b)) * w, i1 = size_t(first_row(b + 1)) * w;
         std::vector<std::pair<int32_t, int32_t>> runs;  // (root, pixels)
         int32_t run_root = 0, run_length = 0;
         for (size_t i = i0; i < i1; ++i) {
@@ -798,7 +792,7 @@ void remove_small_segments(float* disparity, size_t stride, float* confidence,
         for (const auto& [r, pixels] : runs) count[size_t(r)] += pixels;
     });
     parallel_for(bands, threads, [&](int b) {
-        for (int y = band_begin(b); y < band_begin(b + 1); ++y) {
+        for (int y = first_row(b); y < first_row(b + 1); ++y) {
             float* row = disparity + size_t(y) * stride;
             float* conf = confidence ? confidence + size_t(y) * confidence_stride : nullptr;
             const int32_t* label = &labels[size_t(y) * w];
@@ -1057,8 +1051,8 @@ void SgmMatcher::run_stripe(int stripe, int num_stripes, StripeBuffers& buf, flo
     const int min_d = p.min_disparity;
     const size_t w = size_t(W);
     const size_t right_w = w + size_t(min_d) + size_t(Dp) + 32;
-    const int out_begin = int(int64_t(stripe) * H / num_stripes);
-    const int out_end = int(int64_t(stripe + 1) * H / num_stripes);
+    const int out_begin = band_begin(stripe, num_stripes, H);
+    const int out_end = band_begin(stripe + 1, num_stripes, H);
     const int row_begin = std::max(0, out_begin - kSgmWarmupRows);
     const int row_end = std::min(H, out_end + kSgmWarmupRows);
     const size_t cells = w * size_t(Dp);  // per row

@@ -13,10 +13,10 @@
 // min), hmin4 (hmin_splat of four vectors at once), widen (u8 -> two U, lane order kept),
 // add16, load16, store16, stream16 (non-temporal store to 64-byte aligned memory),
 // fence (orders the streaming stores), first_eq (index of the first lane equal to a
-// value, -1 if none), lt (0xFF where a < b, unsigned), select (mask ? a : b) and
-// keep_lower(s, i, min, arg) (where s < min[lane]: min[lane] = s, arg[lane] = i) and
-// set_where_less(acc, a, b, bits) = acc | (a < b ? bits : 0) (bits not yet set in acc)
-// and any_lt(a, b) (some lane of a below b's).
+// value, -1 if none), keep_lower(s, i, min, arg) (where s < min[lane]: min[lane] = s,
+// arg[lane] = i), set_where_less(acc, a, b, bits) = acc | (a < b ? bits : 0) (bits not
+// yet set in acc), any_lt(a, b) (some lane of a below b's) and reverse (lane order
+// reversed); comparisons are unsigned.
 
 // The path recursion for the kVec vectors of one pixel, in two halves so that the
 // horizontal minima of several paths can be taken together (V::hmin4):
@@ -214,7 +214,6 @@ inline AggregateRowFn aggregate_row_for(int padded_d, bool padded, bool bytes_su
                                : aggregate_row_paths<4, false>(bytes_sum, dirs, trailing);
     }
 }
-
 
 // For every pixel x of the row: right pixel x - min_d - i keeps the lowest S(x, i) and
 // its i (all padded lanes: those past the pixel's range only touch right pixels left of

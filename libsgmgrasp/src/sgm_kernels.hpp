@@ -387,25 +387,36 @@ void census_planes(const uint8_t* image, size_t stride, int width, int height, i
         }
         return static_cast<const uint8_t*>(dst);
     };
+    // Neighbour n (raster order, centre skipped) at window row / column (n_row, n_col);
+    // each row, its pixels start at neighbour_row[n] + n_col[n].
+    const int neighbours = cw * ch - 1;
+    std::vector<int> n_row, n_col;
+    for (int wy = 0; wy < ch; ++wy)
+        for (int wx = 0; wx < cw; ++wx)
+            if (wy != ry || wx != rx) n_row.push_back(wy), n_col.push_back(wx);
+    std::vector<const uint8_t*> neighbour_row(static_cast<size_t>(neighbours));
+    T bit[8];
+    for (int b = 0; b < 8; ++b) bit[b] = V::set1(uint8_t(1u << b));
     for (int y = y_begin; y < y_end; ++y) {
         for (int r = 0; r < ch; ++r) rows[r] = padded_row(std::clamp(y - ry + r, 0, height - 1));
+        for (int n = 0; n < neighbours; ++n) neighbour_row[size_t(n)] = rows[n_row[n]] + n_col[n];
+        const uint8_t* const* neighbour_px = neighbour_row.data();
         for (int b = 0; b < blocks; ++b) {
             const size_t x0 = size_t(b) * V::kLanes;
             const T centre = V::load(rows[ry] + rx + x0);
-            T acc = V::set1(0);
-            int neighbour = 0;
-            for (int wy = 0; wy < ch; ++wy)
-                for (int wx = 0; wx < cw; ++wx) {
-                    if (wy == ry && wx == rx) continue;
-                    const int bit = neighbour % 8;
-                    acc = V::set_where_less(acc, V::load(rows[wy] + wx + x0), centre,
-                                            V::set1(uint8_t(1u << bit)));
-                    ++neighbour;
-                    if (bit == 7 || neighbour == cw * ch - 1) {
-                        V::store(bits + size_t(neighbour - 1) / 8 * block_w + x0, acc);
-                        acc = V::set1(0);
-                    }
+            for (int k = 0; k < num_planes; ++k) {
+                const int n0 = 8 * k, count = std::min(8, neighbours - n0);
+                T acc = V::set1(0);
+                if (count == 8) {  // whole planes unrolled: the bits stay in registers
+#pragma GCC unroll 8
+                    for (int i = 0; i < 8; ++i)
+                        acc = V::set_where_less(acc, V::load(neighbour_px[n0 + i] + x0), centre, bit[i]);
+                } else {
+                    for (int i = 0; i < count; ++i)
+                        acc = V::set_where_less(acc, V::load(neighbour_px[n0 + i] + x0), centre, bit[i]);
                 }
+                V::store(bits + size_t(k) * block_w + x0, acc);
+            }
         }
         for (int k = 0; k < num_planes; ++k) {
             const uint8_t* src = bits + size_t(k) * block_w;

@@ -2,6 +2,7 @@
 // (sgbm_opencv.hpp) on synthetic pairs with known disparity.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
@@ -162,6 +163,139 @@ std::function<bool(int, int)> interior(const Pair& pair, int strip) {
     };
 }
 
+
+// The census descriptor of every pixel, written out directly: bit n is set when
+// neighbour n of the cw x ch window (raster order, centre skipped, borders
+// replicated) is darker than the centre.
+std::vector<uint64_t> naive_census(const uint8_t* image, size_t stride, int width, int height,
+                                   int cw, int ch) {
+    std::vector<uint64_t> census(size_t(width) * height, 0);
+    for (int y = 0; y < height; ++y)
+        for (int x = 0; x < width; ++x) {
+            const int c = image[y * stride + x];
+            int n = 0;
+            for (int wy = -ch / 2; wy <= ch / 2; ++wy)
+                for (int wx = -cw / 2; wx <= cw / 2; ++wx) {
+                    if (wx == 0 && wy == 0) continue;
+                    const int sx = std::clamp(x + wx, 0, width - 1);
+                    const int sy = std::clamp(y + wy, 0, height - 1);
+                    if (image[sy * stride + sx] < c) census[size_t(y) * width + x] |= uint64_t(1) << n;
+                    ++n;
+                }
+        }
+    return census;
+}
+
+// Semi-Global Matching as sgm.hpp defines it, written as plainly as possible (one path
+// at a time over whole-stripe arrays of ints): the reference the optimised matcher
+// must reproduce bit for bit with the median and the segment filter off. What it
+// spells out: the cost C = min(63, Hamming) (63 where the right pixel lies outside),
+// L = C + min(L'(d), L'(d ± 1) + P1, P2) with L' = L - min L and L' = 0 before the
+// first pixel of a path, S = sum of the L' (5 paths: min(255, S), 255 = no winner),
+// each stripe swept from kSgmWarmupRows outside it and from kSgmWarmupCols left of
+// the first full-range column, the first minimum as the winner, the uniqueness test
+// against the lowest S with |d - best| > 1, the left-right check against the right
+// image's first minimum along x, the equiangular sub-pixel fit.
+std::vector<float> reference_sgm(const Pair& pair, const SgmParams& p, std::vector<float>& conf) {
+    const int W = pair.width, H = pair.height, D = p.num_disparities, min_d = p.min_disparity;
+    const bool bytes_sum = p.paths == 5;
+    constexpr uint16_t kNone = 0xFFFF;
+    const auto left = naive_census(pair.left.data(), pair.stride, W, H, p.census_width, p.census_height);
+    const auto right = naive_census(pair.right.data(), pair.stride, W, H, p.census_width, p.census_height);
+    auto grey = [&](int x, int y) { return int(pair.left[y * pair.stride + x]); };
+    const int x_begin = p.match_left_strip ? 0 : std::clamp(min_d + D - 1 - kSgmWarmupCols, 0, W);
+
+    // Directions (dx, dy): the predecessor of (x, y) is (x - dx, y - dy).
+    std::vector<std::pair<int, int>> dirs = {{1, 0}, {-1, 0}, {0, 1}};
+    if (p.paths == 4) dirs.push_back({0, -1});
+    if (p.paths >= 5) dirs.insert(dirs.end(), {{1, 1}, {-1, 1}});
+    if (p.paths >= 8) dirs.insert(dirs.end(), {{0, -1}, {1, -1}, {-1, -1}});
+    if (p.paths == 16)
+        dirs.insert(dirs.end(), {{2, 1}, {-2, 1}, {1, 2}, {-1, 2}, {2, -1}, {-2, -1}, {1, -2}, {-1, -2}});
+
+    std::vector<float> disparity(size_t(W) * H, 0.0f);
+    conf.assign(size_t(W) * H, 0.0f);
+    const int stripes = std::max(1, (H + kSgmStripeRows / 2) / kSgmStripeRows);
+    for (int stripe = 0; stripe < stripes; ++stripe) {
+        const int out_begin = stripe * H / stripes, out_end = (stripe + 1) * H / stripes;
+        const int y0 = std::max(0, out_begin - kSgmWarmupRows), y1 = std::min(H, out_end + kSgmWarmupRows);
+        const int rows = y1 - y0;
+        auto at = [&](int x, int y) { return (size_t(y - y0) * W + x) * D; };
+        std::vector<int> sum(size_t(rows) * W * D, 0), path(sum.size(), 0);
+        for (const auto& [dx, dy] : dirs) {
+            const int ys = dy >= 0 ? 1 : -1, xs = dx >= 0 ? 1 : -1;
+            for (int y = ys > 0 ? y0 : y1 - 1; y >= y0 && y < y1; y += ys)
+                for (int x = xs > 0 ? x_begin : W - 1; x >= x_begin && x < W; x += xs) {
+                    const int px = x - dx, py = y - dy;
+                    const bool inside = px >= x_begin && px < W && py >= y0 && py < y1;
+                    int p2 = p.p2;
+                    if (p.p2_adaptive && inside)
+                        p2 = std::max(p.p1, p.p2 * 32 / (32 + std::abs(grey(x, y) - grey(px, py))));
+                    int* l = &path[at(x, y)];
+                    for (int d = 0; d < D; ++d) {
+                        const int xr = x - min_d - d;
+                        const int c = xr < 0 ? kSgmMaxCost
+                                             : std::min<int>(kSgmMaxCost, __builtin_popcountll(
+                                                   left[size_t(y) * W + x] ^ right[size_t(y) * W + xr]));
+                        int jump = 0;  // L' = 0 before the first pixel
+                        if (inside) {
+                            const int* q = &path[at(px, py)];
+                            jump = std::min(q[d], p2);
+                            if (d > 0) jump = std::min(jump, q[d - 1] + p.p1);
+                            if (d + 1 < D) jump = std::min(jump, q[d + 1] + p.p1);
+                        }
+                        l[d] = c + jump;
+                    }
+                    const int lowest = *std::min_element(l, l + D);
+                    for (int d = 0; d < D; ++d) l[d] -= lowest;  // L'
+                }
+            for (int y = y0; y < y1; ++y)
+                for (int x = x_begin; x < W; ++x)
+                    for (int d = 0; d < D; ++d) sum[at(x, y) + d] += path[at(x, y) + d];
+        }
+        if (bytes_sum)
+            for (int& s : sum) s = std::min(s, 255);
+
+        for (int y = out_begin; y < out_end; ++y) {
+            // Right image: pixel xr takes the first minimum over the left pixels x = xr + min_d + i.
+            std::vector<int> right_arg(W, 0);
+            for (int xr = 0; xr < W; ++xr) {
+                int lowest = bytes_sum ? 255 : 0x7FFF;
+                for (int i = 0; i < D; ++i) {
+                    const int x = xr + min_d + i;
+                    if (x < x_begin || x >= W) continue;
+                    if (sum[at(x, y) + i] < lowest) lowest = sum[at(x, y) + i], right_arg[xr] = i;
+                }
+            }
+            for (int x = x_begin; x < W; ++x) {
+                const int lanes = std::min(D, x - min_d + 1);
+                if (lanes <= 0 || (lanes < D && !p.match_left_strip)) continue;
+                const int* s = &sum[at(x, y)];
+                const int best = int(std::min_element(s, s + lanes) - s);
+                if (bytes_sum && s[best] == 255) continue;
+                int second = kNone;
+                for (int i = 0; i < lanes; ++i)
+                    if (std::abs(i - best) > 1) second = std::min(second, s[i]);
+                const float best_cost = float(s[best]), second_cost = float(second);
+                if (p.uniqueness_ratio > 0.0f && second != kNone &&
+                    best_cost > (1.0f - p.uniqueness_ratio) * second_cost)
+                    continue;
+                if (p.lr_check && std::abs(right_arg[x - min_d - best] - best) > p.lr_max_diff) continue;
+                float d = float(min_d + best);
+                if (p.subpixel && best > 0 && best < lanes - 1) {
+                    const int slope = std::max(s[best - 1], s[best + 1]) - s[best];
+                    if (slope > 0) d += 0.5f * float(s[best - 1] - s[best + 1]) / float(slope);
+                }
+                disparity[size_t(y) * W + x] = std::max(d, 0.0625f);
+                conf[size_t(y) * W + x] = second_cost > 0.0f && second != kNone
+                                              ? std::clamp(1.0f - best_cost / second_cost, 0.0f, 1.0f)
+                                              : 1.0f;
+            }
+        }
+    }
+    return disparity;
+}
+
 }  // namespace
 
 // ---------------------------------------------------------------------------
@@ -209,6 +343,60 @@ TEST(Census, MatchesNaiveReferenceOnOddSizesAndStrides) {
                             }
                     }
                 }
+    }
+}
+
+TEST(Sgm, MatchesThePlainReferenceBitForBit) {
+    std::vector<SgmIsa> isas = {SgmIsa::kPortable};
+    if (sgm_avx2_supported()) isas.push_back(SgmIsa::kAvx2);
+    if (sgm_avx512_supported()) isas.push_back(SgmIsa::kAvx512);
+    // 70 rows: one stripe; 250 rows: two, so the stripe seams are covered too.
+    for (const int height : {70, 250}) {
+        const Pair pair = make_step(120, height, 6.5, 21.25, 60, 100, 15, height - 15);
+        for (int paths : {4, 5, 8, 16}) {
+            std::vector<SgmParams> variants(3, test_params());
+            for (auto& v : variants) {
+                v.paths = paths;
+                v.median3 = false;
+                v.segment_min_size = 0;
+            }
+            variants[0].num_disparities = 32;
+            variants[1].num_disparities = 48;  // padded lanes
+            variants[1].min_disparity = 3;
+            variants[1].match_left_strip = true;
+            variants[1].census_width = 7;
+            variants[1].census_height = 5;
+            variants[2].num_disparities = 32;
+            variants[2].p2_adaptive = false;
+            variants[2].uniqueness_ratio = 0.15f;
+            variants[2].lr_max_diff = 0;
+            variants[2].subpixel = false;
+            for (size_t v = 0; v < variants.size(); ++v) {
+                std::vector<float> conf_ref;
+                const auto expected = reference_sgm(pair, variants[v], conf_ref);
+                size_t valid = 0;
+                for (float d : expected) valid += d != 0.0f;
+                ASSERT_GT(valid, expected.size() / 2) << "the reference itself matches too little";
+                for (SgmIsa isa : isas) {
+                    for (bool with_confidence : {true, false}) {
+                        std::vector<float> conf;
+                        const auto got = run_sgm(pair, variants[v], with_confidence ? &conf : nullptr, &isa);
+                        size_t differ = 0, first = got.size();
+                        for (size_t i = 0; i < got.size(); ++i)
+                            if (std::memcmp(&got[i], &expected[i], sizeof(float)) != 0 ||
+                                (with_confidence && std::memcmp(&conf[i], &conf_ref[i], sizeof(float)) != 0)) {
+                                ++differ;
+                                first = std::min(first, i);
+                            }
+                        ASSERT_EQ(differ, 0u)
+                            << "paths " << paths << " variant " << v << " isa " << int(isa) << " height "
+                            << height << (with_confidence ? "" : " without confidence") << ": first at x "
+                            << first % pair.width << " y " << first / pair.width << ": "
+                            << got[first] << " vs " << expected[first];
+                    }
+                }
+            }
+        }
     }
 }
 

@@ -192,13 +192,16 @@ struct AggregateRow {
     const uint8_t* trail_cost;
     const uint8_t* trail_p2;
     void* trail_sum;
+    // 8-bit S only, optional: the WTA of each pixel whose S this call completes (the
+    // trailing row's, or with kAdd and no trailing path this row's). nullptr: none.
+    const struct WtaU8* wta;
 };
 using AggregateRowFn = void (*)(const AggregateRow&);
 
-// Winner-takes-all and right-image WTA of one row of 8-bit S (the single sweep).
-struct WtaRowU8 {
-    const uint8_t* sum;        // width x Dp
-    int x_begin, width, num_disparities, min_disparity;
+// Winner-takes-all and right-image WTA of the 8-bit S of the single sweep, run by the
+// aggregation on each pixel whose S it completes (see wta_pixel_u8).
+struct WtaU8 {
+    int width, num_disparities, min_disparity;
     bool full_strip;           // also the pixels whose range is cut by the left image edge
     const uint8_t* exclude;    // Dp zero bytes, then Dp 0xFF
     const uint8_t* window;     // Dp zero bytes, three 0xFF, Dp zero bytes
@@ -215,7 +218,6 @@ struct WtaRowU8 {
     // may exist), the smallest second best that passes the test of finish_row.
     const uint16_t* unique_bound;
 };
-using WtaRowU8Fn = void (*)(const WtaRowU8&);
 
 // 0, 1, ..., 255: the lane index vectors of the 8-bit right-image WTA.
 struct LaneIndex {
@@ -297,9 +299,9 @@ struct V {
         for (int i = 0; i < 16; ++i) a.b[i] = a.b[i] < b.b[i] ? 0xFF : 0;
         return a;
     }
-    static void keep_lower(T s, T index, uint8_t* min, uint8_t* arg) {
+    static void keep_lower_or_equal(T s, T index, uint8_t* min, uint8_t* arg) {
         for (int i = 0; i < 16; ++i)
-            if (s.b[i] < min[i]) min[i] = s.b[i], arg[i] = index.b[i];
+            if (s.b[i] <= min[i]) min[i] = s.b[i], arg[i] = index.b[i];
     }
     static T set_where_less(T acc, T a, T b, T bits) { return or_(acc, and_(lt(a, b), bits)); }
     static bool any_lt(T a, T b) {
@@ -371,10 +373,10 @@ struct V {
         return _mm256_cmpgt_epi8(_mm256_xor_si256(b, bias), _mm256_xor_si256(a, bias));
     }
     static T select(T mask, T a, T b) { return _mm256_blendv_epi8(b, a, mask); }
-    static void keep_lower(T s, T index, uint8_t* min, uint8_t* arg) {
+    static void keep_lower_or_equal(T s, T index, uint8_t* min, uint8_t* arg) {
         const T m = load(min);
         store(min, _mm256_min_epu8(s, m));
-        store(arg, select(lt(s, m), index, load(arg)));
+        store(arg, select(lt(m, s), load(arg), index));
     }
     static T set_where_less(T acc, T a, T b, T bits) { return or_(acc, and_(lt(a, b), bits)); }
     static bool any_lt(T a, T b) { return _mm256_movemask_epi8(lt(a, b)) != 0; }
@@ -460,8 +462,8 @@ struct V {
         const uint64_t m = _mm512_cmpeq_epi8_mask(a, set1(value));
         return m ? __builtin_ctzll(m) : -1;
     }
-    static void keep_lower(T s, T index, uint8_t* min, uint8_t* arg) {
-        const __mmask64 lower = _mm512_cmplt_epu8_mask(s, load(min));
+    static void keep_lower_or_equal(T s, T index, uint8_t* min, uint8_t* arg) {
+        const __mmask64 lower = _mm512_cmple_epu8_mask(s, load(min));
         _mm512_mask_storeu_epi8(min, lower, s);
         _mm512_mask_storeu_epi8(arg, lower, index);
     }
@@ -1072,9 +1074,6 @@ void SgmMatcher::run_stripe(int stripe, int num_stripes, StripeBuffers& buf, flo
                : isa_ == SgmIsa::kAvx2 ? avx2::aggregate_row_for(Dp, padded, bytes_sum, dirs, trailing)
                                        : portable::aggregate_row_for(Dp, padded, bytes_sum, dirs, trailing);
     };
-    const auto wta_row_u8 = isa_ == SgmIsa::kAvx512 ? avx512::wta_row_u8_for(Dp)
-                            : isa_ == SgmIsa::kAvx2 ? avx2::wta_row_u8_for(Dp)
-                                                    : portable::wta_row_u8_for(Dp);
 
     const std::vector<Direction> down = downward_directions(p.paths);
     const int num_dirs = int(down.size());
@@ -1179,7 +1178,7 @@ void SgmMatcher::run_stripe(int stripe, int num_stripes, StripeBuffers& buf, flo
     auto aggregate_sweep_row = [&](int y, bool down_sweep, int dirs, const uint8_t* cost,
                                    SumMode mode, void* sum, const void* sum_in,
                                    const uint8_t* trail_cost = nullptr,
-                                   void* trail_sum = nullptr) {
+                                   void* trail_sum = nullptr, const WtaU8* wta = nullptr) {
         fill_p2(y, down_sweep, dirs);
         AggregateRow a{};
         a.cost = cost;
@@ -1203,13 +1202,15 @@ void SgmMatcher::run_stripe(int stripe, int num_stripes, StripeBuffers& buf, flo
         a.trail_cost = trail_cost;
         a.trail_p2 = buf.trail_p2.data();
         a.trail_sum = trail_sum;
+        a.wta = wta;
         aggregate_kernel(dirs, trail_cost != nullptr)(a);
     };
 
     const bool full_strip = p.match_left_strip;
-    // WTA, uniqueness, sub-pixel and left-right check of output row y from its S.
-    // 8-bit WTA masks (see WtaRowU8): 0xFF past a pixel's lanes from exclude.data() +
-    // Dp - lanes on, and around lane i from window.data() + Dp + 1 - i on.
+    // The single sweep's WTA runs inside the aggregation (see WtaU8); its masks: 0xFF
+    // past a pixel's lanes from exclude.data() + Dp - lanes on, and around lane i from
+    // window.data() + Dp + 1 - i on.
+    WtaU8 wta8{};
     if (bytes_sum) {
         // The smallest second best that passes the uniqueness test for each best S (the
         // same float comparison as finish_row's; 256: none; 0 without the test).
@@ -1226,52 +1227,49 @@ void SgmMatcher::run_stripe(int stripe, int num_stripes, StripeBuffers& buf, flo
         std::fill(buf.window.begin() + Dp, buf.window.begin() + Dp + 3, 0xFF);
         buf.right_min8.resize(right_w);
         buf.right_arg8.resize(right_w);
+        wta8 = WtaU8{W, D, min_d, full_strip, buf.exclude.data(), buf.window.data(),
+                     buf.right_min8.data(), buf.right_arg8.data(), buf.best.data(),
+                     buf.best_cost.data(), buf.second_cost.data(), buf.below_cost.data(),
+                     buf.above_cost.data(), confidence ? nullptr : buf.unique_bound.data()};
     }
-    // WTA, uniqueness, sub-pixel and left-right check of output row y from its S
-    // (uint16_t or, for the single sweep, uint8_t).
-    auto finish_row = [&](int y, auto* sum_row) {
-        constexpr bool kBytesSum = std::is_same_v<std::remove_pointer_t<decltype(sum_row)>, uint8_t>;
-        if constexpr (kBytesSum) {
-            std::fill(buf.right_min8.begin(), buf.right_min8.end(), uint8_t(0xFF));
-            std::fill(buf.right_arg8.begin(), buf.right_arg8.end(), uint8_t(0));
-        } else {
-            std::fill(buf.right_min.begin(), buf.right_min.end(), kNoRightMatch);
-            std::fill(buf.right_arg.begin(), buf.right_arg.end(), 0);
-        }
+    // Before the aggregation call that completes a row's 8-bit S.
+    auto reset_wta8 = [&] {
+        std::fill(buf.right_min8.begin(), buf.right_min8.end(), uint8_t(0xFF));
+        std::fill(buf.right_arg8.begin(), buf.right_arg8.end(), uint8_t(0));
         std::fill(buf.best.begin(), buf.best.begin() + x_begin, int16_t(-1));
-        if constexpr (kBytesSum) {
-            WtaRowU8 a{sum_row, x_begin, W, D, min_d, full_strip, buf.exclude.data(),
-                       buf.window.data(), buf.right_min8.data(), buf.right_arg8.data(),
-                       buf.best.data(), buf.best_cost.data(), buf.second_cost.data(),
-                       buf.below_cost.data(), buf.above_cost.data(),
-                       confidence ? nullptr : buf.unique_bound.data()};
-            wta_row_u8(a);
-        } else {
-            for (int x = x_begin; x < W; ++x) {
-                uint16_t* s = sum_row + size_t(x) * Dp;
-                const int lanes = std::min(D, x - min_d + 1);  // right pixel inside the image
-                buf.best[x] = -1;
-                if (lanes <= 0) continue;
-                uint16_t* rmin = &buf.right_min[size_t(W - 1 - x + min_d)];
-                uint16_t* rarg = &buf.right_arg[size_t(W - 1 - x + min_d)];
-                const bool full = lanes == D;
-                // All D lanes: those past `lanes` only touch entries of right pixels left
-                // of the image (x - min_d - i < 0), which are never read.
-                if (isa_ == SgmIsa::kAvx512) right_update_avx512(s, D, rmin, rarg);
-                else if (avx2) right_update_avx2(s, D, rmin, rarg);
-                else right_update_portable(s, D, rmin, rarg);
-                if (!full && !full_strip) continue;
-                const Winner win = isa_ == SgmIsa::kAvx512 ? winner_avx512(s, lanes)
-                                   : avx2 && full            ? winner_avx2(s, lanes)
-                                                             : winner_portable(s, lanes);
-                buf.best[x] = int16_t(win.index);
-                buf.best_cost[x] = win.cost;
-                buf.second_cost[x] = win.second;
-                buf.below_cost[x] = win.index > 0 ? s[win.index - 1] : uint16_t(0);
-                buf.above_cost[x] = win.index + 1 < lanes ? s[win.index + 1] : uint16_t(0);
-            }
+    };
+    // WTA of a row of 16-bit S (the two sweeps).
+    auto wta_row16 = [&](uint16_t* sum_row) {
+        std::fill(buf.right_min.begin(), buf.right_min.end(), kNoRightMatch);
+        std::fill(buf.right_arg.begin(), buf.right_arg.end(), 0);
+        std::fill(buf.best.begin(), buf.best.begin() + x_begin, int16_t(-1));
+        for (int x = x_begin; x < W; ++x) {
+            uint16_t* s = sum_row + size_t(x) * Dp;
+            const int lanes = std::min(D, x - min_d + 1);  // right pixel inside the image
+            buf.best[x] = -1;
+            if (lanes <= 0) continue;
+            uint16_t* rmin = &buf.right_min[size_t(W - 1 - x + min_d)];
+            uint16_t* rarg = &buf.right_arg[size_t(W - 1 - x + min_d)];
+            const bool full = lanes == D;
+            // All D lanes: those past `lanes` only touch entries of right pixels left of
+            // the image (x - min_d - i < 0), which are never read.
+            if (isa_ == SgmIsa::kAvx512) right_update_avx512(s, D, rmin, rarg);
+            else if (avx2) right_update_avx2(s, D, rmin, rarg);
+            else right_update_portable(s, D, rmin, rarg);
+            if (!full && !full_strip) continue;
+            const Winner win = isa_ == SgmIsa::kAvx512 ? winner_avx512(s, lanes)
+                               : avx2 && full            ? winner_avx2(s, lanes)
+                                                         : winner_portable(s, lanes);
+            buf.best[x] = int16_t(win.index);
+            buf.best_cost[x] = win.cost;
+            buf.second_cost[x] = win.second;
+            buf.below_cost[x] = win.index > 0 ? s[win.index - 1] : uint16_t(0);
+            buf.above_cost[x] = win.index + 1 < lanes ? s[win.index + 1] : uint16_t(0);
         }
-
+    };
+    // Uniqueness, sub-pixel and left-right check of output row y from its WTA; the
+    // right image's winners are uint16_t or, for the single sweep, uint8_t.
+    auto finish_row = [&](int y, const auto* right_arg) {
         float* out = disparity + size_t(y) * disparity_stride;
         float* conf = confidence ? confidence + size_t(y) * confidence_stride : nullptr;
         for (int x = 0; x < W; ++x) {
@@ -1285,7 +1283,7 @@ void SgmMatcher::run_stripe(int stripe, int num_stripes, StripeBuffers& buf, flo
                 continue;
             if (p.lr_check) {
                 const size_t right_index = size_t(W - 1 - (x - min_d - i));
-                const int right_i = kBytesSum ? buf.right_arg8[right_index] : buf.right_arg[right_index];
+                const int right_i = right_arg[right_index];
                 if (std::abs(right_i - i) > p.lr_max_diff) continue;
             }
             const int lanes = std::min(D, x - min_d + 1);
@@ -1319,15 +1317,21 @@ void SgmMatcher::run_stripe(int stripe, int num_stripes, StripeBuffers& buf, flo
         for (int y = row_begin; y < out_end; ++y) {
             const bool output = y >= out_begin;
             const bool trail = y - 1 >= out_begin;
-            if (trail) fill_trail_p2(y - 1);
+            if (trail) {
+                fill_trail_p2(y - 1);
+                reset_wta8();
+            }
             aggregate_sweep_row(y, true, num_dirs, compute_cost_row(y, cost_of(y)),
                                 output ? SumMode::kStore : SumMode::kNone, sum_of(y), nullptr,
-                                trail ? cost_of(y - 1) : nullptr, trail ? sum_of(y - 1) : nullptr);
-            if (trail) finish_row(y - 1, sum_of(y - 1));
+                                trail ? cost_of(y - 1) : nullptr, trail ? sum_of(y - 1) : nullptr,
+                                trail ? &wta8 : nullptr);
+            if (trail) finish_row(y - 1, buf.right_arg8.data());
         }
         const int last = out_end - 1;
-        aggregate_sweep_row(last, false, 0, cost_of(last), SumMode::kAdd, sum_of(last), sum_of(last));
-        finish_row(last, sum_of(last));
+        reset_wta8();
+        aggregate_sweep_row(last, false, 0, cost_of(last), SumMode::kAdd, sum_of(last), sum_of(last),
+                            nullptr, nullptr, &wta8);
+        finish_row(last, buf.right_arg8.data());
         return;
     }
 
@@ -1346,7 +1350,10 @@ void SgmMatcher::run_stripe(int stripe, int num_stripes, StripeBuffers& buf, flo
         aggregate_sweep_row(y, false, num_dirs, compute_cost_row(y, buf.cost_row.data()),
                             output ? SumMode::kAdd : SumMode::kNone, sum_row,
                             output ? sum_base + size_t(y - out_begin) * cells : nullptr);
-        if (output) finish_row(y, sum_row);
+        if (output) {
+            wta_row16(sum_row);
+            finish_row(y, buf.right_arg.data());
+        }
     }
 }
 

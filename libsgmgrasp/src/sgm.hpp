@@ -175,7 +175,7 @@ private:
         std::vector<uint16_t> right_arg;
         std::vector<uint8_t> right_min8;   // the same for the 8-bit S
         std::vector<uint8_t> right_arg8;
-        std::vector<uint8_t> exclude;      // 8-bit WTA lane masks (see WtaRowU8)
+        std::vector<uint8_t> exclude;      // 8-bit WTA lane masks (see WtaU8)
         std::vector<uint8_t> window;
         std::vector<uint16_t> unique_bound;  // per best S: smallest passing second best
         std::vector<int16_t> best;         // left WTA of one row

@@ -4,7 +4,7 @@
 // `V` (portable arrays, AVX2, AVX-512BW) and, for the SIMD ones, inside a
 // `#pragma GCC target(...)` region, so every function here is compiled for that
 // instruction set. Hence no include guard. Needs <cstdint>, <cstddef>, <type_traits>,
-// AggregateRow, WtaRowU8, kNoSecond and kLaneIndex (sgm.cpp) in scope.
+// AggregateRow, WtaU8, kNoSecond and kLaneIndex (sgm.cpp) in scope.
 //
 // V provides: kLanes (uint8 lanes per vector), T (vector of uint8), U (vector of
 // kLanes / 2 uint16), load/store (unaligned), set1, adds/subs (saturating u8), min, or_,
@@ -13,8 +13,8 @@
 // min), hmin4 (hmin_splat of four vectors at once), widen (u8 -> two U, lane order kept),
 // add16, load16, store16, stream16 (non-temporal store to 64-byte aligned memory),
 // fence (orders the streaming stores), first_eq (index of the first lane equal to a
-// value, -1 if none), keep_lower(s, i, min, arg) (where s < min[lane]: min[lane] = s,
-// arg[lane] = i), set_where_less(acc, a, b, bits) = acc | (a < b ? bits : 0) (bits not
+// value, -1 if none), keep_lower_or_equal(s, i, min, arg) (where s <= min[lane]:
+// min[lane] = s, arg[lane] = i), set_where_less(acc, a, b, bits) = acc | (a < b ? bits : 0) (bits not
 // yet set in acc), any_lt(a, b) (some lane of a below b's) and reverse (lane order
 // reversed); comparisons are unsigned.
 
@@ -56,6 +56,67 @@ inline void splat_minima(const typename V::T* lowest, typename V::T* minimum) {
     for (; i < kCount; ++i) minimum[i] = V::hmin_splat(lowest[i]);
 }
 
+// The WTA of pixel x of the single sweep from its complete 8-bit S (sum: in registers,
+// s: the same in memory). The pixels of a row come right to left, so right pixel
+// x - min_d - i keeping the lowest-or-equal S(x, i) and its i keeps the first minimum
+// in increasing x (all padded lanes: those past the pixel's range only touch right
+// pixels left of the image, never read; padding lanes are 255 and only ever tie with
+// a right pixel whose every S is 255, which no left winner refers to). Then the left
+// WTA over the lanes inside the image: 255 means "255 or more", so a pixel whose
+// lowest S is 255 has no winner.
+template <int kVec>
+[[gnu::always_inline]] inline void wta_pixel_u8(const WtaU8& a, int x, const typename V::T* sum, const uint8_t* s,
+                         const typename V::T* index) {
+    using T = typename V::T;
+    constexpr size_t dp = size_t(kVec) * V::kLanes;
+    const int D = a.num_disparities;
+    a.best[x] = -1;
+    const int lanes = std::min(D, x - a.min_disparity + 1);  // right pixel inside the image
+    if (lanes <= 0) return;
+    const size_t right = size_t(a.width - 1 - x + a.min_disparity);
+    T v[kVec];
+    for (int k = 0; k < kVec; ++k) {
+        const size_t o = size_t(k) * V::kLanes;
+        v[k] = sum[k];
+        V::keep_lower_or_equal(v[k], index[k], a.right_min + right + o, a.right_arg + right + o);
+    }
+    if (lanes < D && !a.full_strip) return;
+
+    // Lanes past the range (padding lanes are 255 already).
+    if (lanes < D)
+        for (int k = 0; k < kVec; ++k)
+            v[k] = V::or_(v[k], V::load(a.exclude + (dp - size_t(lanes)) + k * V::kLanes));
+    T lowest = v[0];
+    for (int k = 1; k < kVec; ++k) lowest = V::min(lowest, v[k]);
+    const uint8_t cost = V::hmin(lowest);
+    if (cost == 0xFF) return;
+    int i = -1;
+    for (int k = 0; k < kVec && i < 0; ++k) {
+        const int lane = V::first_eq(v[k], cost);
+        if (lane >= 0) i = k * V::kLanes + lane;
+    }
+    a.best[x] = int16_t(i);
+    a.best_cost[x] = cost;
+    a.second_cost[x] = kNoSecond;
+    a.below_cost[x] = i > 0 ? s[i - 1] : uint16_t(0);
+    a.above_cost[x] = i + 1 < lanes ? s[i + 1] : uint16_t(0);
+    // The lowest S with |lane - i| > 1: lanes i-1..i+1 masked by the sliding window.
+    const int lo = std::max(0, i - 1), hi = std::min(lanes - 1, i + 1);
+    if (hi - lo + 1 == lanes) return;
+    const uint8_t* window = a.window + (dp + 1 - size_t(i));
+    lowest = V::set1(0xFF);
+    for (int k = 0; k < kVec; ++k)
+        lowest = V::min(lowest, V::or_(v[k], V::load(window + k * V::kLanes)));
+    if (!a.unique_bound) {
+        a.second_cost[x] = V::hmin(lowest);
+        return;
+    }
+    // Only the uniqueness test needs the second best: it fails when some lane lies
+    // below the bound, which a compare tells without the horizontal minimum.
+    const uint16_t bound = a.unique_bound[cost];
+    if (bound > 0xFF || V::any_lt(lowest, V::set1(uint8_t(bound)))) a.best[x] = -1;
+}
+
 // Aggregates one row along every path of one sweep (see AggregateRow) and adds the
 // L' of all of them to S: the horizontal path, kDirs paths from the previous row and,
 // with kTrail, a trailing right-to-left path on another row. kBytes = padded
@@ -80,6 +141,10 @@ void aggregate_row(const AggregateRow& a) {
     // The horizontal paths live in registers: their predecessor is the previous pixel.
     T horizontal[kVec], trail[kVec];
     for (int v = 0; v < kVec; ++v) horizontal[v] = trail[v] = V::set1(0);
+    // 8-bit S: the WTA of every pixel whose S this call completes.
+    const WtaU8* const wta = kBytesSum ? a.wta : nullptr;
+    T index[kVec];
+    for (int v = 0; v < kVec; ++v) index[v] = V::load(kLaneIndex + v * V::kLanes);
     auto shifted = [&](const T* state, T* below, T* above) {
         for (int v = 0; v < kVec; ++v) {
             below[v] = V::shift_in_low(v == 0 ? guard : state[v - 1], state[v]);
@@ -149,10 +214,12 @@ void aggregate_row(const AggregateRow& a) {
         if constexpr (kTrail) {
             normalise<kVec, kPad>(lanes[kTrailSlot], minimum[kTrailSlot], pad, trail);
             Sum* sum = static_cast<Sum*>(a.trail_sum) + size_t(xt) * dp;
+            T total[kVec];
             for (int v = 0; v < kVec; ++v) {
                 if constexpr (kBytesSum) {
                     uint8_t* s = sum + v * V::kLanes;
-                    V::store(s, V::adds(trail[v], V::load(s)));
+                    total[v] = V::adds(trail[v], V::load(s));
+                    V::store(s, total[v]);
                 } else {
                     U lo, hi;
                     V::widen(trail[v], lo, hi);
@@ -161,16 +228,19 @@ void aggregate_row(const AggregateRow& a) {
                     V::store16(s + V::kLanes / 2, V::add16(hi, V::load16(s + V::kLanes / 2)));
                 }
             }
+            if constexpr (kBytesSum)
+                if (wta) wta_pixel_u8<kVec>(*wta, xt, total, sum, index);
         }
 
         if (a.sum_mode == SumMode::kNone) continue;
         Sum* sum = static_cast<Sum*>(a.sum) + size_t(x) * dp;
         if constexpr (kBytesSum) {
             const uint8_t* sum_in = static_cast<const uint8_t*>(a.sum_in) + size_t(x) * dp;
-            for (int v = 0; v < kVec; ++v)
-                V::store(sum + v * V::kLanes, a.sum_mode == SumMode::kAdd
-                                                  ? V::adds(acc8[v], V::load(sum_in + v * V::kLanes))
-                                                  : acc8[v]);
+            for (int v = 0; v < kVec; ++v) {
+                if (a.sum_mode == SumMode::kAdd) acc8[v] = V::adds(acc8[v], V::load(sum_in + v * V::kLanes));
+                V::store(sum + v * V::kLanes, acc8[v]);
+            }
+            if (!kTrail && wta) wta_pixel_u8<kVec>(*wta, x, acc8, sum, index);
         } else if (a.sum_mode == SumMode::kStream) {
             for (int u = 0; u < 2 * kVec; ++u) V::stream16(sum + u * (V::kLanes / 2), acc[u]);
         } else if (a.sum_mode == SumMode::kStore) {
@@ -212,79 +282,6 @@ inline AggregateRowFn aggregate_row_for(int padded_d, bool padded, bool bytes_su
                               : aggregate_row_paths<3, false>(bytes_sum, dirs, trailing);
         default: return padded ? aggregate_row_paths<4, true>(bytes_sum, dirs, trailing)
                                : aggregate_row_paths<4, false>(bytes_sum, dirs, trailing);
-    }
-}
-
-// For every pixel x of the row: right pixel x - min_d - i keeps the lowest S(x, i) and
-// its i (all padded lanes: those past the pixel's range only touch right pixels left of
-// the image, never read; padding lanes are 255 and never win). Then the left WTA over
-// the lanes inside the image: 255 means "255 or more", so a pixel whose lowest S is 255
-// has no winner.
-template <int kBytes>
-void wta_row_u8(const WtaRowU8& a) {
-    using T = typename V::T;
-    constexpr int kVec = kBytes * 64 / V::kLanes;
-    const size_t dp = size_t(kBytes) * 64;
-    const int D = a.num_disparities;
-    const T none = V::set1(0xFF);
-    T index[kVec];
-    for (int k = 0; k < kVec; ++k) index[k] = V::load(kLaneIndex + k * V::kLanes);
-    for (int x = a.x_begin; x < a.width; ++x) {
-        a.best[x] = -1;
-        const int lanes = std::min(D, x - a.min_disparity + 1);  // right pixel inside the image
-        if (lanes <= 0) continue;
-        const uint8_t* s = a.sum + size_t(x) * dp;
-        const size_t right = size_t(a.width - 1 - x + a.min_disparity);
-        T v[kVec];
-        for (int k = 0; k < kVec; ++k) {
-            const size_t o = size_t(k) * V::kLanes;
-            v[k] = V::load(s + o);
-            V::keep_lower(v[k], index[k], a.right_min + right + o, a.right_arg + right + o);
-        }
-        if (lanes < D && !a.full_strip) continue;
-
-        // Lanes past the range (padding lanes are 255 already).
-        if (lanes < D)
-            for (int k = 0; k < kVec; ++k)
-                v[k] = V::or_(v[k], V::load(a.exclude + (dp - size_t(lanes)) + k * V::kLanes));
-        T lowest = v[0];
-        for (int k = 1; k < kVec; ++k) lowest = V::min(lowest, v[k]);
-        const uint8_t cost = V::hmin(lowest);
-        if (cost == 0xFF) continue;
-        int i = -1;
-        for (int k = 0; k < kVec && i < 0; ++k) {
-            const int lane = V::first_eq(v[k], cost);
-            if (lane >= 0) i = k * V::kLanes + lane;
-        }
-        a.best[x] = int16_t(i);
-        a.best_cost[x] = cost;
-        a.second_cost[x] = kNoSecond;
-        a.below_cost[x] = i > 0 ? s[i - 1] : uint16_t(0);
-        a.above_cost[x] = i + 1 < lanes ? s[i + 1] : uint16_t(0);
-        // The lowest S with |lane - i| > 1: lanes i-1..i+1 masked by the sliding window.
-        const int lo = std::max(0, i - 1), hi = std::min(lanes - 1, i + 1);
-        if (hi - lo + 1 == lanes) continue;
-        const uint8_t* window = a.window + (dp + 1 - size_t(i));
-        lowest = none;
-        for (int k = 0; k < kVec; ++k)
-            lowest = V::min(lowest, V::or_(v[k], V::load(window + k * V::kLanes)));
-        if (!a.unique_bound) {
-            a.second_cost[x] = V::hmin(lowest);
-            continue;
-        }
-        // Only the uniqueness test needs the second best: it fails when some lane lies
-        // below the bound, which a compare tells without the horizontal minimum.
-        const uint16_t bound = a.unique_bound[cost];
-        if (bound > 0xFF || V::any_lt(lowest, V::set1(uint8_t(bound)))) a.best[x] = -1;
-    }
-}
-
-inline WtaRowU8Fn wta_row_u8_for(int padded_d) {
-    switch (padded_d / 64) {
-        case 1: return wta_row_u8<1>;
-        case 2: return wta_row_u8<2>;
-        case 3: return wta_row_u8<3>;
-        default: return wta_row_u8<4>;
     }
 }
 

@@ -219,6 +219,24 @@ struct WtaU8 {
     const uint16_t* unique_bound;
 };
 
+// The per-pixel outcome of a row's WTA and what finish_row turns it into. The arrays
+// are padded to a multiple of 16 pixels (best = -1 there).
+struct FinishRow {
+    const int16_t* best;           // WTA index, -1: none
+    const uint16_t* best_cost;     // its S, the second best (kNoSecond: none), and the
+    const uint16_t* second_cost;   // S at best - 1 / best + 1 (see WtaU8)
+    const uint16_t* below_cost;
+    const uint16_t* above_cost;
+    const int16_t* right_best;     // the right image's WTA index at the pixel's match
+    int width, min_disparity, num_disparities;
+    float uniqueness_ratio;        // 0: no test
+    bool lr_check;
+    int lr_max_diff;
+    bool subpixel;
+    float* disparity;              // the output row, 0 = invalid
+    float* confidence;             // optional (nullptr): 1 - best / second, 0 where invalid
+};
+
 // 0, 1, ..., 255: the lane index vectors of the 8-bit right-image WTA.
 struct LaneIndex {
     alignas(64) uint8_t v[256];
@@ -702,9 +720,11 @@ void require_stride(const char* what, size_t stride, int32_t width) {
 // provisional label (its left or upper neighbour's when connected, a new one
 // otherwise, from the band's own range, which starts at its first pixel index + 1),
 // merging the two labels when both neighbours connect (union-find; the larger root is
-// linked below the smaller, so parent[l] <= l always). The band seams are then merged,
-// every label resolved to its root in one forward pass, pixels counted per root and
-// small segments cleared, again band by band. The segments, and so the result, do not
+// linked below the smaller, so parent[l] <= l always), and counts the pixels of each
+// label run by run (one increment per pixel would chain through memory). The band
+// seams are then merged, every label resolved to its root in one forward pass, the
+// counts added up per root, and each label marked for removal or not; then the
+// small segments are cleared band by band. The segments, and so the result, do not
 // depend on the band split.
 void remove_small_segments(float* disparity, size_t stride, float* confidence,
                            size_t confidence_stride, int width, int height, int min_size,
@@ -714,10 +734,11 @@ void remove_small_segments(float* disparity, size_t stride, float* confidence,
     const size_t w = size_t(width), n = w * size_t(height);
     const int bands = stripe_count(height);
     auto first_row = [&](int b) { return band_begin(b, bands, height); };
+    auto first_label = [&](int b) { return int32_t(size_t(first_row(b)) * w) + 1; };
     labels.resize(n);
     parent.resize(n + 1);
-    used.resize(size_t(bands));  // labels used by band b: [first + 1, used[b])
-    count.assign(n + 1, 0);
+    used.resize(size_t(bands));  // labels used by band b: [first_label(b), used[b])
+    count.resize(n + 1);
     parent[0] = 0;  // label 0: invalid pixel
     auto root = [&](int32_t l) {
         while (parent[l] != l) l = parent[l] = parent[parent[l]];  // path halving
@@ -731,32 +752,38 @@ void remove_small_segments(float* disparity, size_t stride, float* confidence,
 
     parallel_for(bands, threads, [&](int b) {
         const int y0 = first_row(b), y1 = first_row(b + 1);
-        int32_t next = int32_t(size_t(y0) * w) + 1;
+        int32_t next = first_label(b);
+        int32_t* const size = count.data();
         for (int y = y0; y < y1; ++y) {
             const float* row = disparity + size_t(y) * stride;
             const float* up = y > y0 ? row - stride : nullptr;
             int32_t* label = &labels[size_t(y) * w];
             const int32_t* label_up = up ? label - w : nullptr;
+            int32_t run_label = 0, run_length = 0;  // the current run of one label
             for (int x = 0; x < width; ++x) {
                 const float v = row[x];
-                if (v == 0.0f) {
-                    label[x] = 0;
+                const bool left = x > 0 && label[x - 1] != 0 && connected(row[x - 1], v);
+                if (v != 0.0f && left) {
+                    label[x] = label[x - 1];
+                    ++run_length;
+                    if (up && label_up[x] != 0 && label_up[x] != label[x] && connected(up[x], v))
+                        join(label[x], label_up[x]);
                     continue;
                 }
-                const bool left = x > 0 && label[x - 1] != 0 && connected(row[x - 1], v);
-                const bool above = up && label_up[x] != 0 && connected(up[x], v);
-                if (left && above) {
-                    label[x] = label[x - 1];
-                    if (label[x - 1] != label_up[x]) join(label[x - 1], label_up[x]);
-                } else if (left) {
-                    label[x] = label[x - 1];
-                } else if (above) {
+                if (run_label != 0) size[run_label] += run_length;
+                run_length = 1;
+                if (v == 0.0f) {
+                    label[x] = 0;
+                } else if (up && label_up[x] != 0 && connected(up[x], v)) {
                     label[x] = label_up[x];
                 } else {
                     parent[next] = next;
+                    size[next] = 0;
                     label[x] = next++;
                 }
+                run_label = label[x];
             }
+            if (run_label != 0) size[run_label] += run_length;
         }
         used[size_t(b)] = next;
     });
@@ -768,38 +795,25 @@ void remove_small_segments(float* disparity, size_t stride, float* confidence,
             if (label[x] != 0 && label[x - int(w)] != 0 && connected(row[x - stride], row[x]))
                 join(label[x], label[x - int(w)]);
     }
+    // Labels ascend with the bands and parent[l] <= l, so one forward pass leaves every
+    // label pointing at its root; then each root collects the counts of its labels.
     for (int b = 0; b < bands; ++b)
-        for (int32_t l = int32_t(size_t(first_row(b)) * w) + 1; l < used[size_t(b)]; ++l)
+        for (int32_t l = first_label(b); l < used[size_t(b)]; ++l) {
             parent[l] = parent[parent[l]];
-
-    // Counted run by run (one increment per pixel would chain through memory), each
-    // band into its own counts first, then added up; small segments cleared.
-    std::mutex count_mutex;
-    parallel_for(bands, threads, [&](int b) {
-        const size_t i0 = size_t(first_row(b)) * w, i1 = size_t(first_row(b + 1)) * w;
-        std::vector<std::pair<int32_t, int32_t>> runs;  // (root, pixels)
-        int32_t run_root = 0, run_length = 0;
-        for (size_t i = i0; i < i1; ++i) {
-            const int32_t r = parent[labels[i]];
-            if (r == run_root) {
-                ++run_length;
-                continue;
-            }
-            if (run_root != 0) runs.emplace_back(run_root, run_length);
-            run_root = r;
-            run_length = 1;
+            if (parent[l] != l) count[parent[l]] += count[l];
         }
-        if (run_root != 0) runs.emplace_back(run_root, run_length);
-        std::lock_guard<std::mutex> lock(count_mutex);
-        for (const auto& [r, pixels] : runs) count[size_t(r)] += pixels;
-    });
+    // parent[] is not needed as such any more: it now says, per label, whether its
+    // segment is removed (1) or kept (0; label 0, the invalid pixels, too).
+    for (int b = 0; b < bands; ++b)
+        for (int32_t l = first_label(b); l < used[size_t(b)]; ++l)
+            parent[l] = count[parent[l]] < min_size;
     parallel_for(bands, threads, [&](int b) {
         for (int y = first_row(b); y < first_row(b + 1); ++y) {
             float* row = disparity + size_t(y) * stride;
             float* conf = confidence ? confidence + size_t(y) * confidence_stride : nullptr;
             const int32_t* label = &labels[size_t(y) * w];
             for (int x = 0; x < width; ++x) {
-                if (label[x] == 0 || count[size_t(parent[label[x]])] >= min_size) continue;
+                if (!parent[label[x]]) continue;
                 row[x] = 0.0f;
                 if (conf) conf[x] = 0.0f;
             }
@@ -817,6 +831,13 @@ void census_byte_planes(const uint8_t* image, size_t stride, int width, int heig
                                                : portable::census_planes;
     census(image, stride, width, height, cw, ch, y_begin, y_end, reverse, plane_row_length,
            planes, plane_size);
+}
+
+void remove_small_segments(std::vector<float>& disparity, int width, int height, int min_size,
+                           float max_diff, int threads) {
+    std::vector<int32_t> labels, parent, used, count;
+    remove_small_segments(disparity.data(), size_t(width), nullptr, 0, width, height, min_size,
+                          max_diff, threads, labels, parent, used, count);
 }
 
 std::vector<float> median3_filter(const std::vector<float>& image, int width, int height,
@@ -1112,11 +1133,14 @@ void SgmMatcher::run_stripe(int stripe, int num_stripes, StripeBuffers& buf, flo
     auto ring_row = [&](int dir, int y) { return lanes_of_row(size_t(dir * slots + y % slots)); };
     buf.right_min.resize(right_w);
     buf.right_arg.resize(right_w);
-    buf.best.resize(w);
-    buf.best_cost.resize(w);
-    buf.second_cost.resize(w);
-    buf.below_cost.resize(w);
-    buf.above_cost.resize(w);
+    // Row arrays of the WTA, padded for finish_row's blocks (no winner there).
+    const size_t padded_w = size_t(round_up(W, 16));
+    buf.best.assign(padded_w, -1);
+    buf.best_cost.resize(padded_w);
+    buf.second_cost.resize(padded_w);
+    buf.below_cost.resize(padded_w);
+    buf.above_cost.resize(padded_w);
+    buf.right_best.resize(padded_w);
 
     std::vector<const uint8_t*> left_planes(census_bytes_), right_planes(census_bytes_);
     auto compute_cost_row = [&](int y, uint8_t* dst) {
@@ -1214,9 +1238,10 @@ void SgmMatcher::run_stripe(int stripe, int num_stripes, StripeBuffers& buf, flo
     if (bytes_sum) {
         // The smallest second best that passes the uniqueness test for each best S (the
         // same float comparison as finish_row's; 256: none; 0 without the test).
+        // The bound never decreases with the best S, so one scan finds them all.
         buf.unique_bound.resize(256);
+        int bound = 0;
         for (int best = 0; best < 256; ++best) {
-            int bound = 0;
             if (p.uniqueness_ratio > 0.0f)
                 while (bound < 256 && float(best) > (1.0f - p.uniqueness_ratio) * float(bound)) ++bound;
             buf.unique_bound[size_t(best)] = uint16_t(bound);
@@ -1269,40 +1294,20 @@ void SgmMatcher::run_stripe(int stripe, int num_stripes, StripeBuffers& buf, flo
     };
     // Uniqueness, sub-pixel and left-right check of output row y from its WTA; the
     // right image's winners are uint16_t or, for the single sweep, uint8_t.
+    const auto finish_kernel = isa_ == SgmIsa::kAvx512 ? avx512::finish_row
+                               : isa_ == SgmIsa::kAvx2 ? avx2::finish_row
+                                                       : portable::finish_row;
     auto finish_row = [&](int y, const auto* right_arg) {
-        float* out = disparity + size_t(y) * disparity_stride;
-        float* conf = confidence ? confidence + size_t(y) * confidence_stride : nullptr;
         for (int x = 0; x < W; ++x) {
-            out[x] = 0.0f;
-            if (conf) conf[x] = 0.0f;
             const int i = buf.best[x];
-            if (i < 0) continue;
-            const float best = buf.best_cost[x], second = buf.second_cost[x];
-            if (p.uniqueness_ratio > 0.0f && buf.second_cost[x] != kNoSecond &&
-                best > (1.0f - p.uniqueness_ratio) * second)
-                continue;
-            if (p.lr_check) {
-                const size_t right_index = size_t(W - 1 - (x - min_d - i));
-                const int right_i = right_arg[right_index];
-                if (std::abs(right_i - i) > p.lr_max_diff) continue;
-            }
-            const int lanes = std::min(D, x - min_d + 1);
-            float d = float(min_d + i);
-            if (p.subpixel && i > 0 && i < lanes - 1) {
-                // Equiangular (V) fit: census costs grow linearly away from the match,
-                // and a parabola through them locks onto integers (measured on the
-                // fractional-shift test: mean error 0.18-0.22 px vs 0.12-0.18 px).
-                const int below = buf.below_cost[x], centre = buf.best_cost[x],
-                          above = buf.above_cost[x];
-                const int slope = std::max(below, above) - centre;
-                if (slope > 0) d += 0.5f * float(below - above) / float(slope);
-            }
-            // 0 means invalid, so a match at infinity is reported as 1/16 px (rc_visard).
-            out[x] = std::max(d, 0.0625f);
-            if (conf) conf[x] = second > 0.0f && buf.second_cost[x] != kNoSecond
-                                    ? std::clamp(1.0f - best / second, 0.0f, 1.0f)
-                                    : 1.0f;
+            buf.right_best[x] = i >= 0 ? int16_t(right_arg[size_t(W - 1 - (x - min_d - i))]) : int16_t(0);
         }
+        const FinishRow a{buf.best.data(), buf.best_cost.data(), buf.second_cost.data(),
+                          buf.below_cost.data(), buf.above_cost.data(), buf.right_best.data(),
+                          W, min_d, D, p.uniqueness_ratio, p.lr_check, p.lr_max_diff, p.subpixel,
+                          disparity + size_t(y) * disparity_stride,
+                          confidence ? confidence + size_t(y) * confidence_stride : nullptr};
+        finish_kernel(a);
     };
 
     if (p.paths == 5) {

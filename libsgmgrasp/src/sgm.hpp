@@ -134,6 +134,11 @@ using AlignedVector = std::vector<T, CacheLineAllocator<T>>;
 std::vector<float> median3_filter(const std::vector<float>& image, int width, int height,
                                   SgmIsa isa = SgmIsa::kPortable);
 
+// The matcher's small-segment filter (see SgmParams::segment_min_size) on a width x
+// height image, 0 = invalid, in place; for the tests.
+void remove_small_segments(std::vector<float>& disparity, int width, int height, int min_size,
+                           float max_diff, int threads);
+
 bool sgm_avx2_supported();
 bool sgm_avx512_supported();  // AVX-512F + BW + BITALG + VBMI
 
@@ -183,6 +188,7 @@ private:
         std::vector<uint16_t> second_cost;
         std::vector<uint16_t> below_cost;  // S at best - 1 and best + 1 (sub-pixel fit)
         std::vector<uint16_t> above_cost;
+        std::vector<int16_t> right_best;   // right WTA index at each left winner's match
     };
 
     void run_stripe(int stripe, int num_stripes, StripeBuffers& buf, float* disparity,

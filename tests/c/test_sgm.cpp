@@ -607,6 +607,58 @@ TEST(Sgm, OptionsChangeTheResultAsDocumented) {
     for (float d : run_sgm(pair, params)) ASSERT_EQ(d, std::round(d));
 }
 
+TEST(Sgm, SegmentFilterMatchesFloodFill) {
+    // Random patches of near-constant disparity with holes: many segments of all sizes,
+    // some spanning the seams of the three labelling bands (301 rows).
+    const int width = 173, height = 301;
+    Rng rng(11);
+    std::vector<float> image(size_t(width) * height);
+    for (int y = 0; y < height; ++y)
+        for (int x = 0; x < width; ++x) {
+            const int patch = (x / 9) * 7 + (y / 13) * 3 + ((x + y) / 23);
+            const double base = double(patch % 5) * 1.5 + 1.0;
+            image[size_t(y) * width + x] =
+                rng.uniform(0.0, 1.0) < 0.15 ? 0.0f : float(base + rng.uniform(0.0, 0.9));
+        }
+    const int min_size = 40;
+    const float max_diff = 1.0f;
+    // Reference: breadth-first flood fill of each 4-connected segment.
+    std::vector<float> expected = image;
+    std::vector<int> segment(image.size(), -1);
+    size_t removed = 0, segments = 0;
+    for (size_t start = 0; start < image.size(); ++start) {
+        if (image[start] == 0.0f || segment[start] >= 0) continue;
+        std::vector<size_t> members = {start};
+        segment[start] = int(segments);
+        for (size_t k = 0; k < members.size(); ++k) {
+            const int x = int(members[k] % width), y = int(members[k] / width);
+            const int nx[4] = {x - 1, x + 1, x, x}, ny[4] = {y, y, y - 1, y + 1};
+            for (int j = 0; j < 4; ++j) {
+                if (nx[j] < 0 || nx[j] >= width || ny[j] < 0 || ny[j] >= height) continue;
+                const size_t q = size_t(ny[j]) * width + nx[j];
+                if (image[q] == 0.0f || segment[q] >= 0 ||
+                    std::fabs(image[q] - image[members[k]]) > max_diff)
+                    continue;
+                segment[q] = int(segments);
+                members.push_back(q);
+            }
+        }
+        ++segments;
+        if (int(members.size()) >= min_size) continue;
+        for (size_t q : members) expected[q] = 0.0f;
+        removed += members.size();
+    }
+    ASSERT_GT(segments, 100u);
+    ASSERT_GT(removed, image.size() / 50);
+    ASSERT_LT(removed, image.size() / 2);
+    for (int threads : {1, 2, 3}) {
+        std::vector<float> got = image;
+        remove_small_segments(got, width, height, min_size, max_diff, threads);
+        EXPECT_EQ(std::memcmp(got.data(), expected.data(), got.size() * sizeof(float)), 0)
+            << threads << " threads";
+    }
+}
+
 TEST(Sgm, SmallSegmentsRemoved) {
     // An 8x8 patch much nearer than the plane survives matching but not a 100 px filter.
     Pair pair = make_step(200, 100, 15.0, 40.0, 120, 128, 40, 48);

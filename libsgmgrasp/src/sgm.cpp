@@ -907,7 +907,7 @@ size_t sgm_working_bytes(const SgmParams& p, int32_t width, int32_t height) {
                               (dirs + 2) * w + dp +                               // P2, mask
                               right_w * 6 + w * 10 + 4 * dp + 3;                  // WTA rows
     const size_t shared = census_bytes * size_t(height) * (w + right_w) +  // census planes
-                          size_t(height) * (w + right_w) * 3 +             // grey + BT extrema
+                          (p.bt_weight > 0.0f ? size_t(height) * (2 * w + 3 * right_w) : 0) +  // BT
                           w * size_t(height) * (sizeof(float) + 3 * sizeof(int32_t));  // post
     return active * per_stripe + shared;
 }
@@ -955,7 +955,8 @@ void SgmMatcher::match(const uint8_t* left, size_t left_stride, const uint8_t* r
     right_planes_.resize(size_t(census_bytes_) * h * right_w);
     const bool use_bt = p.bt_weight > 0.0f;
     const size_t bt_size = use_bt ? h : 0;
-    left_grey_.assign(bt_size * w, 0);
+    left_image_ = left;
+    left_image_stride_ = left_stride;
     left_bt_min_.assign(bt_size * w, 0);
     left_bt_max_.assign(bt_size * w, 0);
     right_grey_rev_.assign(bt_size * right_w, 0);
@@ -983,7 +984,6 @@ void SgmMatcher::match(const uint8_t* left, size_t left_stride, const uint8_t* r
         for (int y = y0; y < y1; ++y) {
             const uint8_t* l = left + size_t(y) * left_stride;
             const uint8_t* r = right + size_t(y) * right_stride;
-            std::memcpy(&left_grey_[size_t(y) * w], l, w);
             bt_extrema(l, width, &left_bt_min_[size_t(y) * w], &left_bt_max_[size_t(y) * w]);
             bt_extrema(r, width, lo.data(), hi.data());
             for (size_t x = 0; x < w; ++x) {
@@ -995,12 +995,14 @@ void SgmMatcher::match(const uint8_t* left, size_t left_stride, const uint8_t* r
         }
     });
 
-    // The grey left image is also needed for the adaptive P2 (|ΔI| along each path).
-    if (!use_bt) {
-        left_grey_.resize(h * w);
-        for (size_t y = 0; y < h; ++y) std::memcpy(&left_grey_[y * w], left + y * left_stride, w);
+    // The median works on a copy with a border of invalid (0) pixels and a block of
+    // slack at the end; each stripe task copies its rows in while they are in cache.
+    const size_t padded_w = w + 2;
+    if (p.median3) {
+        scratch_.resize(padded_w * (h + 2) + 16);
+        std::fill_n(scratch_.begin(), padded_w, 0.0f);
+        std::fill(scratch_.begin() + (h + 1) * padded_w, scratch_.end(), 0.0f);
     }
-
     const int stripes = stripe_count(height);
     const int active = std::min(p.threads, stripes);
     if (int(stripe_buffers_.size()) < active) stripe_buffers_.resize(active);
@@ -1022,25 +1024,20 @@ void SgmMatcher::match(const uint8_t* left, size_t left_stride, const uint8_t* r
             free_buffers.push_back(slot);
             throw;
         }
-        std::lock_guard<std::mutex> lock(buffers_mutex);
-        free_buffers.push_back(slot);
+        {
+            std::lock_guard<std::mutex> lock(buffers_mutex);
+            free_buffers.push_back(slot);
+        }
+        if (!p.median3) return;
+        for (int y = band_begin(stripe, stripes, height); y < band_begin(stripe + 1, stripes, height); ++y) {
+            float* row = &scratch_[size_t(y + 1) * padded_w];
+            row[0] = row[w + 1] = 0.0f;
+            std::memcpy(row + 1, disparity + size_t(y) * disparity_stride, w * sizeof(float));
+        }
     });
 
     // Post-processing on the whole image (needs neighbours across stripe seams).
     if (p.median3) {
-        // A copy with a border of invalid (0) pixels and a block of slack at the end.
-        const size_t padded_w = w + 2;
-        scratch_.resize(padded_w * (h + 2) + 16);
-        std::fill_n(scratch_.begin(), padded_w, 0.0f);
-        std::fill(scratch_.begin() + (h + 1) * padded_w, scratch_.end(), 0.0f);
-        parallel_for(row_tasks, p.threads, [&](int task) {
-            const int y0 = task * kRowsPerTask, y1 = std::min(height, y0 + kRowsPerTask);
-            for (int y = y0; y < y1; ++y) {
-                float* row = &scratch_[size_t(y + 1) * padded_w];
-                row[0] = row[w + 1] = 0.0f;
-                std::memcpy(row + 1, disparity + size_t(y) * disparity_stride, w * sizeof(float));
-            }
-        });
         parallel_for(row_tasks, p.threads, [&](int task) {
             const int y0 = task * kRowsPerTask, y1 = std::min(height, y0 + kRowsPerTask);
             median3(scratch_.data(), width, height, y0, y1, disparity, disparity_stride);
@@ -1151,7 +1148,7 @@ void SgmMatcher::run_stripe(int stripe, int num_stripes, StripeBuffers& buf, flo
         const bool bt = p.bt_weight > 0.0f;
         const size_t li = bt ? size_t(y) * w : 0, ri = bt ? size_t(y) * right_w : 0;
         CostRowArgs a{left_planes.data(), right_planes.data(), census_bytes_,
-                      bt ? &left_grey_[li] : nullptr, bt ? &left_bt_min_[li] : nullptr,
+                      bt ? left_image_ + size_t(y) * left_image_stride_ : nullptr, bt ? &left_bt_min_[li] : nullptr,
                       bt ? &left_bt_max_[li] : nullptr, bt ? &right_grey_rev_[ri] : nullptr,
                       bt ? &right_bt_min_rev_[ri] : nullptr,
                       bt ? &right_bt_max_rev_[ri] : nullptr,
@@ -1171,7 +1168,8 @@ void SgmMatcher::run_stripe(int stripe, int num_stripes, StripeBuffers& buf, flo
     };
     // P2 at the columns [x_begin, W) of row y along direction d (predecessor
     // (x - dx, y - dy)); plain P2 where the predecessor lies outside the sweep.
-    const uint8_t* grey = left_grey_.data();
+    const uint8_t* grey = left_image_;
+    const size_t grey_stride = left_image_stride_;
     const auto adaptive_p2 = isa_ == SgmIsa::kAvx512 ? avx512::adaptive_p2_row
                              : isa_ == SgmIsa::kAvx2 ? avx2::adaptive_p2_row
                                                      : portable::adaptive_p2_row;
@@ -1185,7 +1183,7 @@ void SgmMatcher::run_stripe(int stripe, int num_stripes, StripeBuffers& buf, flo
         }
         std::memset(out + x_begin, p.p2, size_t(lo - x_begin));
         std::memset(out + hi, p.p2, size_t(W - hi));
-        adaptive_p2(grey + size_t(y) * w + lo, grey + size_t(py) * w + (lo - d.dx), hi - lo, p.p1,
+        adaptive_p2(grey + size_t(y) * grey_stride + lo, grey + size_t(py) * grey_stride + (lo - d.dx), hi - lo, p.p1,
                     p.p2, out + lo);
     };
     // P2 of the first `dirs` non-horizontal paths and (at index dirs) the horizontal

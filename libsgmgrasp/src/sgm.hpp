@@ -200,7 +200,9 @@ private:
     int32_t width_ = 0, height_ = 0, padded_d_ = 0, census_bytes_ = 0;
     std::vector<uint8_t> left_planes_;       // census byte-planes [byte][y][x]
     std::vector<uint8_t> right_planes_;      // [byte][y][reversed x + padding]
-    std::vector<uint8_t> left_grey_, right_grey_rev_;
+    const uint8_t* left_image_ = nullptr;     // the caller's left image (grey for P2 and BT)
+    size_t left_image_stride_ = 0;
+    std::vector<uint8_t> right_grey_rev_;
     std::vector<uint8_t> left_bt_min_, left_bt_max_, right_bt_min_rev_, right_bt_max_rev_;
     std::vector<StripeBuffers> stripe_buffers_;
     std::vector<float> scratch_;             // median work image

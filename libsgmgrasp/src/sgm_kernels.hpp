@@ -27,14 +27,14 @@ template <int kVec>
 inline typename V::T path_lanes(const typename V::T* cost, const typename V::T* same,
                                 const typename V::T* below, const typename V::T* above,
                                 typename V::T p1, typename V::T p2, typename V::T* lanes) {
-    typename V::T lowest = V::set1(0xFF);
     for (int v = 0; v < kVec; ++v) {
         // min(below + P1, above + P1) = min(below, above) + P1 (saturation is monotonic).
         const typename V::T jump =
             V::min(V::min(same[v], p2), V::adds(V::min(below[v], above[v]), p1));
         lanes[v] = V::adds(cost[v], jump);
-        lowest = V::min(lowest, lanes[v]);
     }
+    typename V::T lowest = lanes[0];
+    for (int v = 1; v < kVec; ++v) lowest = V::min(lowest, lanes[v]);
     return lowest;  // per-lane minimum over the vectors; its horizontal min is min_d L
 }
 

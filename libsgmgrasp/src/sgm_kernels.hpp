@@ -377,8 +377,14 @@ void finish_row(const FinishRow& a) {
 // with a border of invalid pixels (and 16 floats of slack after it). Upper median
 // for an even count: always one of the inputs, so integer disparities stay integers.
 // Pixels go in blocks of kBlock lanes: invalid neighbours become +FLT_MAX (sorted
-// last), an odd-even transposition network sorts the 9 values of every lane at once
-// (vectorisable min/max), and lane i takes sorted[valid_count / 2].
+// last), a sorting network puts the 5 lowest of the 9 values of every lane in order at
+// once (vectorisable min/max), and lane i takes sorted[valid_count / 2] (<= 4).
+// The 25-comparator sorting network for 9 inputs (Floyd; Knuth, TAOCP 5.3.4) less the
+// 3 comparators that only order the 4 highest: (i, j) puts the lower value in i.
+constexpr std::pair<int, int> kMedianNetwork[] = {
+    {0, 3}, {1, 7}, {2, 5}, {4, 8}, {0, 7}, {2, 4}, {3, 8}, {5, 6}, {0, 2}, {1, 3}, {4, 5},
+    {7, 8}, {1, 4}, {3, 6}, {5, 7}, {0, 1}, {2, 4}, {3, 5}, {2, 3}, {4, 5}, {1, 2}, {3, 4}};
+
 void median3_rows(const float* src, int width, int height, int y_begin, int y_end, float* dst,
                   size_t dst_stride) {
     // GCC vector extensions: one zmm, two ymm or four xmm registers per block.
@@ -401,14 +407,12 @@ void median3_rows(const float* src, int width, int height, int y_begin, int y_en
                 valid -= present;
             }
             // Fully unrolled so that v stays in registers.
-#pragma GCC unroll 9
-            for (int round = 0; round < 9; ++round)
-#pragma GCC unroll 4
-                for (int j = round % 2; j + 1 < 9; j += 2) {
-                    const Floats lo = v[j + 1] < v[j] ? v[j + 1] : v[j];
-                    v[j + 1] = v[j + 1] < v[j] ? v[j] : v[j + 1];
-                    v[j] = lo;
-                }
+#pragma GCC unroll 22
+            for (const auto& [i, j] : kMedianNetwork) {
+                const Floats lo = v[j] < v[i] ? v[j] : v[i];
+                v[j] = v[j] < v[i] ? v[i] : v[j];
+                v[i] = lo;
+            }
             const Ints rank = valid / 2;  // 0..4
             Floats median = v[0];
             for (int r = 1; r <= 4; ++r) median = rank == r ? v[r] : median;

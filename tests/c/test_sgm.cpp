@@ -400,6 +400,35 @@ TEST(Sgm, MatchesThePlainReferenceBitForBit) {
     }
 }
 
+TEST(Sgm, MedianMatchesNaiveReference) {
+    // Random values with random holes (every count of valid pixels per window occurs),
+    // against sorting each window's valid values.
+    std::vector<SgmIsa> isas = {SgmIsa::kPortable};
+    if (sgm_avx2_supported()) isas.push_back(SgmIsa::kAvx2);
+    if (sgm_avx512_supported()) isas.push_back(SgmIsa::kAvx512);
+    const int width = 83, height = 29;
+    Rng rng(5);
+    std::vector<float> image(size_t(width) * height);
+    for (auto& v : image) v = rng.uniform(0.0, 1.0) < 0.4 ? 0.0f : float(rng.uniform_int(1, 40)) * 0.25f;
+    std::vector<float> expected(image.size(), 0.0f);
+    for (int y = 0; y < height; ++y)
+        for (int x = 0; x < width; ++x) {
+            std::vector<float> window;
+            for (int wy = std::max(0, y - 1); wy <= std::min(height - 1, y + 1); ++wy)
+                for (int wx = std::max(0, x - 1); wx <= std::min(width - 1, x + 1); ++wx)
+                    if (image[size_t(wy) * width + wx] != 0.0f) window.push_back(image[size_t(wy) * width + wx]);
+            std::sort(window.begin(), window.end());
+            const bool valid = image[size_t(y) * width + x] != 0.0f;
+            if (valid || int(window.size()) >= kMedianFillCount)
+                expected[size_t(y) * width + x] = window[window.size() / 2];
+        }
+    for (SgmIsa isa : isas) {
+        const std::vector<float> got = median3_filter(image, width, height, isa);
+        EXPECT_EQ(std::memcmp(got.data(), expected.data(), got.size() * sizeof(float)), 0)
+            << "isa " << int(isa);
+    }
+}
+
 TEST(Sgm, MedianFillsPinholesButNotWiderHoles) {
     std::vector<SgmIsa> isas = {SgmIsa::kPortable};
     if (sgm_avx2_supported()) isas.push_back(SgmIsa::kAvx2);

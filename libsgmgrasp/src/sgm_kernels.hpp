@@ -483,14 +483,18 @@ void census_planes(const uint8_t* image, size_t stride, int width, int height, i
                     for (int i = 0; i < count; ++i)
                         acc = V::set_where_less(acc, V::load(neighbour_px[n0 + i] + x0), centre, bit[i]);
                 }
-                V::store(bits + size_t(k) * block_w + x0, acc);
+                // Left planes: whole blocks straight into the output row.
+                uint8_t* out = planes + size_t(k) * plane_size + size_t(y) * plane_row_length + x0;
+                if (!reverse && int(x0) + V::kLanes <= width) V::store(out, acc);
+                else V::store(bits + size_t(k) * block_w + x0, acc);
             }
         }
         for (int k = 0; k < num_planes; ++k) {
             const uint8_t* src = bits + size_t(k) * block_w;
             uint8_t* out = planes + size_t(k) * plane_size + size_t(y) * plane_row_length;
             if (!reverse) {
-                std::memcpy(out, src, size_t(width));
+                const size_t whole = size_t(width) / V::kLanes * V::kLanes;  // stored already
+                std::memcpy(out + whole, src + whole, size_t(width) - whole);
                 continue;
             }
             // Whole reversed blocks from the right end; the leftover head pixel by pixel.

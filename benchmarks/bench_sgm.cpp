@@ -1,4 +1,4 @@
-// Side-by-side benchmark of our SGM and OpenCV StereoSGBM (3WAY, SGBM, HH) on
+// Side-by-side benchmark of our SGM (8, 5, 4 and 3 paths) and OpenCV StereoSGBM (3WAY, SGBM, HH) on
 // rendered 640x480 pairs, 128 disparities, 1 and 2 threads.
 //   build/bench/bench_sgm [--frames N] [--repeats R] [--synthetic] [--only NAME] [--threads T]
 // --only keeps the rows whose matcher name contains NAME, --threads one thread count
@@ -269,7 +269,7 @@ int main(int argc, char** argv) {
     auto selected = [&](const std::string& name) { return name.find(only) != std::string::npos; };
     for (int threads : thread_counts) {
         std::vector<Contender> contenders;
-        for (int paths : {8, 5, 4}) {
+        for (int paths : {8, 5, 4, 3}) {
             SgmParams params = sgm;
             params.paths = paths;
             params.threads = threads;

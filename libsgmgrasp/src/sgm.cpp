@@ -47,6 +47,10 @@ std::vector<Direction> downward_directions(int paths) {
     return dirs;
 }
 
+// 3 and 5 paths (OpenCV SGBM_3WAY's and SGBM's sets) run as one top-down sweep with
+// an 8-bit S; 4, 8 and 16 as two sweeps over a stored 16-bit S.
+bool single_sweep(int paths) { return paths == 3 || paths == 5; }
+
 int round_up(int v, int m) { return (v + m - 1) / m * m; }
 
 // First row of band `band` of `bands` equal bands of `height` rows (the stripes, and
@@ -177,7 +181,7 @@ struct AggregateRow {
     const uint8_t* cost;          // width x Dp matching costs of the row
     int x_begin, width;           // the columns [x_begin, width) are aggregated
     size_t pixel_stride;
-    int num_dirs;                 // non-horizontal paths of this sweep (1, 3 or 7)
+    int num_dirs;                 // non-horizontal paths of this sweep (0, 1, 3 or 7)
     const uint8_t* pred[7];       // lane 0 of pixel 0 of each predecessor row
     int pred_dx[7];               // predecessor pixel is x - pred_dx
     uint8_t* out[7];              // lane 0 of pixel 0 of this row's L' per path
@@ -879,9 +883,9 @@ void validate_sgm_params(const SgmParams& p, int32_t width, int32_t height) {
         throw Error(kInvalidArgument, "sgm.census_height = " + std::to_string(p.census_height) +
                                           " must be odd (5 or 7)");
     check_range("sgm.bt_weight", p.bt_weight, 0.0f, 4.0f);
-    if (p.paths != 4 && p.paths != 5 && p.paths != 8 && p.paths != 16)
+    if (p.paths != 3 && p.paths != 4 && p.paths != 5 && p.paths != 8 && p.paths != 16)
         throw Error(kInvalidArgument,
-                    "sgm.paths = " + std::to_string(p.paths) + " must be 4, 5, 8 or 16");
+                    "sgm.paths = " + std::to_string(p.paths) + " must be 3, 4, 5, 8 or 16");
     check_range("sgm.p1", p.p1, 1, kSgmMaxP2);
     check_range("sgm.p2", p.p2, p.p1, kSgmMaxP2);  // P2 >= P1
     check_range("sgm.uniqueness_ratio", p.uniqueness_ratio, 0.0f, 0.5f);
@@ -899,12 +903,13 @@ size_t sgm_working_bytes(const SgmParams& p, int32_t width, int32_t height) {
     const size_t active = size_t(std::min(p.threads, stripes));
     const size_t census_bytes = size_t((p.census_width * p.census_height - 1 + 7) / 8);
     const size_t right_w = w + p.min_disparity + dp + 32;
-    const size_t dirs = p.paths == 4 ? 1 : p.paths == 16 ? 7 : 3;
+    const size_t dirs = p.paths <= 4 ? 1 : p.paths == 16 ? 7 : 3;
     const size_t slots = p.paths == 16 ? 3 : 2;
-    const size_t volume_rows = p.paths == 5 ? 0 : out_rows;  // 5 paths: one sweep, no S volume
+    const bool one_sweep = single_sweep(p.paths);
+    const size_t volume_rows = one_sweep ? 0 : out_rows;  // one sweep: no S volume
     const size_t per_stripe = volume_rows * w * dp * 2 + 64 +                      // S
                               (dirs * slots + 1) * (w + 2 * kGuardPixels) * (dp + 64) + 64 +  // L' rows
-                              w * dp * (p.paths == 5 ? 4 : 3) +                   // C, S rows
+                              w * dp * (one_sweep ? 4 : 3) +                      // C, S rows
                               (dirs + 2) * w + dp +                               // P2, mask
                               right_w * 6 + w * 10 + 4 * dp + 3;                  // WTA rows
     const size_t shared = census_bytes * size_t(height) * (w + right_w) +  // census planes
@@ -1086,8 +1091,8 @@ void SgmMatcher::run_stripe(int stripe, int num_stripes, StripeBuffers& buf, flo
     const int x_begin =
         p.match_left_strip ? 0 : std::clamp(min_d + D - 1 - kSgmWarmupCols, 0, W);
     const bool padded = D != Dp;
-    // The single sweep (5 paths) keeps S in 8 bits, the two-sweep path sets in 16.
-    const bool bytes_sum = p.paths == 5;
+    // The single sweep (3 or 5 paths) keeps S in 8 bits, the two-sweep path sets in 16.
+    const bool bytes_sum = single_sweep(p.paths);
     auto aggregate_kernel = [&](int dirs, bool trailing) {
         return isa_ == SgmIsa::kAvx512 ? avx512::aggregate_row_for(Dp, padded, bytes_sum, dirs, trailing)
                : isa_ == SgmIsa::kAvx2 ? avx2::aggregate_row_for(Dp, padded, bytes_sum, dirs, trailing)
@@ -1101,7 +1106,7 @@ void SgmMatcher::run_stripe(int stripe, int num_stripes, StripeBuffers& buf, flo
     // (cheaper than streaming a stored volume through memory twice), and the complete
     // S of one row lands in a row buffer that stays in cache for the WTA.
     // (64-byte aligned, as the streaming stores of the top-down sweep need.)
-    buf.sum.resize(p.paths == 5 ? 0 : out_rows * cells);
+    buf.sum.resize(bytes_sum ? 0 : out_rows * cells);
     uint16_t* const sum_base = buf.sum.data();
     buf.cost_row.resize(cells);
     if (!bytes_sum) buf.sum_row.resize(cells);
@@ -1309,10 +1314,10 @@ void SgmMatcher::run_stripe(int stripe, int num_stripes, StripeBuffers& buf, flo
         finish_kernel(a);
     };
 
-    if (p.paths == 5) {
-        // One top-down sweep: left to right and the three paths from above; the right to
-        // left path of each output row runs fused with the next row's, and S never
-        // leaves the two row buffers.
+    if (bytes_sum) {
+        // One top-down sweep: left to right and the paths from above (one or three); the
+        // right to left path of each output row runs fused with the next row's, and S
+        // never leaves the two row buffers.
         buf.cost_row.resize(2 * cells);
         buf.sum_row8.resize(2 * cells);
         auto cost_of = [&](int y) { return buf.cost_row.data() + size_t(y & 1) * cells; };

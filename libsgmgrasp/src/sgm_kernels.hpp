@@ -257,15 +257,19 @@ void aggregate_row(const AggregateRow& a) {
 
 // The instantiation for a sweep: padded disparity count (a multiple of 64 up to 256),
 // whether it pads, and its paths. The single sweep (8-bit S) runs the horizontal path
-// plus the 3 from above (with a trailing one after its first output row), and its last
-// row the horizontal path alone; the two-sweep path sets (16-bit S) 1, 3 or 7 paths
-// besides the horizontal.
+// plus the 1 (3 paths) or 3 (5 paths) from above, with a trailing one after its first
+// output row, and its last row the horizontal path alone; the two-sweep path sets
+// (16-bit S) 1, 3 or 7 paths besides the horizontal.
 template <int kBytes, bool kPad>
 AggregateRowFn aggregate_row_paths(bool bytes_sum, int dirs, bool trailing) {
-    if (bytes_sum)
-        return trailing    ? aggregate_row<kBytes, kPad, uint8_t, 3, true>
-               : dirs == 3 ? aggregate_row<kBytes, kPad, uint8_t, 3, false>
+    if (bytes_sum) {
+        if (trailing)
+            return dirs == 1 ? aggregate_row<kBytes, kPad, uint8_t, 1, true>
+                             : aggregate_row<kBytes, kPad, uint8_t, 3, true>;
+        return dirs == 3   ? aggregate_row<kBytes, kPad, uint8_t, 3, false>
+               : dirs == 1 ? aggregate_row<kBytes, kPad, uint8_t, 1, false>
                            : aggregate_row<kBytes, kPad, uint8_t, 0, false>;
+    }
     return dirs == 1   ? aggregate_row<kBytes, kPad, uint16_t, 1, false>
            : dirs == 3 ? aggregate_row<kBytes, kPad, uint16_t, 3, false>
                        : aggregate_row<kBytes, kPad, uint16_t, 7, false>;

@@ -191,14 +191,14 @@ std::vector<uint64_t> naive_census(const uint8_t* image, size_t stride, int widt
 // must reproduce bit for bit with the median and the segment filter off. What it
 // spells out: the cost C = min(63, Hamming) (63 where the right pixel lies outside),
 // L = C + min(L'(d), L'(d ± 1) + P1, P2) with L' = L - min L and L' = 0 before the
-// first pixel of a path, S = sum of the L' (5 paths: min(255, S), 255 = no winner),
+// first pixel of a path, S = sum of the L' (3 and 5 paths: min(255, S), 255 = no winner),
 // each stripe swept from kSgmWarmupRows outside it and from kSgmWarmupCols left of
 // the first full-range column, the first minimum as the winner, the uniqueness test
 // against the lowest S with |d - best| > 1, the left-right check against the right
 // image's first minimum along x, the equiangular sub-pixel fit.
 std::vector<float> reference_sgm(const Pair& pair, const SgmParams& p, std::vector<float>& conf) {
     const int W = pair.width, H = pair.height, D = p.num_disparities, min_d = p.min_disparity;
-    const bool bytes_sum = p.paths == 5;
+    const bool bytes_sum = p.paths == 3 || p.paths == 5;
     constexpr uint16_t kNone = 0xFFFF;
     const auto left = naive_census(pair.left.data(), pair.stride, W, H, p.census_width, p.census_height);
     const auto right = naive_census(pair.right.data(), pair.stride, W, H, p.census_width, p.census_height);
@@ -353,7 +353,7 @@ TEST(Sgm, MatchesThePlainReferenceBitForBit) {
     // 70 rows: one stripe; 250 rows: two, so the stripe seams are covered too.
     for (const int height : {70, 250}) {
         const Pair pair = make_step(120, height, 6.5, 21.25, 60, 100, 15, height - 15);
-        for (int paths : {4, 5, 8, 16}) {
+        for (int paths : {3, 4, 5, 8, 16}) {
             std::vector<SgmParams> variants(3, test_params());
             for (auto& v : variants) {
                 v.paths = paths;
@@ -490,7 +490,7 @@ TEST(Sgm, FractionalShiftPlaneWithinQuarterPixel) {
 TEST(Sgm, StepKeepsEdgesAndInvalidatesOcclusions) {
     const int strip = 63;
     const Pair pair = make_step(240, 130, 20.0, 44.0, 120, 200, 30, 100);
-    for (int paths : {5, 8}) {
+    for (int paths : {3, 5, 8}) {
         SCOPED_TRACE("paths " + std::to_string(paths));
         SgmParams params = test_params();
         params.paths = paths;
@@ -547,7 +547,7 @@ TEST(Sgm, LeftStripMatchedWhenRequested) {
 TEST(Sgm, BitIdenticalForAnyThreadCount) {
     // 301 rows -> 3 stripes, so the thread pool really splits the work.
     const Pair pair = make_step(150, 301, 10.0, 30.0, 60, 120, 40, 260);
-    for (int paths : {5, 8}) {  // one sweep / two sweeps over a stored S
+    for (int paths : {3, 5, 8}) {  // one sweep / two sweeps over a stored S
         SgmParams params = test_params();
         params.paths = paths;
         std::vector<float> conf1, conf2, conf3;
@@ -570,9 +570,9 @@ TEST(Sgm, PortableAvx2AndAvx512KernelsIdentical) {
     if (sgm_avx512_supported()) simd.push_back(SgmIsa::kAvx512);
     else std::printf("CPU without AVX-512BW/BITALG/VBMI: comparing AVX2 only\n");
     const Pair pair = make_step(170, 131, 9.5, 27.25, 70, 130, 20, 100);
-    // Cover padding lanes (48 -> 64, 80 -> 128), BT blend, 4/5/16 paths, min disparity,
-    // left strip (partial WTA lanes), census sizes, the default single sweep.
-    std::vector<SgmParams> variants(6, test_params());
+    // Cover padding lanes (48 -> 64, 80 -> 128), BT blend, 3/4/5/16 paths, min disparity,
+    // left strip (partial WTA lanes), census sizes, the single sweeps as used.
+    std::vector<SgmParams> variants(8, test_params());
     variants[1].num_disparities = 48;
     variants[1].bt_weight = 0.5f;
     variants[1].paths = 16;
@@ -592,6 +592,11 @@ TEST(Sgm, PortableAvx2AndAvx512KernelsIdentical) {
     variants[4].bt_weight = 1.0f;
     variants[4].match_left_strip = true;
     variants[5].paths = 5;  // the single sweep as used: left strip skipped, 8-bit S
+    variants[6].paths = 3;
+    variants[7].paths = 3;
+    variants[7].num_disparities = 48;
+    variants[7].min_disparity = 2;
+    variants[7].match_left_strip = true;
     for (size_t v = 0; v < variants.size(); ++v) {
         SgmIsa portable = SgmIsa::kPortable;
         std::vector<float> conf_p;

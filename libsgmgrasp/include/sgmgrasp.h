@@ -93,20 +93,21 @@ enum sgg_shape_category {
 };
 
 /* ---- Semi-Global Matching parameters (our matcher) ----
- * paths = 8 (the default) is the most accurate; paths = 5 is one top-down sweep,
- * about 2.2x faster at VGA (3x faster than OpenCV's SGBM_3WAY on 2 threads, and
- * still denser and more accurate than every OpenCV mode on rendered pairs; see the
+ * paths = 8 (the default) is the most accurate; paths = 3 (OpenCV SGBM_3WAY's set)
+ * and 5 (SGBM's set) are one top-down sweep each, about 2.7x and 2.2x faster at VGA
+ * (3.5-3.8x and ~3x faster than OpenCV's SGBM_3WAY on 2 threads, and still denser
+ * and with fewer bad pixels than every OpenCV mode on rendered pairs; see the
  * README). Peak working memory: about 2 bytes per pixel per disparity of the image
- * stripes in flight (one stripe of ~120 rows per thread) with 8 paths, e.g.
- * 54 MB for 640x480 with 128 disparities on 2 threads; 5 paths need no stored
- * sum (~15 MB). Exact formula: libsgmgrasp/src/sgm.hpp. */
+ * stripes in flight (one stripe of ~120 rows per thread) with 4, 8 or 16 paths, e.g.
+ * 52 MB for 640x480 with 128 disparities and 8 paths on 2 threads; 3 and 5 paths
+ * need no stored sum (~12 MB). Exact formula: libsgmgrasp/src/sgm.hpp. */
 typedef struct sgg_sgm_params {
     int32_t min_disparity;      /* [0, 512] */
     int32_t num_disparities;    /* multiple of 16 in [16, 256] */
     int32_t census_width;       /* odd, [5, 9] */
     int32_t census_height;      /* odd, [5, 7] */
     float bt_weight;            /* [0, 4]: weight of a Birchfield-Tomasi term added to the census cost; 0 = off */
-    int32_t paths;              /* 4, 5 (OpenCV SGBM's set, one sweep), 8 or 16 */
+    int32_t paths;              /* 3 (SGBM_3WAY's set), 4, 5 (SGBM's set), 8 or 16; 3 and 5: one sweep */
     int32_t p1;                 /* small-step penalty, [1, 192], in census-bit units */
     int32_t p2;                 /* large-step penalty, [p1, 192] */
     int32_t p2_adaptive;        /* 0/1: divide P2 by the intensity gradient (never below P1) */

@@ -12,11 +12,14 @@
 // Paths and sweeps: 4, 8 and 16 paths run as two sweeps per stripe: top-down (left to
 // right plus the paths from above), storing their sum S_down for the output rows, then
 // bottom-up (right to left plus the paths from below) adding to it row by row, after
-// which each row's S is complete and goes straight to the WTA. 5 paths (OpenCV SGBM's
-// set: left to right, up-left, up, up-right, right to left) need one top-down sweep
-// only and no stored S: the fast choice (~2.2x faster than 8 at VGA, a little less
-// accurate; see bench_sgm). Each sweep processes whole rows (one call per row; the
-// horizontal paths live in registers), the cost row is recomputed per sweep. Columns
+// which each row's S is complete and goes straight to the WTA. 3 paths (OpenCV
+// SGBM_3WAY's set: left to right, up, right to left) and 5 (SGBM's: those and up-left,
+// up-right) need one top-down sweep only and no stored S, the right to left path of a
+// row running fused with the next row's sweep: the fast choices (~2.7x and ~2.2x faster
+// than 8 at VGA, a little less accurate; see bench_sgm). Their WTA runs inside the
+// aggregation kernel on each pixel whose S it completes. Each sweep processes whole rows
+// (one call per row; the horizontal paths live in registers), the cost row is
+// recomputed per sweep. Columns
 // left of the first full-range one (min_disparity + num_disparities - 1) are only
 // swept from kSgmWarmupCols before it on, unless match_left_strip.
 //
@@ -24,27 +27,29 @@
 // census gives 0..62 (a 5x5 one 0..24). Path costs are saturating uint8 with the
 // per-pixel minimum subtracted (L' = L - min_d L, which changes neither argmin nor
 // cost differences), so L' <= 63 + P2 <= 255 requires P2 <= 192. The sum S over the
-// paths is uint16 (<= 16 * 255) for the two sweeps; the single sweep keeps it in 8 bits,
+// paths is uint16 (<= 16 * 255) for the two sweeps; the single sweeps keep it in 8 bits,
 // S = min(255, sum of L'), with 255 read as "unknown" (no winner): on the rendered
 // pairs of bench_sgm this gives the same disparities as the 16-bit sum.
 //
 // Defaults: 8 paths and lr_max_diff = 2 px. On the rendered VGA pairs of bench_sgm
-// both 8 and 5 paths give a lower bad-2 and a higher density than every OpenCV
-// StereoSGBM mode.
+// 8, 5 and 3 paths all give a lower bad-2 and a higher density than every OpenCV
+// StereoSGBM mode. reference_sgm in tests/c/test_sgm.cpp spells out every step; the
+// matcher reproduces it bit for bit.
 //
 // Threads and memory: the image is cut into a fixed number of horizontal stripes
 // (about 120 rows each; the count depends only on the height); each sweep starts
 // kSgmWarmupRows rows outside the stripe so the vertical paths have warmed up at the
 // stripe seams. The split never depends on `threads`, so the output is bit-identical
 // for any thread count. Peak working memory (see sgm_working_bytes):
-//   active stripes x W x stripe rows x Dp x 2 bytes   (S_down; none with 5 paths)
-//   + per active stripe: path rows (paths/2 - 1) x (2 or 3) x (W + 4) x (Dp + 64) bytes,
-//     cost and S rows: W x Dp x 3 bytes (5 paths: x 4, two rows of each in 8 bits)
+//   active stripes x W x stripe rows x Dp x 2 bytes   (S_down; none with 3 or 5 paths)
+//   + per active stripe: path rows (1, 3 or 7 non-horizontal paths) x (2 or 3) x
+//     (W + 4) x (Dp + 64) bytes, cost and S rows: W x Dp x 3 bytes (one sweep: x 4,
+//     two rows of each in 8 bits)
 //   + 2 x ceil((cw·ch - 1) / 8) bytes per pixel (census planes) + post-processing images,
 // with Dp = num_disparities rounded up to 64 and active stripes = min(threads, stripes):
 // ≈ 2 bytes per pixel per disparity of the stripes in flight (8 paths) and a few MB
-// otherwise; 640x480x128 with 8 paths needs ~54 MB on 2 threads, ~33 MB on 1; with 5
-// paths ~15 MB.
+// otherwise; 640x480x128 with 8 paths needs ~52 MB on 2 threads, ~31 MB on 1; with 3 or
+// 5 paths ~12-13 MB.
 //
 // Instruction set: the kernels exist three times: portable C++ (compiled for the
 // library baseline), AVX2 and AVX-512 (F + BW + BITALG + VBMI). The path aggregation,
@@ -78,7 +83,7 @@ struct SgmParams {
     int32_t census_width = 9;          // odd, 5..9
     int32_t census_height = 7;         // odd, 5..7
     float bt_weight = 0.0f;            // [0, 4]; 0 = census only
-    int32_t paths = 8;                 // 4, 5 (one sweep), 8 or 16
+    int32_t paths = 8;                 // 3, 4, 5, 8 or 16 (3 and 5: one sweep)
     int32_t p1 = 11;                   // [1, 192], in cost units (see the scale above)
     int32_t p2 = 110;                  // [p1, 192]
     bool p2_adaptive = true;           // P2·32/(32 + |ΔI|) along the path, never below P1

@@ -172,6 +172,31 @@ SGG_AVX2 void cost_row_avx2(const CostRowArgs& a) {
 // writing them would be wasted), or S = sum_in + sum (kAdd).
 enum class SumMode { kNone, kStore, kStream, kAdd };
 
+// Winner-takes-all and right-image WTA of a row of S (8-bit: the single sweeps; 16-bit:
+// the two sweeps), run by the aggregation on each pixel whose S it completes (see
+// wta_pixel_u8 / wta_pixel_u16).
+template <typename S>
+struct WtaRow {
+    int width, num_disparities, min_disparity;
+    bool full_strip;           // also the pixels whose range is cut by the left image edge
+    const S* exclude;          // Dp zero lanes, then Dp all-ones lanes
+    const S* window;           // Dp zero lanes, three all-ones, Dp zero lanes
+    S* right_min;              // by reversed right x: right pixel xr = x - min_d - i at
+    S* right_arg;              // W - 1 - x + min_d + i; 0xFF- (8-bit) / kNoRightMatch-filled
+    int16_t* best;             // per x: index (-1: none), its S, the second lowest S with
+    uint16_t* best_cost;       // |i - index| > 1 (kNoSecond: no such lane), and the S of
+    uint16_t* second_cost;     // index - 1 and index + 1 (0 outside the pixel's lanes)
+    uint16_t* below_cost;
+    uint16_t* above_cost;
+    // 8-bit only. nullptr: second_cost is the exact second best. Else the uniqueness
+    // test is done here (and second_cost stays kNoSecond): a pixel whose best S is b
+    // keeps its winner only if no lane outside the window is below unique_bound[b]
+    // (> 255: none may exist), the smallest second best that passes the test of finish_row.
+    const uint16_t* unique_bound;
+};
+using WtaU8 = WtaRow<uint8_t>;
+using WtaU16 = WtaRow<uint16_t>;
+
 // One row of one sweep. The horizontal path (predecessor x - 1, or x + 1 when
 // `reverse`) is kept in registers; the num_dirs others read the L' of their
 // predecessor row and write this row's. Path rows hold one slot of pixel_stride bytes
@@ -197,32 +222,14 @@ struct AggregateRow {
     const uint8_t* trail_cost;
     const uint8_t* trail_p2;
     void* trail_sum;
-    // 8-bit S only, optional: the WTA of each pixel whose S this call completes (the
-    // trailing row's, or with kAdd and no trailing path this row's). nullptr: none.
-    const struct WtaU8* wta;
+    // Optional: the WTA of each pixel whose S this call completes (the trailing row's,
+    // or with kAdd and no trailing path this row's), of the kernel's Sum type (wta for
+    // uint8_t, wta16 for uint16_t). nullptr: none.
+    const WtaU8* wta;
+    const WtaU16* wta16;
 };
 using AggregateRowFn = void (*)(const AggregateRow&);
 
-// Winner-takes-all and right-image WTA of the 8-bit S of the single sweep, run by the
-// aggregation on each pixel whose S it completes (see wta_pixel_u8).
-struct WtaU8 {
-    int width, num_disparities, min_disparity;
-    bool full_strip;           // also the pixels whose range is cut by the left image edge
-    const uint8_t* exclude;    // Dp zero bytes, then Dp 0xFF
-    const uint8_t* window;     // Dp zero bytes, three 0xFF, Dp zero bytes
-    uint8_t* right_min;        // by reversed right x (see right_update_portable), 0xFF-filled
-    uint8_t* right_arg;
-    int16_t* best;             // per x: index (-1: none), its S, the second lowest S with
-    uint16_t* best_cost;       // |i - index| > 1 (kNoSecond: no such lane), and the S of
-    uint16_t* second_cost;     // index - 1 and index + 1 (0 outside the pixel's lanes)
-    uint16_t* below_cost;
-    uint16_t* above_cost;
-    // nullptr: second_cost is the exact second best. Else the uniqueness test is done
-    // here (and second_cost stays kNoSecond): a pixel whose best S is b keeps its
-    // winner only if no lane outside the window is below unique_bound[b] (> 255: none
-    // may exist), the smallest second best that passes the test of finish_row.
-    const uint16_t* unique_bound;
-};
 
 // The per-pixel outcome of a row's WTA and what finish_row turns it into. The arrays
 // are padded to a multiple of 16 pixels (best = -1 there).
@@ -242,15 +249,18 @@ struct FinishRow {
     float* confidence;             // optional (nullptr): 1 - best / second, 0 where invalid
 };
 
-// 0, 1, ..., 255: the lane index vectors of the 8-bit right-image WTA.
+// 0, 1, ..., 255: the lane index vectors of the right-image WTA (8- and 16-bit).
+template <typename T>
 struct LaneIndex {
-    alignas(64) uint8_t v[256];
+    alignas(64) T v[256];
     constexpr LaneIndex() : v() {
-        for (int i = 0; i < 256; ++i) v[i] = uint8_t(i);
+        for (int i = 0; i < 256; ++i) v[i] = T(i);
     }
 };
-constexpr LaneIndex kLaneIndices{};
+constexpr LaneIndex<uint8_t> kLaneIndices{};
 constexpr const uint8_t* kLaneIndex = kLaneIndices.v;
+constexpr LaneIndex<uint16_t> kLaneIndices16{};
+constexpr const uint16_t* kLaneIndex16 = kLaneIndices16.v;
 
 namespace portable {
 // Plain C++ on 16-lane arrays (the compiler vectorises them for the baseline ISA).
@@ -311,6 +321,25 @@ struct V {
     }
     static U load16(const uint16_t* p) { U u; std::memcpy(u.h, p, 16); return u; }
     static void store16(uint16_t* p, U u) { std::memcpy(p, u.h, 16); }
+    static U set1_16(uint16_t v) { U u; for (auto& h : u.h) h = v; return u; }
+    static U min16(U a, U b) {
+        for (int i = 0; i < 8; ++i) a.h[i] = std::min(a.h[i], b.h[i]);
+        return a;
+    }
+    static U or16(U a, U b) {
+        for (int i = 0; i < 8; ++i) a.h[i] |= b.h[i];
+        return a;
+    }
+    static uint16_t hmin16(U a) { return *std::min_element(a.h, a.h + 8); }
+    static int first_eq16(U a, uint16_t value) {
+        for (int i = 0; i < 8; ++i)
+            if (a.h[i] == value) return i;
+        return -1;
+    }
+    static void keep_lower_or_equal16(U s, U index, uint16_t* min, uint16_t* arg) {
+        for (int i = 0; i < 8; ++i)
+            if (s.h[i] <= min[i]) min[i] = s.h[i], arg[i] = index.h[i];
+    }
     static void stream16(uint16_t* p, U u) { store16(p, u); }
     static void fence() {}
     static int first_eq(T a, uint8_t value) {
@@ -344,6 +373,10 @@ SGG_AVX2 inline __m128i horizontal_min_u8_lane0(__m256i v) {
 }
 SGG_AVX2 inline int horizontal_min_u8(__m256i v) {
     return _mm_cvtsi128_si32(horizontal_min_u8_lane0(v)) & 0xFFFF;
+}
+SGG_AVX2 inline uint16_t horizontal_min_u16(__m256i v) {
+    const __m128i m = _mm_min_epu16(_mm256_castsi256_si128(v), _mm256_extracti128_si256(v, 1));
+    return uint16_t(_mm_cvtsi128_si32(_mm_minpos_epu16(m)) & 0xFFFF);
 }
 
 #pragma GCC push_options
@@ -385,6 +418,20 @@ struct V {
     static U add16(U a, U b) { return _mm256_add_epi16(a, b); }
     static U load16(const uint16_t* p) { return _mm256_loadu_si256((const __m256i*)p); }
     static void store16(uint16_t* p, U u) { _mm256_storeu_si256((__m256i*)p, u); }
+    static U set1_16(uint16_t v) { return _mm256_set1_epi16(int16_t(v)); }
+    static U min16(U a, U b) { return _mm256_min_epu16(a, b); }
+    static U or16(U a, U b) { return _mm256_or_si256(a, b); }
+    static uint16_t hmin16(U a) { return horizontal_min_u16(a); }
+    static int first_eq16(U a, uint16_t value) {
+        const unsigned m = unsigned(_mm256_movemask_epi8(_mm256_cmpeq_epi16(a, set1_16(value))));
+        return m ? __builtin_ctz(m) / 2 : -1;
+    }
+    static void keep_lower_or_equal16(U s, U index, uint16_t* min, uint16_t* arg) {
+        const U m = load16(min);
+        const U lower = _mm256_min_epu16(s, m);
+        store16(min, lower);
+        store16(arg, _mm256_blendv_epi8(load16(arg), index, _mm256_cmpeq_epi16(lower, s)));
+    }
     static void stream16(uint16_t* p, U u) { _mm256_stream_si256((__m256i*)p, u); }
     static void fence() { _mm_sfence(); }
     static int first_eq(T a, uint8_t value) {
@@ -479,6 +526,21 @@ struct V {
     static U add16(U a, U b) { return _mm512_add_epi16(a, b); }
     static U load16(const uint16_t* p) { return _mm512_loadu_si512(p); }
     static void store16(uint16_t* p, U u) { _mm512_storeu_si512(p, u); }
+    static U set1_16(uint16_t v) { return _mm512_set1_epi16(int16_t(v)); }
+    static U min16(U a, U b) { return _mm512_min_epu16(a, b); }
+    static U or16(U a, U b) { return _mm512_or_si512(a, b); }
+    static uint16_t hmin16(U a) {
+        return horizontal_min_u16(_mm256_min_epu16(_mm512_castsi512_si256(a), _mm512_extracti64x4_epi64(a, 1)));
+    }
+    static int first_eq16(U a, uint16_t value) {
+        const uint32_t m = _mm512_cmpeq_epi16_mask(a, set1_16(value));
+        return m ? __builtin_ctz(m) : -1;
+    }
+    static void keep_lower_or_equal16(U s, U index, uint16_t* min, uint16_t* arg) {
+        const __mmask32 lower = _mm512_cmple_epu16_mask(s, load16(min));
+        _mm512_mask_storeu_epi16(min, lower, s);
+        _mm512_mask_storeu_epi16(arg, lower, index);
+    }
     static void stream16(uint16_t* p, U u) { _mm512_stream_si512((__m512i*)p, u); }
     static void fence() { _mm_sfence(); }
     static int first_eq(T a, uint8_t value) {
@@ -561,141 +623,7 @@ void cost_row(const CostRowArgs& a) {
 }  // namespace avx512
 #pragma GCC diagnostic pop
 #pragma GCC pop_options
-// Winner-takes-all over the first `lanes` disparities of one pixel's 16-bit S: the best
-// index (first minimum), its cost and the lowest cost with |i - best| > 1.
-struct Winner {
-    int index;
-    uint16_t cost, second;
-};
 
-
-Winner winner_portable(const uint16_t* sum, int lanes) {
-    Winner w{0, sum[0], kNoSecond};
-    for (int i = 1; i < lanes; ++i)
-        if (sum[i] < w.cost) w = {i, sum[i], kNoSecond};
-    for (int i = 0; i < lanes; ++i)
-        if (std::abs(i - w.index) > 1) w.second = std::min(w.second, sum[i]);
-    return w;
-}
-
-SGG_AVX2 inline uint16_t horizontal_min_u16(__m256i v) {
-    const __m128i m = _mm_min_epu16(_mm256_castsi256_si128(v), _mm256_extracti128_si256(v, 1));
-    return uint16_t(_mm_cvtsi128_si32(_mm_minpos_epu16(m)) & 0xFFFF);
-}
-
-// `lanes` is a multiple of 16 here (num_disparities is).
-SGG_AVX2 Winner winner_avx2(uint16_t* sum, int lanes) {
-    __m256i lowest = _mm256_set1_epi16(-1);
-    for (int i = 0; i < lanes; i += 16)
-        lowest = _mm256_min_epu16(lowest, _mm256_loadu_si256((const __m256i*)(sum + i)));
-    Winner w{0, horizontal_min_u16(lowest), kNoSecond};
-    const __m256i target = _mm256_set1_epi16(int16_t(w.cost));
-    for (int i = 0; i < lanes; i += 16) {
-        const unsigned mask = unsigned(_mm256_movemask_epi8(
-            _mm256_cmpeq_epi16(target, _mm256_loadu_si256((const __m256i*)(sum + i)))));
-        if (mask) {
-            w.index = i + __builtin_ctz(mask) / 2;
-            break;
-        }
-    }
-    // Mask best-1..best+1 in place, take the min, restore.
-    const int lo = std::max(0, w.index - 1), hi = std::min(lanes - 1, w.index + 1);
-    uint16_t saved[3];
-    for (int i = lo; i <= hi; ++i) saved[i - lo] = sum[i], sum[i] = kNoSecond;
-    lowest = _mm256_set1_epi16(-1);
-    for (int i = 0; i < lanes; i += 16)
-        lowest = _mm256_min_epu16(lowest, _mm256_loadu_si256((const __m256i*)(sum + i)));
-    w.second = horizontal_min_u16(lowest);
-    for (int i = lo; i <= hi; ++i) sum[i] = saved[i - lo];
-    return w;
-}
-
-// Right-image WTA from the same S: right pixel xr = x - min_d - i takes the lowest
-// S(xr + min_d + i, i); candidates arrive in increasing x and a strict < keeps the
-// first. right_min/right_arg are indexed by reversed xr (j0 + i).
-void right_update_portable(const uint16_t* sum, int lanes, uint16_t* right_min,
-                           uint16_t* right_arg) {
-    for (int i = 0; i < lanes; ++i)
-        if (sum[i] < right_min[i]) right_min[i] = sum[i], right_arg[i] = uint16_t(i);
-}
-
-// `lanes` is a multiple of 16 here (num_disparities is).
-SGG_AVX2 void right_update_avx2(const uint16_t* sum, int lanes, uint16_t* right_min,
-                                uint16_t* right_arg) {
-    __m256i index = _mm256_setr_epi16(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15);
-    const __m256i step = _mm256_set1_epi16(16);
-    for (int i = 0; i < lanes; i += 16) {
-        const __m256i s = _mm256_loadu_si256((const __m256i*)(sum + i));
-        const __m256i r = _mm256_loadu_si256((const __m256i*)(right_min + i));
-        const __m256i a = _mm256_loadu_si256((const __m256i*)(right_arg + i));
-        const __m256i better = _mm256_cmpgt_epi16(r, s);
-        _mm256_storeu_si256((__m256i*)(right_min + i), _mm256_min_epi16(r, s));
-        _mm256_storeu_si256((__m256i*)(right_arg + i), _mm256_blendv_epi8(a, index, better));
-        index = _mm256_add_epi16(index, step);
-    }
-}
-
-#define SGG_AVX512 __attribute__((target("avx512f,avx512bw,avx512bitalg,avx512vbmi")))
-#pragma GCC diagnostic push
-#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"  // see the AVX-512 traits
-
-SGG_AVX512 inline __mmask32 lane_mask(int lanes, int i) {
-    return lanes - i >= 32 ? __mmask32(0xFFFFFFFFu) : __mmask32((1u << (lanes - i)) - 1);
-}
-
-// winner_portable with 32 lanes per vector and mask registers (lanes <= 256).
-SGG_AVX512 Winner winner_avx512(const uint16_t* sum, int lanes) {
-    __m512i v[8];
-    const int vectors = (lanes + 31) / 32;
-    __m512i lowest = _mm512_set1_epi16(-1);
-    for (int k = 0; k < vectors; ++k) {
-        v[k] = _mm512_mask_loadu_epi16(_mm512_set1_epi16(-1), lane_mask(lanes, 32 * k), sum + 32 * k);
-        lowest = _mm512_min_epu16(lowest, v[k]);
-    }
-    const __m256i half = _mm256_min_epu16(_mm512_castsi512_si256(lowest), _mm512_extracti64x4_epi64(lowest, 1));
-    Winner w{0, horizontal_min_u16(half), kNoSecond};
-    const __m512i target = _mm512_set1_epi16(int16_t(w.cost));
-    for (int k = 0; k < vectors; ++k) {
-        const __mmask32 m = _mm512_cmpeq_epi16_mask(v[k], target) & lane_mask(lanes, 32 * k);
-        if (m) {
-            w.index = 32 * k + __builtin_ctz(m);
-            break;
-        }
-    }
-    // Lowest cost with |i - best| > 1: mask out best-1..best+1.
-    const __m512i iota = _mm512_set_epi16(31, 30, 29, 28, 27, 26, 25, 24, 23, 22, 21, 20, 19, 18,
-                                          17, 16, 15, 14, 13, 12, 11, 10, 9, 8, 7, 6, 5, 4, 3, 2, 1, 0);
-    __m512i second = _mm512_set1_epi16(-1);
-    for (int k = 0; k < vectors; ++k) {
-        const __m512i distance = _mm512_abs_epi16(
-            _mm512_sub_epi16(_mm512_add_epi16(iota, _mm512_set1_epi16(int16_t(32 * k))),
-                             _mm512_set1_epi16(int16_t(w.index))));
-        const __mmask32 far = _mm512_cmpgt_epi16_mask(distance, _mm512_set1_epi16(1));
-        second = _mm512_mask_min_epu16(second, far, second, v[k]);
-    }
-    w.second = horizontal_min_u16(
-        _mm256_min_epu16(_mm512_castsi512_si256(second), _mm512_extracti64x4_epi64(second, 1)));
-    return w;
-}
-
-// right_update_portable, 32 lanes per vector.
-SGG_AVX512 void right_update_avx512(const uint16_t* sum, int lanes, uint16_t* right_min,
-                                    uint16_t* right_arg) {
-    const __m512i iota = _mm512_set_epi16(31, 30, 29, 28, 27, 26, 25, 24, 23, 22, 21, 20, 19, 18,
-                                          17, 16, 15, 14, 13, 12, 11, 10, 9, 8, 7, 6, 5, 4, 3, 2, 1, 0);
-    for (int i = 0; i < lanes; i += 32) {
-        const __mmask32 valid = lane_mask(lanes, i);
-        const __m512i s = _mm512_maskz_loadu_epi16(valid, sum + i);
-        const __m512i r = _mm512_maskz_loadu_epi16(valid, right_min + i);
-        const __mmask32 better = _mm512_cmpgt_epi16_mask(r, s) & valid;
-        _mm512_mask_storeu_epi16(right_min + i, better, s);
-        _mm512_mask_storeu_epi16(right_arg + i, better,
-                                 _mm512_add_epi16(iota, _mm512_set1_epi16(int16_t(i))));
-    }
-}
-#pragma GCC diagnostic pop
-
-// Birchfield–Tomasi
 // Birchfield–Tomasi: min / max of a pixel and its two half-pixel interpolants.
 void bt_extrema(const uint8_t* row, int width, uint8_t* lo, uint8_t* hi) {
     for (int x = 0; x < width; ++x) {
@@ -1085,7 +1013,7 @@ void SgmMatcher::run_stripe(int stripe, int num_stripes, StripeBuffers& buf, flo
     const size_t out_rows = size_t(out_end - out_begin);
     const size_t pixel_stride = size_t(Dp) + 64;
     const size_t row_bytes = (w + 2 * kGuardPixels) * pixel_stride;
-    const bool avx2 = isa_ != SgmIsa::kPortable;  // cost and WTA kernels
+    const bool avx2 = isa_ != SgmIsa::kPortable;  // cost kernel
     // Columns left of the first full-range column are invalid unless match_left_strip;
     // the sweeps start kSgmWarmupCols before it so the paths from the left have warmed up.
     const int x_begin =
@@ -1206,7 +1134,8 @@ void SgmMatcher::run_stripe(int stripe, int num_stripes, StripeBuffers& buf, flo
     auto aggregate_sweep_row = [&](int y, bool down_sweep, int dirs, const uint8_t* cost,
                                    SumMode mode, void* sum, const void* sum_in,
                                    const uint8_t* trail_cost = nullptr,
-                                   void* trail_sum = nullptr, const WtaU8* wta = nullptr) {
+                                   void* trail_sum = nullptr, const WtaU8* wta = nullptr,
+                                   const WtaU16* wta16 = nullptr) {
         fill_p2(y, down_sweep, dirs);
         AggregateRow a{};
         a.cost = cost;
@@ -1231,6 +1160,7 @@ void SgmMatcher::run_stripe(int stripe, int num_stripes, StripeBuffers& buf, flo
         a.trail_p2 = buf.trail_p2.data();
         a.trail_sum = trail_sum;
         a.wta = wta;
+        a.wta16 = wta16;
         aggregate_kernel(dirs, trail_cost != nullptr)(a);
     };
 
@@ -1267,34 +1197,23 @@ void SgmMatcher::run_stripe(int stripe, int num_stripes, StripeBuffers& buf, flo
         std::fill(buf.right_arg8.begin(), buf.right_arg8.end(), uint8_t(0));
         std::fill(buf.best.begin(), buf.best.begin() + x_begin, int16_t(-1));
     };
-    // WTA of a row of 16-bit S (the two sweeps).
-    auto wta_row16 = [&](uint16_t* sum_row) {
+    // The two sweeps' WTA runs inside the bottom-up aggregation on 16-bit S, with the
+    // same masks in 16-bit lanes.
+    WtaU16 wta16{};
+    if (!bytes_sum) {
+        buf.exclude16.assign(size_t(2 * Dp), 0);
+        std::fill(buf.exclude16.begin() + Dp, buf.exclude16.end(), 0xFFFF);
+        buf.window16.assign(size_t(2 * Dp + 3), 0);
+        std::fill(buf.window16.begin() + Dp, buf.window16.begin() + Dp + 3, 0xFFFF);
+        wta16 = WtaU16{W, D, min_d, full_strip, buf.exclude16.data(), buf.window16.data(),
+                       buf.right_min.data(), buf.right_arg.data(), buf.best.data(),
+                       buf.best_cost.data(), buf.second_cost.data(), buf.below_cost.data(),
+                       buf.above_cost.data(), nullptr};
+    }
+    auto reset_wta16 = [&] {
         std::fill(buf.right_min.begin(), buf.right_min.end(), kNoRightMatch);
         std::fill(buf.right_arg.begin(), buf.right_arg.end(), 0);
         std::fill(buf.best.begin(), buf.best.begin() + x_begin, int16_t(-1));
-        for (int x = x_begin; x < W; ++x) {
-            uint16_t* s = sum_row + size_t(x) * Dp;
-            const int lanes = std::min(D, x - min_d + 1);  // right pixel inside the image
-            buf.best[x] = -1;
-            if (lanes <= 0) continue;
-            uint16_t* rmin = &buf.right_min[size_t(W - 1 - x + min_d)];
-            uint16_t* rarg = &buf.right_arg[size_t(W - 1 - x + min_d)];
-            const bool full = lanes == D;
-            // All D lanes: those past `lanes` only touch entries of right pixels left of
-            // the image (x - min_d - i < 0), which are never read.
-            if (isa_ == SgmIsa::kAvx512) right_update_avx512(s, D, rmin, rarg);
-            else if (avx2) right_update_avx2(s, D, rmin, rarg);
-            else right_update_portable(s, D, rmin, rarg);
-            if (!full && !full_strip) continue;
-            const Winner win = isa_ == SgmIsa::kAvx512 ? winner_avx512(s, lanes)
-                               : avx2 && full            ? winner_avx2(s, lanes)
-                                                         : winner_portable(s, lanes);
-            buf.best[x] = int16_t(win.index);
-            buf.best_cost[x] = win.cost;
-            buf.second_cost[x] = win.second;
-            buf.below_cost[x] = win.index > 0 ? s[win.index - 1] : uint16_t(0);
-            buf.above_cost[x] = win.index + 1 < lanes ? s[win.index + 1] : uint16_t(0);
-        }
     };
     // Uniqueness, sub-pixel and left-right check of output row y from its WTA; the
     // right image's winners are uint16_t or, for the single sweep, uint8_t.
@@ -1355,14 +1274,12 @@ void SgmMatcher::run_stripe(int stripe, int num_stripes, StripeBuffers& buf, flo
     // Bottom-up sweep from the last warm-up row; then each output row is complete.
     for (int y = row_end - 1; y >= out_begin; --y) {
         const bool output = y < out_end;
-        uint16_t* sum_row = buf.sum_row.data();
+        if (output) reset_wta16();
         aggregate_sweep_row(y, false, num_dirs, compute_cost_row(y, buf.cost_row.data()),
-                            output ? SumMode::kAdd : SumMode::kNone, sum_row,
-                            output ? sum_base + size_t(y - out_begin) * cells : nullptr);
-        if (output) {
-            wta_row16(sum_row);
-            finish_row(y, buf.right_arg.data());
-        }
+                            output ? SumMode::kAdd : SumMode::kNone, buf.sum_row.data(),
+                            output ? sum_base + size_t(y - out_begin) * cells : nullptr,
+                            nullptr, nullptr, nullptr, output ? &wta16 : nullptr);
+        if (output) finish_row(y, buf.right_arg.data());
     }
 }
 

@@ -12,16 +12,16 @@
 // Paths and sweeps: 4, 8 and 16 paths run as two sweeps per stripe: top-down (left to
 // right plus the paths from above), storing their sum S_down for the output rows, then
 // bottom-up (right to left plus the paths from below) adding to it row by row, after
-// which each row's S is complete and goes straight to the WTA. 3 paths (OpenCV
+// which each row's S is complete. 3 paths (OpenCV
 // SGBM_3WAY's set: left to right, up, right to left) and 5 (SGBM's: those and up-left,
 // up-right) need one top-down sweep only and no stored S, the right to left path of a
 // row running fused with the next row's sweep: the fast choices (~2.7x and ~2.2x faster
-// than 8 at VGA, a little less accurate; see bench_sgm). Their WTA runs inside the
-// aggregation kernel on each pixel whose S it completes. Each sweep processes whole rows
-// (one call per row; the horizontal paths live in registers), the cost row is
-// recomputed per sweep. Columns
-// left of the first full-range one (min_disparity + num_disparities - 1) are only
-// swept from kSgmWarmupCols before it on, unless match_left_strip.
+// than 8 at VGA, a little less accurate; see bench_sgm). In every mode the WTA runs
+// inside the aggregation kernel on each pixel whose S it completes (right to left).
+// Each sweep processes whole rows (one call per row; the horizontal paths live in
+// registers), the cost row is recomputed per sweep. Columns left of the first
+// full-range one (min_disparity + num_disparities - 1) are only swept from
+// kSgmWarmupCols before it on, unless match_left_strip.
 //
 // Cost scale: C = min(63, hamming + floor(bt * round(16·bt_weight) / 16)), so a 9x7
 // census gives 0..62 (a 5x5 one 0..24). Path costs are saturating uint8 with the
@@ -52,11 +52,11 @@
 // 5 paths ~12-13 MB.
 //
 // Instruction set: the kernels exist three times: portable C++ (compiled for the
-// library baseline), AVX2 and AVX-512 (F + BW + BITALG + VBMI). The path aggregation,
-// the WTA of the single sweep, the census, the adaptive P2 and the median are written
+// library baseline), AVX2 and AVX-512 (F + BW + BITALG + VBMI). The path aggregation
+// with its WTA, the census, the adaptive P2, the finish and the median are written
 // once against small vector-traits types (sgm_kernels.hpp, included once per
-// instruction set inside `#pragma GCC target` regions); the cost and the 16-bit WTA
-// kernels have hand-written intrinsics in __attribute__((target(...))) functions.
+// instruction set inside `#pragma GCC target` regions); the cost kernel has
+// hand-written intrinsics in __attribute__((target(...))) functions.
 // SgmMatcher picks, at run time, AVX-512 when __builtin_cpu_supports reports avx512f,
 // avx512bw, avx512bitalg and avx512vbmi, else AVX2 when it reports avx2, else the
 // portable code, so the library needs no -mavx2/-mavx512 flag and still runs on CPUs
@@ -185,8 +185,10 @@ private:
         std::vector<uint16_t> right_arg;
         std::vector<uint8_t> right_min8;   // the same for the 8-bit S
         std::vector<uint8_t> right_arg8;
-        std::vector<uint8_t> exclude;      // 8-bit WTA lane masks (see WtaU8)
+        std::vector<uint8_t> exclude;      // 8-bit WTA lane masks (see WtaRow)
         std::vector<uint8_t> window;
+        std::vector<uint16_t> exclude16;   // the same for the 16-bit WTA
+        std::vector<uint16_t> window16;
         std::vector<uint16_t> unique_bound;  // per best S: smallest passing second best
         std::vector<int16_t> best;         // left WTA of one row
         std::vector<uint16_t> best_cost;

@@ -4,7 +4,8 @@
 // `V` (portable arrays, AVX2, AVX-512BW) and, for the SIMD ones, inside a
 // `#pragma GCC target(...)` region, so every function here is compiled for that
 // instruction set. Hence no include guard. Needs <cstdint>, <cstddef>, <type_traits>,
-// AggregateRow, WtaU8, FinishRow, kNoSecond and kLaneIndex (sgm.cpp) in scope.
+// AggregateRow, WtaU8, WtaU16, FinishRow, kNoSecond, kLaneIndex and kLaneIndex16
+// (sgm.cpp) in scope.
 //
 // V provides: kLanes (uint8 lanes per vector), T (vector of uint8), U (vector of
 // kLanes / 2 uint16), load/store (unaligned), set1, adds/subs (saturating u8), min, or_,
@@ -16,7 +17,8 @@
 // value, -1 if none), keep_lower_or_equal(s, i, min, arg) (where s <= min[lane]:
 // min[lane] = s, arg[lane] = i), set_where_less(acc, a, b, bits) = acc | (a < b ? bits : 0) (bits not
 // yet set in acc), any_lt(a, b) (some lane of a below b's) and reverse (lane order
-// reversed); comparisons are unsigned.
+// reversed); on U: set1_16, min16, or16, hmin16, first_eq16 and keep_lower_or_equal16,
+// the 16-bit counterparts. Comparisons are unsigned.
 
 // The path recursion for the kVec vectors of one pixel, in two halves so that the
 // horizontal minima of several paths can be taken together (V::hmin4):
@@ -117,6 +119,56 @@ template <int kVec>
     if (bound > 0xFF || V::any_lt(lowest, V::set1(uint8_t(bound)))) a.best[x] = -1;
 }
 
+// wta_pixel_u8 for the 16-bit S of the two sweeps (sum: 2 kVec vectors of 16-bit lanes),
+// called right to left by the bottom-up sweep. The padding lanes (>= num_disparities)
+// are set to 0xFFFF, above every sum and the kNoRightMatch fill, so they take no part;
+// the second best is always exact (0xFFFF = kNoSecond where no lane is outside the
+// window).
+template <int kVec>
+[[gnu::always_inline]] inline void wta_pixel_u16(const WtaU16& a, int x, const typename V::U* sum,
+                                                 const uint16_t* s, const typename V::U* index) {
+    using U = typename V::U;
+    constexpr int kWords = 2 * kVec;  // 16-bit vectors per pixel
+    constexpr int kWordLanes = V::kLanes / 2;
+    constexpr size_t dp = size_t(kVec) * V::kLanes;
+    const int D = a.num_disparities;
+    a.best[x] = -1;
+    const int lanes = std::min(D, x - a.min_disparity + 1);  // right pixel inside the image
+    if (lanes <= 0) return;
+    const size_t right = size_t(a.width - 1 - x + a.min_disparity);
+    U v[kWords];
+    for (int k = 0; k < kWords; ++k) {
+        const size_t o = size_t(k) * kWordLanes;
+        v[k] = size_t(D) < dp ? V::or16(sum[k], V::load16(a.exclude + (dp - size_t(D)) + o)) : sum[k];
+        V::keep_lower_or_equal16(v[k], index[k], a.right_min + right + o, a.right_arg + right + o);
+    }
+    if (lanes < D && !a.full_strip) return;
+
+    if (lanes < D)  // lanes past the range
+        for (int k = 0; k < kWords; ++k)
+            v[k] = V::or16(v[k], V::load16(a.exclude + (dp - size_t(lanes)) + size_t(k) * kWordLanes));
+    U lowest = v[0];
+    for (int k = 1; k < kWords; ++k) lowest = V::min16(lowest, v[k]);
+    const uint16_t cost = V::hmin16(lowest);
+    int i = -1;
+    for (int k = 0; k < kWords && i < 0; ++k) {
+        const int lane = V::first_eq16(v[k], cost);
+        if (lane >= 0) i = k * kWordLanes + lane;
+    }
+    a.best[x] = int16_t(i);
+    a.best_cost[x] = cost;
+    a.second_cost[x] = kNoSecond;
+    a.below_cost[x] = i > 0 ? s[i - 1] : uint16_t(0);
+    a.above_cost[x] = i + 1 < lanes ? s[i + 1] : uint16_t(0);
+    const int lo = std::max(0, i - 1), hi = std::min(lanes - 1, i + 1);
+    if (hi - lo + 1 == lanes) return;
+    const uint16_t* window = a.window + (dp + 1 - size_t(i));
+    lowest = V::set1_16(0xFFFF);
+    for (int k = 0; k < kWords; ++k)
+        lowest = V::min16(lowest, V::or16(v[k], V::load16(window + size_t(k) * kWordLanes)));
+    a.second_cost[x] = V::hmin16(lowest);
+}
+
 // Aggregates one row along every path of one sweep (see AggregateRow) and adds the
 // L' of all of them to S: the horizontal path, kDirs paths from the previous row and,
 // with kTrail, a trailing right-to-left path on another row. kBytes = padded
@@ -143,8 +195,11 @@ void aggregate_row(const AggregateRow& a) {
     for (int v = 0; v < kVec; ++v) horizontal[v] = trail[v] = V::set1(0);
     // 8-bit S: the WTA of every pixel whose S this call completes.
     const WtaU8* const wta = kBytesSum ? a.wta : nullptr;
+    const WtaU16* const wta16 = kBytesSum ? nullptr : a.wta16;
     T index[kVec];
+    U index16[2 * kVec];
     for (int v = 0; v < kVec; ++v) index[v] = V::load(kLaneIndex + v * V::kLanes);
+    for (int u = 0; u < 2 * kVec; ++u) index16[u] = V::load16(kLaneIndex16 + u * (V::kLanes / 2));
     auto shifted = [&](const T* state, T* below, T* above) {
         for (int v = 0; v < kVec; ++v) {
             below[v] = V::shift_in_low(v == 0 ? guard : state[v - 1], state[v]);
@@ -247,9 +302,11 @@ void aggregate_row(const AggregateRow& a) {
             for (int u = 0; u < 2 * kVec; ++u) V::store16(sum + u * (V::kLanes / 2), acc[u]);
         } else {
             const uint16_t* sum_in = static_cast<const uint16_t*>(a.sum_in) + size_t(x) * dp;
-            for (int u = 0; u < 2 * kVec; ++u)
-                V::store16(sum + u * (V::kLanes / 2),
-                           V::add16(acc[u], V::load16(sum_in + u * (V::kLanes / 2))));
+            for (int u = 0; u < 2 * kVec; ++u) {
+                acc[u] = V::add16(acc[u], V::load16(sum_in + u * (V::kLanes / 2)));
+                V::store16(sum + u * (V::kLanes / 2), acc[u]);
+            }
+            if (wta16) wta_pixel_u16<kVec>(*wta16, x, acc, sum, index16);
         }
     }
     V::fence();

@@ -58,6 +58,20 @@ inline void splat_minima(const typename V::T* lowest, typename V::T* minimum) {
     for (; i < kCount; ++i) minimum[i] = V::hmin_splat(lowest[i]);
 }
 
+// Records winner i (S = cost) of pixel x, with the S of its neighbour lanes for the
+// sub-pixel fit (s: the pixel's S in memory), and tells whether some lane lies outside
+// the window |lane - i| <= 1 (else the pixel has no second best: kNoSecond).
+template <typename S>
+[[gnu::always_inline]] inline bool record_winner(const WtaRow<S>& a, int x, int i, uint16_t cost,
+                                                 const S* s, int lanes) {
+    a.best[x] = int16_t(i);
+    a.best_cost[x] = cost;
+    a.second_cost[x] = kNoSecond;
+    a.below_cost[x] = i > 0 ? s[i - 1] : uint16_t(0);
+    a.above_cost[x] = i + 1 < lanes ? s[i + 1] : uint16_t(0);
+    return std::min(lanes - 1, i + 1) - std::max(0, i - 1) + 1 < lanes;
+}
+
 // The WTA of pixel x of the single sweep from its complete 8-bit S (sum: in registers,
 // s: the same in memory). The pixels of a row come right to left, so right pixel
 // x - min_d - i keeping the lowest-or-equal S(x, i) and its i keeps the first minimum
@@ -97,14 +111,8 @@ template <int kVec>
         const int lane = V::first_eq(v[k], cost);
         if (lane >= 0) i = k * V::kLanes + lane;
     }
-    a.best[x] = int16_t(i);
-    a.best_cost[x] = cost;
-    a.second_cost[x] = kNoSecond;
-    a.below_cost[x] = i > 0 ? s[i - 1] : uint16_t(0);
-    a.above_cost[x] = i + 1 < lanes ? s[i + 1] : uint16_t(0);
     // The lowest S with |lane - i| > 1: lanes i-1..i+1 masked by the sliding window.
-    const int lo = std::max(0, i - 1), hi = std::min(lanes - 1, i + 1);
-    if (hi - lo + 1 == lanes) return;
+    if (!record_winner(a, x, i, cost, s, lanes)) return;
     const uint8_t* window = a.window + (dp + 1 - size_t(i));
     lowest = V::set1(0xFF);
     for (int k = 0; k < kVec; ++k)
@@ -155,13 +163,7 @@ template <int kVec>
         const int lane = V::first_eq16(v[k], cost);
         if (lane >= 0) i = k * kWordLanes + lane;
     }
-    a.best[x] = int16_t(i);
-    a.best_cost[x] = cost;
-    a.second_cost[x] = kNoSecond;
-    a.below_cost[x] = i > 0 ? s[i - 1] : uint16_t(0);
-    a.above_cost[x] = i + 1 < lanes ? s[i + 1] : uint16_t(0);
-    const int lo = std::max(0, i - 1), hi = std::min(lanes - 1, i + 1);
-    if (hi - lo + 1 == lanes) return;
+    if (!record_winner(a, x, i, cost, s, lanes)) return;
     const uint16_t* window = a.window + (dp + 1 - size_t(i));
     lowest = V::set1_16(0xFFFF);
     for (int k = 0; k < kWords; ++k)

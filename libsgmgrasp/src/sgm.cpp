@@ -174,7 +174,7 @@ enum class SumMode { kNone, kStore, kStream, kAdd };
 
 // Winner-takes-all and right-image WTA of a row of S (8-bit: the single sweeps; 16-bit:
 // the two sweeps), run by the aggregation on each pixel whose S it completes (see
-// wta_pixel_u8 / wta_pixel_u16).
+// wta_pixel).
 template <typename S>
 struct WtaRow {
     int width, num_disparities, min_disparity;
@@ -236,7 +236,7 @@ using AggregateRowFn = void (*)(const AggregateRow&);
 struct FinishRow {
     const int16_t* best;           // WTA index, -1: none
     const uint16_t* best_cost;     // its S, the second best (kNoSecond: none), and the
-    const uint16_t* second_cost;   // S at best - 1 / best + 1 (see WtaU8)
+    const uint16_t* second_cost;   // S at best - 1 / best + 1 (see WtaRow)
     const uint16_t* below_cost;
     const uint16_t* above_cost;
     const int16_t* right_best;     // the right image's WTA index at the pixel's match
@@ -257,10 +257,8 @@ struct LaneIndex {
         for (int i = 0; i < 256; ++i) v[i] = T(i);
     }
 };
-constexpr LaneIndex<uint8_t> kLaneIndices{};
-constexpr const uint8_t* kLaneIndex = kLaneIndices.v;
-constexpr LaneIndex<uint16_t> kLaneIndices16{};
-constexpr const uint16_t* kLaneIndex16 = kLaneIndices16.v;
+template <typename T>
+constexpr LaneIndex<T> kLaneIndices{};
 
 namespace portable {
 // Plain C++ on 16-lane arrays (the compiler vectorises them for the baseline ISA).
@@ -1062,8 +1060,6 @@ void SgmMatcher::run_stripe(int stripe, int num_stripes, StripeBuffers& buf, flo
     };
     uint8_t* const zero_row = lanes_of_row(path_row_count - 1);
     auto ring_row = [&](int dir, int y) { return lanes_of_row(size_t(dir * slots + y % slots)); };
-    buf.right_min.resize(right_w);
-    buf.right_arg.resize(right_w);
     // Row arrays of the WTA, padded for finish_row's blocks (no winner there).
     const size_t padded_w = size_t(round_up(W, 16));
     buf.best.assign(padded_w, -1);
@@ -1165,10 +1161,25 @@ void SgmMatcher::run_stripe(int stripe, int num_stripes, StripeBuffers& buf, flo
     };
 
     const bool full_strip = p.match_left_strip;
-    // The single sweep's WTA runs inside the aggregation (see WtaU8); its masks: 0xFF
-    // past a pixel's lanes from exclude.data() + Dp - lanes on, and around lane i from
-    // window.data() + Dp + 1 - i on.
+    // The WTA runs inside the aggregation (see WtaRow), in the width of S: 8-bit for the
+    // single sweep, 16-bit for the two. Its masks: all ones past a pixel's lanes from
+    // exclude.data() + Dp - lanes on, and around lane i from window.data() + Dp + 1 - i on.
+    auto make_wta = [&](auto& exclude, auto& window, auto& right_min, auto& right_arg,
+                        const uint16_t* unique_bound) {
+        using S = typename std::decay_t<decltype(exclude)>::value_type;
+        exclude.assign(size_t(2 * Dp), 0);
+        std::fill(exclude.begin() + Dp, exclude.end(), S(~S(0)));
+        window.assign(size_t(2 * Dp + 3), 0);
+        std::fill(window.begin() + Dp, window.begin() + Dp + 3, S(~S(0)));
+        right_min.resize(right_w);
+        right_arg.resize(right_w);
+        return WtaRow<S>{W, D, min_d, full_strip, exclude.data(), window.data(),
+                         right_min.data(), right_arg.data(), buf.best.data(),
+                         buf.best_cost.data(), buf.second_cost.data(), buf.below_cost.data(),
+                         buf.above_cost.data(), unique_bound};
+    };
     WtaU8 wta8{};
+    WtaU16 wta16{};
     if (bytes_sum) {
         // The smallest second best that passes the uniqueness test for each best S (the
         // same float comparison as finish_row's; 256: none; 0 without the test).
@@ -1180,39 +1191,15 @@ void SgmMatcher::run_stripe(int stripe, int num_stripes, StripeBuffers& buf, flo
                 while (bound < 256 && float(best) > (1.0f - p.uniqueness_ratio) * float(bound)) ++bound;
             buf.unique_bound[size_t(best)] = uint16_t(bound);
         }
-        buf.exclude.assign(size_t(2 * Dp), 0);
-        std::fill(buf.exclude.begin() + Dp, buf.exclude.end(), 0xFF);
-        buf.window.assign(size_t(2 * Dp + 3), 0);
-        std::fill(buf.window.begin() + Dp, buf.window.begin() + Dp + 3, 0xFF);
-        buf.right_min8.resize(right_w);
-        buf.right_arg8.resize(right_w);
-        wta8 = WtaU8{W, D, min_d, full_strip, buf.exclude.data(), buf.window.data(),
-                     buf.right_min8.data(), buf.right_arg8.data(), buf.best.data(),
-                     buf.best_cost.data(), buf.second_cost.data(), buf.below_cost.data(),
-                     buf.above_cost.data(), confidence ? nullptr : buf.unique_bound.data()};
+        wta8 = make_wta(buf.exclude, buf.window, buf.right_min8, buf.right_arg8,
+                        confidence ? nullptr : buf.unique_bound.data());
+    } else {
+        wta16 = make_wta(buf.exclude16, buf.window16, buf.right_min, buf.right_arg, nullptr);
     }
-    // Before the aggregation call that completes a row's 8-bit S.
-    auto reset_wta8 = [&] {
-        std::fill(buf.right_min8.begin(), buf.right_min8.end(), uint8_t(0xFF));
-        std::fill(buf.right_arg8.begin(), buf.right_arg8.end(), uint8_t(0));
-        std::fill(buf.best.begin(), buf.best.begin() + x_begin, int16_t(-1));
-    };
-    // The two sweeps' WTA runs inside the bottom-up aggregation on 16-bit S, with the
-    // same masks in 16-bit lanes.
-    WtaU16 wta16{};
-    if (!bytes_sum) {
-        buf.exclude16.assign(size_t(2 * Dp), 0);
-        std::fill(buf.exclude16.begin() + Dp, buf.exclude16.end(), 0xFFFF);
-        buf.window16.assign(size_t(2 * Dp + 3), 0);
-        std::fill(buf.window16.begin() + Dp, buf.window16.begin() + Dp + 3, 0xFFFF);
-        wta16 = WtaU16{W, D, min_d, full_strip, buf.exclude16.data(), buf.window16.data(),
-                       buf.right_min.data(), buf.right_arg.data(), buf.best.data(),
-                       buf.best_cost.data(), buf.second_cost.data(), buf.below_cost.data(),
-                       buf.above_cost.data(), nullptr};
-    }
-    auto reset_wta16 = [&] {
-        std::fill(buf.right_min.begin(), buf.right_min.end(), kNoRightMatch);
-        std::fill(buf.right_arg.begin(), buf.right_arg.end(), 0);
+    // Before the aggregation call that completes a row's S: no right-image match yet.
+    auto reset_wta = [&](const auto& wta, auto no_match) {
+        std::fill_n(wta.right_min, right_w, no_match);
+        std::fill_n(wta.right_arg, right_w, decltype(no_match)(0));
         std::fill(buf.best.begin(), buf.best.begin() + x_begin, int16_t(-1));
     };
     // Uniqueness, sub-pixel and left-right check of output row y from its WTA; the
@@ -1247,7 +1234,7 @@ void SgmMatcher::run_stripe(int stripe, int num_stripes, StripeBuffers& buf, flo
             const bool trail = y - 1 >= out_begin;
             if (trail) {
                 fill_trail_p2(y - 1);
-                reset_wta8();
+                reset_wta(wta8, uint8_t(0xFF));
             }
             aggregate_sweep_row(y, true, num_dirs, compute_cost_row(y, cost_of(y)),
                                 output ? SumMode::kStore : SumMode::kNone, sum_of(y), nullptr,
@@ -1256,7 +1243,7 @@ void SgmMatcher::run_stripe(int stripe, int num_stripes, StripeBuffers& buf, flo
             if (trail) finish_row(y - 1, buf.right_arg8.data());
         }
         const int last = out_end - 1;
-        reset_wta8();
+        reset_wta(wta8, uint8_t(0xFF));
         aggregate_sweep_row(last, false, 0, cost_of(last), SumMode::kAdd, sum_of(last), sum_of(last),
                             nullptr, nullptr, &wta8);
         finish_row(last, buf.right_arg8.data());
@@ -1274,7 +1261,7 @@ void SgmMatcher::run_stripe(int stripe, int num_stripes, StripeBuffers& buf, flo
     // Bottom-up sweep from the last warm-up row; then each output row is complete.
     for (int y = row_end - 1; y >= out_begin; --y) {
         const bool output = y < out_end;
-        if (output) reset_wta16();
+        if (output) reset_wta(wta16, kNoRightMatch);
         aggregate_sweep_row(y, false, num_dirs, compute_cost_row(y, buf.cost_row.data()),
                             output ? SumMode::kAdd : SumMode::kNone, buf.sum_row.data(),
                             output ? sum_base + size_t(y - out_begin) * cells : nullptr,

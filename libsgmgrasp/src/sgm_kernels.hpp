@@ -4,8 +4,7 @@
 // `V` (portable arrays, AVX2, AVX-512BW) and, for the SIMD ones, inside a
 // `#pragma GCC target(...)` region, so every function here is compiled for that
 // instruction set. Hence no include guard. Needs <cstdint>, <cstddef>, <type_traits>,
-// AggregateRow, WtaU8, WtaU16, FinishRow, kNoSecond, kLaneIndex and kLaneIndex16
-// (sgm.cpp) in scope.
+// AggregateRow, WtaRow, FinishRow, kNoSecond and kLaneIndices (sgm.cpp) in scope.
 //
 // V provides: kLanes (uint8 lanes per vector), T (vector of uint8), U (vector of
 // kLanes / 2 uint16), load/store (unaligned), set1, adds/subs (saturating u8), min, or_,
@@ -58,117 +57,105 @@ inline void splat_minima(const typename V::T* lowest, typename V::T* minimum) {
     for (; i < kCount; ++i) minimum[i] = V::hmin_splat(lowest[i]);
 }
 
-// Records winner i (S = cost) of pixel x, with the S of its neighbour lanes for the
-// sub-pixel fit (s: the pixel's S in memory), and tells whether some lane lies outside
-// the window |lane - i| <= 1 (else the pixel has no second best: kNoSecond).
+// The lanes of S as the WTA sees them: uint8_t in T vectors (the single sweeps) or
+// uint16_t in U vectors (the two sweeps), so that one wta_pixel serves both.
 template <typename S>
-[[gnu::always_inline]] inline bool record_winner(const WtaRow<S>& a, int x, int i, uint16_t cost,
-                                                 const S* s, int lanes) {
+struct SumLanes;
+template <>
+struct SumLanes<uint8_t> {
+    using Vec = V::T;
+    static constexpr int kLanes = V::kLanes;
+    static Vec load(const uint8_t* p) { return V::load(p); }
+    static Vec min(Vec a, Vec b) { return V::min(a, b); }
+    static Vec or_(Vec a, Vec b) { return V::or_(a, b); }
+    static Vec all_ones() { return V::set1(0xFF); }
+    static uint16_t hmin(Vec a) { return V::hmin(a); }
+    static int first_eq(Vec a, uint16_t value) { return V::first_eq(a, uint8_t(value)); }
+    static void keep_lower_or_equal(Vec s, Vec index, uint8_t* min, uint8_t* arg) {
+        V::keep_lower_or_equal(s, index, min, arg);
+    }
+};
+template <>
+struct SumLanes<uint16_t> {
+    using Vec = V::U;
+    static constexpr int kLanes = V::kLanes / 2;
+    static Vec load(const uint16_t* p) { return V::load16(p); }
+    static Vec min(Vec a, Vec b) { return V::min16(a, b); }
+    static Vec or_(Vec a, Vec b) { return V::or16(a, b); }
+    static Vec all_ones() { return V::set1_16(0xFFFF); }
+    static uint16_t hmin(Vec a) { return V::hmin16(a); }
+    static int first_eq(Vec a, uint16_t value) { return V::first_eq16(a, value); }
+    static void keep_lower_or_equal(Vec s, Vec index, uint16_t* min, uint16_t* arg) {
+        V::keep_lower_or_equal16(s, index, min, arg);
+    }
+};
+
+// The WTA of pixel x from its complete S (sum: in registers, s: the same in memory;
+// kVec vectors of 8-bit lanes' worth), called right to left. Right pixel x - min_d - i
+// keeping the lowest-or-equal S(x, i) and its i therefore keeps the first minimum in
+// increasing x (all padded lanes: those past the pixel's range only touch right pixels
+// left of the image, never read). Padding lanes (>= num_disparities) are all ones, so
+// they take no part: 8-bit S has 255 there already (the saturated sum of padded L'),
+// 16-bit S gets 0xFFFF, above every sum and the kNoRightMatch fill. Then the left WTA
+// over the lanes inside the image; in 8 bits 255 means "255 or more", so a pixel whose
+// lowest S is 255 has no winner, and with a.unique_bound the uniqueness test is done
+// here (see WtaRow).
+template <int kVec, typename S, bool kPad>
+[[gnu::always_inline]] inline void wta_pixel(const WtaRow<S>& a, int x,
+                                             const typename SumLanes<S>::Vec* sum, const S* s,
+                                             const typename SumLanes<S>::Vec* index) {
+    using L = SumLanes<S>;
+    using Vec = typename L::Vec;
+    constexpr bool kBytes = sizeof(S) == 1;
+    constexpr int kCount = kVec * V::kLanes / L::kLanes;  // vectors per pixel
+    constexpr size_t dp = size_t(kVec) * V::kLanes;
+    const int D = a.num_disparities;
+    a.best[x] = -1;
+    const int lanes = std::min(D, x - a.min_disparity + 1);  // right pixel inside the image
+    if (lanes <= 0) return;
+    const size_t right = size_t(a.width - 1 - x + a.min_disparity);
+    Vec v[kCount];
+    for (int k = 0; k < kCount; ++k) {
+        const size_t o = size_t(k) * L::kLanes;
+        v[k] = sum[k];
+        if constexpr (!kBytes && kPad) v[k] = L::or_(v[k], L::load(a.exclude + (dp - size_t(D)) + o));
+        L::keep_lower_or_equal(v[k], index[k], a.right_min + right + o, a.right_arg + right + o);
+    }
+    if (lanes < D && !a.full_strip) return;
+
+    if (lanes < D)  // lanes past the range
+        for (int k = 0; k < kCount; ++k)
+            v[k] = L::or_(v[k], L::load(a.exclude + (dp - size_t(lanes)) + size_t(k) * L::kLanes));
+    Vec lowest = v[0];
+    for (int k = 1; k < kCount; ++k) lowest = L::min(lowest, v[k]);
+    const uint16_t cost = L::hmin(lowest);
+    if (kBytes && cost == 0xFF) return;
+    int i = -1;
+    for (int k = 0; k < kCount && i < 0; ++k) {
+        const int lane = L::first_eq(v[k], cost);
+        if (lane >= 0) i = k * L::kLanes + lane;
+    }
     a.best[x] = int16_t(i);
     a.best_cost[x] = cost;
     a.second_cost[x] = kNoSecond;
     a.below_cost[x] = i > 0 ? s[i - 1] : uint16_t(0);
     a.above_cost[x] = i + 1 < lanes ? s[i + 1] : uint16_t(0);
-    return std::min(lanes - 1, i + 1) - std::max(0, i - 1) + 1 < lanes;
-}
-
-// The WTA of pixel x of the single sweep from its complete 8-bit S (sum: in registers,
-// s: the same in memory). The pixels of a row come right to left, so right pixel
-// x - min_d - i keeping the lowest-or-equal S(x, i) and its i keeps the first minimum
-// in increasing x (all padded lanes: those past the pixel's range only touch right
-// pixels left of the image, never read; padding lanes are 255 and only ever tie with
-// a right pixel whose every S is 255, which no left winner refers to). Then the left
-// WTA over the lanes inside the image: 255 means "255 or more", so a pixel whose
-// lowest S is 255 has no winner.
-template <int kVec>
-[[gnu::always_inline]] inline void wta_pixel_u8(const WtaU8& a, int x, const typename V::T* sum, const uint8_t* s,
-                         const typename V::T* index) {
-    using T = typename V::T;
-    constexpr size_t dp = size_t(kVec) * V::kLanes;
-    const int D = a.num_disparities;
-    a.best[x] = -1;
-    const int lanes = std::min(D, x - a.min_disparity + 1);  // right pixel inside the image
-    if (lanes <= 0) return;
-    const size_t right = size_t(a.width - 1 - x + a.min_disparity);
-    T v[kVec];
-    for (int k = 0; k < kVec; ++k) {
-        const size_t o = size_t(k) * V::kLanes;
-        v[k] = sum[k];
-        V::keep_lower_or_equal(v[k], index[k], a.right_min + right + o, a.right_arg + right + o);
-    }
-    if (lanes < D && !a.full_strip) return;
-
-    // Lanes past the range (padding lanes are 255 already).
-    if (lanes < D)
-        for (int k = 0; k < kVec; ++k)
-            v[k] = V::or_(v[k], V::load(a.exclude + (dp - size_t(lanes)) + k * V::kLanes));
-    T lowest = v[0];
-    for (int k = 1; k < kVec; ++k) lowest = V::min(lowest, v[k]);
-    const uint8_t cost = V::hmin(lowest);
-    if (cost == 0xFF) return;
-    int i = -1;
-    for (int k = 0; k < kVec && i < 0; ++k) {
-        const int lane = V::first_eq(v[k], cost);
-        if (lane >= 0) i = k * V::kLanes + lane;
-    }
     // The lowest S with |lane - i| > 1: lanes i-1..i+1 masked by the sliding window.
-    if (!record_winner(a, x, i, cost, s, lanes)) return;
-    const uint8_t* window = a.window + (dp + 1 - size_t(i));
-    lowest = V::set1(0xFF);
-    for (int k = 0; k < kVec; ++k)
-        lowest = V::min(lowest, V::or_(v[k], V::load(window + k * V::kLanes)));
-    if (!a.unique_bound) {
-        a.second_cost[x] = V::hmin(lowest);
-        return;
+    if (std::min(lanes - 1, i + 1) - std::max(0, i - 1) + 1 == lanes) return;
+    const S* window = a.window + (dp + 1 - size_t(i));
+    lowest = L::all_ones();
+    for (int k = 0; k < kCount; ++k)
+        lowest = L::min(lowest, L::or_(v[k], L::load(window + size_t(k) * L::kLanes)));
+    if constexpr (kBytes) {
+        if (a.unique_bound) {
+            // Only the uniqueness test needs the second best: it fails when some lane
+            // lies below the bound, which a compare tells without the horizontal minimum.
+            const uint16_t bound = a.unique_bound[cost];
+            if (bound > 0xFF || V::any_lt(lowest, V::set1(uint8_t(bound)))) a.best[x] = -1;
+            return;
+        }
     }
-    // Only the uniqueness test needs the second best: it fails when some lane lies
-    // below the bound, which a compare tells without the horizontal minimum.
-    const uint16_t bound = a.unique_bound[cost];
-    if (bound > 0xFF || V::any_lt(lowest, V::set1(uint8_t(bound)))) a.best[x] = -1;
-}
-
-// wta_pixel_u8 for the 16-bit S of the two sweeps (sum: 2 kVec vectors of 16-bit lanes),
-// called right to left by the bottom-up sweep. The padding lanes (>= num_disparities)
-// are set to 0xFFFF, above every sum and the kNoRightMatch fill, so they take no part;
-// the second best is always exact (0xFFFF = kNoSecond where no lane is outside the
-// window).
-template <int kVec>
-[[gnu::always_inline]] inline void wta_pixel_u16(const WtaU16& a, int x, const typename V::U* sum,
-                                                 const uint16_t* s, const typename V::U* index) {
-    using U = typename V::U;
-    constexpr int kWords = 2 * kVec;  // 16-bit vectors per pixel
-    constexpr int kWordLanes = V::kLanes / 2;
-    constexpr size_t dp = size_t(kVec) * V::kLanes;
-    const int D = a.num_disparities;
-    a.best[x] = -1;
-    const int lanes = std::min(D, x - a.min_disparity + 1);  // right pixel inside the image
-    if (lanes <= 0) return;
-    const size_t right = size_t(a.width - 1 - x + a.min_disparity);
-    U v[kWords];
-    for (int k = 0; k < kWords; ++k) {
-        const size_t o = size_t(k) * kWordLanes;
-        v[k] = size_t(D) < dp ? V::or16(sum[k], V::load16(a.exclude + (dp - size_t(D)) + o)) : sum[k];
-        V::keep_lower_or_equal16(v[k], index[k], a.right_min + right + o, a.right_arg + right + o);
-    }
-    if (lanes < D && !a.full_strip) return;
-
-    if (lanes < D)  // lanes past the range
-        for (int k = 0; k < kWords; ++k)
-            v[k] = V::or16(v[k], V::load16(a.exclude + (dp - size_t(lanes)) + size_t(k) * kWordLanes));
-    U lowest = v[0];
-    for (int k = 1; k < kWords; ++k) lowest = V::min16(lowest, v[k]);
-    const uint16_t cost = V::hmin16(lowest);
-    int i = -1;
-    for (int k = 0; k < kWords && i < 0; ++k) {
-        const int lane = V::first_eq16(v[k], cost);
-        if (lane >= 0) i = k * kWordLanes + lane;
-    }
-    if (!record_winner(a, x, i, cost, s, lanes)) return;
-    const uint16_t* window = a.window + (dp + 1 - size_t(i));
-    lowest = V::set1_16(0xFFFF);
-    for (int k = 0; k < kWords; ++k)
-        lowest = V::min16(lowest, V::or16(v[k], V::load16(window + size_t(k) * kWordLanes)));
-    a.second_cost[x] = V::hmin16(lowest);
+    a.second_cost[x] = L::hmin(lowest);  // all ones: kNoSecond (16-bit) or 255
 }
 
 // Aggregates one row along every path of one sweep (see AggregateRow) and adds the
@@ -195,13 +182,13 @@ void aggregate_row(const AggregateRow& a) {
     // The horizontal paths live in registers: their predecessor is the previous pixel.
     T horizontal[kVec], trail[kVec];
     for (int v = 0; v < kVec; ++v) horizontal[v] = trail[v] = V::set1(0);
-    // 8-bit S: the WTA of every pixel whose S this call completes.
-    const WtaU8* const wta = kBytesSum ? a.wta : nullptr;
-    const WtaU16* const wta16 = kBytesSum ? nullptr : a.wta16;
-    T index[kVec];
-    U index16[2 * kVec];
-    for (int v = 0; v < kVec; ++v) index[v] = V::load(kLaneIndex + v * V::kLanes);
-    for (int u = 0; u < 2 * kVec; ++u) index16[u] = V::load16(kLaneIndex16 + u * (V::kLanes / 2));
+    // The WTA of every pixel whose S this call completes, in the width of Sum.
+    const WtaRow<Sum>* wta = nullptr;
+    if constexpr (kBytesSum) wta = a.wta;
+    else wta = a.wta16;
+    using Lanes = SumLanes<Sum>;
+    typename Lanes::Vec index[kVec * V::kLanes / Lanes::kLanes];
+    for (size_t k = 0; k < std::size(index); ++k) index[k] = Lanes::load(kLaneIndices<Sum>.v + k * Lanes::kLanes);
     auto shifted = [&](const T* state, T* below, T* above) {
         for (int v = 0; v < kVec; ++v) {
             below[v] = V::shift_in_low(v == 0 ? guard : state[v - 1], state[v]);
@@ -286,7 +273,7 @@ void aggregate_row(const AggregateRow& a) {
                 }
             }
             if constexpr (kBytesSum)
-                if (wta) wta_pixel_u8<kVec>(*wta, xt, total, sum, index);
+                if (wta) wta_pixel<kVec, Sum, kPad>(*wta, xt, total, sum, index);
         }
 
         if (a.sum_mode == SumMode::kNone) continue;
@@ -297,7 +284,7 @@ void aggregate_row(const AggregateRow& a) {
                 if (a.sum_mode == SumMode::kAdd) acc8[v] = V::adds(acc8[v], V::load(sum_in + v * V::kLanes));
                 V::store(sum + v * V::kLanes, acc8[v]);
             }
-            if (!kTrail && wta) wta_pixel_u8<kVec>(*wta, x, acc8, sum, index);
+            if (!kTrail && wta) wta_pixel<kVec, Sum, kPad>(*wta, x, acc8, sum, index);
         } else if (a.sum_mode == SumMode::kStream) {
             for (int u = 0; u < 2 * kVec; ++u) V::stream16(sum + u * (V::kLanes / 2), acc[u]);
         } else if (a.sum_mode == SumMode::kStore) {
@@ -308,7 +295,7 @@ void aggregate_row(const AggregateRow& a) {
                 acc[u] = V::add16(acc[u], V::load16(sum_in + u * (V::kLanes / 2)));
                 V::store16(sum + u * (V::kLanes / 2), acc[u]);
             }
-            if (wta16) wta_pixel_u16<kVec>(*wta16, x, acc, sum, index16);
+            if (wta) wta_pixel<kVec, Sum, kPad>(*wta, x, acc, sum, index);
         }
     }
     V::fence();

@@ -28,18 +28,23 @@ MAJOR := $(firstword $(subst ., ,$(VERSION)))
 DEB_PACKAGES := libembree-dev libode-dev libassimp-dev libopencv-dev libeigen3-dev \
                 libgtest-dev pkg-config python3-venv
 
+# Flags of the installed packages. They must not be computed when make parses this file: on a
+# fresh machine the packages arrive only with `deps-system`, which runs later. So each is
+# evaluated on first use (inside a recipe, after the order-only `deps-system` prerequisite that
+# every compile and link rule carries) and cached from then on.
+lazy = $(eval $(1) := $$(shell $(2)))$($(1))
 # Embree 3 ships no pkg-config file on Debian; fall back to plain -lembree3.
-EMBREE_LIBS := $(shell pkg-config --libs embree3 2>/dev/null || echo -lembree3)
-PKG_CFLAGS := $(shell pkg-config --cflags ode assimp opencv4 eigen3 2>/dev/null)
-PKG_LIBS := $(EMBREE_LIBS) $(shell pkg-config --libs ode assimp 2>/dev/null) \
-            -lopencv_calib3d -lopencv_imgproc -lopencv_core
+PKG_CFLAGS = $(call lazy,PKG_CFLAGS,pkg-config --cflags ode assimp opencv4 eigen3 2>/dev/null)
+PKG_LIBS = $(call lazy,PKG_LIBS,pkg-config --libs embree3 2>/dev/null || echo -lembree3; \
+             pkg-config --libs ode assimp 2>/dev/null; echo -lopencv_calib3d -lopencv_imgproc -lopencv_core)
+OPENCV_LIBS = $(call lazy,OPENCV_LIBS,pkg-config --libs opencv4 2>/dev/null)
 
 BUILD ?= build
 OPT ?= -O3
 SAN ?=
 CXXFLAGS ?= $(OPT) -g -march=x86-64-v2
 WARN := -Wall -Wextra -Wno-unused-parameter
-ALL_CXXFLAGS := -std=c++17 -fPIC -fvisibility=hidden -fvisibility-inlines-hidden $(WARN) $(SAN) \
+ALL_CXXFLAGS = -std=c++17 -fPIC -fvisibility=hidden -fvisibility-inlines-hidden $(WARN) $(SAN) \
                 $(CXXFLAGS) -Ilibsgmgrasp/include -Ilibsgmgrasp/src $(PKG_CFLAGS)
 ALL_LDFLAGS := $(SAN) $(LDFLAGS)
 
@@ -53,7 +58,7 @@ BENCH_BIN := $(patsubst benchmarks/%.cpp,$(BUILD)/bench/%,$(BENCH_SRC))
 SONAME := libsgmgrasp.so.$(MAJOR)
 SHARED := $(BUILD)/libsgmgrasp.so.$(VERSION)
 INTERNAL := $(BUILD)/libsgmgrasp_internal.a
-PCFILE := $(BUILD)/sgmgrasp.pc
+PCFILE := $(BUILD)/uninstalled/sgmgrasp.pc
 CFFI_STAMP := pybind/sgmgrasp/.built
 
 .PHONY: all deps deps-system deps-python lib pybind test test-c test-python test-abi test-go \
@@ -85,12 +90,12 @@ $(VENV)/.requirements-installed: requirements.txt
 ## lib: build/libsgmgrasp.so (+ the static internal archive for tests, and sgmgrasp.pc)
 lib: deps-system $(SHARED) $(INTERNAL) $(PCFILE)
 
-$(BUILD)/obj/%.o: libsgmgrasp/src/%.cpp $(wildcard libsgmgrasp/src/*.hpp) libsgmgrasp/include/sgmgrasp.h
+$(BUILD)/obj/%.o: libsgmgrasp/src/%.cpp $(wildcard libsgmgrasp/src/*.hpp) libsgmgrasp/include/sgmgrasp.h | deps-system
 	@mkdir -p $(@D)
 	@echo "  CXX $<"
 	$(Q)$(CXX) $(ALL_CXXFLAGS) -c $< -o $@
 
-$(SHARED): $(LIB_OBJ) libsgmgrasp/exports.map
+$(SHARED): $(LIB_OBJ) libsgmgrasp/exports.map | deps-system
 	@echo "  LD  $@"
 	$(Q)$(CXX) -shared $(ALL_LDFLAGS) -Wl,-soname,$(SONAME) -Wl,--version-script=libsgmgrasp/exports.map \
 	  -o $@ $(LIB_OBJ) $(PKG_LIBS) -pthread
@@ -100,15 +105,15 @@ $(SHARED): $(LIB_OBJ) libsgmgrasp/exports.map
 $(INTERNAL): $(LIB_OBJ)
 	$(Q)rm -f $@ && ar rcs $@ $^
 
-# Two pkg-config files: the installed one, and build/uninstalled/sgmgrasp.pc
-# that points into this tree (the C and Go consumer tests link through it).
+# sgmgrasp.pc from its template: $(call write_pc,PREFIX,LIBDIR,INCLUDEDIR,OUT). The installed
+# one is written by `install` itself, so it carries the prefix and libdir of that call; the
+# uninstalled one points into this tree (the C and Go consumer tests link through it).
+write_pc = sed -e 's|@PREFIX@|$(1)|' -e 's|@LIBDIR@|$(2)|' -e 's|@INCLUDEDIR@|$(3)|' \
+  -e 's|@VERSION@|$(VERSION)|' libsgmgrasp/sgmgrasp.pc.in > $(4)
+
 $(PCFILE): libsgmgrasp/sgmgrasp.pc.in libsgmgrasp/include/sgmgrasp.h
-	$(Q)mkdir -p $(BUILD)/uninstalled
-	$(Q)sed -e 's|@PREFIX@|$(PREFIX)|' -e 's|@LIBDIR@|$(LIBDIR)|' -e 's|@INCLUDEDIR@|$(INCLUDEDIR)|' \
-	  -e 's|@VERSION@|$(VERSION)|' $< > $@
-	$(Q)sed -e 's|@PREFIX@|$(CURDIR)|' -e 's|@LIBDIR@|$(CURDIR)/$(BUILD)|' \
-	  -e 's|@INCLUDEDIR@|$(CURDIR)/libsgmgrasp/include|' -e 's|@VERSION@|$(VERSION)|' $< \
-	  > $(BUILD)/uninstalled/sgmgrasp.pc
+	$(Q)mkdir -p $(@D)
+	$(Q)$(call write_pc,$(CURDIR),$(CURDIR)/$(BUILD),$(CURDIR)/libsgmgrasp/include,$@)
 
 ## pybind: build the cffi extension (API mode, out-of-line) into pybind/sgmgrasp
 pybind: deps $(CFFI_STAMP)
@@ -119,15 +124,15 @@ $(CFFI_STAMP): $(SHARED) pybind/build_sgmgrasp.py libsgmgrasp/include/sgmgrasp.h
 	$(Q)cd pybind && ../$(VPY) build_sgmgrasp.py >/dev/null
 	$(Q)touch $@
 
-$(BUILD)/tests/%: tests/c/%.cpp $(wildcard tests/c/*.hpp) $(INTERNAL)
+$(BUILD)/tests/%: tests/c/%.cpp $(wildcard tests/c/*.hpp) $(INTERNAL) | deps-system
 	@mkdir -p $(@D)
 	@echo "  TEST $@"
 	$(Q)$(CXX) $(ALL_CXXFLAGS) -Itests/c $< -o $@ $(INTERNAL) $(PKG_LIBS) -lgtest -lgtest_main -pthread $(ALL_LDFLAGS)
 
-$(BUILD)/bench/%: benchmarks/%.cpp $(wildcard tests/c/*.hpp) $(INTERNAL)
+$(BUILD)/bench/%: benchmarks/%.cpp $(wildcard tests/c/*.hpp) $(INTERNAL) | deps-system
 	@mkdir -p $(@D)
 	@echo "  BENCH $@"
-	$(Q)$(CXX) $(ALL_CXXFLAGS) $< -o $@ $(INTERNAL) $(PKG_LIBS) $(shell pkg-config --libs opencv4) -pthread $(ALL_LDFLAGS)
+	$(Q)$(CXX) $(ALL_CXXFLAGS) $< -o $@ $(INTERNAL) $(PKG_LIBS) $(OPENCV_LIBS) -pthread $(ALL_LDFLAGS)
 
 ## test: C++ stage tests, the C ABI checks (pure C, C99 header, exports, Go), and pytest
 test: deps lib pybind test-c test-abi test-python
@@ -192,7 +197,8 @@ install: lib
 	ln -sf libsgmgrasp.so.$(VERSION) "$(DESTDIR)$(LIBDIR)/$(SONAME)"
 	ln -sf $(SONAME) "$(DESTDIR)$(LIBDIR)/libsgmgrasp.so"
 	install -m 644 libsgmgrasp/include/sgmgrasp.h "$(DESTDIR)$(INCLUDEDIR)/"
-	install -m 644 $(PCFILE) "$(DESTDIR)$(PKGCONFIGDIR)/"
+	$(call write_pc,$(PREFIX),$(LIBDIR),$(INCLUDEDIR),"$(DESTDIR)$(PKGCONFIGDIR)/sgmgrasp.pc")
+	chmod 644 "$(DESTDIR)$(PKGCONFIGDIR)/sgmgrasp.pc"
 
 ## uninstall: remove what install put there
 uninstall:

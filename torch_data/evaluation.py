@@ -1,21 +1,23 @@
 """GG-CNN post-processing, grasp detection and the IoU success rule.
 
 Reproduces dougsm/ggcnn ``models/common.py: post_process_output``, ``grasp.py: detect_grasps``,
-``GraspRectangle.iou`` and ``evaluation.py: calculate_iou_match`` without scipy/scikit-image:
+``GraspRectangle.iou`` and ``evaluation.py: calculate_iou_match`` with the library GG-CNN itself
+calls, scikit-image:
 
-* smoothing: ``skimage.filters.gaussian`` (scipy ``gaussian_filter``, ``mode='nearest'``,
-  ``truncate=4``) with sigma 2 for quality and angle, 1 for width;
-* peaks: ``peak_local_max(q, min_distance=20, threshold_abs=0.2, num_peaks=n)`` with its default
-  ``exclude_border=True``; a predicted rectangle has ``length = width_map[peak]`` and jaw
-  ``width = length / 2``;
+* smoothing: ``skimage.filters.gaussian(·, sigma, preserve_range=True)`` (``mode='nearest'``,
+  ``truncate=4``) with sigma 2 for quality and angle, 1 for width; the angle is
+  ``torch.atan2(sin, cos) / 2`` on the network's float32 output, as GG-CNN computes it;
+* peaks: ``skimage.feature.peak_local_max(q, min_distance=20, threshold_abs=0.2, num_peaks=n)``
+  with its default ``exclude_border=True``; a predicted rectangle has
+  ``length = width_map[peak]`` and jaw ``width = length / 2``;
 * success: some predicted rectangle has, against some ground-truth rectangle, an angle difference
-  (mod pi) of at most 30 degrees and IoU strictly greater than 0.25, both polygons rasterised as
-  ``skimage.draw.polygon`` does without a shape (lower clamp at 0, no upper clamp).
+  (mod pi) of at most 30 degrees and IoU strictly greater than 0.25, both polygons rasterised by
+  ``skimage.draw.polygon`` without a shape (lower clamp at 0, no upper clamp).
 """
 
-import math
-
 import numpy as np
+import skimage.feature
+import skimage.filters
 import torch
 
 from .targets import WIDTH_SCALE, grasp_to_rectangle, polygon, rectangle_angle
@@ -26,76 +28,29 @@ WIDTH_SIGMA = 1.0
 PEAK_MIN_DISTANCE = 20
 PEAK_THRESHOLD = 0.2
 IOU_THRESHOLD = 0.25
-ANGLE_THRESHOLD = math.pi / 6
-
-
-def gaussian_filter(image, sigma, truncate=4.0):
-    """scipy.ndimage.gaussian_filter(image, sigma, mode='nearest', truncate=truncate), float64."""
-    image = np.asarray(image, dtype=np.float64)
-    if sigma <= 0:
-        raise ValueError(f"sigma must be > 0, got {sigma}")
-    radius = int(truncate * sigma + 0.5)
-    offsets = np.arange(-radius, radius + 1, dtype=np.float64)
-    kernel = np.exp(-0.5 / sigma ** 2 * offsets ** 2)
-    kernel /= kernel.sum()
-    out = image
-    for axis in range(image.ndim):
-        pad = [(0, 0)] * image.ndim
-        pad[axis] = (radius, radius)
-        padded = np.pad(out, pad, mode='edge')
-        size = out.shape[axis]
-        out = sum(weight * np.take(padded, np.arange(k, k + size), axis=axis)
-                  for k, weight in enumerate(kernel))
-    return out
+ANGLE_THRESHOLD = np.pi / 6
 
 
 def post_process_output(pos, cos, sin, width):
     """Network maps (H, W) -> smoothed (quality, angle in rad, width in px), float64 numpy."""
-    def as_numpy(t):
-        if isinstance(t, torch.Tensor):
-            t = t.detach().cpu().numpy()
-        return np.asarray(t, dtype=np.float64).squeeze()
-    pos, cos, sin, width = (as_numpy(t) for t in (pos, cos, sin, width))
-    quality = gaussian_filter(pos, Q_SIGMA)
-    angle = gaussian_filter(np.arctan2(sin, cos) / 2.0, ANGLE_SIGMA)
-    width = gaussian_filter(width * WIDTH_SCALE, WIDTH_SIGMA)
-    return quality, angle, width
+    pos, cos, sin, width = (torch.as_tensor(t).detach().cpu().float()
+                            for t in (pos, cos, sin, width))
+    quality = pos.numpy().squeeze()
+    angle = (torch.atan2(sin, cos) / 2.0).numpy().squeeze()
+    width = width.numpy().squeeze() * WIDTH_SCALE
+    return (skimage.filters.gaussian(quality, Q_SIGMA, preserve_range=True),
+            skimage.filters.gaussian(angle, ANGLE_SIGMA, preserve_range=True),
+            skimage.filters.gaussian(width, WIDTH_SIGMA, preserve_range=True))
 
 
 def peak_local_max(image, min_distance=PEAK_MIN_DISTANCE, threshold_abs=PEAK_THRESHOLD,
                    num_peaks=1):
-    """``skimage.feature.peak_local_max`` with exclude_border=True: (K, 2) row/col, best first.
-
-    A peak equals the maximum of its (2*min_distance+1)^2 window, is strictly above threshold_abs
-    and lies at least min_distance from the border; a constant image has no peaks. Peaks are
-    ranked by value (ties in row-major order) and greedily thinned so no two lie within
-    min_distance (Chebyshev) of each other.
-    """
-    image = np.asarray(image, dtype=np.float64)
+    """GG-CNN's call of ``skimage.feature.peak_local_max``: (K, 2) row/col, best first."""
+    image = np.asarray(image)
     if image.ndim != 2:
         raise ValueError(f"image must be 2-D, got shape {image.shape}")
-    size = 2 * min_distance + 1
-    # -inf padding differs from skimage's constant padding only within min_distance of the
-    # border, and exactly those pixels are excluded below.
-    local_max = torch.nn.functional.max_pool2d(torch.from_numpy(image)[None, None], size,
-                                               stride=1, padding=min_distance)[0, 0].numpy()
-    is_peak = image == local_max
-    if is_peak.all():
-        return np.zeros((0, 2), dtype=np.int64)
-    is_peak &= image > threshold_abs
-    is_peak[:min_distance] = False
-    is_peak[image.shape[0] - min_distance:] = False
-    is_peak[:, :min_distance] = False
-    is_peak[:, image.shape[1] - min_distance:] = False
-    coords = np.argwhere(is_peak)
-    order = np.argsort(-image[is_peak], kind='stable')
-    kept = []
-    for candidate in coords[order]:
-        if all(np.abs(candidate - other).max() > min_distance for other in kept):
-            kept.append(candidate)
-            if len(kept) == num_peaks:
-                break
-    return np.array(kept, dtype=np.int64).reshape(-1, 2)
+    return skimage.feature.peak_local_max(image, min_distance=min_distance,
+                                          threshold_abs=threshold_abs, num_peaks=num_peaks)
 
 
 def detect_grasps(quality, angle, width=None, no_grasps=1):
@@ -115,8 +70,8 @@ def rectangle_iou(rect, other, angle_threshold=ANGLE_THRESHOLD):
     """GG-CNN ``GraspRectangle.iou``: 0 if the angles differ by more than angle_threshold."""
     rect = np.asarray(rect, dtype=np.float64)
     other = np.asarray(other, dtype=np.float64)
-    angle_difference = (rectangle_angle(rect) - rectangle_angle(other) + math.pi / 2) % math.pi \
-        - math.pi / 2
+    angle_difference = (rectangle_angle(rect) - rectangle_angle(other) + np.pi / 2) % np.pi \
+        - np.pi / 2
     if abs(angle_difference) > angle_threshold:
         return 0.0
     rr1, cc1 = polygon(rect[:, 0], rect[:, 1])

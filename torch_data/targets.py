@@ -1,61 +1,31 @@
 """GG-CNN grasp rectangles, training target maps and depth normalisation.
 
 Everything here reproduces dougsm/ggcnn (``utils/dataset_processing/grasp.py`` and
-``grasp_data.py``) in plain numpy, so that maps drawn here are the maps GG-CNN would draw:
+``grasp_data.py``) in numpy and scikit-image, so that maps drawn here are the maps GG-CNN would draw:
 
 * A rectangle is a 4x2 float array of corners in **(row, col)** order. The edge p0->p1 is the
   gripper-opening axis (its length is GG-CNN's ``GraspRectangle.length``, the width target),
   p1->p2 is the jaw size (``GraspRectangle.width``).
 * Angles follow ``GraspRectangle.angle``: ``wrap(atan2(-drow, dcol))`` into [-pi/2, pi/2),
   positive = anticlockwise as seen in the image (rows point down).
-* Polygons are rasterised with the exact semantics of ``skimage.draw.polygon`` (see
-  :func:`polygon`) so that we do not depend on scikit-image.
+* Polygons are rasterised by ``skimage.draw.polygon``, as GG-CNN rasterises them.
 """
 
-import math
-
 import numpy as np
+import skimage.draw
 
 # GG-CNN normalises the width target by a fixed 150 px (grasp_data.py), whatever the crop size.
 WIDTH_SCALE = 150.0
 
-# skimage/_shared/geometry.pyx labels a grid point within this distance of a vertex as VERTEX.
-_VERTEX_TOLERANCE = 1e-12
-
-
-def _grid_points_in_polygon(poly_x, poly_y, x, y):
-    """Vectorised ``skimage._shared.geometry.point_in_polygon`` (O'Rourke's crossing test).
-
-    Returns True where the point is INSIDE, on an EDGE or on a VERTEX; skimage counts all three
-    as members of the polygon, so pixel centres on the boundary are included.
-    """
-    right_crossings = np.zeros(x.shape, dtype=np.int64)
-    left_crossings = np.zeros(x.shape, dtype=np.int64)
-    on_vertex = np.zeros(x.shape, dtype=bool)
-    x1 = poly_x[-1] - x
-    y1 = poly_y[-1] - y
-    for vx, vy in zip(poly_x, poly_y):
-        x0 = vx - x
-        y0 = vy - y
-        on_vertex |= (-_VERTEX_TOLERANCE < x0) & (x0 < _VERTEX_TOLERANCE) & \
-                     (-_VERTEX_TOLERANCE < y0) & (y0 < _VERTEX_TOLERANCE)
-        # The division is only used where the edge straddles the ray, i.e. y1 != y0.
-        with np.errstate(divide='ignore', invalid='ignore'):
-            crossing_x = (x0 * y1 - x1 * y0) / (y1 - y0)
-        right_crossings += ((y0 > 0) != (y1 > 0)) & (crossing_x > 0)
-        left_crossings += ((y0 < 0) != (y1 < 0)) & (crossing_x < 0)
-        x1, y1 = x0, y0
-    on_edge = (right_crossings & 1) != (left_crossings & 1)
-    inside = (right_crossings & 1) == 1
-    return on_vertex | on_edge | inside
-
 
 def polygon(rows, cols, shape=None):
-    """Pixels of a polygon, exactly as ``skimage.draw.polygon(rows, cols, shape)``.
+    """Pixels of a polygon: ``skimage.draw.polygon(rows, cols, shape)``, the rasteriser GG-CNN
+    uses for its target maps and its IoU.
 
-    Every integer grid point in ``[int(max(0, min)), ceil(max)]`` of each axis is tested (so
-    negative pixels are dropped even without ``shape``); with ``shape`` the upper bounds are
-    clamped to ``shape - 1``. Returns ``(rr, cc)`` intp arrays in row-major order.
+    Every integer grid point in ``[int(max(0, min)), ceil(max)]`` of each axis is tested and
+    points on the boundary count (so negative pixels are dropped even without ``shape``); with
+    ``shape`` the upper bounds are clamped to ``shape - 1``. Returns ``(rr, cc)`` in row-major
+    order. Unlike skimage, fewer than 3 vertices or a non-finite one raise ``ValueError``.
     """
     rows = np.asarray(rows, dtype=np.float64).ravel()
     cols = np.asarray(cols, dtype=np.float64).ravel()
@@ -64,21 +34,7 @@ def polygon(rows, cols, shape=None):
                          f"{rows.size} rows and {cols.size} cols")
     if not (np.all(np.isfinite(rows)) and np.all(np.isfinite(cols))):
         raise ValueError("polygon vertices must be finite")
-    min_row = int(max(0.0, rows.min()))
-    max_row = int(math.ceil(rows.max()))
-    min_col = int(max(0.0, cols.min()))
-    max_col = int(math.ceil(cols.max()))
-    if shape is not None:
-        max_row = min(int(shape[0]) - 1, max_row)
-        max_col = min(int(shape[1]) - 1, max_col)
-    if max_row < min_row or max_col < min_col:
-        empty = np.zeros(0, dtype=np.intp)
-        return empty, empty.copy()
-    grid_r, grid_c = np.meshgrid(np.arange(min_row, max_row + 1, dtype=np.float64),
-                                 np.arange(min_col, max_col + 1, dtype=np.float64),
-                                 indexing='ij')
-    member = _grid_points_in_polygon(cols, rows, grid_c, grid_r)
-    return grid_r[member].astype(np.intp), grid_c[member].astype(np.intp)
+    return skimage.draw.polygon(rows, cols, shape)
 
 
 def grasp_to_rectangle(center_row, center_col, angle, length, width):
@@ -86,8 +42,8 @@ def grasp_to_rectangle(center_row, center_col, angle, length, width):
 
     ``length`` is the extent along the opening axis, ``width`` the jaw size.
     """
-    xo = math.cos(angle)
-    yo = math.sin(angle)
+    xo = np.cos(angle)
+    yo = np.sin(angle)
     y1 = center_row + length / 2 * yo
     x1 = center_col - length / 2 * xo
     y2 = center_row - length / 2 * yo
@@ -102,19 +58,21 @@ def grasp_to_rectangle(center_row, center_col, angle, length, width):
 
 def rectangle_angle(points):
     """GG-CNN ``GraspRectangle.angle`` of the opening edge p0->p1, in [-pi/2, pi/2)."""
+    # np.arctan2 and np.pi, as GG-CNN writes it: libm's atan2 can differ in the last ulp, and
+    # that flips the angle gate where two rectangles are exactly 30 degrees apart.
     d_col = points[1, 1] - points[0, 1]
     d_row = points[1, 0] - points[0, 0]
-    return (math.atan2(-d_row, d_col) + math.pi / 2) % math.pi - math.pi / 2
+    return float((np.arctan2(-d_row, d_col) + np.pi / 2) % np.pi - np.pi / 2)
 
 
 def rectangle_length(points):
     """|p1 - p0|: extent along the opening axis (GG-CNN ``GraspRectangle.length``)."""
-    return float(math.hypot(points[1, 1] - points[0, 1], points[1, 0] - points[0, 0]))
+    return float(np.sqrt((points[1, 1] - points[0, 1]) ** 2 + (points[1, 0] - points[0, 0]) ** 2))
 
 
 def rectangle_width(points):
     """|p2 - p1|: jaw size (GG-CNN ``GraspRectangle.width``)."""
-    return float(math.hypot(points[2, 1] - points[1, 1], points[2, 0] - points[1, 0]))
+    return float(np.sqrt((points[2, 1] - points[1, 1]) ** 2 + (points[2, 0] - points[1, 0]) ** 2))
 
 
 def rectangle_center(points):

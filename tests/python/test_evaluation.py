@@ -4,10 +4,11 @@ import numpy as np
 import pytest
 import torch
 
+import skimage.filters
+
 from torch_data.evaluation import (batch_iou_success, calculate_iou_match, detect_grasps,
-                                   gaussian_filter, max_iou, peak_local_max, post_process_output,
-                                   rectangle_iou)
-from torch_data.targets import draw_targets, grasp_to_rectangle
+                                   max_iou, peak_local_max, post_process_output, rectangle_iou)
+from torch_data.targets import draw_targets, grasp_to_rectangle, rectangle_angle
 
 
 def test_identical_rectangles_have_iou_one():
@@ -58,22 +59,21 @@ def test_negative_pixels_are_dropped_from_iou():
     assert rectangle_iou(partly_outside, inside) == 1.0
 
 
-def test_gaussian_filter_matches_closed_form_on_impulse():
-    image = np.zeros((21, 21))
-    image[10, 10] = 1.0
-    out = gaussian_filter(image, 2.0)
-    offsets = np.arange(-8, 9)
-    kernel = np.exp(-offsets ** 2 / 8.0)
-    kernel /= kernel.sum()
-    np.testing.assert_allclose(out[2:19, 2:19], np.outer(kernel, kernel), atol=1e-15)
-    assert out.sum() == pytest.approx(1.0)
-    np.testing.assert_allclose(gaussian_filter(np.full((5, 7), 3.0), 1.0), 3.0)
-
-
-def test_gaussian_filter_nearest_boundary():
-    image = np.zeros((1, 9))
-    image[0, 0] = 1.0      # edge pixel is replicated outwards, so the mass is not lost
-    assert gaussian_filter(image, 1.0)[0].sum() > 1.0
+def test_post_process_is_ggcnns_smoothing_of_the_float32_maps():
+    rng = np.random.default_rng(3)
+    pos, cos, sin, width = (torch.from_numpy(rng.random((1, 40, 50), dtype=np.float32))
+                            for _ in range(4))
+    quality, angle, width_px = post_process_output(pos, cos, sin, width)
+    np.testing.assert_array_equal(quality, skimage.filters.gaussian(
+        pos.numpy()[0], 2.0, preserve_range=True))
+    np.testing.assert_array_equal(angle, skimage.filters.gaussian(
+        (torch.atan2(sin, cos) / 2.0).numpy()[0], 2.0, preserve_range=True))
+    np.testing.assert_array_equal(width_px, skimage.filters.gaussian(
+        width.numpy()[0] * 150.0, 1.0, preserve_range=True))
+    # mode='nearest': an edge impulse keeps more than its mass inside the image
+    edge = np.zeros((1, 9), dtype=np.float32)
+    edge[0, 0] = 1.0
+    assert post_process_output(edge, edge, edge, edge)[0].sum() > 1.0
 
 
 def bump(shape, row, col, height, sigma=4.0):
@@ -117,3 +117,26 @@ def test_batch_iou_success_with_padding():
     grasps[1, 0] = torch.from_numpy(gt)
     assert batch_iou_success(predictions, grasps, torch.tensor([1, 1])) == [True, False]
     assert batch_iou_success(predictions, grasps, torch.tensor([0, 1])) == [False, False]
+
+
+def test_two_equal_peaks_exactly_min_distance_apart_are_both_kept():
+    """GG-CNN (scikit-image 0.26) keeps peaks exactly min_distance = 20 px apart."""
+    image = np.zeros((100, 100))
+    image[50, 40] = image[50, 60] = 1.0
+    assert peak_local_max(image, num_peaks=2).tolist() == [[50, 40], [50, 60]]
+    assert len(detect_grasps(image, np.zeros_like(image), no_grasps=2)) == 2
+
+
+def test_angle_gate_keeps_a_tie_at_exactly_30_degrees():
+    """Corners whose opening edges are exactly 30 degrees apart (in GG-CNN's own np.arctan2
+    arithmetic) pass the gate; the same pair rotated a hair further does not."""
+    a = np.array([[0.0, 0.0], [0.0, 10.0], [5.0, 10.0], [5.0, 0.0]]) + 50
+    edge = np.array([-np.sin(np.pi / 6), np.cos(np.pi / 6)]) * 10   # (row, col), 30 degrees up
+    b = np.array([[0.0, 0.0], edge, edge + [5 * np.cos(np.pi / 6), 5 * np.sin(np.pi / 6)],
+                  [5 * np.cos(np.pi / 6), 5 * np.sin(np.pi / 6)]]) + 50
+    difference = (rectangle_angle(b) - rectangle_angle(a) + np.pi / 2) % np.pi - np.pi / 2
+    assert abs(difference) <= np.pi / 6
+    assert rectangle_iou(a, b) > 0
+    assert rectangle_angle(a) == float((np.arctan2(-0.0, 10.0) + np.pi / 2) % np.pi - np.pi / 2)
+    c = grasp_to_rectangle(52, 55, np.pi / 6 + 1e-9, 10, 5)
+    assert rectangle_iou(a, c) == 0.0

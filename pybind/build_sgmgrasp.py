@@ -2,8 +2,11 @@
 
 The cdef is the public header itself, minus its preprocessor and export
 machinery, so a signature that drifts from the header fails at compile time.
-Run by `make pybind`; it expects build/libsgmgrasp.so beside the repo root and
-a copy of it inside pybind/sgmgrasp/ (found at run time through $ORIGIN).
+Used through cffi's setuptools hook (`cffi_modules` in setup.py), by `pip
+install .`, `pip install -e .`, `python -m build` and `make pybind` alike:
+setup.py runs `make lib` first, the extension links against build/libsgmgrasp.so,
+and setup.py copies libsgmgrasp.so.<major> beside the extension, where its
+$ORIGIN rpath finds it.
 """
 import os
 import re
@@ -43,11 +46,3 @@ ffibuilder.set_source(
     library_dirs=[BUILD],
     extra_link_args=["-Wl,-rpath,$ORIGIN"],
 )
-
-if __name__ == "__main__":
-    ffibuilder.compile(tmpdir=os.path.join(HERE, "build"), verbose=False)
-    # compile() leaves the extension in tmpdir/sgmgrasp/; move it into the package.
-    built = os.path.join(HERE, "build", "sgmgrasp")
-    for name in os.listdir(built):
-        if name.startswith("_sgmgrasp_cffi") and name.endswith(".so"):
-            os.replace(os.path.join(built, name), os.path.join(HERE, "sgmgrasp", name))

@@ -62,25 +62,34 @@ PCFILE := $(BUILD)/uninstalled/sgmgrasp.pc
 CFFI_STAMP := pybind/sgmgrasp/.built
 
 .PHONY: all deps deps-system deps-python lib pybind test test-c test-python test-abi test-go \
-        test-sanitize test-all check bench run preview install uninstall clean distclean help
+        test-sanitize test-all check bench run preview install uninstall clean distclean help \
+        wheel test-packaging
 
 ## all: build the library and the Python binding (default)
 all: lib pybind
 
-## deps: install missing Debian packages and the pinned Python venv (idempotent)
+## deps: install missing Debian packages, the pinned Python venv, and the project into it (pip -e)
 deps: deps-system deps-python
+
+# DEPS_INSTALL=0 (what `pip install .` passes, see setup.py): report missing packages, install none.
+DEPS_INSTALL ?= 1
 
 deps-system:
 	$(Q)missing=""; for p in $(DEB_PACKAGES); do \
 	  dpkg-query -W -f='$${Status}' $$p 2>/dev/null | grep -q "install ok installed" || missing="$$missing $$p"; \
 	done; \
+	if [ -n "$$missing" ] && [ "$(DEPS_INSTALL)" = 0 ]; then \
+	  echo "missing Debian packages:$$missing (install them, or run \`make deps-system\`)" >&2; exit 1; \
+	fi; \
 	if [ -n "$$missing" ]; then \
 	  echo "installing Debian packages:$$missing"; \
 	  SUDO=$$( [ "$$(id -u)" = 0 ] || echo sudo ); \
 	  $$SUDO apt-get update -qq && DEBIAN_FRONTEND=noninteractive $$SUDO apt-get install -y -qq $$missing >/dev/null; \
 	fi
 
-deps-python: $(VENV)/.requirements-installed
+# The pinned venv, and the project installed into it in editable mode (the pybind stamp's recipe):
+# sgmgrasp and torch_data import from this tree without PYTHONPATH, edits seen at once.
+deps-python: $(VENV)/.requirements-installed $(CFFI_STAMP)
 
 $(VENV)/.requirements-installed: requirements.txt
 	$(Q)[ -x $(VPY) ] || $(PYTHON) -m venv $(VENV)
@@ -115,13 +124,20 @@ $(PCFILE): libsgmgrasp/sgmgrasp.pc.in libsgmgrasp/include/sgmgrasp.h
 	$(Q)mkdir -p $(@D)
 	$(Q)$(call write_pc,$(CURDIR),$(CURDIR)/$(BUILD),$(CURDIR)/libsgmgrasp/include,$@)
 
-## pybind: build the cffi extension (API mode, out-of-line) into pybind/sgmgrasp
+## pybind: build the cffi extension (API mode, out-of-line) into pybind/sgmgrasp: `pip install -e .`
 pybind: deps $(CFFI_STAMP)
 
-$(CFFI_STAMP): $(SHARED) pybind/build_sgmgrasp.py libsgmgrasp/include/sgmgrasp.h
-	@echo "  CFFI pybind/sgmgrasp"
-	$(Q)cp -P $(BUILD)/libsgmgrasp.so* pybind/sgmgrasp/
-	$(Q)cd pybind && ../$(VPY) build_sgmgrasp.py >/dev/null
+# pip runs setup.py: `make lib`, the extension from build_sgmgrasp.py, and a copy of $(SONAME)
+# beside it. Everything `lib` makes is a prerequisite here, so that inner make has nothing left
+# to do (never two makes writing one file under -j). --no-deps: the pins of requirements.txt are
+# already there. The build requirements (pyproject.toml) come from the venv when it has them,
+# else pip fetches them.
+$(CFFI_STAMP): $(VENV)/.requirements-installed $(SHARED) $(INTERNAL) $(PCFILE) pybind/build_sgmgrasp.py \
+               setup.py pyproject.toml libsgmgrasp/include/sgmgrasp.h
+	@echo "  PIP -e . (cffi extension into pybind/sgmgrasp)"
+	$(Q)isolation=--no-build-isolation; $(VPY) -c "import cffi, setuptools as s; \
+	  assert int(s.__version__.split('.')[0]) >= 64" 2>/dev/null || isolation=; \
+	  $(VPY) -m pip install -q --disable-pip-version-check --no-deps $$isolation -e . >/dev/null
 	$(Q)touch $@
 
 $(BUILD)/tests/%: tests/c/%.cpp $(wildcard tests/c/*.hpp) $(INTERNAL) | deps-system
@@ -161,7 +177,16 @@ test-go:
 	else echo "go not found: skipping the Go consumer"; fi
 
 test-python: pybind
-	$(Q)$(PYENV) $(VPY) -m pytest -q tests/python
+	$(Q)$(VPY) -m pytest -q tests/python
+
+## test-packaging: the wheel in a fresh venv outside the tree, the console commands, pip -e (in test-python)
+test-packaging: pybind
+	$(Q)$(VPY) -m pytest -q tests/python/test_packaging.py
+
+## wheel: dist/sgmgrasp-<version>-cp310-abi3-linux_x86_64.whl (as `python -m build --wheel`)
+wheel: deps
+	$(Q)$(VPY) -m pip wheel -q --disable-pip-version-check --no-deps -w dist .
+	$(Q)ls dist/sgmgrasp-$(VERSION)-*.whl
 
 ## test-sanitize: rebuild the C++ tests with ASan+UBSan in build/asan and run them
 test-sanitize: deps-system
@@ -179,15 +204,13 @@ test-all: test test-sanitize
 bench: lib pybind $(BENCH_BIN)
 	$(Q)for b in $(BENCH_BIN); do echo "== $$b"; $$b || exit 1; done
 
-PYENV := PYTHONPATH=$(CURDIR)/pybind:$(CURDIR)
-
 ## preview: write out/preview.png of a few seeded samples and print per-stage timings
 preview: pybind
-	$(Q)$(PYENV) $(VPY) -m sgmgrasp.preview --out out/preview.png
+	$(Q)$(VPY) -m sgmgrasp.preview --out out/preview.png
 
 ## run: the main job: a short GG-CNN training on the stream (CPU, ~10 min), held-out IoU, curves
 run: preview
-	$(Q)$(PYENV) $(VPY) -m torch_data.train --epochs 5 --batches-per-epoch 60 --val-samples 48 \
+	$(Q)$(VPY) -m torch_data.train --epochs 5 --batches-per-epoch 60 --val-samples 48 \
 	  --workers 2 --out out/train
 
 ## install: install the library, header and pkg-config file under $(DESTDIR)$(PREFIX)
@@ -207,7 +230,8 @@ uninstall:
 
 ## clean: remove build outputs
 clean:
-	rm -rf $(BUILD) pybind/sgmgrasp/_sgmgrasp_cffi* pybind/sgmgrasp/libsgmgrasp.so* $(CFFI_STAMP) pybind/build
+	rm -rf $(BUILD) pybind/sgmgrasp/_sgmgrasp_cffi* pybind/sgmgrasp/libsgmgrasp.so* $(CFFI_STAMP) pybind/build \
+	  sgmgrasp.egg-info dist
 
 ## distclean: clean, and remove the virtual environment and outputs
 distclean: clean

@@ -1,16 +1,24 @@
-"""Test set-up: import the in-tree binding and torch_data, and keep torch to one
-intra-op thread (the DataLoader workers and native threads share 2 cores)."""
+"""Test set-up: the packages under test, and torch kept to one intra-op thread (the DataLoader
+workers and native threads share 2 cores).
+
+sgmgrasp and torch_data come from this tree through the editable install `make deps` makes
+(`pip install -e .`), no PYTHONPATH: the same for this process, DataLoader workers started with
+spawn, and torchrun ranks. A run against another copy of them stops here.
+"""
+import importlib.util
 import os
-import sys
+
+import pytest
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
-for path in (os.path.join(ROOT, "pybind"), ROOT):
-    if path not in sys.path:
-        sys.path.insert(0, path)
-# Worker processes started with spawn, and torchrun ranks, import from the same places.
-os.environ["PYTHONPATH"] = os.pathsep.join(
-    [os.path.join(ROOT, "pybind"), ROOT] + ([os.environ["PYTHONPATH"]] if os.environ.get("PYTHONPATH") else [])
-)
+
+for _name, _folder in (("sgmgrasp", os.path.join(ROOT, "pybind", "sgmgrasp")),
+                       ("torch_data", os.path.join(ROOT, "torch_data"))):
+    _spec = importlib.util.find_spec(_name)
+    _origin = os.path.realpath(_spec.origin) if _spec and _spec.origin else None
+    if _origin is None or os.path.dirname(_origin) != os.path.realpath(_folder):
+        pytest.exit(f"{_name} does not import from {_folder} (found: {_origin}); install this "
+                    f"clone into the venv with `make deps` (pip install -e .)", returncode=4)
 
 import torch  # noqa: E402
 

@@ -125,32 +125,33 @@ typedef struct sgg_sgm_params {
 /* ---- OpenCV StereoSGBM parameters (alternative sensor model and baseline) ---- */
 typedef struct sgg_sgbm_params {
     int32_t mode;               /* enum sgg_sgbm_mode */
-    int32_t min_disparity;
-    int32_t num_disparities;    /* multiple of 16 */
+    int32_t min_disparity;      /* [0, 512] */
+    int32_t num_disparities;    /* multiple of 16 in [16, 256]; width must exceed min_disparity + num_disparities */
     int32_t block_size;         /* odd, [1, 11] */
-    int32_t p1, p2;             /* OpenCV scale (8*cn*bs^2 style); p2 > p1 */
-    int32_t disp12_max_diff;    /* < 0 disables the left-right check */
-    int32_t pre_filter_cap;
-    int32_t uniqueness_ratio;   /* percent */
-    int32_t speckle_window_size;
-    int32_t speckle_range;
+    int32_t p1;                 /* OpenCV scale (8*cn*bs^2 style), [1, 16383] */
+    int32_t p2;                 /* [2, 16384], p2 > p1 */
+    int32_t disp12_max_diff;    /* [-1, 16]; -1 disables the left-right check */
+    int32_t pre_filter_cap;     /* [1, 63] */
+    int32_t uniqueness_ratio;   /* percent, [0, 50] */
+    int32_t speckle_window_size;/* [0, 1000000]; 0 = off */
+    int32_t speckle_range;      /* [1, 16] */
 } sgg_sgbm_params;
 
 /* ---- grasp annotation parameters ---- */
 typedef struct sgg_annotate_params {
-    int32_t candidates_per_object; /* contact candidates N sampled per object */
-    float friction;                /* mu; friction cone half-angle atan(mu) */
-    float normal_tolerance_deg;    /* normals perpendicular to the camera z-axis within this */
-    float line_tolerance_deg;      /* contact line within this angle of the image plane */
-    float gripper_max_opening;     /* metres */
-    float finger_width;            /* metres, along the jaw axis */
-    float finger_thickness;        /* metres, along the opening axis */
-    float opening_margin;          /* see libsgmgrasp/src/annotate.hpp */
-    float jaw_fraction;            /* see libsgmgrasp/src/annotate.hpp */
-    int32_t tiles_x, tiles_y;      /* pruning tiles */
-    float weight_distance;         /* w1 */
-    float weight_antipodality;     /* w2 */
-    int32_t max_grasps;            /* per sample */
+    int32_t candidates_per_object; /* contact candidates N sampled per object, [2, 4096] */
+    float friction;                /* mu; friction cone half-angle atan(mu), [0.001, 10] */
+    float normal_tolerance_deg;    /* normals perpendicular to the camera z-axis within this, [0, 90] */
+    float line_tolerance_deg;      /* contact line within this angle of the image plane, [0, 90] */
+    float gripper_max_opening;     /* metres, [0.001, 2] */
+    float finger_width;            /* metres, along the jaw axis, [1e-4, 0.5] */
+    float finger_thickness;        /* metres, along the opening axis, [1e-4, 0.5] */
+    float opening_margin;          /* [0, 4], see libsgmgrasp/src/annotate.hpp */
+    float jaw_fraction;            /* [0.01, 4], see libsgmgrasp/src/annotate.hpp */
+    int32_t tiles_x, tiles_y;      /* pruning tiles, [1, 4096] */
+    float weight_distance;         /* w1, [0, 1000] */
+    float weight_antipodality;     /* w2, [0, 1000] */
+    int32_t max_grasps;            /* per sample, [1, 1048576] */
     float min_opening;             /* metres, [0, gripper_max_opening): closer contacts are no grasp */
 } sgg_annotate_params;
 
@@ -165,9 +166,9 @@ typedef struct sgg_config {
 
     /* camera (sgg_config_set_sensor applies a preset to these) */
     int32_t width, height;         /* [16, SGG_MAX_IMAGE_SIDE], width*height <= SGG_MAX_IMAGE_PIXELS */
-    double focal_px;               /* fx = fy, (0, 100000] */
+    double focal_px;               /* fx = fy, [1, 100000] */
     double cx, cy;                 /* principal point, pixels, inside the image */
-    double baseline_m;             /* (0, 2] */
+    double baseline_m;             /* [0.001, 2] */
 
     /* scene */
     int32_t min_objects, max_objects;  /* 1 <= min <= max <= SGG_MAX_OBJECTS */
@@ -175,10 +176,11 @@ typedef struct sgg_config {
     uint64_t family_mask;          /* procedural families allowed (bit i = family i), nonzero, < 2^49 */
     int32_t procedural_detail;     /* segments around a circle, [8, 128] */
     const char* mesh_dir;          /* with SGG_OBJECTS_MESH_DIR; copied by sgg_ctx_new */
-    double mesh_scale;             /* file units to metres (0.001 for mm), (0, 1000] */
+    double mesh_scale;             /* file units to metres (0.001 for mm), [1e-6, 1000] */
     double mesh_normalize_size;    /* > 0: scale each mesh so its largest dimension is this (m); 0 = off; [0, 1] */
     int32_t use_bin;               /* 0: support plane; 1: drop into a load carrier */
-    double bin_inner_x, bin_inner_y, bin_inner_z; /* inner size of the bin, metres, [0.1, 2] */
+    double bin_inner_x, bin_inner_y; /* inner size of the bin, metres, [0.1, 2] */
+    double bin_inner_z;            /* inner height of the bin, metres, [0.02, 2] */
     double bin_wall;               /* wall thickness, [0.002, 0.1] */
     int32_t views_per_scene;       /* [1, 1024]; see sgg_ctx_generate */
     double support_albedo_min, support_albedo_max; /* [0, 1] */
@@ -187,8 +189,8 @@ typedef struct sgg_config {
     double drop_height_min, drop_height_max;  /* height of the lowest point above the support, [0, 1] m */
     double physics_step_s;         /* [1e-4, 0.02] */
     double physics_time_limit_s;   /* [0.01, 30] */
-    double rest_linear_velocity;   /* m/s, (0, 1] */
-    double rest_angular_velocity;  /* rad/s, (0, 10] */
+    double rest_linear_velocity;   /* m/s, [1e-5, 1] */
+    double rest_angular_velocity;  /* rad/s, [1e-5, 10] */
 
     /* camera pose */
     double camera_distance_min, camera_distance_max;  /* [0.1, 3] m, to the aim point on the support */
@@ -299,6 +301,20 @@ int sgg_config_set_sensor(sgg_config* config, int32_t sensor);
 SGG_API
 int sgg_config_validate(const sgg_config* config);
 
+/* The parameter table validation is generated from: one row per range-checked
+ * numeric field, named as in the struct ("width", "sgm.p1", "annotation.friction").
+ * sgg_config_field_name: the name of row `index` in [0, sgg_config_field_count()),
+ * NULL outside. sgg_config_field_bounds: the inclusive bounds of a field, and its
+ * default (any pointer may be NULL); SGG_EINVAL for an unknown name. Fields with
+ * further rules (cx < width, max >= min, p2 > p1, odd sizes, multiples of 16)
+ * report the widest static bounds; sgg_config_validate applies the rest. */
+SGG_API
+int32_t sgg_config_field_count(void);
+SGG_API
+const char* sgg_config_field_name(int32_t index);
+SGG_API
+int sgg_config_field_bounds(const char* name, double* min, double* max, double* default_value);
+
 /* ---- procedural families ---- */
 SGG_API
 int32_t sgg_family_count(void);
@@ -319,6 +335,11 @@ SGG_API
 void sgg_ctx_free(sgg_ctx* ctx);
 SGG_API
 const char* sgg_ctx_last_error(const sgg_ctx* ctx);
+/* Warnings about what sgg_ctx_new loaded, one per line ("" if none): a mesh so
+ * large that its units are probably not metres (see mesh_scale), a flat mesh
+ * with no thickness to grasp. Valid until the context is freed. */
+SGG_API
+const char* sgg_ctx_warnings(const sgg_ctx* ctx);
 /* Number of mesh files loaded (0 for procedural objects). */
 SGG_API
 int32_t sgg_ctx_mesh_count(const sgg_ctx* ctx);
@@ -337,6 +358,11 @@ SGG_API
 void sgg_sample_free(sgg_sample* sample);
 SGG_API
 const char* sgg_sample_last_error(const sgg_sample* sample);
+/* Warnings of the generation of this sample, one per line ("" if none): the
+ * messages of the physics engine (which never writes to stderr). Valid until the
+ * sample is generated into again or freed. */
+SGG_API
+const char* sgg_sample_warnings(const sgg_sample* sample);
 SGG_API
 int sgg_sample_info_get(const sgg_sample* sample, sgg_sample_info* info);
 /* Borrowed view of one image (enum sgg_image_kind). */

@@ -299,7 +299,13 @@ private:
         for (int side = -1; side <= 1; side += 2)
             for (int i = 0; i <= steps_along; ++i) {
                 const double s = inner + (outer - inner) * i / steps_along;
-                for (int j = 0; j <= steps_across; ++j) {
+                // Only the samples that land in the image can hit the mask: the j range of
+                // this row is clipped to them (with a margin of two samples against rounding,
+                // the exact test below stays), so a rectangle far larger than the image (a
+                // long focal length) costs its rows, not its area. Same samples, same result.
+                int j_first = 0, j_last = steps_across;
+                clip_to_image(centre + side * s * along, across, g.jaw, steps_across, j_first, j_last);
+                for (int j = j_first; j <= j_last; ++j) {
                     const double t = g.jaw * (double(j) / steps_across - 0.5);
                     const Eigen::Vector2d uv = centre + side * s * along + t * across;
                     const long col = std::lround(uv.x()), row = std::lround(uv.y());
@@ -309,6 +315,33 @@ private:
                 }
             }
         return false;
+    }
+
+    // The samples j in [0, steps] of the segment base + t_j * across, t_j = jaw * (j / steps
+    // - 0.5), whose rounded pixel can be inside the image (-0.5 < x < width - 0.5, likewise
+    // for y): narrows [first, last] to a superset of them, widened by 0.01 px (far above the
+    // rounding of the sample positions) and one sample; first > last when there is none.
+    void clip_to_image(const Eigen::Vector2d& base, const Eigen::Vector2d& across, double jaw,
+                       int steps, int& first, int& last) const {
+        const Intrinsics& k = in_.intrinsics;
+        constexpr double kMargin = 0.01;
+        double lo = 0, hi = steps;
+        for (int axis = 0; axis < 2; ++axis) {
+            const double limit = axis == 0 ? k.width : k.height;
+            const double start = base[axis] - 0.5 * jaw * across[axis];  // at j = 0
+            const double step = jaw * across[axis] / steps;               // per sample
+            if (!(std::abs(step) * steps >= 1e-3)) {  // (nearly) constant along the segment
+                if (!(start > -1.5 && start < limit + 0.5)) { first = 1; last = 0; return; }
+                continue;
+            }
+            double a = (-0.5 - kMargin - start) / step, b = (limit - 0.5 + kMargin - start) / step;
+            if (a > b) std::swap(a, b);
+            lo = std::max(lo, a - 1);
+            hi = std::min(hi, b + 1);
+        }
+        if (!(lo <= hi)) { first = 1; last = 0; return; }
+        first = std::max(first, int(std::floor(lo)));
+        last = std::min(last, int(std::ceil(hi)));
     }
 
     // Step 3: the finger volume (finger_thickness along `outward` starting `clearance` outside

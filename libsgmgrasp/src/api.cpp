@@ -132,6 +132,24 @@ SGG_API int sgg_config_validate(const sgg_config* config) {
     });
 }
 
+SGG_API int32_t sgg_config_field_count(void) { return config_field_count(); }
+
+SGG_API const char* sgg_config_field_name(int32_t index) {
+    const ConfigField* f = config_field(index);
+    return f ? f->name : nullptr;
+}
+
+SGG_API int sgg_config_field_bounds(const char* name, double* min, double* max, double* default_value) {
+    return guarded(g_thread_error, [&] {
+        require(name, "name");
+        const ConfigField* f = find_config_field(name);
+        if (!f) throw Error(kInvalidArgument, std::string("no range-checked config field is called '") + name + "'");
+        if (min) *min = f->min;
+        if (max) *max = f->max;
+        if (default_value) *default_value = f->default_value;
+    });
+}
+
 SGG_API int32_t sgg_family_count(void) { return kFamilyCount; }
 
 SGG_API const char* sgg_family_name(int32_t family_id) {
@@ -160,6 +178,8 @@ SGG_API const char* sgg_ctx_last_error(const sgg_ctx* ctx) {
     return ctx ? ctx->impl.last_error.c_str() : "ctx is NULL";
 }
 
+SGG_API const char* sgg_ctx_warnings(const sgg_ctx* ctx) { return ctx ? ctx->impl.warnings.c_str() : ""; }
+
 SGG_API int32_t sgg_ctx_mesh_count(const sgg_ctx* ctx) { return ctx ? ctx->impl.mesh_count() : SGG_ENULL; }
 
 SGG_API int sgg_ctx_generate(sgg_ctx* ctx, uint64_t seed, sgg_sample* sample) {
@@ -182,6 +202,10 @@ SGG_API void sgg_sample_free(sgg_sample* sample) { delete sample; }
 
 SGG_API const char* sgg_sample_last_error(const sgg_sample* sample) {
     return sample ? sample->impl.last_error.c_str() : "sample is NULL";
+}
+
+SGG_API const char* sgg_sample_warnings(const sgg_sample* sample) {
+    return sample && sample->impl.valid ? sample->impl.warnings.c_str() : "";
 }
 
 SGG_API int sgg_sample_info_get(const sgg_sample* sample, sgg_sample_info* info) {

@@ -1,7 +1,10 @@
 #include "config.hpp"
 
 #include <cmath>
+#include <cstring>
 #include <string>
+#include <type_traits>
+#include <vector>
 
 #include "error.hpp"
 #include "procedural.hpp"
@@ -147,11 +150,173 @@ sgg_config default_config() {
     return c;
 }
 
+
+namespace {
+
+// ---- the parameter table: the one source of the range of every numeric field ----
+// X(field, lo, hi, group): `field` is the member path in sgg_config (its name in
+// messages and in sgg_config_field_*), [lo, hi] its inclusive bounds in the field's own
+// type (so a float's bound is the float nearest to it), `group` when it is checked: every
+// field of a stage is checked only when the stage runs, as before (a config with
+// matcher = SGG_MATCHER_NONE and an unused sgm.p1 = 0 stays valid). The header's range
+// comments are checked against this table by tests/python/test_config_table.py.
+#define SGG_CONFIG_FIELDS(X)                                       \
+    X(width, 16, SGG_MAX_IMAGE_SIDE, kAlways)                       \
+    X(height, 16, SGG_MAX_IMAGE_SIDE, kAlways)                      \
+    X(focal_px, 1.0, 100000.0, kAlways)                             \
+    X(cx, 0.0, SGG_MAX_IMAGE_SIDE - 1, kAlways)                     \
+    X(cy, 0.0, SGG_MAX_IMAGE_SIDE - 1, kAlways)                     \
+    X(baseline_m, 0.001, 2.0, kAlways)                              \
+    X(min_objects, 1, SGG_MAX_OBJECTS, kAlways)                     \
+    X(max_objects, 1, SGG_MAX_OBJECTS, kAlways)                     \
+    X(object_source, SGG_OBJECTS_PROCEDURAL, SGG_OBJECTS_MESH_DIR, kAlways) \
+    X(procedural_detail, 8, 128, kAlways)                           \
+    X(mesh_scale, 1e-6, 1000.0, kAlways)                            \
+    X(mesh_normalize_size, 0.0, 1.0, kAlways)                       \
+    X(use_bin, 0, 1, kAlways)                                       \
+    X(bin_inner_x, 0.1, 2.0, kAlways)                               \
+    X(bin_inner_y, 0.1, 2.0, kAlways)                               \
+    X(bin_inner_z, 0.02, 2.0, kAlways)                              \
+    X(bin_wall, 0.002, 0.1, kAlways)                                \
+    X(views_per_scene, 1, 1024, kAlways)                            \
+    X(support_albedo_min, 0.0, 1.0, kAlways)                        \
+    X(support_albedo_max, 0.0, 1.0, kAlways)                        \
+    X(drop_height_min, 0.0, 1.0, kAlways)                           \
+    X(drop_height_max, 0.0, 1.0, kAlways)                           \
+    X(physics_step_s, 1e-4, 0.02, kAlways)                          \
+    X(physics_time_limit_s, 0.01, 30.0, kAlways)                    \
+    X(rest_linear_velocity, 1e-5, 1.0, kAlways)                     \
+    X(rest_angular_velocity, 1e-5, 10.0, kAlways)                   \
+    X(camera_distance_min, 0.1, 3.0, kAlways)                       \
+    X(camera_distance_max, 0.1, 3.0, kAlways)                       \
+    X(camera_tilt_max_deg, 0.0, 80.0, kAlways)                      \
+    X(camera_tilt_max_bin_deg, 0.0, 80.0, kAlways)                  \
+    X(camera_aim_jitter_m, 0.0, 0.5, kAlways)                       \
+    X(projector_power, 0.0, 100.0, kAlways)                         \
+    X(projector_fill, 0.05, 0.95, kAlways)                          \
+    X(projector_dot_px, 0.5, 16.0, kAlways)                         \
+    X(projector_offset_m, -2.0, 2.0, kAlways)                       \
+    X(ambient, 0.0, 10.0, kAlways)                                  \
+    X(second_light, 0, 1, kAlways)                                  \
+    X(second_light_power, 0.0, 100.0, kAlways)                      \
+    X(dark_probability, 0.0, 1.0, kAlways)                          \
+    X(shiny_probability, 0.0, 1.0, kAlways)                         \
+    X(exposure, 0.01, 100.0, kAlways)                               \
+    X(gain, 0.1, 16.0, kAlways)                                     \
+    X(shot_noise, 0.0, 10.0, kAlways)                               \
+    X(read_noise, 0.0, 50.0, kAlways)                               \
+    X(supersampling, 1, 4, kAlways)                                 \
+    X(threads, 1, SGG_MAX_THREADS, kAlways)                         \
+    X(matcher, SGG_MATCHER_NONE, SGG_MATCHER_OPENCV_SGBM, kAlways)  \
+    X(annotate, 0, 1, kAlways)                                      \
+    X(sgm.min_disparity, 0, 512, kSgm)                              \
+    X(sgm.num_disparities, 16, 256, kSgm)                           \
+    X(sgm.census_width, 5, 9, kSgm)                                 \
+    X(sgm.census_height, 5, 7, kSgm)                                \
+    X(sgm.bt_weight, 0.0, 4.0, kSgm)                                \
+    X(sgm.paths, 3, 16, kSgm)                                       \
+    X(sgm.p1, 1, kSgmMaxP2, kSgm)                                   \
+    X(sgm.p2, 1, kSgmMaxP2, kSgm)                                   \
+    X(sgm.p2_adaptive, 0, 1, kSgm)                                  \
+    X(sgm.uniqueness_ratio, 0.0, 0.5, kSgm)                         \
+    X(sgm.lr_check, 0, 1, kSgm)                                     \
+    X(sgm.lr_max_diff, 0, 16, kSgm)                                 \
+    X(sgm.segment_min_size, 0, 1000000, kSgm)                       \
+    X(sgm.segment_max_diff, 0.0, 16.0, kSgm)                        \
+    X(sgm.median3, 0, 1, kSgm)                                      \
+    X(sgm.subpixel, 0, 1, kSgm)                                     \
+    X(sgm.match_left_strip, 0, 1, kSgm)                             \
+    X(sgbm.mode, SGG_SGBM_MODE_SGBM, SGG_SGBM_MODE_HH4, kSgbm)      \
+    X(sgbm.min_disparity, 0, 512, kSgbm)                            \
+    X(sgbm.num_disparities, 16, 256, kSgbm)                         \
+    X(sgbm.block_size, 1, 11, kSgbm)                                \
+    X(sgbm.p1, 1, 16383, kSgbm)                                     \
+    X(sgbm.p2, 2, 16384, kSgbm)                                     \
+    X(sgbm.disp12_max_diff, -1, 16, kSgbm)                          \
+    X(sgbm.pre_filter_cap, 1, 63, kSgbm)                            \
+    X(sgbm.uniqueness_ratio, 0, 50, kSgbm)                          \
+    X(sgbm.speckle_window_size, 0, 1000000, kSgbm)                  \
+    X(sgbm.speckle_range, 1, 16, kSgbm)                             \
+    X(annotation.candidates_per_object, 2, 4096, kAnnotate)         \
+    X(annotation.friction, 1e-3, 10.0, kAnnotate)                   \
+    X(annotation.normal_tolerance_deg, 0.0, 90.0, kAnnotate)        \
+    X(annotation.line_tolerance_deg, 0.0, 90.0, kAnnotate)          \
+    X(annotation.gripper_max_opening, 1e-3, 2.0, kAnnotate)         \
+    X(annotation.finger_width, 1e-4, 0.5, kAnnotate)                \
+    X(annotation.finger_thickness, 1e-4, 0.5, kAnnotate)            \
+    X(annotation.opening_margin, 0.0, 4.0, kAnnotate)               \
+    X(annotation.jaw_fraction, 0.01, 4.0, kAnnotate)                \
+    X(annotation.tiles_x, 1, 4096, kAnnotate)                       \
+    X(annotation.tiles_y, 1, 4096, kAnnotate)                       \
+    X(annotation.weight_distance, 0.0, 1e3, kAnnotate)              \
+    X(annotation.weight_antipodality, 0.0, 1e3, kAnnotate)          \
+    X(annotation.max_grasps, 1, 1 << 20, kAnnotate)
+
+enum FieldGroup { kAlways, kSgm, kSgbm, kAnnotate };
+
+bool group_active(const sgg_config& c, FieldGroup g) {
+    switch (g) {
+        case kAlways: return true;
+        case kSgm: return c.matcher == SGG_MATCHER_SGM;
+        case kSgbm: return c.matcher == SGG_MATCHER_OPENCV_SGBM;
+        case kAnnotate: return c.annotate != 0;
+    }
+    return true;
+}
+
+template <typename T>
+using FieldType = std::remove_cv_t<std::remove_reference_t<T>>;
+
+void check_table(const sgg_config& c) {
+#define SGG_CHECK_FIELD(field, lo, hi, group)                                       \
+    if (group_active(c, group)) {                                                   \
+        using T = FieldType<decltype(c.field)>;                                     \
+        check_range<T>(#field, c.field, T(lo), T(hi));                              \
+    }
+    SGG_CONFIG_FIELDS(SGG_CHECK_FIELD)
+#undef SGG_CHECK_FIELD
+}
+
+std::vector<ConfigField> build_table() {
+    const sgg_config d = default_config();
+    std::vector<ConfigField> rows;
+#define SGG_ROW_FIELD(field, lo, hi, group)                                         \
+    {                                                                               \
+        using T = FieldType<decltype(d.field)>;                                     \
+        rows.push_back(ConfigField{#field, double(T(lo)), double(T(hi)), double(d.field), \
+                                   std::is_integral_v<T>});                         \
+    }
+    SGG_CONFIG_FIELDS(SGG_ROW_FIELD)
+#undef SGG_ROW_FIELD
+    return rows;
+}
+
+const std::vector<ConfigField>& table() {
+    static const std::vector<ConfigField> rows = build_table();  // immutable once built
+    return rows;
+}
+
+}  // namespace
+
+int32_t config_field_count() { return int32_t(table().size()); }
+
+const ConfigField* config_field(int32_t index) {
+    return index >= 0 && index < config_field_count() ? &table()[size_t(index)] : nullptr;
+}
+
+const ConfigField* find_config_field(const char* name) {
+    if (!name) return nullptr;
+    for (const ConfigField& f : table())
+        if (std::strcmp(f.name, name) == 0) return &f;
+    return nullptr;
+}
+
 void validate_config(const sgg_config& c) {
     if (c.struct_size != sizeof(sgg_config))
         throw Error(kInvalidArgument, "struct_size = " + std::to_string(c.struct_size) + " but sizeof(sgg_config) = " +
                                           std::to_string(sizeof(sgg_config)) +
                                           " in this library: call sgg_config_init() first");
+    check_table(c);
     check_range<int32_t>("width", c.width, 16, SGG_MAX_IMAGE_SIDE);
     check_range<int32_t>("height", c.height, 16, SGG_MAX_IMAGE_SIDE);
     check_range<int64_t>("width*height", int64_t(c.width) * c.height, 256, SGG_MAX_IMAGE_PIXELS);

@@ -54,8 +54,12 @@ Context::Context(const sgg_config& config)
     if (config_.object_source == SGG_OBJECTS_MESH_DIR) {
         mesh_dir_ = config_.mesh_dir;
         for (const auto& file : list_mesh_files(mesh_dir_))
+        {
+            std::vector<std::string> file_warnings;
             source_.meshes.push_back(std::make_shared<const Mesh>(
-                load_mesh_file(file, config_.mesh_scale, config_.mesh_normalize_size)));
+                load_mesh_file(file, config_.mesh_scale, config_.mesh_normalize_size, &file_warnings)));
+            for (const auto& w : file_warnings) warnings += w + "\n";
+        }
     }
     config_.mesh_dir = mesh_dir_.empty() ? nullptr : mesh_dir_.c_str();
     if (config_.matcher == SGG_MATCHER_SGM) matcher_ = std::make_unique<SgmMatcher>(sgm_params_of(config_));
@@ -71,7 +75,9 @@ const Scene& Context::scene_for(uint64_t scene_index, double& physics_ms, double
     Scene scene = build_scene(config_, source_, derive_seed(scene_index, kStreamScene));
     scene_ms = ms_since(t0);
     t0 = std::chrono::steady_clock::now();
+    cached_scene_warnings_.clear();
     simulate_drop(scene, physics_params_of(config_), device_);
+    for (const auto& m : physics_messages()) cached_scene_warnings_ += m + "\n";
     physics_ms = ms_since(t0);
     cached_scene_ = std::move(scene);
     cached_scene_index_ = scene_index;
@@ -87,8 +93,10 @@ void Context::generate(uint64_t seed, Sample& out) {
     out.intrinsics = intrinsics_of(config_);
     const Intrinsics& K = out.intrinsics;
 
+    out.warnings.clear();
     const Scene& scene = scene_for(out.scene_index, out.times.physics, out.times.scene);
     out.physics_settled = scene.settled;
+    out.warnings = cached_scene_warnings_;
 
     // Viewpoint and the scene geometry in the left camera frame.
     auto t0 = std::chrono::steady_clock::now();

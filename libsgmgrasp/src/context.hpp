@@ -48,6 +48,7 @@ struct Sample {
     std::vector<Grasp> grasps;
     bool physics_settled = false;
     StageTimes times;
+    std::string warnings;            // one per line: physics engine messages
     mutable std::string last_error;  // reading a const sample may still record why it failed
 };
 
@@ -59,6 +60,7 @@ public:
     int32_t mesh_count() const { return int32_t(source_.meshes.size()); }
     const sgg_config& config() const { return config_; }
     std::string last_error;
+    std::string warnings;  // one per line, from loading the meshes
 
 private:
     const Scene& scene_for(uint64_t scene_index, double& physics_ms, double& scene_ms);
@@ -71,6 +73,7 @@ private:
     std::unique_ptr<SgmMatcher> matcher_;
     std::optional<uint64_t> cached_scene_index_;
     Scene cached_scene_;
+    std::string cached_scene_warnings_;  // physics messages of the cached scene's drop
 };
 
 }  // namespace sgg::detail

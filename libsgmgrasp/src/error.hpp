@@ -2,8 +2,10 @@
 // from sgmgrasp.h; api.cpp turns it into the code and the per-handle message.
 #pragma once
 
+#include <charconv>
 #include <stdexcept>
 #include <string>
+#include <type_traits>
 
 namespace sgg::detail {
 
@@ -31,14 +33,27 @@ private:
     Status status_;
 };
 
+// A number as a message shows it: integers in full, floating point values in the shortest
+// form that reads back to the same value (1e-07, not 0.000000), independent of the locale.
+template <typename T>
+inline std::string format_number(T value) {
+    if constexpr (std::is_floating_point_v<T>) {
+        char buf[64];
+        const auto r = std::to_chars(buf, buf + sizeof(buf), value);
+        return r.ec == std::errc() ? std::string(buf, r.ptr) : std::to_string(value);
+    } else {
+        return std::to_string(value);
+    }
+}
+
 // Throws kInvalidArgument naming the field and its allowed range unless lo <= v <= hi
 // (NaN fails every comparison, so it is rejected too).
 template <typename T>
 inline void check_range(const char* field, T value, T lo, T hi) {
     if (!(value >= lo && value <= hi)) {
-        throw Error(kInvalidArgument, std::string(field) + " = " + std::to_string(value) +
-                                          " is out of range [" + std::to_string(lo) + ", " +
-                                          std::to_string(hi) + "]");
+        throw Error(kInvalidArgument, std::string(field) + " = " + format_number(value) +
+                                          " is out of range [" + format_number(lo) + ", " +
+                                          format_number(hi) + "]");
     }
 }
 

@@ -16,9 +16,16 @@ const std::vector<std::string>& mesh_file_extensions();
 // metres), then, if normalize_size > 0, uniformly rescaled so the largest
 // bounding-box side equals normalize_size; finally centred on its volume
 // centroid (bounding-box centre when the mesh is not closed).
-// Throws Error(kIo) for an unreadable file, Error(kBadMesh) for a file without
-// triangles or with a degenerate (zero-size) mesh; messages name the file.
-Mesh load_mesh_file(const std::string& path, double scale, double normalize_size);
+// Throws Error(kIo) for a file that is missing or cannot be opened, Error(kBadMesh) for
+// content that is corrupt (empty, unparsable, lying element counts, bad indices, NaN or
+// infinite coordinates), has no triangle, is degenerate (zero size) or absurdly large
+// (more than kMaxMeshSize after scaling); messages name the file. A mesh that loads but is
+// suspicious (larger than kWarnMeshSize: units probably not metres; flat) adds a line to
+// *warnings when warnings is not NULL.
+constexpr double kMaxMeshSize = 100.0;  // metres
+constexpr double kWarnMeshSize = 2.0;   // metres: larger than the largest bin
+Mesh load_mesh_file(const std::string& path, double scale, double normalize_size,
+                    std::vector<std::string>* warnings = nullptr);
 
 // Sorted list of the mesh files directly inside `dir` (sorted by name, so the
 // index of a file is stable). Throws Error(kIo) if the directory is missing or

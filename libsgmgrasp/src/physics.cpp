@@ -4,6 +4,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdarg>
+#include <cstdio>
+#include <string>
 #include <mutex>
 #include <vector>
 
@@ -17,11 +20,50 @@ constexpr int kMaxContacts = 48;
 constexpr double kDensity = 600.0;          // kg/m^3: household plastics and wood
 constexpr int kRestStepsRequired = 12;       // consecutive quiet steps before "at rest"
 
+// This thread's last drop: ODE's distinct messages, how often each came, and the lines
+// physics_messages() returns.
+thread_local std::vector<std::string> t_ode_messages;
+thread_local std::vector<int> t_ode_counts;
+thread_local std::vector<std::string> t_ode_lines;
+
+std::string format_ode(int errnum, const char* msg, va_list ap) {
+    char buf[512];
+    std::vsnprintf(buf, sizeof(buf), msg ? msg : "", ap);
+    return "ODE " + std::to_string(errnum) + ": " + buf;
+}
+
+// dMessage: a warning ("bucket overflow"); kept for sgg_sample_warnings, never printed.
+void ode_message(int errnum, const char* msg, va_list ap) {
+    const std::string line = format_ode(errnum, msg, ap);
+    for (size_t i = 0; i < t_ode_messages.size(); ++i)
+        if (t_ode_messages[i] == line) {
+            ++t_ode_counts[i];
+            return;
+        }
+    if (t_ode_messages.size() < 32) {
+        t_ode_messages.push_back(line);
+        t_ode_counts.push_back(1);
+    }
+}
+
+// dError and dDebug (an internal assertion such as "!bSafeNormalize4Fault" on absurd
+// geometry) exit() or abort() once the handler returns; throwing unwinds out of ODE to
+// simulate_drop, whose World destroys what the step had built.
+[[noreturn]] void ode_error(int errnum, const char* msg, va_list ap) {
+    throw Error(kPhysics, "the drop simulation failed inside ODE (" + format_ode(errnum, msg, ap) + ")");
+}
+
 // ODE's global initialisation is idempotent through call_once; each thread that
-// runs collision detection must also allocate its per-thread data.
+// runs collision detection must also allocate its per-thread data. The handlers are
+// process-wide, set once here.
 void ensure_ode_ready() {
     static std::once_flag once;
-    std::call_once(once, [] { dInitODE2(0); });
+    std::call_once(once, [] {
+        dSetMessageHandler(&ode_message);
+        dSetErrorHandler(&ode_error);
+        dSetDebugHandler(&ode_error);
+        dInitODE2(0);
+    });
     dAllocateODEDataForThread(dAllocateMaskAll);
 }
 
@@ -204,7 +246,16 @@ size_t count_deep_vertices(const Scene& scene, size_t index, double depth, const
     return deep;
 }
 
+const std::vector<std::string>& physics_messages() {
+    t_ode_lines.clear();
+    for (size_t i = 0; i < t_ode_messages.size(); ++i)
+        t_ode_lines.push_back(t_ode_messages[i] + (t_ode_counts[i] > 1 ? " (" + std::to_string(t_ode_counts[i]) + " times)" : ""));
+    return t_ode_lines;
+}
+
 void simulate_drop(Scene& scene, const PhysicsParams& params, const EmbreeDevice& device) {
+    t_ode_messages.clear();
+    t_ode_counts.clear();
     ensure_ode_ready();
     // ODE's quick-step solver shuffles constraints with a process-global random
     // generator. Reseeding it per drop makes the result depend on the scene

@@ -3,6 +3,9 @@
 // limit is reached. Objects collide as their exact triangle meshes.
 #pragma once
 
+#include <string>
+#include <vector>
+
 #include "embree_scene.hpp"
 #include "scene.hpp"
 
@@ -22,7 +25,12 @@ struct PhysicsParams {
 // until none of its vertices lies more than kMaxPenetration inside the support,
 // the bin or an object below it, checked exactly on the meshes with Embree.
 constexpr double kMaxPenetration = 0.0005;
+// ODE's own messages (dMessage, e.g. "bucket overflow") never reach stderr: they are kept
+// per thread and physics_messages() returns those of this thread's last simulate_drop.
+// ODE's errors and internal assertions (dError, dDebug), which would exit() or abort() the
+// process, become Error(kPhysics) naming ODE's message.
 void simulate_drop(Scene& scene, const PhysicsParams& params, const EmbreeDevice& device);
+const std::vector<std::string>& physics_messages();
 
 // Number of vertices of object `index` that lie deeper than `depth` inside
 // the objects flagged in `against` or (with include_bin) the bin: a vertex

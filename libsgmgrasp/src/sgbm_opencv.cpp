@@ -24,13 +24,20 @@ void validate_sgbm_params(const SgbmParams& p, int32_t width, int32_t height) {
         throw Error(kInvalidArgument,
                     "sgbm.block_size = " + std::to_string(p.block_size) + " must be odd");
     check_range("sgbm.p1", p.p1, 1, 1 << 14);
-    check_range("sgbm.p2", p.p2, p.p1, 1 << 14);  // P2 >= P1
-    check_range("sgbm.disp12_max_diff", p.disp12_max_diff, 1, 16);
+    check_range("sgbm.p2", p.p2, p.p1 + 1, 1 << 14);  // OpenCV requires P2 > P1
+    check_range("sgbm.disp12_max_diff", p.disp12_max_diff, -1, 16);  // -1: no left-right check
     check_range("sgbm.pre_filter_cap", p.pre_filter_cap, 1, 63);
     check_range("sgbm.uniqueness_ratio", p.uniqueness_ratio, 0, 50);
     check_range("sgbm.speckle_window_size", p.speckle_window_size, 0, 1000000);
     check_range("sgbm.speckle_range", p.speckle_range, 1, 16);
     check_range("sgbm.threads", p.threads, 1, 256);
+    // OpenCV needs a column with the whole disparity range left of it; on a narrower image
+    // StereoSGBM::compute reads outside its buffers or throws from a destructor (std::terminate).
+    if (int64_t(width) <= int64_t(p.min_disparity) + p.num_disparities)
+        throw Error(kInvalidArgument,
+                    "sgbm: width = " + std::to_string(width) +
+                        " must exceed sgbm.min_disparity + sgbm.num_disparities = " +
+                        std::to_string(p.min_disparity + p.num_disparities));
 }
 
 void sgbm_match(const uint8_t* left, size_t left_stride, const uint8_t* right,
@@ -52,8 +59,11 @@ void sgbm_match(const uint8_t* left, size_t left_stride, const uint8_t* right,
 
     const cv::Mat l(height, width, CV_8UC1, const_cast<uint8_t*>(left), left_stride);
     const cv::Mat r(height, width, CV_8UC1, const_cast<uint8_t*>(right), right_stride);
+    // OpenCV turns disp12MaxDiff <= 0 into 1, so it cannot switch the left-right check off;
+    // -1 does it here with a tolerance no two disparities of the range can exceed.
+    const int disp12_max_diff = p.disp12_max_diff < 0 ? p.num_disparities : p.disp12_max_diff;
     auto sgbm = cv::StereoSGBM::create(p.min_disparity, p.num_disparities, p.block_size, p.p1,
-                                       p.p2, p.disp12_max_diff, p.pre_filter_cap,
+                                       p.p2, disp12_max_diff, p.pre_filter_cap,
                                        p.uniqueness_ratio, p.speckle_window_size,
                                        p.speckle_range, p.mode);
     cv::Mat fixed_point;  // CV_16S, disparity x 16, invalid = (min_disparity - 1) x 16

@@ -11,18 +11,25 @@ they keep that sample alive.
 """
 from ._core import (
     FAMILY_COUNT,
+    ConcurrentUseError,
     Generator,
     Matcher,
     Sample,
     SgmGraspError,
+    SgmGraspWarning,
+    config_fields,
     default_config,
     family_categories,
     family_names,
+    validate_config,
     version,
 )
 
 __all__ = [
     "FAMILY_COUNT",
+    "ConcurrentUseError",
+    "SgmGraspWarning",
+    "config_fields",
     "Generator",
     "Matcher",
     "Sample",
@@ -30,6 +37,7 @@ __all__ = [
     "default_config",
     "family_categories",
     "family_names",
+    "validate_config",
     "version",
 ]
 __version__ = version()

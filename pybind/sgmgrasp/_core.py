@@ -1,4 +1,8 @@
 """Thin wrappers over the C handles: construction, error checks, zero-copy views."""
+import contextlib
+import threading
+import warnings
+
 import numpy as np
 
 from ._sgmgrasp_cffi import ffi, lib
@@ -54,6 +58,23 @@ class _FileError(SgmGraspError, OSError):
     pass
 
 
+class SgmGraspWarning(UserWarning):
+    """Something libsgmgrasp loaded or did that is probably not what was meant."""
+
+
+class ConcurrentUseError(SgmGraspError, RuntimeError):
+    """A handle was used by a second thread while the first was still inside a call."""
+
+    def __init__(self, what):
+        super().__init__(lib.SGG_ESTATE, f"{what} is being used by another thread: a handle must not be "
+                                         "used by two threads at once (make one per thread)")
+
+
+def _lines(c_string):
+    text = ffi.string(c_string).decode(errors="replace")
+    return [line for line in text.split("\n") if line]
+
+
 def _error(code, message):
     cls = {lib.SGG_EINVAL: _InvalidArgument, lib.SGG_ENOMEM: _NoMemory, lib.SGG_EIO: _FileError,
            lib.SGG_EMESH: _FileError}.get(code, SgmGraspError)
@@ -89,6 +110,23 @@ def _struct_to_dict(cdata, ctype):
         else:
             out[name] = value
     return out
+
+
+def config_fields():
+    """The library's parameter table: {name: (min, max, default)} of every range-checked field."""
+    out = {}
+    lo, hi, default = ffi.new("double*"), ffi.new("double*"), ffi.new("double*")
+    for i in range(lib.sgg_config_field_count()):
+        name = ffi.string(lib.sgg_config_field_name(i)).decode()
+        _check(lib.sgg_config_field_bounds(name.encode(), lo, hi, default), lib.sgg_last_error)
+        out[name] = (lo[0], hi[0], default[0])
+    return out
+
+
+def validate_config(config):
+    """Raises the library's error for a config dict that sgg_ctx_new would refuse (no mesh is loaded)."""
+    cfg, _keepalive = _make_config(config)
+    _check(lib.sgg_config_validate(cfg), lib.sgg_last_error)
 
 
 def default_config():
@@ -275,6 +313,11 @@ class Sample:
     def physics_settled(self):
         return bool(self.info.physics_settled)
 
+    @property
+    def warnings(self):
+        """Messages of this sample's generation (the physics engine's), a list of str."""
+        return _lines(lib.sgg_sample_warnings(self._ptr))
+
 
 class _ConfiguredHandle:
     """A native handle built from a config dict by `new` and released by `free`;
@@ -283,10 +326,27 @@ class _ConfiguredHandle:
     def __init__(self, config, new, free):
         cfg, self._keepalive = _make_config(config)
         status = ffi.new("int*")
+        # cffi releases the GIL inside every call, so two Python threads could be inside
+        # the same native handle at once (documented as not allowed; it used to crash or
+        # return wrong samples): the second one gets ConcurrentUseError instead.
+        self._busy = threading.Lock()
+        self._ptr = None
         ptr = new(cfg, status)
         if ptr == ffi.NULL:
             raise _error(status[0], ffi.string(lib.sgg_last_error()).decode(errors="replace"))
         self._ptr = ffi.gc(ptr, free)
+
+    @contextlib.contextmanager
+    def _using(self):
+        """The live handle, held by this thread for the duration of the with-block."""
+        if not self._busy.acquire(blocking=False):
+            raise ConcurrentUseError(type(self).__name__)
+        try:
+            if self._ptr is None:
+                raise ValueError(f"{type(self).__name__} is closed")
+            yield self._ptr
+        finally:
+            self._busy.release()
 
     def _live(self):
         if self._ptr is None:
@@ -294,9 +354,14 @@ class _ConfiguredHandle:
         return self._ptr
 
     def close(self):
-        if self._ptr is not None:
-            ffi.release(self._ptr)
-            self._ptr = None
+        if not self._busy.acquire(blocking=False):
+            raise ConcurrentUseError(type(self).__name__)
+        try:
+            if self._ptr is not None:
+                ffi.release(self._ptr)
+                self._ptr = None
+        finally:
+            self._busy.release()
 
     def __enter__(self):
         return self
@@ -310,19 +375,28 @@ class Generator(_ConfiguredHandle):
 
     def __init__(self, config=None):
         super().__init__(config, lib.sgg_ctx_new, lib.sgg_ctx_free)
+        for line in self.warnings:
+            warnings.warn(line, SgmGraspWarning, stacklevel=2)
 
     def generate(self, seed):
-        ptr = self._live()
         seed = int(seed)
         if not 0 <= seed < 2**64:
             raise _InvalidArgument(lib.SGG_EINVAL, f"seed = {seed} is out of range [0, 2**64)")
         sample = Sample()
-        _check(lib.sgg_ctx_generate(ptr, seed, sample._ptr), lambda: lib.sgg_ctx_last_error(ptr))
+        with self._using() as ptr:
+            _check(lib.sgg_ctx_generate(ptr, seed, sample._ptr), lambda: lib.sgg_ctx_last_error(ptr))
         return sample
 
     @property
     def mesh_count(self):
-        return int(lib.sgg_ctx_mesh_count(self._live()))
+        with self._using() as ptr:
+            return int(lib.sgg_ctx_mesh_count(ptr))
+
+    @property
+    def warnings(self):
+        """What loading the meshes warned about (sizes in the wrong units, flat meshes)."""
+        with self._using() as ptr:
+            return _lines(lib.sgg_ctx_warnings(ptr))
 
 
 class Matcher(_ConfiguredHandle):
@@ -344,13 +418,13 @@ class Matcher(_ConfiguredHandle):
         h, w = left.shape
         disparity = np.empty((h, w), np.float32)
         conf = np.empty((h, w), np.float32) if confidence else None
-        ptr = self._live()
-        rc = lib.sgg_matcher_compute(
-            ptr, ffi.from_buffer("uint8_t[]", left), left.strides[0],
-            ffi.from_buffer("uint8_t[]", right), right.strides[0], w, h,
-            ffi.from_buffer("float[]", disparity, require_writable=True), disparity.strides[0],
-            ffi.from_buffer("float[]", conf, require_writable=True) if conf is not None else ffi.NULL,
-            conf.strides[0] if conf is not None else 0,
-        )
-        _check(rc, lambda: lib.sgg_matcher_last_error(ptr))
+        with self._using() as ptr:
+            rc = lib.sgg_matcher_compute(
+                ptr, ffi.from_buffer("uint8_t[]", left), left.strides[0],
+                ffi.from_buffer("uint8_t[]", right), right.strides[0], w, h,
+                ffi.from_buffer("float[]", disparity, require_writable=True), disparity.strides[0],
+                ffi.from_buffer("float[]", conf, require_writable=True) if conf is not None else ffi.NULL,
+                conf.strides[0] if conf is not None else 0,
+            )
+            _check(rc, lambda: lib.sgg_matcher_last_error(ptr))
         return (disparity, conf) if confidence else disparity

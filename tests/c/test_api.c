@@ -1,9 +1,11 @@
 /* A pure C consumer of libsgmgrasp, linked through pkg-config: exercises the
  * ABI end to end, its error paths and free(NULL). argv[1] = a scratch directory. */
+#define _POSIX_C_SOURCE 200809L /* mkdtemp */
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <unistd.h>
 
 #include "sgmgrasp.h"
 
@@ -128,6 +130,7 @@ static void test_generate(void) {
     CHECK(sgg_sample_grasps(a, &grasps, &count) == SGG_OK);
     CHECK(count == info.grasp_count);
     CHECK(count == 0 || grasps != NULL);
+    CHECK(sgg_sample_warnings(a) != NULL && strcmp(sgg_ctx_warnings(ctx), "") == 0);
     sgg_sample_free(a);
     sgg_sample_free(b);
     sgg_ctx_free(ctx);
@@ -167,6 +170,72 @@ static void test_matcher(void) {
     sgg_matcher_free(m);
 }
 
+/* Issue 12: the parameter table, warnings, corrupt meshes and narrow images through the ABI. */
+static void test_hardening(void) {
+    sgg_config config;
+    sgg_ctx* ctx;
+    sgg_matcher* m;
+    int status = 0, width;
+    int32_t i, count = sgg_config_field_count();
+    double lo = 0, hi = 0, def = 0;
+    char dir_template[] = "/tmp/sgmgrasp_test_api_XXXXXX";
+    char path[256];
+    const char* dir;
+    FILE* f;
+    static uint8_t img[24 * 200];
+    static float disparity[24 * 200];
+
+    CHECK(count >= 90);
+    for (i = 0; i < count; ++i) {
+        const char* name = sgg_config_field_name(i);
+        CHECK(name != NULL && sgg_config_field_bounds(name, &lo, &hi, &def) == SGG_OK && lo <= def && def <= hi);
+    }
+    CHECK(sgg_config_field_name(count) == NULL && sgg_config_field_name(-1) == NULL);
+    CHECK(sgg_config_field_bounds("sgm.p2_adaptive", &lo, &hi, NULL) == SGG_OK && lo == 0 && hi == 1);
+    CHECK(sgg_config_field_bounds("sgbm.disp12_max_diff", &lo, NULL, NULL) == SGG_OK && lo == -1);
+    CHECK(sgg_config_field_bounds("bogus", &lo, &hi, &def) == SGG_EINVAL);
+    CHECK(strstr(sgg_last_error(), "bogus") != NULL);
+    CHECK(sgg_config_field_bounds(NULL, &lo, &hi, &def) == SGG_ENULL);
+
+    sgg_config_init(&config);
+    config.sgm.subpixel = 7;
+    CHECK(sgg_config_validate(&config) == SGG_EINVAL && strstr(sgg_last_error(), "sgm.subpixel") != NULL);
+    sgg_config_init(&config);
+    config.mesh_scale = 1e-7;
+    CHECK(sgg_config_validate(&config) == SGG_EINVAL && strstr(sgg_last_error(), "1e-07") != NULL);
+
+    /* An empty mesh file is corrupt content (SGG_EMESH), not an unreadable file. */
+    dir = mkdtemp(dir_template);
+    CHECK(dir != NULL);
+    if (dir) {
+        snprintf(path, sizeof(path), "%s/empty.obj", dir);
+        f = fopen(path, "w");
+        if (f) fclose(f);
+        sgg_config_init(&config);
+        config.object_source = SGG_OBJECTS_MESH_DIR;
+        config.mesh_dir = dir;
+        ctx = sgg_ctx_new(&config, &status);
+        CHECK(ctx == NULL && status == SGG_EMESH && strstr(sgg_last_error(), "empty.obj") != NULL);
+        CHECK(strcmp(sgg_ctx_warnings(NULL), "") == 0);
+        remove(path);
+        rmdir(dir);
+    }
+
+    /* OpenCV SGBM on every width around its disparity range: matched or SGG_EINVAL, never a crash. */
+    sgg_config_init(&config);
+    config.matcher = SGG_MATCHER_OPENCV_SGBM;
+    m = sgg_matcher_new(&config, &status);
+    CHECK(m != NULL && status == SGG_OK);
+    if (!m) return;
+    for (i = 0; i < (int32_t)sizeof(img); ++i) img[i] = (uint8_t)(i * 37 % 251);
+    for (width = 1; width <= 200; ++width) {
+        const int rc = sgg_matcher_compute(m, img, width, img, width, width, 24, disparity, 4 * width, NULL, 0);
+        CHECK(width > 128 ? rc == SGG_OK : rc == SGG_EINVAL);
+        if (width <= 128) CHECK(strstr(sgg_matcher_last_error(m), "width") != NULL);
+    }
+    sgg_matcher_free(m);
+}
+
 int main(int argc, char** argv) {
     (void)argc;
     (void)argv;
@@ -175,6 +244,7 @@ int main(int argc, char** argv) {
     test_config_errors();
     test_generate();
     test_matcher();
+    test_hardening();
     printf("test_api: %d passed, %d failed\n", passes, failures);
     return failures ? 1 : 0;
 }

@@ -817,6 +817,36 @@ TEST(SgbmOpenCv, ShiftedPlaneAllModes) {
     }
 }
 
+TEST(SgbmOpenCv, ImagesNarrowerThanTheDisparityRangeAreRejectedNotCrashed) {
+    // OpenCV aborts the process (an exception from a destructor) or reads out of bounds when
+    // the image has no column with the full range left of it; every width around the bound,
+    // for every block size and mode, must either match or be refused with kInvalidArgument.
+    for (const int min_disparity : {0, 16, 512})
+        for (const int block_size : {1, 5, 11})
+            for (int mode = 0; mode <= 3; mode += 3) {
+                SgbmParams p;
+                p.mode = mode;
+                p.min_disparity = min_disparity;
+                p.num_disparities = min_disparity == 512 ? 256 : 32;
+                p.block_size = block_size;
+                const int bound = p.min_disparity + p.num_disparities;
+                for (int width = std::max(1, bound - 3); width <= bound + 3; ++width) {
+                    std::vector<uint8_t> img(size_t(width) * 24);
+                    for (size_t i = 0; i < img.size(); ++i) img[i] = uint8_t(i * 37 % 251);
+                    std::vector<float> disp(img.size());
+                    try {
+                        sgbm_match(img.data(), width, img.data(), width, width, 24, p,
+                                   disp.data(), width);
+                        EXPECT_GT(width, bound);
+                    } catch (const Error& e) {
+                        EXPECT_EQ(e.status(), kInvalidArgument) << e.what();
+                        EXPECT_LE(width, bound);
+                        EXPECT_NE(std::string(e.what()).find("width"), std::string::npos);
+                    }
+                }
+            }
+}
+
 TEST(SgbmOpenCv, BadParametersNameTheField) {
     std::vector<uint8_t> img(64 * 32, 100);
     std::vector<float> disp(64 * 32);

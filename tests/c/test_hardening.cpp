@@ -1,0 +1,336 @@
+// Issue 12: input the library used to accept and then crash, hang or exhaust memory on,
+// wrong error codes for corrupt meshes, ODE writing to stderr, the parameter table and
+// the annotation cost of a long focal length.
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <random>
+
+#include "config.hpp"
+#include "context.hpp"
+#include "error.hpp"
+#include "mesh_io.hpp"
+#include "scene.hpp"
+#include "sgbm_opencv.hpp"
+
+using namespace sgg::detail;
+
+namespace {
+
+std::filesystem::path scratch_dir(const std::string& name) {
+    auto dir = std::filesystem::temp_directory_path() / ("sgmgrasp_hardening_" + name);
+    std::filesystem::remove_all(dir);
+    std::filesystem::create_directories(dir);
+    return dir;
+}
+
+void write_file(const std::filesystem::path& path, const std::string& bytes) {
+    std::ofstream(path, std::ios::binary) << bytes;
+}
+
+// A box as OBJ text, its coordinates printed exactly.
+std::string box_obj(double hx, double hy, double hz) {
+    std::string s;
+    char line[128];
+    for (int i = 0; i < 8; ++i) {
+        std::snprintf(line, sizeof(line), "v %.9g %.9g %.9g\n", (i & 1 ? hx : -hx), (i & 2 ? hy : -hy),
+                      (i & 4 ? hz : -hz));
+        s += line;
+    }
+    // Outward-facing quads as triangles (1-based): -z, +z, -y, +y, -x, +x.
+    s += "f 1 3 4\nf 1 4 2\nf 5 6 8\nf 5 8 7\nf 1 2 6\nf 1 6 5\nf 3 7 8\nf 3 8 4\nf 1 5 7\nf 1 7 3\nf 2 4 8\nf 2 8 6\n";
+    return s;
+}
+
+sgg_config small_config() {
+    sgg_config c = default_config();
+    c.width = 128;
+    c.height = 96;
+    c.focal_px = 108.6;
+    c.cx = 63.5;
+    c.cy = 47.5;
+    c.sgm.num_disparities = 32;
+    return c;
+}
+
+Status load_status(const std::filesystem::path& file, std::string* message = nullptr) {
+    try {
+        load_mesh_file(file.string(), 1.0, 0.0);
+    } catch (const Error& e) {
+        if (message) *message = e.what();
+        return e.status();
+    }
+    return kOk;
+}
+
+}  // namespace
+
+TEST(Hardening, CorruptMeshContentIsEMeshNamingTheFile) {
+    const auto dir = scratch_dir("corrupt");
+    std::mt19937 rng(12);
+    std::string random_bytes(4096, '\0');
+    for (auto& c : random_bytes) c = char(rng());
+    std::string lying_stl(84, '\0');  // binary STL header claiming 10^6 facets, with none
+    const uint32_t facets = 1000000;
+    std::memcpy(&lying_stl[80], &facets, 4);
+    const std::pair<const char*, std::string> cases[] = {
+        {"empty.obj", ""},
+        {"empty.stl", ""},
+        {"nan.obj", "v nan 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n"},
+        {"inf.obj", "v inf 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n"},
+        {"badindex.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 77777\n"},
+        {"badindex.ply", "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\n"
+                         "property float z\nelement face 1\nproperty list uchar int vertex_indices\nend_header\n"
+                         "0 0 0\n1 0 0\n0 1 0\n3 0 1 77777\n"},
+        {"random.stl", random_bytes},
+        {"random.ply", random_bytes},
+        {"random.obj", random_bytes},
+        {"lying.stl", lying_stl},
+        {"lying.off", "OFF\n1000000000 1000000000 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n"},
+        {"lying.ply", "ply\nformat binary_little_endian 1.0\nelement vertex 2147483648\nproperty float x\n"
+                      "property float y\nproperty float z\nend_header\n0000"},
+        {"lying_ascii.ply", "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\n"
+                            "property float z\nelement face 4000000000\nproperty list uchar int vertex_indices\n"
+                            "end_header\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n"},
+        {"huge.obj", box_obj(1e25, 1e25, 1e25)},
+        {"km.obj", box_obj(250, 250, 250)},  // 500 m: ODE fails on it, so does the loader now
+    };
+    for (const auto& [name, bytes] : cases) {
+        write_file(dir / name, bytes);
+        std::string message;
+        const auto t0 = std::chrono::steady_clock::now();
+        EXPECT_EQ(load_status(dir / name, &message), kBadMesh) << name << ": " << message;
+        EXPECT_NE(message.find(name), std::string::npos) << message;
+        EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(), 10.0) << name;
+    }
+}
+
+TEST(Hardening, BadIndexPlyAloneInItsDirectoryIsRefusedBySggCtxNew) {
+    // Used to segfault inside assimp's JoinIdenticalVertices.
+    const auto dir = scratch_dir("ply_alone");
+    write_file(dir / "bad.ply", "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\n"
+                                "property float z\nelement face 1\nproperty list uchar int vertex_indices\n"
+                                "end_header\n0 0 0\n1 0 0\n0 1 0\n3 0 1 77777\n");
+    sgg_config c = small_config();
+    c.object_source = SGG_OBJECTS_MESH_DIR;
+    const std::string d = dir.string();
+    c.mesh_dir = d.c_str();
+    try {
+        Context ctx(c);
+        ADD_FAILURE() << "accepted";
+    } catch (const Error& e) {
+        EXPECT_EQ(e.status(), kBadMesh) << e.what();
+        EXPECT_NE(std::string(e.what()).find("bad.ply"), std::string::npos) << e.what();
+    }
+}
+
+TEST(Hardening, LongSingleLineObjIsEMeshWithAReason) {
+    const auto dir = scratch_dir("long_line");
+    write_file(dir / "line.obj", std::string(3 * 1024 * 1024, 'v'));
+    std::string message;
+    EXPECT_EQ(load_status(dir / "line.obj", &message), kBadMesh) << message;
+    EXPECT_GT(message.size(), std::string("mesh file '") .size() + (dir / "line.obj").string().size() + 30) << message;
+}
+
+TEST(Hardening, SymlinkLoopIsEIoNotInternal) {
+    const auto dir = scratch_dir("loop");
+    std::filesystem::create_symlink(dir / "b.obj", dir / "a.obj");
+    std::filesystem::create_symlink(dir / "a.obj", dir / "b.obj");
+    std::string message;
+    EXPECT_EQ(load_status(dir / "a.obj", &message), kIo) << message;
+    try {
+        list_mesh_files(dir.string());
+        ADD_FAILURE() << "listed";
+    } catch (const Error& e) {
+        EXPECT_EQ(e.status(), kIo) << e.what();
+        EXPECT_NE(std::string(e.what()).find(".obj"), std::string::npos) << e.what();
+    }
+}
+
+TEST(Hardening, LargeAndFlatMeshesLoadWithAWarning) {
+    const auto dir = scratch_dir("warnings");
+    write_file(dir / "big.obj", box_obj(20, 10, 5));            // 40 m: metres where mm were meant
+    write_file(dir / "sheet.obj", "v 0 0 0\nv 0.1 0 0\nv 0.1 0.1 0\nv 0 0.1 0\nf 1 2 3\nf 1 3 4\n");
+    write_file(dir / "fine.obj", box_obj(0.02, 0.01, 0.005));
+    std::vector<std::string> warnings;
+    load_mesh_file((dir / "fine.obj").string(), 1.0, 0.0, &warnings);
+    EXPECT_TRUE(warnings.empty());
+    load_mesh_file((dir / "big.obj").string(), 1.0, 0.0, &warnings);
+    ASSERT_EQ(warnings.size(), 1u);
+    EXPECT_NE(warnings[0].find("mesh_scale"), std::string::npos) << warnings[0];
+    load_mesh_file((dir / "big.obj").string(), 0.001, 0.0, &warnings);  // in mm: fine
+    EXPECT_EQ(warnings.size(), 1u);
+    load_mesh_file((dir / "sheet.obj").string(), 1.0, 0.0, &warnings);
+    ASSERT_EQ(warnings.size(), 2u);
+    EXPECT_NE(warnings[1].find("flat"), std::string::npos) << warnings[1];
+}
+
+TEST(Hardening, OdeNeverWritesToStderrAndItsMessagesReachTheSample) {
+    // 16 detailed objects in the smallest bin: ODE's trimesh-trimesh collider reports
+    // "contact hash table bucket overflow" through dMessage, which printed to stderr.
+    sgg_config c = small_config();
+    c.procedural_detail = 128;
+    c.min_objects = c.max_objects = 16;
+    c.use_bin = 1;
+    c.bin_inner_x = c.bin_inner_y = 0.1;
+    c.bin_inner_z = 0.02;
+    c.physics_time_limit_s = 1.0;
+    c.annotate = 0;
+    c.matcher = SGG_MATCHER_NONE;
+    Context ctx(c);
+    std::fflush(stderr);
+    const auto capture = std::filesystem::temp_directory_path() / "sgmgrasp_hardening_stderr.txt";
+    const int saved = dup(2);
+    FILE* f = std::fopen(capture.c_str(), "w");
+    ASSERT_NE(f, nullptr);
+    dup2(fileno(f), 2);
+    std::string warnings;
+    for (uint64_t seed = 1; seed < 2; ++seed) {
+        Sample s;
+        try {
+            ctx.generate(seed, s);
+            warnings += s.warnings;
+        } catch (const Error& e) {
+            EXPECT_EQ(e.status(), kPhysics) << e.what();
+        }
+    }
+    std::fflush(stderr);
+    dup2(saved, 2);
+    close(saved);
+    std::fclose(f);
+    EXPECT_EQ(std::filesystem::file_size(capture), 0u) << "ODE wrote to stderr";
+    EXPECT_NE(warnings.find("bucket overflow"), std::string::npos) << warnings;
+    EXPECT_NE(warnings.find(" times)"), std::string::npos) << "repeats are counted: " << warnings;
+    std::printf("warnings of a drop of 16 objects in a 0.1 m bin:\n%s", warnings.c_str());
+}
+
+TEST(Hardening, LongFocalLengthAnnotatesInSeconds) {
+    // focal_px = 1e5 (the documented maximum) took up to 281 s a sample, nearly all in the
+    // jaw-strip test walking rectangles far larger than the image in half-pixel steps. This
+    // scene at focal_px = 2e4 took 16 s of annotation before the strip was clipped to the
+    // image, 6 ms after, with the same 34 grasps (same bytes: the clipped samples were all
+    // outside the image).
+    sgg_config c = default_config();
+    c.focal_px = 20000.0;
+    c.max_objects = 3;
+    c.camera_aim_jitter_m = 0.0;
+    c.matcher = SGG_MATCHER_NONE;
+    Context ctx(c);
+    Sample s;
+    ctx.generate(0, s);
+    std::printf("focal_px = 2e4: annotation %.0f ms, %zu grasps\n", s.times.annotate, s.grasps.size());
+    EXPECT_GT(s.grasps.size(), 0u);
+    EXPECT_LT(s.times.annotate, 3000.0);
+    c.focal_px = 100000.0;
+    Context longest(c);
+    for (uint64_t seed = 0; seed < 3; ++seed) {
+        longest.generate(seed, s);
+        EXPECT_LT(s.times.annotate, 3000.0) << seed;
+    }
+}
+
+TEST(Hardening, TableMatchesTheValidationAtEveryBound) {
+    // Every row: its default validates, and an int field one past either bound is refused
+    // naming the field (the Python test walks every field through the C ABI as well).
+    ASSERT_GE(config_field_count(), 90);
+    for (int32_t i = 0; i < config_field_count(); ++i) {
+        const ConfigField* f = config_field(i);
+        ASSERT_NE(f, nullptr);
+        EXPECT_EQ(find_config_field(f->name), f);
+        EXPECT_LE(f->min, f->default_value) << f->name;
+        EXPECT_GE(f->max, f->default_value) << f->name;
+    }
+    EXPECT_EQ(config_field(config_field_count()), nullptr);
+    EXPECT_EQ(config_field(-1), nullptr);
+    EXPECT_EQ(find_config_field("no.such.field"), nullptr);
+}
+
+TEST(Hardening, FlagsDocumentedAsZeroOrOneAreChecked) {
+    struct Case { const char* field; void (*set)(sgg_config&); };
+    const Case cases[] = {
+        {"sgm.p2_adaptive", [](sgg_config& c) { c.sgm.p2_adaptive = 2; }},
+        {"sgm.lr_check", [](sgg_config& c) { c.sgm.lr_check = 2; }},
+        {"sgm.lr_check", [](sgg_config& c) { c.sgm.lr_check = -1; }},
+        {"sgm.median3", [](sgg_config& c) { c.sgm.median3 = 2; }},
+        {"sgm.subpixel", [](sgg_config& c) { c.sgm.subpixel = 7; }},
+        {"sgm.match_left_strip", [](sgg_config& c) { c.sgm.match_left_strip = -1; }},
+        {"sgbm.p2", [](sgg_config& c) { c.matcher = SGG_MATCHER_OPENCV_SGBM; c.sgbm.p1 = c.sgbm.p2 = 300; }},
+    };
+    for (const auto& tc : cases) {
+        sgg_config c = default_config();
+        tc.set(c);
+        try {
+            validate_config(c);
+            ADD_FAILURE() << tc.field << " accepted";
+        } catch (const Error& e) {
+            EXPECT_EQ(e.status(), kInvalidArgument);
+            EXPECT_NE(std::string(e.what()).find(tc.field), std::string::npos) << e.what();
+        }
+    }
+    sgg_config c = default_config();
+    c.matcher = SGG_MATCHER_OPENCV_SGBM;
+    c.sgbm.disp12_max_diff = -1;  // documented: disables the check
+    EXPECT_NO_THROW(validate_config(c));
+    c = default_config();
+    c.bin_inner_z = 0.05;  // documented [0.02, 2]
+    EXPECT_NO_THROW(validate_config(c));
+    c.mesh_scale = 1e-7;
+    try {
+        validate_config(c);
+        ADD_FAILURE();
+    } catch (const Error& e) {
+        EXPECT_NE(std::string(e.what()).find("1e-07"), std::string::npos) << e.what();  // not 0.000000
+    }
+}
+
+TEST(Hardening, NarrowImagesWithOpenCvSgbmAreRefusedByTheConfig) {
+    sgg_config c = default_config();
+    c.matcher = SGG_MATCHER_OPENCV_SGBM;
+    c.sgbm.min_disparity = 512;
+    c.sgbm.num_disparities = 256;
+    EXPECT_THROW(validate_config(c), Error);
+    c = default_config();
+    c.matcher = SGG_MATCHER_OPENCV_SGBM;
+    c.width = 71;
+    c.height = 231;
+    c.cx = 35;
+    c.cy = 115;
+    try {
+        validate_config(c);
+        ADD_FAILURE();
+    } catch (const Error& e) {
+        EXPECT_EQ(e.status(), kInvalidArgument);
+        EXPECT_NE(std::string(e.what()).find("width"), std::string::npos) << e.what();
+    }
+}
+
+TEST(Hardening, Disp12MaxDiffMinusOneSwitchesOpenCvsLeftRightCheckOff) {
+    // OpenCV treats 0 and -1 as 1; the header documents -1 as "disables the check".
+    const int w = 160, h = 48;
+    std::mt19937 rng(5);
+    std::vector<uint8_t> left(size_t(w) * h), right(left.size());
+    for (auto& v : left) v = uint8_t(rng());
+    for (auto& v : right) v = uint8_t(rng());  // unrelated: the check rejects much of it
+    SgbmParams p;
+    p.num_disparities = 32;
+    p.uniqueness_ratio = 0;
+    p.speckle_window_size = 0;
+    auto valid = [&](int disp12) {
+        p.disp12_max_diff = disp12;
+        std::vector<float> d(left.size());
+        sgbm_match(left.data(), w, right.data(), w, w, h, p, d.data(), w);
+        size_t n = 0;
+        for (float v : d) n += v > 0;
+        return n;
+    };
+    const size_t checked = valid(1), unchecked = valid(-1);
+    std::printf("valid pixels: disp12_max_diff 1: %zu, -1: %zu\n", checked, unchecked);
+    EXPECT_GT(unchecked, checked);
+    EXPECT_EQ(valid(0), checked);  // OpenCV's own 0 -> 1
+}

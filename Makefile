@@ -63,7 +63,7 @@ CFFI_STAMP := pybind/sgmgrasp/.built
 
 .PHONY: all deps deps-system deps-python lib pybind test test-c test-python test-abi test-go \
         test-sanitize test-all check bench run preview install uninstall clean distclean help \
-        wheel test-packaging
+        wheel test-packaging test-fuzz-long test-sanitize-abi
 
 ## all: build the library and the Python binding (default)
 all: lib pybind
@@ -197,8 +197,25 @@ test-c-san: $(TEST_BIN)
 	$(Q)for t in $(TEST_BIN); do echo "== $$t (asan+ubsan)"; \
 	  ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 $$t --gtest_brief=1 || exit 1; done
 
-## test-all: test plus the sanitizer run
-test-all: test test-sanitize
+## test-fuzz-long: the fuzz target at its long size (4000 configs, 1500 corrupt meshes, ~3 min)
+test-fuzz-long: pybind
+	$(Q)$(VPY) tests/fuzz/fuzz_sgmgrasp.py --long --seed $${SGMGRASP_FUZZ_SEED:-$$(date +%j)}
+
+## test-sanitize-abi: the pure C consumer and the fuzz target against an ASan+UBSan build of the library
+ASAN_FLAGS := -fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined
+test-sanitize-abi: deps-system
+	$(Q)$(MAKE) --no-print-directory BUILD=build/asan OPT=-O1 SAN="$(ASAN_FLAGS)" build/asan/libsgmgrasp.so.$(VERSION)
+	$(Q)ln -sf libsgmgrasp.so.$(VERSION) build/asan/$(SONAME)
+	$(Q)mkdir -p build/asan/abi
+	$(Q)$(CC) -std=c99 -Wall -Wextra -Werror $(ASAN_FLAGS) -Ilibsgmgrasp/include tests/c/test_api.c \
+	  -Lbuild/asan -lsgmgrasp -lm -Wl,-rpath,$(CURDIR)/build/asan -o build/asan/abi/test_api
+	$(Q)ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 build/asan/abi/test_api tests/data
+	$(Q)LD_LIBRARY_PATH=$(CURDIR)/build/asan LD_PRELOAD="$$($(CXX) -print-file-name=libasan.so) $$($(CXX) -print-file-name=libubsan.so)" \
+	  ASAN_OPTIONS=detect_leaks=0 UBSAN_OPTIONS=print_stacktrace=1 \
+	  $(VPY) tests/fuzz/fuzz_sgmgrasp.py --configs 300 --meshes 300 --generate-every 10 --timeout 600
+
+## test-all: test plus the long fuzz run and the sanitizer runs
+test-all: test test-fuzz-long test-sanitize test-sanitize-abi
 
 ## bench: per-stage benchmarks (not part of test)
 bench: lib pybind $(BENCH_BIN)

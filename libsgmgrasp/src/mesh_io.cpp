@@ -9,6 +9,7 @@
 #include <cmath>
 #include <filesystem>
 #include <cstdio>
+#include <cstdlib>
 #include <fstream>
 #include <limits>
 #include <sstream>
@@ -91,28 +92,34 @@ bool parse_count(const std::string& token, uint64_t& out) {
                               " bytes of data can hold");
 }
 
-// assimp 5.2 loops forever on a PLY header that never reaches end_header, and allocates
-// what the header's element counts say before reading the data: both are checked here,
-// before assimp sees the file. Each element takes at least one byte per property in ASCII
-// and the size of its scalars (and list counts) in binary.
-void check_ply_header(const std::string& path, uint64_t file_size) {
+// assimp 5.2 loops forever on a PLY header that never reaches end_header, allocates what
+// the header's element counts say before reading the data, and aborts the process (an
+// ai_assert in TriangulateProcess) on a body shorter than its header declares. So the
+// header is parsed and the body walked, element by element, before assimp sees the file:
+// every declared element must be there.
+void check_ply(const std::string& path, uint64_t file_size) {
     const std::string head = read_head(path, 64 * 1024);
     const size_t end = head.find("end_header");
     if (end == std::string::npos)
         throw Error(kBadMesh, "mesh file '" + path + "' is corrupt: its PLY header has no end_header line");
-    const size_t header_bytes = std::min(head.size(), head.find('\n', end) == std::string::npos
-                                                           ? head.size() : head.find('\n', end) + 1);
+    const size_t newline = head.find('\n', end);
+    const size_t header_bytes = newline == std::string::npos ? head.size() : newline + 1;
     const uint64_t data_bytes = file_size > header_bytes ? file_size - header_bytes : 0;
     std::istringstream lines(head.substr(0, end));
     std::string line;
-    bool binary = false;
-    struct Element { std::string name; uint64_t count; uint64_t min_bytes; };
+    enum Format { kAscii, kLittle, kBig } format = kAscii;
+    struct Property { bool list; int count_size; bool count_signed; int item_size; };
+    struct Element { std::string name; uint64_t count; std::vector<Property> properties; };
     std::vector<Element> elements;
-    auto scalar_size = [](const std::string& t) -> uint64_t {
+    auto scalar_size = [](const std::string& t) -> int {
         if (t == "char" || t == "uchar" || t == "int8" || t == "uint8") return 1;
         if (t == "short" || t == "ushort" || t == "int16" || t == "uint16") return 2;
+        if (t == "int" || t == "uint" || t == "int32" || t == "uint32" || t == "float" || t == "float32") return 4;
         if (t == "double" || t == "float64") return 8;
-        return 4;  // int, uint, float, int32, uint32, float32 (and unknown: assimp rejects it)
+        return 0;
+    };
+    auto corrupt = [&](const std::string& why) {
+        throw Error(kBadMesh, "mesh file '" + path + "' is corrupt: " + why);
     };
     while (std::getline(lines, line)) {
         std::istringstream words(line);
@@ -121,31 +128,101 @@ void check_ply_header(const std::string& path, uint64_t file_size) {
         if (keyword == "format") {
             std::string kind;
             words >> kind;
-            binary = kind.rfind("binary", 0) == 0;
+            format = kind == "binary_little_endian" ? kLittle : kind == "binary_big_endian" ? kBig : kAscii;
         } else if (keyword == "element") {
             std::string name, count;
             words >> name >> count;
             uint64_t n = 0;
-            if (parse_count(count, n)) elements.push_back({name, n, 0});
-            else elements.push_back({name, 0, 0});
-        } else if (keyword == "property" && !elements.empty()) {
-            std::string type, count_type;
+            if (!parse_count(count, n)) corrupt("its PLY element '" + name + "' has no valid count");
+            elements.push_back({name, n, {}});
+        } else if (keyword == "property") {
+            if (elements.empty()) corrupt("its PLY header has a property before any element");
+            std::string type, count_type, item_type;
             words >> type;
             if (type == "list") {
-                words >> count_type;
-                elements.back().min_bytes += binary ? scalar_size(count_type) : 1;
+                words >> count_type >> item_type;
+                const int cs = scalar_size(count_type), is = scalar_size(item_type);
+                if (cs == 0 || is == 0 || cs == 8) corrupt("its PLY header has a list of an unknown type");
+                elements.back().properties.push_back(
+                    {true, cs, count_type[0] != 'u', is});
             } else {
-                elements.back().min_bytes += binary ? scalar_size(type) : 1;
+                const int size = scalar_size(type);
+                if (size == 0) corrupt("its PLY header has a property of unknown type '" + type + "'");
+                elements.back().properties.push_back({false, 0, false, size});
             }
         }
     }
+    // Each element takes at least one byte per property (ASCII) or its scalars' sizes.
     uint64_t needed = 0;
     for (const Element& e : elements) {
-        const uint64_t per = std::max<uint64_t>(1, e.min_bytes);
+        uint64_t per = 0;
+        for (const Property& p : e.properties) per += format == kAscii ? 1 : uint64_t(p.list ? p.count_size : p.item_size);
+        per = std::max<uint64_t>(1, per);
         if (e.count > data_bytes / per || needed + e.count * per > data_bytes)
             lying_count(path, "'" + e.name + "' elements", e.count, data_bytes);
         needed += e.count * per;
     }
+    // Walk the body (bounded by the file size just checked).
+    std::ifstream file(path, std::ios::binary);
+    file.seekg(std::streamoff(header_bytes));
+    std::string body(size_t(data_bytes), '\0');
+    file.read(body.data(), std::streamsize(body.size()));
+    body.resize(size_t(file.gcount()));
+    size_t at = 0;
+    auto missing = [&](const Element& e, uint64_t k) {
+        corrupt("its PLY body ends in '" + e.name + "' element " + std::to_string(k) + " of " +
+                std::to_string(e.count) + " (truncated, or its header lies)");
+    };
+    auto token = [&](std::string& out) {  // ASCII: the next whitespace-separated token
+        while (at < body.size() && std::isspace(static_cast<unsigned char>(body[at]))) ++at;
+        const size_t start = at;
+        while (at < body.size() && !std::isspace(static_cast<unsigned char>(body[at]))) ++at;
+        out.assign(body, start, at - start);
+        return at > start;
+    };
+    auto read_count = [&](const Property& p, int64_t& out) {  // binary list count
+        if (at + size_t(p.count_size) > body.size()) return false;
+        uint64_t v = 0;
+        for (int b = 0; b < p.count_size; ++b) {
+            const uint64_t byte = static_cast<unsigned char>(body[at + size_t(format == kBig ? b : p.count_size - 1 - b)]);
+            v = (v << 8) | byte;
+        }
+        at += size_t(p.count_size);
+        if (p.count_signed && (v >> (8 * p.count_size - 1)))
+            out = int64_t(v) - (int64_t(1) << (8 * p.count_size));
+        else
+            out = int64_t(v);
+        return true;
+    };
+    std::string t;
+    for (const Element& e : elements)
+        for (uint64_t k = 0; k < e.count; ++k)
+            for (const Property& p : e.properties) {
+                if (format == kAscii) {
+                    if (!token(t)) missing(e, k);
+                    if (!p.list) continue;
+                    char* stop = nullptr;
+                    const double n = std::strtod(t.c_str(), &stop);
+                    if (*stop != '\0' || !(n >= 0) || n != std::floor(n) || n > double(body.size()))
+                        corrupt("its PLY '" + e.name + "' element " + std::to_string(k) + " has a list count '" +
+                                t + "'");
+                    for (int64_t i = 0; i < int64_t(n); ++i)
+                        if (!token(t)) missing(e, k);
+                } else {
+                    if (!p.list) {
+                        if (at + size_t(p.item_size) > body.size()) missing(e, k);
+                        at += size_t(p.item_size);
+                        continue;
+                    }
+                    int64_t n = 0;
+                    if (!read_count(p, n)) missing(e, k);
+                    if (n < 0 || uint64_t(n) > body.size())
+                        corrupt("its PLY '" + e.name + "' element " + std::to_string(k) + " has a list count " +
+                                std::to_string(n));
+                    if (at + size_t(n) * size_t(p.item_size) > body.size()) missing(e, k);
+                    at += size_t(n) * size_t(p.item_size);
+                }
+            }
 }
 
 // assimp's OFF reader reserves what the counts line says ("nv nf ne"): a 60-byte file
@@ -193,7 +270,7 @@ Mesh load_mesh_file(const std::string& path, double scale, double normalize_size
         throw Error(kIo, "mesh file '" + path + "' cannot be opened for reading");
     if (file_size == 0) throw Error(kBadMesh, "mesh file '" + path + "' is empty (0 bytes)");
     const std::string extension = lower_extension(path);
-    if (extension == ".ply") check_ply_header(path, file_size);
+    if (extension == ".ply") check_ply(path, file_size);
     if (extension == ".off") check_off_header(path, file_size);
     Assimp::Importer importer;
     // Welding identical positions restores the topology that STL and some OBJ

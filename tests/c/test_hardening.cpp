@@ -98,6 +98,14 @@ TEST(Hardening, CorruptMeshContentIsEMeshNamingTheFile) {
         {"lying_ascii.ply", "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\n"
                             "property float z\nelement face 4000000000\nproperty list uchar int vertex_indices\n"
                             "end_header\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n"},
+        // Found by the fuzz target: assimp aborted (ai_assert in TriangulateProcess) on these.
+        {"truncated.ply", "ply\nformat ascii 1.0\nelement vertex 8\nproperty float x\nproperty float y\n"
+                          "property float z\nelement face 12\nproperty list uchar int vertex_indices\n"
+                          "end_header\n-0.02 -0.02 -0.02\n0.02 -0.02 -0.02\n-0.02 0.02 -0.02\n"},
+        {"truncated_binary.ply", std::string("ply\nformat binary_little_endian 1.0\nelement vertex 3\n"
+                                             "property float x\nproperty float y\nproperty float z\n"
+                                             "element face 1\nproperty list uchar int vertex_indices\n"
+                                             "end_header\n") + std::string(36, '\0') + "\x03" + std::string(8, '\0')},
         {"huge.obj", box_obj(1e25, 1e25, 1e25)},
         {"km.obj", box_obj(250, 250, 250)},  // 500 m: ODE fails on it, so does the loader now
     };

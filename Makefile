@@ -225,9 +225,9 @@ bench: lib pybind $(BENCH_BIN)
 preview: pybind
 	$(Q)$(VPY) -m sgmgrasp.preview --out out/preview.png
 
-## run: the main job: a short GG-CNN training on the stream (CPU, ~10 min), held-out IoU, curves
+## run: the main job: GG-CNN trained on the stream (CPU recipe, ~13 min on 2 cores), held-out IoU, pictures
 run: preview
-	$(Q)$(VPY) -m torch_data.train --epochs 5 --batches-per-epoch 60 --val-samples 48 \
+	$(Q)$(VPY) -m torch_data.train --recipe cpu --steps 1500 --eval-every 250 --val-samples 200 \
 	  --workers 2 --out out/train
 
 ## install: install the library, header and pkg-config file under $(DESTDIR)$(PREFIX)

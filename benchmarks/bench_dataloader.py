@@ -72,7 +72,7 @@ def training_rate(crop, batch_size, steps, device):
     targets = [torch.rand(batch_size, 1, crop, crop, device=device) for _ in range(4)]
 
     def step():
-        loss, _, _ = model.compute_loss(x, targets)
+        loss = model.compute_loss(x, targets)['loss']
         optimiser.zero_grad()
         loss.backward()
         optimiser.step()

@@ -126,6 +126,11 @@ class RcStreamDataset(IterableDataset):
             order); the target maps are always drawn from all of them.
         require_grasps: regenerate (next ``attempt`` seed) a scene without grasps, up to
             MAX_ATTEMPTS times.
+        best_last: draw the target maps from the worst-scoring rectangle to the best. GG-CNN
+            draws in file order and later rectangles overwrite earlier ones; the binding lists
+            the best first, so by default (False, the paper's recipe) where compact regions
+            overlap, around an object's centre, the worse grasps set the angle and width
+            targets. The ground truth in ``grasps`` is the same either way.
         config: extra native configuration keys (e.g. width/height).
 
     Each item is a dict of tensors: ``x`` (1, crop, crop) normalised depth; ``pos``, ``cos``,
@@ -137,7 +142,7 @@ class RcStreamDataset(IterableDataset):
     def __init__(self, seed=0, *, sensor='rc_visard65', objects=(1, 1), length=None, crop=300,
                  crop_mode='center', output='ggcnn', split='train', test_families=None,
                  bin=False, views_per_scene=1, max_grasps=64, require_grasps=True,
-                 config=None):
+                 best_last=False, config=None):
         super().__init__()
         if not 0 <= int(seed) <= _UINT64:
             raise ValueError(f"seed must lie in [0, 2**64), got {seed}")
@@ -182,6 +187,7 @@ class RcStreamDataset(IterableDataset):
         self.views_per_scene = int(views_per_scene)
         self.max_grasps = int(max_grasps)
         self.require_grasps = bool(require_grasps)
+        self.best_last = bool(best_last)
         self.native_config = dict(config or {})
         self.native_config.update({
             'sensor': sensor, 'min_objects': min_objects, 'max_objects': max_objects,
@@ -273,7 +279,7 @@ class RcStreamDataset(IterableDataset):
                                 depth.shape, self.crop)
         x = normalise_depth(depth[top:top + self.crop, left:left + self.crop])
         rects = rects - np.array([top, left], dtype=np.float64)
-        maps = draw_targets(rects, (self.crop, self.crop))
+        maps = draw_targets(rects[::-1] if self.best_last else rects, (self.crop, self.crop))
         kept = min(len(rects), self.max_grasps)
         grasps = np.zeros((self.max_grasps, 4, 2), dtype=np.float32)
         grasps[:kept] = rects[:kept]
@@ -313,7 +319,7 @@ class RcStreamDataset(IterableDataset):
                  f"    sensor={self.sensor!r}, objects={self.objects}, bin={self.bin}, "
                  f"views_per_scene={self.views_per_scene},",
                  f"    crop={self.crop}, crop_mode={self.crop_mode!r}, output={self.output!r}, "
-                 f"max_grasps={self.max_grasps},",
+                 f"max_grasps={self.max_grasps}, best_last={self.best_last},",
                  f"    test_families={list(self.test_families)},"]
         extra = {k: v for k, v in self.native_config.items()
                  if k not in ('sensor', 'min_objects', 'max_objects', 'family_mask', 'use_bin',

@@ -1,10 +1,18 @@
 """Train GG-CNN on generated rc_visard SGM data (``python -m torch_data.train``).
 
-Paper defaults (Morrison et al. via the paper's section IV-A): Adam lr 1e-3, batch 8, 30 epochs
-of 1000 batches, GG-CNN's summed MSE loss, no zoom/rotation augmentation, depth normalised over
-non-zero pixels. After every epoch the IoU success rate is measured on a fixed held-out set
-(split='test': held-out families and seeds, ``--val-samples`` long). Writes per-epoch
-checkpoints, ``history.json`` and ``curves.png`` to ``--out``.
+The run has three stages, each timed: generation (the fixed held-out set and, with a cached
+recipe, the training samples, on ``--workers`` DataLoader workers), training (Adam on GG-CNN's
+summed MSE loss, validated on the held-out set every ``--eval-every`` steps) and the final
+evaluation. The held-out set is ``--val-samples`` scenes of the held-out families
+(``family_split(0)`` unless ``--test-families``) from ``--val-seed``, annotated with the paper's
+label density and scored with GG-CNN's IoU rule; the final figure is the model after the last
+step, never a checkpoint picked on the held-out set.
+
+``--recipe`` picks the training recipe (``torch_data.recipes``: ``paper`` is the paper's section
+IV-A, ``cpu`` the 2-core recipe of ``make run``); options given explicitly override it. Writes
+``history.json``, ``curves.png`` (loss, held-out success and the quality map's maximum on and off
+the labels against steps), ``predictions.png`` (held-out crops: predicted and ground-truth
+rectangles, quality map) and the final state dict to ``--out``.
 """
 
 import argparse
@@ -12,21 +20,84 @@ import json
 import os
 import time
 
+import numpy as np
 import torch
 from torch.utils.data import DataLoader
 from tqdm import tqdm
 
-from .evaluation import evaluate_iou
+from .evaluation import PEAK_THRESHOLD, detect_grasps, evaluate_iou, post_process_output
 from .folders import collate_grasps
 from .models import GGCNN
+from .recipes import RECIPES
+
+TARGETS = ('pos', 'cos', 'sin', 'width')
 
 
-def make_loader(dataset, batch_size, workers, shuffle=False):
-    """DataLoader for stream (iterable) or folder (map-style) datasets."""
+def make_loader(dataset, batch_size, workers, shuffle=False, seed=0):
+    """DataLoader for stream (iterable) or in-memory / folder (map-style) datasets."""
     iterable = isinstance(dataset, torch.utils.data.IterableDataset)
+    generator = torch.Generator().manual_seed(seed) if shuffle and not iterable else None
     return DataLoader(dataset, batch_size=batch_size, num_workers=workers,
-                      shuffle=shuffle and not iterable, collate_fn=collate_grasps,
-                      pin_memory=torch.cuda.is_available(), persistent_workers=workers > 0)
+                      shuffle=shuffle and not iterable, generator=generator,
+                      collate_fn=collate_grasps, pin_memory=torch.cuda.is_available(),
+                      persistent_workers=workers > 0)
+
+
+class CachedSamples(torch.utils.data.Dataset):
+    """``count`` items of a dataset, generated once on ``workers`` DataLoader workers and kept
+    in memory (each worker's tensors are copied out, so no shared-memory handle stays open).
+
+    Items keep the dataset's GG-CNN fields (x, the four target maps, padded grasps,
+    num_grasps, index) and come back bit for bit. The target maps are stored sparsely: off the
+    labelled pixels GG-CNN's maps are the constants pos 0, cos 1, sin 0, width 0, so only the
+    labelled pixels' values are kept (12,000 images of 300 x 300 take 4.4 GB instead of 22).
+    ``seconds`` is the generation time.
+    """
+
+    KEYS = ('x', 'grasps', 'num_grasps', 'index')
+
+    def __init__(self, dataset, count, workers=2, desc='generating', progress=True):
+        if count < 1:
+            raise ValueError(f"count must be >= 1, got {count}")
+        dataset.length = count
+        self.items = []
+        started = time.perf_counter()
+        loader = DataLoader(dataset, batch_size=None, num_workers=workers)
+        for item in tqdm(loader, total=count, desc=desc, unit='sample', disable=not progress,
+                         leave=False):
+            self.items.append(self._pack(item))
+        self.seconds = time.perf_counter() - started
+
+    @classmethod
+    def _pack(cls, item):
+        packed = {key: item[key].clone() for key in cls.KEYS}
+        labelled = item['pos'].flatten() > 0
+        background = (item['pos'].flatten()[~labelled] == 0).all() and \
+            (item['cos'].flatten()[~labelled] == 1).all() and \
+            (item['sin'].flatten()[~labelled] == 0).all() and \
+            (item['width'].flatten()[~labelled] == 0).all()
+        if not (background and (item['pos'].flatten()[labelled] == 1).all()):
+            raise ValueError("target maps are not GG-CNN's (pos 0/1, background cos 1, sin 0, "
+                             "width 0)")
+        packed['labelled'] = labelled.nonzero().flatten().to(torch.int32)
+        packed['geometry'] = torch.stack([item[key].flatten()[labelled]
+                                          for key in ('cos', 'sin', 'width')])
+        packed['shape'] = tuple(item['pos'].shape)
+        return packed
+
+    def __len__(self):
+        return len(self.items)
+
+    def __getitem__(self, index):
+        packed = self.items[index]
+        item = {key: packed[key] for key in self.KEYS}
+        labelled = packed['labelled'].long()
+        for key, background, values in (('pos', 0.0, None), ('cos', 1.0, 0), ('sin', 0.0, 1),
+                                        ('width', 0.0, 2)):
+            flat = torch.full((int(np.prod(packed['shape'])),), background, dtype=torch.float32)
+            flat[labelled] = 1.0 if values is None else packed['geometry'][values]
+            item[key] = flat.view(packed['shape'])
+        return item
 
 
 def _batches(loader):
@@ -40,102 +111,229 @@ def _batches(loader):
             raise ValueError("the training dataset yielded no batch")
 
 
-def save_curves(history, path):
-    """PNG of the training loss per epoch and the held-out IoU success rate."""
-    import matplotlib
-    matplotlib.use('Agg')
-    import matplotlib.pyplot as plt
-    figure, (loss_axis, iou_axis) = plt.subplots(1, 2, figsize=(10, 4))
-    epochs = [entry['epoch'] for entry in history]
-    loss_axis.plot(epochs, [entry['loss'] for entry in history], marker='o')
-    loss_axis.set(xlabel='epoch', ylabel='mean training loss', yscale='log', title='GG-CNN loss')
-    iou_axis.plot(epochs, [100 * entry['iou_success'] for entry in history], marker='o')
-    iou_axis.set(xlabel='epoch', ylabel='IoU success [%]', ylim=(0, 100),
-                 title='held-out IoU success')
-    figure.tight_layout()
-    figure.savefig(path, dpi=100)
-    plt.close(figure)
+def _autocast(device, precision):
+    return torch.autocast(torch.device(device).type, torch.bfloat16,
+                          enabled=precision == 'bf16')
+
+
+@torch.no_grad()
+def evaluate_held_out(model, loader, device='cpu', precision='fp32', keep=0):
+    """GG-CNN's IoU success over a loader, with the quality map's reach.
+
+    Returns a dict: correct, total, iou_success, q_max_positive / q_max_elsewhere (medians over
+    the samples of the raw quality map's maximum on the target's positive pixels and off them;
+    detection needs > 0.2 after smoothing) and, for the first ``keep`` samples, the inputs,
+    quality maps, detections and ground truth for a picture.
+    """
+    was_training = model.training
+    model.eval()
+    correct, on_labels, off_labels, kept = 0, [], [], []
+    from .evaluation import batch_iou_success
+    try:
+        for batch in loader:
+            with _autocast(device, precision):
+                predictions = model(batch['x'].to(device, memory_format=torch.channels_last))
+            predictions = [p.float().cpu() for p in predictions]
+            successes = batch_iou_success(predictions, batch['grasps'], batch['num_grasps'])
+            correct += sum(successes)
+            quality = predictions[0][:, 0]
+            positive = batch['pos'][:, 0] > 0
+            for i, success in enumerate(successes):
+                if positive[i].any():
+                    on_labels.append(float(quality[i][positive[i]].max()))
+                off_labels.append(float(quality[i][~positive[i]].max()))
+                if len(kept) < keep:
+                    maps = post_process_output(*(p[i] for p in predictions))
+                    kept.append({'x': batch['x'][i, 0].numpy(), 'quality': maps[0],
+                                 'detected': detect_grasps(*maps),
+                                 'grasps': batch['grasps'][i, :int(batch['num_grasps'][i])]
+                                 .numpy(), 'success': bool(success)})
+    finally:
+        model.train(was_training)
+    total = len(off_labels)
+    return {'correct': int(correct), 'total': total,
+            'iou_success': correct / total if total else 0.0,
+            'q_max_positive': float(np.median(on_labels)) if on_labels else 0.0,
+            'q_max_elsewhere': float(np.median(off_labels)) if off_labels else 0.0,
+            'samples': kept}
 
 
 def train(model, train_loader, val_loader, *, epochs=30, batches_per_epoch=1000, steps=None,
-          lr=1e-3, device='cpu', out_dir=None, progress=True):
-    """Train ``model`` and validate after every epoch. ``steps`` caps the total batch count.
+          lr=1e-3, device='cpu', out_dir=None, progress=True, eval_every=None,
+          precision='fp32', keep=0, positive_weight=1.0):
+    """Train ``model``, validating every ``eval_every`` steps (default: every epoch) and after
+    the last step.
 
-    Returns a dict with 'history' (per epoch: loss, iou_success, correct, total), 'samples',
-    'train_seconds' and 'samples_per_second' (training steps only, validation excluded).
+    ``steps`` caps the total batch count. Returns a dict with 'history' (per validation: steps,
+    epoch, mean training loss since the last one, iou_success, correct, total, the quality
+    maxima), 'final' (the last validation, with ``keep`` samples for a picture), 'samples',
+    'train_seconds', 'eval_seconds' and 'samples_per_second' (training steps only, validation
+    excluded).
     """
     # channels_last halves the step time of GG-CNN's large-kernel (transposed)
     # convolutions on CPU (oneDNN), the same arithmetic in another memory layout.
     model.to(device, memory_format=torch.channels_last)
     optimiser = torch.optim.Adam(model.parameters(), lr=lr)
+    total_steps = epochs * batches_per_epoch if steps is None else min(steps,
+                                                                       epochs * batches_per_epoch)
+    eval_every = eval_every or batches_per_epoch
     batches = _batches(train_loader)
-    history, samples, train_seconds, step, best = [], 0, 0.0, 0, -1.0
+    history, samples, train_seconds, eval_seconds = [], 0, 0.0, 0.0
     if out_dir:
         os.makedirs(out_dir, exist_ok=True)
-    for epoch in range(epochs):
-        if steps is not None and step >= steps:
-            break
-        count = batches_per_epoch if steps is None else min(batches_per_epoch, steps - step)
-        model.train()
-        loss_sum = 0.0
-        started = time.perf_counter()
-        bar = tqdm(range(count), desc=f"epoch {epoch}", disable=not progress, leave=False)
-        for _ in bar:
-            batch = next(batches)
-            x = batch['x'].to(device, non_blocking=True, memory_format=torch.channels_last)
-            targets = [batch[k].to(device, non_blocking=True)
-                       for k in ('pos', 'cos', 'sin', 'width')]
-            loss, _, _ = model.compute_loss(x, targets)
-            optimiser.zero_grad()
-            loss.backward()
-            optimiser.step()
-            loss_sum += loss.item()
-            samples += x.shape[0]
-            step += 1
-            bar.set_postfix(loss=f"{loss.item():.4f}")
-        train_seconds += time.perf_counter() - started
-        correct, total = evaluate_iou(model, val_loader, device)
-        success = correct / total if total else 0.0
-        entry = {'epoch': epoch, 'loss': loss_sum / count, 'iou_success': success,
-                 'correct': correct, 'total': total, 'steps': step}
-        history.append(entry)
-        if progress:
-            tqdm.write(f"epoch {epoch}: loss {entry['loss']:.4f}, held-out IoU success "
-                       f"{correct}/{total} = {100 * success:.1f}%")
-        if out_dir:
-            torch.save(model.state_dict(), os.path.join(
-                out_dir, f"epoch_{epoch:02d}_iou_{success:.2f}_statedict.pt"))
-            if success > best:
-                best = success
-                torch.save(model.state_dict(), os.path.join(out_dir, 'best_statedict.pt'))
-    return {'history': history, 'samples': samples, 'train_seconds': train_seconds,
+    model.train()
+    loss_sum, loss_count = 0.0, 0
+    bar = tqdm(range(1, total_steps + 1), desc='training', unit='step', disable=not progress,
+               leave=False)
+    started = time.perf_counter()
+    for step in bar:
+        batch = next(batches)
+        x = batch['x'].to(device, non_blocking=True, memory_format=torch.channels_last)
+        targets = [batch[k].to(device, non_blocking=True) for k in TARGETS]
+        with _autocast(device, precision):
+            loss = model.compute_loss(x, targets, positive_weight)['loss']
+        optimiser.zero_grad()
+        loss.backward()
+        optimiser.step()
+        loss_sum += loss.item()
+        loss_count += 1
+        samples += x.shape[0]
+        bar.set_postfix(loss=f"{loss.item():.4f}")
+        if step % eval_every == 0 or step == total_steps:
+            train_seconds += time.perf_counter() - started
+            evaluated = time.perf_counter()
+            result = evaluate_held_out(model, val_loader, device, precision,
+                                       keep if step == total_steps else 0)
+            eval_seconds += time.perf_counter() - evaluated
+            entry = {'steps': step, 'epoch': (step - 1) // batches_per_epoch,
+                     'loss': loss_sum / loss_count, 'train_seconds': train_seconds,
+                     **{k: v for k, v in result.items() if k != 'samples'}}
+            history.append(entry)
+            loss_sum, loss_count = 0.0, 0
+            if progress:
+                tqdm.write(f"step {step}: loss {entry['loss']:.4f}, held-out IoU success "
+                           f"{entry['correct']}/{entry['total']} = "
+                           f"{100 * entry['iou_success']:.1f}%, max quality on labels "
+                           f"{entry['q_max_positive']:.2f}, elsewhere "
+                           f"{entry['q_max_elsewhere']:.2f}")
+            if out_dir and step % batches_per_epoch == 0:
+                torch.save(model.state_dict(), os.path.join(
+                    out_dir, f"epoch_{entry['epoch']:02d}_statedict.pt"))
+            started = time.perf_counter()
+    bar.close()
+    train_seconds += time.perf_counter() - started
+    return {'history': history, 'final': result, 'samples': samples,
+            'train_seconds': train_seconds,
+            'eval_seconds': eval_seconds,
             'samples_per_second': samples / train_seconds if train_seconds else 0.0}
+
+
+def save_curves(history, path, title=''):
+    """PNG: training loss, held-out IoU success and the quality-map maxima against steps."""
+    import matplotlib
+    matplotlib.use('Agg')
+    import matplotlib.pyplot as plt
+    figure, (loss_axis, iou_axis, q_axis) = plt.subplots(1, 3, figsize=(14, 4))
+    steps = [entry['steps'] for entry in history]
+    loss_axis.plot(steps, [entry['loss'] for entry in history], marker='o')
+    loss_axis.set(xlabel='training step', ylabel='mean training loss', yscale='log',
+                  title='GG-CNN loss')
+    iou_axis.plot(steps, [100 * entry['iou_success'] for entry in history], marker='o')
+    iou_axis.set(xlabel='training step', ylabel='IoU success [%]', ylim=(0, 100),
+                 title=f"held-out IoU success ({history[-1]['total']} samples)")
+    q_axis.plot(steps, [entry['q_max_positive'] for entry in history], marker='o',
+                label='on labelled pixels')
+    q_axis.plot(steps, [entry['q_max_elsewhere'] for entry in history], marker='o',
+                label='elsewhere')
+    q_axis.axhline(PEAK_THRESHOLD, color='grey', ls='--', label='detection threshold')
+    q_axis.set(xlabel='training step', ylabel='median of the per-crop maximum',
+               title='held-out quality map')
+    q_axis.legend()
+    if title:
+        figure.suptitle(title)
+    figure.tight_layout()
+    figure.savefig(path, dpi=100)
+    plt.close(figure)
+
+
+def _outline(ax, rect, colour, width):
+    corners = np.vstack([rect, rect[:1]])
+    ax.plot(corners[:, 1], corners[:, 0], color=colour, lw=width)
+
+
+def save_predictions(samples, path, columns=6):
+    """PNG of held-out crops: depth with ground truth (green) and the detected grasp (red,
+    its opening edges thick), and the network's smoothed quality map below each."""
+    import matplotlib
+    matplotlib.use('Agg')
+    import matplotlib.pyplot as plt
+    columns = min(columns, len(samples))
+    rows = 2 * ((len(samples) + columns - 1) // columns)
+    figure, axes = plt.subplots(rows, columns, figsize=(2.6 * columns, 2.6 * rows),
+                                squeeze=False)
+    for ax in axes.flat:
+        ax.set_axis_off()
+    for k, sample in enumerate(samples):
+        top, bottom = axes[2 * (k // columns)][k % columns], axes[2 * (k // columns) + 1][k % columns]
+        x = np.ma.masked_where(sample['x'] == 0, sample['x'])
+        top.imshow(x, cmap='gray')
+        top.set_facecolor('black')
+        for rect in sample['grasps']:
+            _outline(top, rect, 'lime', 0.8)
+        for rect in sample['detected']:
+            _outline(top, rect, 'red', 1.0)
+            top.plot(rect[:2, 1], rect[:2, 0], color='red', lw=2.5)
+            top.plot(rect[2:, 1], rect[2:, 0], color='red', lw=2.5)
+        verdict = 'correct' if sample['success'] else ('wrong' if sample['detected']
+                                                        else 'no detection')
+        top.set_title(verdict, fontsize=8, color='green' if sample['success'] else 'red')
+        image = bottom.imshow(sample['quality'], cmap='magma', vmin=0, vmax=1)
+        bottom.set_title(f"quality, max {sample['quality'].max():.2f}", fontsize=8)
+    figure.colorbar(image, ax=axes.ravel().tolist(), shrink=0.5, label='grasp quality')
+    figure.suptitle('held-out predictions: green ground truth, red detection '
+                    '(thick: opening edges)')
+    figure.savefig(path, dpi=90)
+    plt.close(figure)
 
 
 def build_parser():
     parser = argparse.ArgumentParser(prog='python -m torch_data.train', description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument('--recipe', default='cpu', choices=sorted(RECIPES),
+                        help='training recipe (torch_data.recipes); options below override it')
     data = parser.add_argument_group('data')
     data.add_argument('--seed', type=int, default=0, help='base seed of the training stream')
     data.add_argument('--val-seed', type=int, default=1, help='seed of the held-out set')
     data.add_argument('--sensor', default='rc_visard65', choices=('rc_visard65', 'rc_visard160'))
     data.add_argument('--objects', type=int, nargs=2, default=(1, 1), metavar=('MIN', 'MAX'))
-    data.add_argument('--crop', type=int, default=300, help='network input size (px)')
+    data.add_argument('--crop', type=int, default=None, help='network input size (px)')
     data.add_argument('--crop-mode', default='center', choices=('center', 'random', 'objects'))
     data.add_argument('--bin', action='store_true', help='scenes in a load carrier')
     data.add_argument('--test-families', type=int, nargs='+', default=None,
                       help='held-out family ids (default: torch_data.family_split(0))')
     data.add_argument('--config', type=json.loads, default=None,
                       help='extra native generator config as JSON, e.g. \'{"width": 640}\'')
-    data.add_argument('--val-samples', type=int, default=100,
+    data.add_argument('--cache', type=int, default=None,
+                      help='generate this many training samples once and reuse them '
+                           '(0: a fresh sample per item)')
+    data.add_argument('--val-samples', type=int, default=200,
                       help='size of the fixed held-out validation set')
     data.add_argument('--workers', type=int, default=2, help='DataLoader workers')
     optim = parser.add_argument_group('optimisation')
     optim.add_argument('--epochs', type=int, default=30)
     optim.add_argument('--batches-per-epoch', type=int, default=1000)
     optim.add_argument('--steps', type=int, default=None, help='stop after this many batches')
-    optim.add_argument('--batch-size', type=int, default=8)
-    optim.add_argument('--lr', type=float, default=1e-3)
+    optim.add_argument('--eval-every', type=int, default=None,
+                       help='validate every N steps (default: every epoch)')
+    optim.add_argument('--batch-size', type=int, default=None)
+    optim.add_argument('--lr', type=float, default=None)
+    optim.add_argument('--positive-weight', type=float, default=None,
+                       help='loss weight of labelled pixels (1: GG-CNN\'s loss)')
+    optim.add_argument('--precision', default='fp32', choices=('fp32', 'bf16'),
+                       help='bf16: torch.autocast (fast only on CPUs with AMX or AVX512-BF16)')
+    optim.add_argument('--threads', type=int, default=None,
+                       help='torch threads (default: all cores while nothing else runs, else '
+                            'the cores the DataLoader workers leave)')
     optim.add_argument('--torch-seed', type=int, default=0, help='seed of the weight init')
     parser.add_argument('--device', default=None, help='default: cuda if available, else cpu')
     parser.add_argument('--out', default='out/train', help='checkpoint/plot directory')
@@ -143,41 +341,92 @@ def build_parser():
     return parser
 
 
-def main(argv=None):
-    args = build_parser().parse_args(argv)
-    for name in ('epochs', 'batches_per_epoch', 'batch_size', 'val_samples'):
-        if getattr(args, name) < 1:
-            raise SystemExit(f"--{name.replace('_', '-')} must be >= 1")
-    if args.workers < 0:
-        raise SystemExit("--workers must be >= 0")
-    if args.steps is not None and args.steps < 1:
-        raise SystemExit("--steps must be >= 1")
+def resolve_recipe(args):
+    """The recipe named by --recipe with the options given explicitly applied."""
+    overrides = {name: getattr(args, name) for name in ('crop', 'cache', 'batch_size', 'lr',
+                                                       'positive_weight')
+                 if getattr(args, name) is not None}
+    recipe = RECIPES[args.recipe].with_changes(**overrides)
+    if recipe.cache < 0:
+        raise SystemExit("--cache must be >= 0")
+    return recipe
+
+
+def run(args):
+    """The main job's three stages; returns the result dict written to history.json."""
     from .dataset import RcStreamDataset
-    common = dict(sensor=args.sensor, objects=tuple(args.objects), crop=args.crop,
-                  crop_mode=args.crop_mode, bin=args.bin, test_families=args.test_families,
-                  config=args.config)
-    train_set = RcStreamDataset(args.seed, split='train', **common)
-    val_set = RcStreamDataset(args.val_seed, split='test', length=args.val_samples, **common)
+    recipe = resolve_recipe(args)
     device = args.device or ('cuda' if torch.cuda.is_available() else 'cpu')
+    cores = os.cpu_count() or 1
+    common = dict(sensor=args.sensor, objects=tuple(args.objects), crop=recipe.crop,
+                  crop_mode=args.crop_mode, bin=args.bin, test_families=args.test_families)
+    extra = args.config or {}
+    train_set = RcStreamDataset(args.seed, split='train', best_last=recipe.best_last, **common,
+                                config={**recipe.native_config(training=True), **extra})
+    val_set = RcStreamDataset(args.val_seed, split='test', **common,
+                              config={**recipe.native_config(training=False), **extra})
+    print(f"recipe {recipe.name}: {recipe}\ntraining on {device}\n{train_set}")
+    progress = not args.no_progress
+    timings = {}
+
+    torch.set_num_threads(max(1, args.threads or cores))
+    held_out = CachedSamples(val_set, args.val_samples, args.workers, 'held-out set', progress)
+    generation = held_out.seconds
+    train_items = len(held_out)
+    if recipe.cache:
+        cached = CachedSamples(train_set, recipe.cache, args.workers, 'training set', progress)
+        generation += cached.seconds
+        train_loader = make_loader(cached, recipe.batch_size, 0, shuffle=True, seed=args.seed)
+        train_items += len(cached)
+    else:
+        # Workers generate while the main process trains: leave them their cores.
+        torch.set_num_threads(max(1, args.threads or cores - args.workers))
+        train_loader = make_loader(train_set, recipe.batch_size, args.workers)
+    timings['generation_s'] = generation
+    val_loader = make_loader(held_out, 16, 0)
+
     torch.manual_seed(args.torch_seed)
     model = GGCNN()
-    print(f"training on {device}\n{train_set}\nvalidation: {args.val_samples} held-out samples")
-    result = train(model, make_loader(train_set, args.batch_size, args.workers),
-                   make_loader(val_set, args.batch_size, min(args.workers, 1)),
-                   epochs=args.epochs, batches_per_epoch=args.batches_per_epoch,
-                   steps=args.steps, lr=args.lr, device=device, out_dir=args.out,
-                   progress=not args.no_progress)
-    history = result['history']
+    result = train(model, train_loader, val_loader, epochs=args.epochs,
+                   batches_per_epoch=args.batches_per_epoch, steps=args.steps, lr=recipe.lr,
+                   device=device, out_dir=args.out, progress=progress,
+                   eval_every=args.eval_every, precision=args.precision, keep=12,
+                   positive_weight=recipe.positive_weight)
+    timings['training_s'] = result['train_seconds']
+    timings['evaluation_s'] = result['eval_seconds']
+    history, final = result['history'], result.pop('final')
     torch.save(model.state_dict(), os.path.join(args.out, 'final_statedict.pt'))
+    save_curves(history, os.path.join(args.out, 'curves.png'), f"recipe {recipe.name}")
+    save_predictions(final.pop('samples'), os.path.join(args.out, 'predictions.png'))
+    summary = {'recipe': recipe.name, 'final': final, 'timings': timings,
+               'generated_samples': train_items,
+               'generated_per_second': train_items / generation if generation else 0.0,
+               **result}
     with open(os.path.join(args.out, 'history.json'), 'w') as handle:
-        json.dump({'args': vars(args), **result}, handle, indent=2)
-    save_curves(history, os.path.join(args.out, 'curves.png'))
-    final = history[-1]
+        json.dump({'args': vars(args), **summary}, handle, indent=2)
+    print(f"stages: generation {timings['generation_s']:.1f} s ({train_items} samples, "
+          f"{summary['generated_per_second']:.1f} samples/s), training "
+          f"{timings['training_s']:.1f} s, evaluation {timings['evaluation_s']:.1f} s")
     print(f"training throughput: {result['samples_per_second']:.1f} samples/s "
           f"({result['samples']} samples in {result['train_seconds']:.1f} s)")
     print(f"final held-out IoU success: {final['correct']}/{final['total']} = "
           f"{100 * final['iou_success']:.1f}%")
-    return result
+    print(f"wrote {args.out}/curves.png, {args.out}/predictions.png")
+    return summary
+
+
+def main(argv=None):
+    args = build_parser().parse_args(argv)
+    for name in ('epochs', 'batches_per_epoch', 'batch_size', 'val_samples', 'crop'):
+        if getattr(args, name) is not None and getattr(args, name) < 1:
+            raise SystemExit(f"--{name.replace('_', '-')} must be >= 1")
+    if args.workers < 0:
+        raise SystemExit("--workers must be >= 0")
+    for name in ('steps', 'eval_every', 'threads'):
+        if getattr(args, name) is not None and getattr(args, name) < 1:
+            raise SystemExit(f"--{name.replace('_', '-')} must be >= 1")
+    os.makedirs(args.out, exist_ok=True)
+    return run(args)
 
 
 if __name__ == '__main__':

@@ -20,7 +20,61 @@ def test_ggcnn_loss_is_sum_of_four_mse_terms():
     model = GGCNN()
     x = torch.randn(2, 1, 96, 96)
     targets = tuple(torch.rand(2, 1, 96, 96) for _ in range(4))
-    loss, parts, preds = model.compute_loss(x, targets)
+    result = model.compute_loss(x, targets)
+    preds = [result['pred'][k] for k in ('pos', 'cos', 'sin', 'width')]
     expected = sum(((p - t) ** 2).mean() for p, t in zip(preds, targets))
-    torch.testing.assert_close(loss, expected)
-    assert set(parts) == {'p_loss', 'cos_loss', 'sin_loss', 'width_loss'}
+    torch.testing.assert_close(result['loss'], expected)
+    assert set(result['losses']) == {'p_loss', 'cos_loss', 'sin_loss', 'width_loss'}
+
+
+class SeparateHeads(GGCNN):
+    """GG-CNN's forward as written upstream: the four heads one by one."""
+    def forward(self, x):
+        for layer in (self.conv1, self.conv2, self.conv3, self.convt1, self.convt2, self.convt3):
+            x = torch.relu(layer(x))
+        return (self.pos_output(x), self.cos_output(x), self.sin_output(x), self.width_output(x))
+
+
+def test_stacked_heads_compute_ggcnns_four_maps():
+    torch.manual_seed(1)
+    model = GGCNN()
+    reference = SeparateHeads()
+    reference.load_state_dict(model.state_dict())
+    x = torch.randn(2, 1, 96, 96)
+    for ours, theirs in zip(model(x), reference(x)):
+        torch.testing.assert_close(ours, theirs, rtol=1e-5, atol=1e-5)
+
+
+def test_positive_weight_scales_the_labelled_pixels_terms():
+    torch.manual_seed(2)
+    model = GGCNN()
+    x = torch.randn(2, 1, 48, 48)
+    pos = (torch.rand(2, 1, 48, 48) > 0.9).float()
+    targets = (pos,) + tuple(torch.rand(2, 1, 48, 48) for _ in range(3))
+    plain = model.compute_loss(x, targets)
+    weighted = model.compute_loss(x, targets, positive_weight=10.0)
+    preds = [plain['pred'][k] for k in ('pos', 'cos', 'sin', 'width')]
+    expected = sum(((1 + 9 * pos) * (p - t) ** 2).mean() for p, t in zip(preds, targets))
+    torch.testing.assert_close(weighted['loss'], expected)
+    torch.testing.assert_close(model.compute_loss(x, targets, positive_weight=1.0)['loss'],
+                               plain['loss'])
+
+
+def test_labelled_geometry_averages_angle_and_width_over_the_labels_only():
+    torch.manual_seed(3)
+    model = GGCNN()
+    x = torch.randn(2, 1, 48, 48)
+    pos = torch.zeros(2, 1, 48, 48)
+    pos[0, 0, 10:20, 10:30] = 1.0
+    targets = (pos,) + tuple(torch.rand(2, 1, 48, 48) for _ in range(3))
+    result = model.compute_loss(x, targets, positive_weight=5.0, labelled_geometry=True)
+    pred = result['pred']
+    torch.testing.assert_close(result['losses']['p_loss'],
+                               ((1 + 4 * pos) * (pred['pos'] - pos) ** 2).mean())
+    for name, target in zip(('cos', 'sin', 'width'), targets[1:]):
+        expected = ((pred[name] - target)[0, 0, 10:20, 10:30] ** 2).mean()
+        torch.testing.assert_close(result['losses'][f'{name}_loss'], expected)
+    # background-only targets: the geometry terms vanish instead of dividing by zero
+    empty = (torch.zeros_like(pos),) + targets[1:]
+    result = model.compute_loss(x, empty, labelled_geometry=True)
+    assert result['losses']['cos_loss'].item() == 0.0

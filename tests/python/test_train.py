@@ -49,7 +49,7 @@ def test_ggcnn_overfits_eight_samples():
     targets = [batch[k] for k in ('pos', 'cos', 'sin', 'width')]
     first = None
     for _ in range(300):
-        loss, _, _ = model.compute_loss(batch['x'], targets)
+        loss = model.compute_loss(batch['x'], targets)['loss']
         first = first if first is not None else loss.item()
         optimiser.zero_grad()
         loss.backward()
@@ -69,8 +69,10 @@ def test_train_loop_on_a_map_dataset_writes_checkpoints(tmp_path):
     assert [entry['steps'] for entry in history] == [2, 4, 5]
     assert all(entry['total'] == 2 for entry in history)
     assert result['samples'] == 10 and result['samples_per_second'] > 0
-    assert (tmp_path / 'best_statedict.pt').exists()
-    assert len(list(tmp_path.glob('epoch_*_statedict.pt'))) == 3
+    # one checkpoint per completed epoch; none is picked on the held-out set
+    assert sorted(p.name for p in tmp_path.glob('*.pt')) == ['epoch_00_statedict.pt',
+                                                             'epoch_01_statedict.pt']
+    assert result['final']['correct'] == history[-1]['correct']
 
 
 def test_perfect_predictions_score_full_iou_success():
@@ -149,7 +151,7 @@ def test_train_cli_short_run(tmp_path, capsys):
     from torch_data.train import main
     out = tmp_path / 'run'
     main(['--steps', '3', '--batches-per-epoch', '2', '--batch-size', '2', '--crop', str(SIZE),
-          '--val-samples', '2', '--workers', '1', '--no-progress', '--out', str(out),
+          '--val-samples', '2', '--cache', '4', '--workers', '1', '--no-progress', '--out', str(out),
           '--config', json.dumps(SMALL_NATIVE)])
     printed = capsys.readouterr().out
     assert 'samples/s' in printed and 'final held-out IoU success' in printed
@@ -197,3 +199,44 @@ def test_train_cli_rejects_bad_sizes(flag, value):
     from torch_data.train import main
     with pytest.raises(SystemExit, match=flag):
         main([flag, value])
+
+
+def test_short_training_on_a_small_fixed_stream_detects_grasps():
+    """The CPU recipe's loss crosses GG-CNN's detection threshold within a short training on
+    16 generated samples and gets grasps right on them: a recipe whose quality map can never
+    reach 0.2 fails here."""
+    pytest.importorskip("sgmgrasp")
+    from torch_data.dataset import RcStreamDataset
+    from torch_data.recipes import RECIPES
+    from torch_data.train import CachedSamples, evaluate_held_out
+    recipe = RECIPES['cpu']
+    stream = RcStreamDataset(5, split='train', crop=SIZE, config=recipe.native_config())
+    samples = CachedSamples(stream, 16, workers=0, progress=False)
+    torch.manual_seed(0)
+    model = GGCNN()
+    result = train(model, make_loader(samples, 8, 0, shuffle=True), make_loader(samples, 16, 0),
+                   epochs=1, batches_per_epoch=100, lr=recipe.lr, progress=False,
+                   positive_weight=recipe.positive_weight)
+    final = result['final']
+    assert final['total'] == 16
+    assert final['q_max_positive'] > 0.2
+    assert final['correct'] > 0, final
+
+
+def test_cached_samples_give_back_the_stream_items_bit_for_bit():
+    pytest.importorskip("sgmgrasp")
+    from torch_data.dataset import RcStreamDataset
+    from torch_data.train import CachedSamples
+    stream = RcStreamDataset(3, split='train', crop=SIZE, config=SMALL_NATIVE, best_last=True)
+    cached = CachedSamples(stream, 6, workers=1, progress=False)
+    assert len(cached) == 6
+    for index in range(6):
+        expected = stream.get(index)
+        item = cached[index]
+        for key in CachedSamples.KEYS + ('pos', 'cos', 'sin', 'width'):
+            assert torch.equal(item[key], expected[key]), key
+    labelled = [int(cached.items[i]['labelled'].numel()) for i in range(6)]
+    assert sum(labelled) > 0
+    with pytest.raises(ValueError, match="target maps"):
+        bad = dict(expected, cos=torch.zeros_like(expected['cos']))
+        CachedSamples._pack(bad)

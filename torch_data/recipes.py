@@ -1,0 +1,77 @@
+"""Training recipes: the paper's, and the CPU recipe the main job uses.
+
+A recipe fixes what GG-CNN is trained on and how: the sensor mode and crop, the *training*
+labels (the annotator's pruning tiles and the order the target maps are drawn in), the loss
+weighting, the learning rate, the batch size, and whether training samples are streamed fresh or
+generated once and reused. It never touches the evaluation: held-out samples are annotated with
+the paper's label density, cropped with the same crop rule as the training samples, and scored
+with GG-CNN's IoU rule (``torch_data.evaluation``), whatever the recipe.
+
+* ``paper``: section IV-A of the paper with GG-CNN's defaults (Adam 1e-3, batch 8, the summed
+  MSE loss), the annotator's default 16 x 12 tiles, the sensor's 640 x 480 and GG-CNN's 300 px
+  crop, and a fixed set of 12,000 training images (the paper's rc_49 split) reused every epoch.
+* ``paper_medium``: the same recipe in the sensor mode and crop of ``cpu``, so that a same-run
+  comparison with ``cpu`` measures the training changes alone.
+* ``cpu``: what trains on a 2-core machine within minutes; its ``changes`` list every
+  difference from ``paper`` (README, "Training recipes", has the measured comparison).
+"""
+
+from dataclasses import dataclass, field, replace
+
+# rc_visard's "Medium" depth mode: 320 x 240, half the focal length of the 640 x 480 mode.
+MEDIUM_MODE = {'width': 320, 'height': 240, 'focal_px': 271.5, 'cx': 159.5, 'cy': 119.5,
+               'sgm': {'num_disparities': 64}}
+# The annotator's default pruning tiles, which the paper's data and every held-out set use.
+PAPER_TILES = (16, 12)
+
+
+@dataclass(frozen=True)
+class Recipe:
+    name: str
+    lr: float = 1e-3
+    batch_size: int = 8
+    # Loss weight of a labelled pixel against a background one (GGCNN.compute_loss); 1 = GG-CNN.
+    positive_weight: float = 1.0
+    crop: int = 300
+    sensor_mode: dict = field(default_factory=dict)
+    tiles: tuple = PAPER_TILES
+    # Draw each training sample's target maps best rectangle last (RcStreamDataset best_last).
+    best_last: bool = False
+    # 0: every training item is a fresh sample of the stream; N > 0: N samples are generated
+    # once and the training reshuffles them every pass.
+    cache: int = 12000
+    changes: tuple = ()
+
+    def native_config(self, training=True):
+        """Native generator config: the sensor mode, plus the recipe's label density for the
+        training stream (``training=False``: the paper's density, for held-out sets)."""
+        config = {key: (dict(value) if isinstance(value, dict) else value)
+                  for key, value in self.sensor_mode.items()}
+        tiles = self.tiles if training else PAPER_TILES
+        if tiles != PAPER_TILES:
+            config['annotation'] = {'tiles_x': tiles[0], 'tiles_y': tiles[1]}
+        return config
+
+    def with_changes(self, **overrides):
+        """This recipe with some fields replaced (e.g. from command-line options)."""
+        return replace(self, **overrides)
+
+
+_PAPER = Recipe('paper')
+RECIPES = {
+    'paper': _PAPER,
+    'paper_medium': _PAPER.with_changes(name='paper_medium', crop=192, sensor_mode=MEDIUM_MODE,
+                                        cache=1500),
+    'cpu': Recipe(
+        'cpu', lr=3e-3, positive_weight=10.0, crop=192, sensor_mode=MEDIUM_MODE, tiles=(32, 24),
+        best_last=True, cache=1500,
+        changes=(
+            "sensor in rc_visard's 320 x 240 Medium depth mode with a 192 px crop (the same "
+            "crop rule): a training step costs 0.35x and a sample about 0.5x of 640 x 480 / 300",
+            "1500 training images generated once and reused (the paper: 12,000)",
+            "labelled pixels weigh 10x in the loss (GG-CNN: 1x)",
+            "Adam learning rate 3e-3 (GG-CNN: 1e-3)",
+            "training labels pruned on 32 x 24 tiles instead of 16 x 12 (held-out labels keep "
+            "16 x 12), target maps drawn best rectangle last",
+        )),
+}

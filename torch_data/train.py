@@ -25,7 +25,8 @@ import torch
 from torch.utils.data import DataLoader
 from tqdm import tqdm
 
-from .evaluation import PEAK_THRESHOLD, detect_grasps, evaluate_iou, post_process_output
+from .evaluation import (PEAK_THRESHOLD, batch_iou_success, detect_grasps,
+                         post_process_output)
 from .folders import collate_grasps
 from .models import GGCNN
 from .recipes import RECIPES
@@ -128,7 +129,6 @@ def evaluate_held_out(model, loader, device='cpu', precision='fp32', keep=0):
     was_training = model.training
     model.eval()
     correct, on_labels, off_labels, kept = 0, [], [], []
-    from .evaluation import batch_iou_success
     try:
         for batch in loader:
             with _autocast(device, precision):

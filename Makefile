@@ -163,7 +163,7 @@ test-abi: lib
 	$(Q)PKG_CONFIG_PATH=$(BUILD)/uninstalled $(CC) -std=c99 -Wall -Wextra -Werror tests/c/test_api.c \
 	  $$(PKG_CONFIG_PATH=$(BUILD)/uninstalled pkg-config --cflags --libs sgmgrasp) \
 	  -Wl,-rpath,$(CURDIR)/$(BUILD) -o $(BUILD)/abi/test_api
-	$(Q)$(BUILD)/abi/test_api tests/data
+	$(Q)$(BUILD)/abi/test_api
 	$(Q)bad=$$(nm -D --defined-only $(SHARED) | awk '{print $$3}' | grep -v '^sgg_' | grep -v '^_' || true); \
 	  if [ -n "$$bad" ]; then echo "non-API symbols exported: $$bad"; exit 1; fi; \
 	  echo "exports: only sgg_* symbols ($$(nm -D --defined-only $(SHARED) | grep -c ' sgg_'))"
@@ -209,7 +209,7 @@ test-sanitize-abi: deps-system
 	$(Q)mkdir -p build/asan/abi
 	$(Q)$(CC) -std=c99 -Wall -Wextra -Werror $(ASAN_FLAGS) -Ilibsgmgrasp/include tests/c/test_api.c \
 	  -Lbuild/asan -lsgmgrasp -lm -Wl,-rpath,$(CURDIR)/build/asan -o build/asan/abi/test_api
-	$(Q)ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 build/asan/abi/test_api tests/data
+	$(Q)ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 build/asan/abi/test_api
 	$(Q)LD_LIBRARY_PATH=$(CURDIR)/build/asan LD_PRELOAD="$$($(CXX) -print-file-name=libasan.so) $$($(CXX) -print-file-name=libubsan.so)" \
 	  ASAN_OPTIONS=detect_leaks=0 UBSAN_OPTIONS=print_stacktrace=1 \
 	  $(VPY) tests/fuzz/fuzz_sgmgrasp.py --configs 300 --meshes 300 --generate-every 10 --timeout 600

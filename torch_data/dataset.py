@@ -264,7 +264,7 @@ class RcStreamDataset(IterableDataset):
             center = rects.reshape(-1, 2).mean(axis=0).astype(np.int64)
             return int(center[0]), int(center[1])
         if self.crop_mode == 'objects':
-            rows, cols = np.nonzero((sample.mask > 0) & (sample.mask < 255))
+            rows, cols = np.nonzero(sample.object_pixels())
             if rows.size:
                 return int(rows.mean()), int(cols.mean())
         return height // 2, width // 2

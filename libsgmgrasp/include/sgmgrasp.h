@@ -81,10 +81,15 @@ enum sgg_image_kind {
     SGG_IMAGE_LEFT = 0,      /* uint8, W x H, rectified left (reference) image */
     SGG_IMAGE_RIGHT = 1,     /* uint8, W x H, rectified right image */
     SGG_IMAGE_DEPTH_GT = 2,  /* float32 metres, z along the optical axis, 0 where nothing is hit */
-    SGG_IMAGE_MASK = 3,      /* uint8 instance mask: 0 support (plane or bin floor), 1..K object, 255 bin walls */
+    SGG_IMAGE_MASK = 3,      /* uint8 instance mask: SGG_MASK_SUPPORT, 1..K object, SGG_MASK_BIN */
     SGG_IMAGE_DISPARITY = 4, /* float32 pixels, 0 = invalid (only with a matcher) */
     SGG_IMAGE_DEPTH = 5,     /* float32 metres, z = b*f/D, 0 where unmatched (only with a matcher) */
     SGG_IMAGE_CONFIDENCE = 6 /* float32 in [0, 1], 0 where invalid (only with SGG_MATCHER_SGM) */
+};
+/* Values of SGG_IMAGE_MASK besides the object instances 1..K (K <= SGG_MAX_OBJECTS). */
+enum sgg_mask_value {
+    SGG_MASK_SUPPORT = 0,    /* the support: the plane, or the bin floor */
+    SGG_MASK_BIN = 255       /* the bin walls, which grasps keep their jaws clear of */
 };
 enum sgg_pixel_format { SGG_FORMAT_U8 = 0, SGG_FORMAT_F32 = 1 };
 enum sgg_shape_category {
@@ -94,13 +99,10 @@ enum sgg_shape_category {
 
 /* ---- Semi-Global Matching parameters (our matcher) ----
  * paths = 8 (the default) is the most accurate; paths = 3 (OpenCV SGBM_3WAY's set)
- * and 5 (SGBM's set) are one top-down sweep each, about 2.7x and 2.2x faster at VGA
- * (3.5-3.8x and ~3x faster than OpenCV's SGBM_3WAY on 2 threads, and still denser
- * and with fewer bad pixels than every OpenCV mode on rendered pairs; see the
- * README). Peak working memory: about 2 bytes per pixel per disparity of the image
- * stripes in flight (one stripe of ~120 rows per thread) with 4, 8 or 16 paths, e.g.
- * 52 MB for 640x480 with 128 disparities and 8 paths on 2 threads; 3 and 5 paths
- * need no stored sum (~12 MB). Exact formula: libsgmgrasp/src/sgm.hpp. */
+ * and 5 (SGBM's set) are one top-down sweep each, faster and a little less accurate
+ * (measured in the README). Peak working memory: about 2 bytes per pixel per disparity
+ * of the image stripes in flight (one stripe of ~120 rows per thread) with 4, 8 or 16
+ * paths; 3 and 5 paths need no stored sum (a few MB). */
 typedef struct sgg_sgm_params {
     int32_t min_disparity;      /* [0, 512] */
     int32_t num_disparities;    /* multiple of 16 in [16, 256] */
@@ -146,8 +148,8 @@ typedef struct sgg_annotate_params {
     float gripper_max_opening;     /* metres, [0.001, 2] */
     float finger_width;            /* metres, along the jaw axis, [1e-4, 0.5] */
     float finger_thickness;        /* metres, along the opening axis, [1e-4, 0.5] */
-    float opening_margin;          /* [0, 4], see libsgmgrasp/src/annotate.hpp */
-    float jaw_fraction;            /* [0.01, 4], see libsgmgrasp/src/annotate.hpp */
+    float opening_margin;          /* [0, 4]: opening = projected contact distance x (1 + margin) */
+    float jaw_fraction;            /* [0.01, 4]: jaw = fraction x opening (0.5: GG-CNN's drawing) */
     int32_t tiles_x, tiles_y;      /* pruning tiles, [1, 4096] */
     float weight_distance;         /* w1, [0, 1000] */
     float weight_antipodality;     /* w2, [0, 1000] */
@@ -275,7 +277,11 @@ typedef struct sgg_sample_info {
 
 /* Thread safety: an sgg_ctx, sgg_sample or sgg_matcher must not be used by two
  * threads at once; different handles may be used concurrently from different
- * threads. The library has no mutable global state. */
+ * threads. The process-wide state the library touches is guarded: ODE's global
+ * random generator is reseeded per drop under a lock (drops of different contexts
+ * take turns), and SGG_MATCHER_OPENCV_SGBM sets OpenCV's process-wide thread count for
+ * the duration of each match and restores it after (an OpenCV user in the same
+ * process sees it meanwhile). */
 typedef struct sgg_ctx sgg_ctx;
 typedef struct sgg_sample sgg_sample;
 typedef struct sgg_matcher sgg_matcher;

@@ -9,6 +9,7 @@
 
 #include "config.hpp"
 #include "context.hpp"
+#include "embree_scene.hpp"
 #include "error.hpp"
 #include "procedural.hpp"
 #include "sgbm_opencv.hpp"
@@ -22,6 +23,8 @@ static_assert(int(kInvalidArgument) == SGG_EINVAL && int(kOutOfMemory) == SGG_EN
                   int(kInternal) == SGG_EINTERNAL,
               "error.hpp and sgmgrasp.h disagree on status codes");
 static_assert(sizeof(Grasp) == sizeof(sgg_grasp), "Grasp must mirror sgg_grasp");
+static_assert(kSupportInstance == SGG_MASK_SUPPORT && kBinInstance == SGG_MASK_BIN,
+              "embree_scene.hpp and sgmgrasp.h disagree on the mask values");
 
 struct sgg_ctx {
     Context impl;

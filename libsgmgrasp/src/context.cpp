@@ -158,9 +158,10 @@ void Context::generate(uint64_t seed, Sample& out) {
     // The second light hangs above and beside the camera, like a room light.
     settings.second_light_position = camera_from_world * (camera_position + Vec3d(0.4, 0.3, 0.6));
     // Auto exposure, as the sensor's own: the projector's irradiance falls with
-    // the squared distance, so the exposure grows with it (relative to 0.5 m).
+    // the squared distance, so the exposure grows with it (relative to kReferenceDistanceM).
     const double aim_distance = std::max(0.1, out.world_from_camera.translation().z() - scene.bin.floor_top());
-    settings.exposure = config_.exposure * (aim_distance / 0.5) * (aim_distance / 0.5);
+    const double relative_distance = aim_distance / kReferenceDistanceM;
+    settings.exposure = config_.exposure * relative_distance * relative_distance;
     settings.gain = config_.gain;
     settings.shot_noise = config_.shot_noise;
     settings.read_noise = config_.read_noise;

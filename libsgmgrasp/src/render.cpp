@@ -13,6 +13,7 @@ namespace {
 constexpr int kBlock = 4;           // 4x4 pixels = one 16-ray packet
 constexpr int kBandRows = 8;        // rows per parallel task
 constexpr float kShadowEpsilon = 1e-4f;
+constexpr float kReferenceDistance2 = float(kReferenceDistanceM * kReferenceDistanceM);
 
 struct Camera {
     Vec3f origin;
@@ -240,8 +241,9 @@ private:
             const Vec3f to_proj = projector_.position() - p;
             const float dist2 = to_proj.squaredNorm();
             const Vec3f l = to_proj / std::sqrt(dist2);
-            // Irradiance normalised so that a lit dot at 0.5 m facing the projector gets `power`.
-            const float irradiance = float(projector_.power()) * lanes.pattern[i] * 0.25f / dist2;
+            // Irradiance normalised so that a lit dot at kReferenceDistanceM facing the
+            // projector gets `power`.
+            const float irradiance = float(projector_.power()) * lanes.pattern[i] * kReferenceDistance2 / dist2;
             projector_term = irradiance * std::max(0.0f, n.dot(l));
             if (m.specular > 1e-3f) {
                 const Vec3f h = (l + lanes.view[i]).normalized();
@@ -251,7 +253,7 @@ private:
         float second = 0.0f;
         if (second_cosine > 0) {
             const float dist2 = (s_.second_light_position.cast<float>() - p).squaredNorm();
-            second = float(s_.second_light_power) * second_cosine * 0.25f / dist2;
+            second = float(s_.second_light_power) * second_cosine * kReferenceDistance2 / dist2;
         }
         return albedo * (float(s_.ambient) + projector_term + second) + specular_term;
     }

@@ -17,13 +17,18 @@
 
 namespace sgg::detail {
 
+// The distance at which the light powers and the exposure are stated: a lit dot this far
+// from the projector, facing it, gets `projector_power`; `exposure` applies at this
+// camera height (the sensor's auto exposure scales it with the squared height).
+constexpr double kReferenceDistanceM = 0.5;
+
 struct RenderSettings {
     Intrinsics intrinsics;
     double ambient = 0.08;
     bool second_light = false;
     double second_light_power = 0.5;
     Vec3d second_light_position = Vec3d::Zero();  // left camera frame
-    double exposure = 0.8;     // radiance -> digital numbers (x 255)
+    double exposure = 0.8;     // radiance -> digital numbers (x 255), at this view's height
     double gain = 1.0;
     double shot_noise = 0.3;   // std = shot_noise * sqrt(signal in DN)
     double read_noise = 1.0;   // std in DN

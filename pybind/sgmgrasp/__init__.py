@@ -11,6 +11,8 @@ they keep that sample alive.
 """
 from ._core import (
     FAMILY_COUNT,
+    MASK_BIN,
+    MASK_SUPPORT,
     ConcurrentUseError,
     Generator,
     Matcher,
@@ -27,6 +29,8 @@ from ._core import (
 
 __all__ = [
     "FAMILY_COUNT",
+    "MASK_BIN",
+    "MASK_SUPPORT",
     "ConcurrentUseError",
     "SgmGraspWarning",
     "config_fields",

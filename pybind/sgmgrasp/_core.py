@@ -15,6 +15,9 @@ if lib.sgg_version_number() // 10000 != EXPECTED_MAJOR:
     )
 
 FAMILY_COUNT = int(lib.sgg_family_count())
+# Mask values besides the object instances 1..K (enum sgg_mask_value).
+MASK_SUPPORT = int(lib.SGG_MASK_SUPPORT)
+MASK_BIN = int(lib.SGG_MASK_BIN)
 
 _ENUMS = {
     "sensor": {"rc_visard65": lib.SGG_SENSOR_RC_VISARD65, "rc_visard160": lib.SGG_SENSOR_RC_VISARD160},
@@ -260,6 +263,11 @@ class Sample:
     disparity = property(lambda self: self.image("disparity"))
     depth = property(lambda self: self.image("depth"))
     confidence = property(lambda self: self.image("confidence"))
+
+    def object_pixels(self):
+        """Boolean (H, W) array: True where the mask shows an object (neither support nor bin)."""
+        mask = self.mask
+        return (mask != MASK_SUPPORT) & (mask != MASK_BIN)
 
     @property
     def seed(self):

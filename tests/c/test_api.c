@@ -1,5 +1,5 @@
 /* A pure C consumer of libsgmgrasp, linked through pkg-config: exercises the
- * ABI end to end, its error paths and free(NULL). argv[1] = a scratch directory. */
+ * ABI end to end, its error paths and free(NULL). */
 #define _POSIX_C_SOURCE 200809L /* mkdtemp */
 #include <math.h>
 #include <stdio.h>
@@ -236,9 +236,7 @@ static void test_hardening(void) {
     sgg_matcher_free(m);
 }
 
-int main(int argc, char** argv) {
-    (void)argc;
-    (void)argv;
+int main(void) {
     test_version_and_status();
     test_free_null_and_null_handles();
     test_config_errors();

@@ -270,7 +270,8 @@ typedef struct sgg_sample_info {
     double camera_pose[16];        /* world_from_left_camera */
     uint32_t object_count;
     uint32_t grasp_count;
-    int32_t physics_settled;       /* 1 if at rest before the time limit */
+    int32_t physics_settled;       /* 1 if at rest before the time limit and no object left
+                                      more than 1 mm above what supports it (README, "The drop") */
     /* per-stage wall times of the last generation, milliseconds (physics 0 when the scene was reused) */
     double ms_scene, ms_physics, ms_render, ms_match, ms_annotate, ms_total;
 } sgg_sample_info;

@@ -31,7 +31,9 @@ private:
 
 class EmbreeScene {
 public:
-    explicit EmbreeScene(const EmbreeDevice& device);
+    // inside_queries: the scene will answer contains(), which needs Embree's context filter
+    // (every hit along a ray, not only the closest); off for rendering scenes.
+    explicit EmbreeScene(const EmbreeDevice& device, bool inside_queries = false);
     ~EmbreeScene();
     EmbreeScene(const EmbreeScene&) = delete;
     EmbreeScene& operator=(const EmbreeScene&) = delete;
@@ -51,8 +53,14 @@ public:
     };
     bool intersect(const Vec3f& origin, const Vec3f& direction, float t_near, float t_far,
                    Hit& hit) const;
-    // True if p lies inside the scene's closed surfaces (odd number of crossings
-    // along a fixed oblique ray).
+    // True if p lies inside one of the scene's closed surfaces. The surfaces may touch,
+    // share faces or overlap (the bin's walls and floor, a mesh made of convex parts): the
+    // test is a winding number, not a parity. Every triangle a ray crosses counts +1 or -1
+    // by the side it is crossed from, coincident triangles included (each is counted, so a
+    // face shared by two touching parts cancels out); p is inside if the sum is not 0. A ray
+    // that passes within 1e-6 of an edge or vertex (a crossing counted twice, or missed) is
+    // ambiguous, and the next of three fixed oblique directions is tried. Needs
+    // inside_queries.
     bool contains(const Vec3f& p) const;
     // True if anything is hit within (t_near, t_far).
     bool occluded(const Vec3f& origin, const Vec3f& direction, float t_near, float t_far) const;
@@ -60,6 +68,7 @@ public:
 private:
     RTCDevice device_;
     RTCScene scene_ = nullptr;
+    bool inside_queries_ = false;
     std::vector<int32_t> instance_ids_;
 };
 

@@ -182,19 +182,20 @@ void push_inside_bin(const Bin& bin, SceneObject& obj) {
 }
 
 // Lifts objects, lowest first, out of the support and out of the objects
-// already placed beneath them.
-void separate_objects(Scene& scene, const EmbreeDevice& device) {
+// already placed beneath them. Returns, per object, whether it was moved.
+std::vector<bool> separate_objects(Scene& scene, const EmbreeDevice& device) {
     const double floor = scene.bin.floor_top();
     std::vector<size_t> order(scene.objects.size());
     for (size_t i = 0; i < order.size(); ++i) order[i] = i;
     std::sort(order.begin(), order.end(), [&](size_t a, size_t b) {
         return lowest_point(scene.objects[a]) < lowest_point(scene.objects[b]);
     });
-    std::vector<bool> placed(scene.objects.size(), false);
+    std::vector<bool> placed(scene.objects.size(), false), moved(scene.objects.size(), false);
     constexpr double kLiftStep = 0.0005;
     constexpr int kMaxLiftSteps = 400;  // 20 cm: beyond that the drop itself failed
     for (size_t k : order) {
         SceneObject& obj = scene.objects[k];
+        const Vec3d before = obj.pose_world.translation();
         const double sink = floor - lowest_point(obj);
         if (sink > 0) obj.pose_world.translation().z() += sink;
         if (scene.bin.present) push_inside_bin(scene.bin, obj);
@@ -212,14 +213,16 @@ void separate_objects(Scene& scene, const EmbreeDevice& device) {
         for (int step = 0; step < kMaxLiftSteps && penetrates(); ++step)
             obj.pose_world.translation().z() += kLiftStep;
         placed[k] = true;
+        moved[k] = obj.pose_world.translation() != before;
     }
+    return moved;
 }
 
 }  // namespace
 
 size_t count_deep_vertices(const Scene& scene, size_t index, double depth, const EmbreeDevice& device,
                            const std::vector<bool>& against, bool include_bin) {
-    EmbreeScene others(device);
+    EmbreeScene others(device, true);
     bool any = false;
     for (size_t b = 0; b < scene.objects.size(); ++b) {
         if (b == index || !against[b]) continue;
@@ -337,7 +340,14 @@ void simulate_drop(Scene& scene, const PhysicsParams& params, const EmbreeDevice
         pose.translation() = Vec3d(pos[0], pos[1], pos[2]);
         scene.objects[i].pose_world = pose;
     }
-    separate_objects(scene, device);
+    const std::vector<bool> moved = separate_objects(scene, device);
+    // An object the separation moved may have been lifted off what it rested on; ODE's own
+    // rest poses are supported. Only those are measured (the rays cost a few milliseconds).
+    if (std::find(moved.begin(), moved.end(), true) != moved.end()) {
+        const std::vector<double> gaps = support_gaps(scene, device, 0.002, &moved);
+        for (size_t i = 0; i < gaps.size(); ++i)
+            if (moved[i] && gaps[i] > kMaxSupportGap) scene.settled = false;
+    }
 }
 
 }  // namespace sgg::detail

@@ -23,8 +23,12 @@ struct PhysicsParams {
 // ODE's soft contacts between triangle meshes can leave objects a few
 // millimetres inside each other; a final pass lifts each object (lowest first)
 // until none of its vertices lies more than kMaxPenetration inside the support,
-// the bin or an object below it, checked exactly on the meshes with Embree.
+// the bin or an object below it, checked exactly on the meshes with Embree, then
+// measures how far each lifted object now stands above what is below it
+// (support_gaps). scene.settled is true only if ODE came to rest before the time
+// limit and no object is left more than kMaxSupportGap above its support.
 constexpr double kMaxPenetration = 0.0005;
+constexpr double kMaxSupportGap = 0.001;
 // ODE's own messages (dMessage, e.g. "bucket overflow") never reach stderr: they are kept
 // per thread and physics_messages() returns those of this thread's last simulate_drop.
 // ODE's errors and internal assertions (dError, dDebug), which would exit() or abort() the
@@ -37,6 +41,16 @@ const std::vector<std::string>& physics_messages();
 // pulled `depth` towards the object's centre that is still inside another body.
 size_t count_deep_vertices(const Scene& scene, size_t index, double depth, const EmbreeDevice& device,
                            const std::vector<bool>& against, bool include_bin = true);
+
+// For each object, the vertical distance (metres, >= 0) from its underside to the nearest
+// thing below it: the support plane, the bin or another object. Rays are cast straight
+// down from points spread over the object's downward-facing triangles (at most `spacing`
+// apart) and straight up from those of the other objects, so that a sharp corner beneath a
+// flat face is found as well as a flat face beneath a corner. An object resting on
+// something reads 0 (or the depth of the ODE contact layer); one left hovering reads its
+// height above its support. With `only`, the objects not flagged in it are skipped (gap 0).
+std::vector<double> support_gaps(const Scene& scene, const EmbreeDevice& device, double spacing = 0.002,
+                                 const std::vector<bool>* only = nullptr);
 
 // Largest depth (metres) by which any object vertex lies below the support
 // surface (plane or bin floor); 0 if none. Used after the drop and in tests.

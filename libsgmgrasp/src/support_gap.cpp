@@ -1,0 +1,184 @@
+// support_gaps (declared in physics.hpp): how far each dropped object stands above what
+// is below it, measured with vertical rays on the exact meshes. It uses Embree's C API
+// directly (no EmbreeScene), so that a benchmark can link it against an older build of
+// the library and measure that build's drops the same way.
+#include <embree3/rtcore.h>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <vector>
+
+#include "error.hpp"
+#include "physics.hpp"
+
+namespace sgg::detail {
+
+namespace {
+
+// The rays start this far on the far side of the sampled surface, so that a point already
+// in contact (inside the other body by up to the contact layer or kMaxPenetration) still
+// sees that body's surface in front of it; the distance is subtracted again.
+constexpr double kRayOffset = 0.003;
+constexpr double kRayLength = 2.0;
+// Faces whose unit normal has a z component above this are not the underside (down rays),
+// below minus this not a top side (up rays): vertical faces count for both, since an object
+// can rest on an edge.
+constexpr double kFacingSlack = 0.05;
+constexpr int kMaxSubdivisions = 64;
+
+class RayScene {
+public:
+    explicit RayScene(RTCDevice device) : device_(device), scene_(rtcNewScene(device)) {
+        if (!scene_) throw Error(kInternal, "Embree scene creation failed (rtcNewScene)");
+        rtcSetSceneFlags(scene_, RTC_SCENE_FLAG_ROBUST);
+    }
+    ~RayScene() { rtcReleaseScene(scene_); }
+    RayScene(const RayScene&) = delete;
+    RayScene& operator=(const RayScene&) = delete;
+
+    void add(const Mesh& mesh) {
+        if (mesh.triangles.empty()) return;
+        RTCGeometry geom = rtcNewGeometry(device_, RTC_GEOMETRY_TYPE_TRIANGLE);
+        auto* vb = static_cast<float*>(rtcSetNewGeometryBuffer(geom, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3,
+                                                               3 * sizeof(float), mesh.vertices.size()));
+        auto* ib = static_cast<unsigned*>(rtcSetNewGeometryBuffer(geom, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3,
+                                                                  3 * sizeof(unsigned), mesh.triangles.size()));
+        if (!vb || !ib) {
+            rtcReleaseGeometry(geom);
+            throw Error(kOutOfMemory, "Embree geometry buffer allocation failed");
+        }
+        for (size_t i = 0; i < mesh.vertices.size(); ++i)
+            for (int k = 0; k < 3; ++k) vb[3 * i + k] = mesh.vertices[i][k];
+        for (size_t i = 0; i < mesh.triangles.size(); ++i)
+            for (int k = 0; k < 3; ++k) ib[3 * i + k] = unsigned(mesh.triangles[i][k]);
+        rtcCommitGeometry(geom);
+        rtcAttachGeometry(scene_, geom);
+        rtcReleaseGeometry(geom);
+    }
+    void commit() { rtcCommitScene(scene_); }
+
+    // Distance to the first hit along +z (up) or -z, or infinity.
+    double vertical_hit(const Vec3d& origin, bool up) const {
+        RTCIntersectContext context;
+        rtcInitIntersectContext(&context);
+        RTCRayHit rh;
+        rh.ray.org_x = float(origin.x());
+        rh.ray.org_y = float(origin.y());
+        rh.ray.org_z = float(origin.z());
+        rh.ray.dir_x = 0;
+        rh.ray.dir_y = 0;
+        rh.ray.dir_z = up ? 1.0f : -1.0f;
+        rh.ray.tnear = 0;
+        rh.ray.tfar = float(kRayLength);
+        rh.ray.time = 0;
+        rh.ray.mask = 0xFFFFFFFFu;
+        rh.ray.id = 0;
+        rh.ray.flags = 0;
+        rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
+        rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
+        rtcIntersect1(scene_, &context, &rh);
+        return rh.hit.geomID == RTC_INVALID_GEOMETRY_ID ? std::numeric_limits<double>::infinity() : double(rh.ray.tfar);
+    }
+
+private:
+    RTCDevice device_;
+    RTCScene scene_;
+};
+
+Mesh posed(const SceneObject& obj) {
+    Mesh m = *obj.mesh;
+    m.transform(Eigen::Affine3d(obj.pose_world.matrix()));
+    return m;
+}
+
+// Calls f(point) on a barycentric grid over the triangle, points at most `spacing` apart
+// along each edge (coarser for triangles longer than kMaxSubdivisions * spacing).
+template <class F>
+void sample_triangle(const Vec3d& a, const Vec3d& b, const Vec3d& c, double spacing, F&& f) {
+    const double longest = std::max({(b - a).norm(), (c - b).norm(), (a - c).norm()});
+    const int n = std::clamp(int(std::ceil(longest / spacing)), 1, kMaxSubdivisions);
+    for (int i = 0; i <= n; ++i)
+        for (int j = 0; i + j <= n; ++j) {
+            const double u = double(i) / n, v = double(j) / n;
+            f(Vec3d(a + u * (b - a) + v * (c - a)));
+        }
+}
+
+// Calls f(point) on the triangles of `mesh` that face down (down = true) or up.
+template <class F>
+void sample_faces(const Mesh& mesh, bool down, double spacing, F&& f) {
+    for (const auto& t : mesh.triangles) {
+        const Vec3d a = mesh.vertices[t[0]].cast<double>(), b = mesh.vertices[t[1]].cast<double>(),
+                    c = mesh.vertices[t[2]].cast<double>();
+        const Vec3d n = (b - a).cross(c - a);
+        const double length = n.norm();
+        if (!(length > 0)) continue;
+        const double nz = n.z() / length;
+        if (down ? nz > kFacingSlack : nz < -kFacingSlack) continue;
+        sample_triangle(a, b, c, spacing, f);
+    }
+}
+
+Mesh ground_quad() {
+    constexpr float h = 50.0f;
+    Mesh m;
+    m.vertices = {Vec3f(-h, -h, 0), Vec3f(h, -h, 0), Vec3f(h, h, 0), Vec3f(-h, h, 0)};
+    m.triangles = {{0, 1, 2}, {0, 2, 3}};
+    return m;
+}
+
+}  // namespace
+
+std::vector<double> support_gaps(const Scene& scene, const EmbreeDevice& device, double spacing,
+                                 const std::vector<bool>* only) {
+    if (!(spacing > 0)) throw Error(kInvalidArgument, "support_gaps: spacing must be positive");
+    const size_t count = scene.objects.size();
+    std::vector<Mesh> world;
+    world.reserve(count);
+    for (const auto& obj : scene.objects) world.push_back(posed(obj));
+    const std::vector<Mesh> bin_parts = scene.bin.parts();
+    std::vector<double> gaps(count, std::numeric_limits<double>::infinity());
+    for (size_t i = 0; i < count; ++i) {
+        if (only && !(i < only->size() && (*only)[i])) {
+            gaps[i] = 0;
+            continue;
+        }
+        double gap = std::numeric_limits<double>::infinity();
+        {
+            // Down from the object's underside onto everything else.
+            RayScene below(device.get());
+            below.add(ground_quad());
+            for (const Mesh& part : bin_parts) below.add(part);
+            for (size_t j = 0; j < count; ++j)
+                if (j != i) below.add(world[j]);
+            below.commit();
+            sample_faces(world[i], true, spacing, [&](const Vec3d& p) {
+                gap = std::min(gap, below.vertical_hit(p + Vec3d(0, 0, kRayOffset), false) - kRayOffset);
+            });
+        }
+        {
+            // Up from the top sides of the other objects, and from the bin's edges, onto the
+            // object: a corner or edge beneath a face that the down rays step over.
+            RayScene self(device.get());
+            self.add(world[i]);
+            self.commit();
+            auto up = [&](const Vec3d& q) {
+                gap = std::min(gap, self.vertical_hit(q - Vec3d(0, 0, kRayOffset), true) - kRayOffset);
+            };
+            for (size_t j = 0; j < count; ++j)
+                if (j != i) sample_faces(world[j], false, spacing, up);
+            for (const Mesh& part : bin_parts)
+                for (const auto& t : part.triangles)
+                    for (int k = 0; k < 3; ++k) {
+                        const Vec3d a = part.vertices[t[k]].cast<double>(), b = part.vertices[t[(k + 1) % 3]].cast<double>();
+                        const int n = std::clamp(int(std::ceil((b - a).norm() / spacing)), 1, 4096);
+                        for (int s = 0; s <= n; ++s) up(a + (b - a) * (double(s) / n));
+                    }
+        }
+        gaps[i] = std::max(0.0, gap);
+    }
+    return gaps;
+}
+
+}  // namespace sgg::detail

@@ -1,0 +1,245 @@
+// The drop (issue 12, item 2): objects end on what supports them, not above it, and a drop
+// that did not come to rest says so. Covers the inside test the separation pass relies on
+// (touching, coincident, overlapping and concave parts, the bin's corners), the support-gap
+// measure, and whole drops of procedural families and multi-part meshes on the plane and
+// in the bin.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "config.hpp"
+#include "drop_meshes.hpp"
+#include "embree_scene.hpp"
+#include "mesh_io.hpp"
+#include "physics.hpp"
+#include "procedural.hpp"
+#include "rng.hpp"
+#include "scene.hpp"
+
+using namespace sgg::detail;
+using sgg::drop_meshes::box_from;
+
+namespace {
+
+struct Box {
+    Vec3d lo, size;
+    bool contains(const Vec3d& p) const {
+        return (p.array() > lo.array()).all() && (p.array() < (lo + size).array()).all();
+    }
+    double distance_to_surface(const Vec3d& p) const {
+        const Vec3d d = ((lo - p).array().max((p - lo - size).array())).matrix();
+        if (d.maxCoeff() <= 0) return -d.maxCoeff();  // inside: distance to the nearest face
+        return d.cwiseMax(0.0).norm();
+    }
+};
+
+// Points on a grid over the boxes' bounds (grid not aligned with their faces), checked
+// against the analytic union; points within 1e-5 m of a face are skipped.
+void expect_inside_matches(const std::vector<Box>& boxes, const char* what, int* mismatches_out = nullptr) {
+    EmbreeDevice device(1);
+    EmbreeScene scene(device, true);
+    Eigen::AlignedBox3d bounds;
+    for (const Box& b : boxes) {
+        scene.add_mesh(box_from(b.lo, b.size), 1);
+        bounds.extend(b.lo);
+        bounds.extend(b.lo + b.size);
+    }
+    scene.commit();
+    const Vec3d lo = bounds.min() - Vec3d::Constant(0.005), size = bounds.sizes() + Vec3d::Constant(0.01);
+    int checked = 0, mismatches = 0;
+    constexpr int n = 23;
+    for (int i = 0; i < n; ++i)
+        for (int j = 0; j < n; ++j)
+            for (int k = 0; k < n; ++k) {
+                const Vec3d p = lo + Vec3d((i + 0.37) / n * size.x(), (j + 0.61) / n * size.y(), (k + 0.29) / n * size.z());
+                bool inside = false;
+                double near = 1e9;
+                for (const Box& b : boxes) {
+                    inside |= b.contains(p);
+                    near = std::min(near, b.distance_to_surface(p));
+                }
+                if (near < 1e-5) continue;
+                ++checked;
+                if (scene.contains(p.cast<float>()) != inside) {
+                    if (++mismatches <= 5)
+                        ADD_FAILURE() << what << ": point (" << p.transpose() << ") is " << (inside ? "inside" : "outside")
+                                      << " but contains() says otherwise";
+                }
+            }
+    EXPECT_GT(checked, n * n * n / 2) << what;
+    EXPECT_EQ(mismatches, 0) << what << ": " << mismatches << " of " << checked << " points misclassified";
+    if (mismatches_out) *mismatches_out = mismatches;
+}
+
+sgg_config drop_config(int lo, int hi, bool bin) {
+    sgg_config c = default_config();
+    c.min_objects = lo;
+    c.max_objects = hi;
+    c.use_bin = bin;
+    return c;
+}
+
+ObjectSource all_families() {
+    ObjectSource s;
+    for (int f = 0; f < kFamilyCount; ++f) s.families.push_back(f);
+    return s;
+}
+
+ObjectSource multipart_source() {
+    const auto dir = std::filesystem::temp_directory_path() / "sgmgrasp_test_drop_meshes";
+    std::filesystem::remove_all(dir);
+    std::filesystem::create_directories(dir);
+    for (const auto& [name, mesh] : sgg::drop_meshes::multipart_meshes())
+        sgg::drop_meshes::write_obj((dir / (name + ".obj")).string(), mesh);
+    ObjectSource s;
+    s.kind = SGG_OBJECTS_MESH_DIR;
+    for (const auto& file : list_mesh_files(dir.string()))
+        s.meshes.push_back(std::make_shared<const Mesh>(load_mesh_file(file, 1.0, 0.0, nullptr)));
+    return s;
+}
+
+// Drops `seeds` scenes; every object of a settled scene must be within kMaxSupportGap of
+// what supports it (a scene with a hovering object must say settled = 0), and at most
+// `max_unsettled` scenes may be unsettled.
+void expect_supported(const char* what, const sgg_config& c, const ObjectSource& source, int seeds, int max_unsettled) {
+    EmbreeDevice device(1);
+    int unsettled = 0, objects = 0;
+    for (int seed = 0; seed < seeds; ++seed) {
+        Scene scene = build_scene(c, source, uint64_t(seed));
+        simulate_drop(scene, physics_params_of(c), device);
+        const std::vector<double> gaps = support_gaps(scene, device);
+        unsettled += !scene.settled;
+        objects += int(gaps.size());
+        if (!scene.settled) continue;
+        for (size_t i = 0; i < gaps.size(); ++i) {
+            const Vec3d p = scene.objects[i].pose_world.translation();
+            EXPECT_LE(gaps[i], kMaxSupportGap) << what << " seed " << seed << " object " << i << " (family "
+                                               << scene.objects[i].family_id << ") at (" << p.transpose()
+                                               << ") hovers " << 1e3 * gaps[i] << " mm above its support with settled = 1";
+        }
+        EXPECT_LE(support_penetration(scene), 1e-3) << what << " seed " << seed;
+    }
+    EXPECT_LE(unsettled, max_unsettled) << what << ": " << unsettled << " of " << seeds << " drops did not settle";
+    EXPECT_GE(objects, seeds) << what;
+}
+
+}  // namespace
+
+TEST(InsideTest, TouchingCubesShareAFace) {
+    expect_inside_matches({{{-0.04, -0.02, -0.02}, {0.04, 0.04, 0.04}}, {{0.0, -0.02, -0.02}, {0.04, 0.04, 0.04}}},
+                          "touching cubes");
+}
+
+TEST(InsideTest, PartialCoincidentFaceWithTJunctions) {
+    expect_inside_matches({{{-0.04, -0.02, -0.02}, {0.04, 0.04, 0.04}}, {{0.0, -0.011, -0.007}, {0.025, 0.025, 0.025}}},
+                          "offset cubes");
+}
+
+TEST(InsideTest, OverlappingPartsAndCoplanarFaces) {
+    expect_inside_matches({{{-0.04, -0.02, -0.01}, {0.06, 0.04, 0.02}}, {{-0.02, -0.02, -0.01}, {0.06, 0.04, 0.02}}},
+                          "coplanar overlap");
+    expect_inside_matches({{{-0.02, -0.02, -0.02}, {0.04, 0.04, 0.04}}, {{-0.01, -0.01, -0.01}, {0.04, 0.04, 0.04}},
+                           {{-0.03, -0.005, -0.005}, {0.07, 0.01, 0.01}}},
+                          "three overlapping boxes");
+}
+
+TEST(InsideTest, ConcaveUnionOfParts) {
+    expect_inside_matches({{{-0.04, -0.015, -0.005}, {0.08, 0.03, 0.01}}, {{-0.04, -0.015, 0.005}, {0.01, 0.03, 0.045}},
+                           {{0.03, -0.015, 0.005}, {0.01, 0.03, 0.045}}},
+                          "U of three boxes");
+}
+
+// The bin's floor and walls touch and overlap; the old parity test called the air in the
+// bin's +x+y corner "inside", and the separation lifted objects there in 0.5 mm steps.
+TEST(InsideTest, BinCornersAreAirInsideTheBin) {
+    Bin bin;
+    bin.present = true;
+    bin.inner_x = 0.3;
+    bin.inner_y = 0.2;
+    bin.inner_z = 0.15;
+    bin.wall = 0.01;
+    std::vector<Box> boxes;
+    for (const Bin::Box& b : bin.boxes()) boxes.push_back({b.centre - b.half, 2 * b.half});
+    expect_inside_matches(boxes, "bin");
+    // The air next to each inner corner, at several heights.
+    EmbreeDevice device(1);
+    EmbreeScene scene(device, true);
+    for (const Mesh& part : bin.parts()) scene.add_mesh(part, kBinInstance);
+    scene.commit();
+    for (int sx = -1; sx <= 1; sx += 2)
+        for (int sy = -1; sy <= 1; sy += 2)
+            for (double z : {0.012, 0.03, 0.08, 0.155})
+                for (double inset : {0.0005, 0.003, 0.02}) {
+                    const Vec3f p(float(sx * (0.15 - inset)), float(sy * (0.1 - inset)), float(z));
+                    EXPECT_FALSE(scene.contains(p)) << "air at (" << p.transpose() << ") is called inside the bin";
+                }
+}
+
+TEST(SupportGap, MeasuresTheHeightAboveThePlaneAndOtherObjects) {
+    EmbreeDevice device(1);
+    Scene scene;
+    SceneObject cube;
+    cube.mesh = std::make_shared<const Mesh>(make_box(0.04, 0.04, 0.04));
+    SceneObject ball;
+    ball.mesh = std::make_shared<const Mesh>(make_sphere(0.03, 32));
+    // A cube 5 mm above the plane, a ball 2 mm above the cube's top: its lowest point is a
+    // pole vertex, below a corner-free face of the cube (found by the up rays).
+    cube.pose_world.translation() = Vec3d(0, 0, 0.025);
+    ball.pose_world.translation() = Vec3d(0.003, -0.002, 0.025 + 0.02 + 0.002 + 0.03);
+    scene.objects = {cube, ball};
+    std::vector<double> gaps = support_gaps(scene, device);
+    EXPECT_NEAR(gaps[0], 0.005, 1e-4);
+    EXPECT_NEAR(gaps[1], 0.002, 2e-4);
+    // Resting: both 0.
+    scene.objects[0].pose_world.translation().z() = 0.02;
+    scene.objects[1].pose_world.translation().z() = 0.04 + 0.03;
+    gaps = support_gaps(scene, device);
+    EXPECT_LT(gaps[0], 1e-5);
+    EXPECT_LT(gaps[1], 1e-4);
+    // A cube tilted onto an edge, its edge 3 mm above a bin floor: the bin's floor top is at
+    // z = wall.
+    scene.objects = {cube};
+    scene.bin.present = true;
+    scene.bin.inner_x = scene.bin.inner_y = 0.3;
+    scene.bin.inner_z = 0.1;
+    scene.bin.wall = 0.01;
+    scene.objects[0].pose_world = Iso3d(Eigen::AngleAxisd(M_PI / 4, Vec3d::UnitX()));
+    scene.objects[0].pose_world.translation() = Vec3d(0.1, 0.1, 0.01 + 0.003 + 0.02 * std::sqrt(2.0));
+    EXPECT_NEAR(support_gaps(scene, device)[0], 0.003, 1e-4);
+    // With `only`, an unflagged object is skipped.
+    const std::vector<bool> none(1, false);
+    EXPECT_EQ(support_gaps(scene, device, 0.002, &none)[0], 0.0);
+}
+
+TEST(Drop, ABallInTheBinRestsOnTheFloorWhereverItLands) {
+    expect_supported("ball in bin", drop_config(1, 1, true), [] {
+        ObjectSource s;
+        s.families = {9};
+        return s;
+    }(), 40, 0);
+}
+
+TEST(Drop, ProceduralFamiliesRestOnTheirSupport) {
+    expect_supported("plane", drop_config(1, 5, false), all_families(), 25, 1);
+    expect_supported("bin", drop_config(1, 5, true), all_families(), 25, 2);
+}
+
+TEST(Drop, MultiPartMeshesRestOnTheirSupport) {
+    const ObjectSource parts = multipart_source();
+    ASSERT_EQ(parts.meshes.size(), sgg::drop_meshes::multipart_meshes().size());
+    expect_supported("parts on plane", drop_config(1, 4, false), parts, 25, 1);
+    expect_supported("parts in bin", drop_config(1, 4, true), parts, 25, 2);
+}
+
+// A drop cut short by the time limit is not at rest, and says so.
+TEST(Drop, ADropStoppedByTheTimeLimitIsNotSettled) {
+    EmbreeDevice device(1);
+    sgg_config c = drop_config(3, 3, true);
+    c.physics_time_limit_s = 0.05;
+    Scene scene = build_scene(c, all_families(), 5);
+    simulate_drop(scene, physics_params_of(c), device);
+    EXPECT_FALSE(scene.settled);
+}

@@ -13,6 +13,10 @@
 #include <fstream>
 #include <limits>
 #include <sstream>
+#include <utility>
+#include <vector>
+
+#include <Eigen/Eigenvalues>
 
 #include "error.hpp"
 
@@ -256,6 +260,48 @@ std::string format_metres(double v) {
 
 }  // namespace
 
+namespace {
+
+// The mesh's extent along its thinnest direction among: the three axes, its three
+// principal axes (of the vertex cloud) and the normals of its 32 largest triangles. A flat
+// sheet lies in one plane, whatever its orientation in the file, and that plane's normal is
+// both a principal axis and its faces' normal, so it reads 0; a solid reads at least its
+// true minimum width (an upper bound: the exact minimum width would need the convex hull).
+double thinnest_extent(const Mesh& mesh) {
+    std::vector<Vec3d> directions = {Vec3d::UnitX(), Vec3d::UnitY(), Vec3d::UnitZ()};
+    Vec3d mean = Vec3d::Zero();
+    for (const auto& v : mesh.vertices) mean += v.cast<double>();
+    mean /= double(mesh.vertices.size());
+    Eigen::Matrix3d covariance = Eigen::Matrix3d::Zero();
+    for (const auto& v : mesh.vertices) {
+        const Vec3d d = v.cast<double>() - mean;
+        covariance += d * d.transpose();
+    }
+    const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> solver(covariance);
+    for (int k = 0; k < 3; ++k) directions.push_back(solver.eigenvectors().col(k));
+    std::vector<std::pair<double, size_t>> by_area;
+    for (size_t f = 0; f < mesh.triangles.size(); ++f)
+        by_area.emplace_back(-double(mesh.face_normal_area(f).norm()), f);
+    const size_t largest = std::min<size_t>(32, by_area.size());
+    std::partial_sort(by_area.begin(), by_area.begin() + ptrdiff_t(largest), by_area.end());
+    for (size_t k = 0; k < largest; ++k)
+        if (by_area[k].first < 0) directions.push_back(mesh.face_normal_area(by_area[k].second).cast<double>().normalized());
+    double thinnest = std::numeric_limits<double>::infinity();
+    for (const Vec3d& d : directions) {
+        if (!d.allFinite()) continue;
+        double lo = std::numeric_limits<double>::infinity(), hi = -lo;
+        for (const auto& v : mesh.vertices) {
+            const double s = d.dot(v.cast<double>());
+            lo = std::min(lo, s);
+            hi = std::max(hi, s);
+        }
+        thinnest = std::min(thinnest, hi - lo);
+    }
+    return thinnest;
+}
+
+}  // namespace
+
 Mesh load_mesh_file(const std::string& path, double scale, double normalize_size,
                     std::vector<std::string>* warnings) {
     std::error_code ec;
@@ -311,7 +357,7 @@ Mesh load_mesh_file(const std::string& path, double scale, double normalize_size
                                   " m (are its units mm? set mesh_scale = 0.001, or mesh_normalize_size)");
     mesh.transform(Eigen::Affine3d(Eigen::Scaling(factor)));
     if (warnings) {
-        const double thinnest = double(box.sizes().minCoeff()) * factor;
+        const double thinnest = thinnest_extent(mesh);  // already scaled
         if (size > kWarnMeshSize)
             warnings->push_back("mesh file '" + path + "' is " + format_metres(size) + " m across after mesh_scale = " +
                                 format_number(scale) + ": its units are probably not metres (set mesh_scale, "

@@ -1,6 +1,8 @@
 // cv::StereoSGBM wrapper; see sgbm_opencv.hpp.
 #include "sgbm_opencv.hpp"
 
+#include <algorithm>
+
 #include <opencv2/calib3d.hpp>
 #include <opencv2/core.hpp>
 #include <string>
@@ -68,7 +70,10 @@ void sgbm_match(const uint8_t* left, size_t left_stride, const uint8_t* right,
                                        p.speckle_range, p.mode);
     cv::Mat fixed_point;  // CV_16S, disparity x 16, invalid = (min_disparity - 1) x 16
     const int previous_threads = cv::getNumThreads();
-    cv::setNumThreads(p.threads);
+    // No more threads than the machine has: OpenCV's TBB back end would otherwise print "TBB
+    // Warning: The number of workers is currently limited to ..." on stderr (threads = 163 on
+    // 2 cores), and more threads than cores gain nothing. The disparities do not depend on it.
+    cv::setNumThreads(std::min(p.threads, std::max(1, cv::getNumberOfCPUs())));
     try {
         sgbm->compute(l, r, fixed_point);
     } catch (const cv::Exception& e) {

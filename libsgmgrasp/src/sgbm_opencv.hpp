@@ -14,7 +14,7 @@ struct SgbmParams {
     int32_t block_size = 5;            // odd, [1, 11]
     int32_t p1 = 8 * 5 * 5;            // OpenCV's recommended 8·blockSize², grey images
     int32_t p2 = 32 * 5 * 5;           // 32·blockSize², >= p1
-    int32_t disp12_max_diff = 1;       // [1, 16]; OpenCV turns <= 0 into 1 anyway
+    int32_t disp12_max_diff = 1;       // [-1, 16]; < 0 disables the left-right check (passed as num_disparities: OpenCV turns <= 0 into 1)
     int32_t pre_filter_cap = 63;       // [1, 63]
     int32_t uniqueness_ratio = 5;      // percent [0, 50]
     int32_t speckle_window_size = 200; // [0, 1e6] pixels; 0 = off (like SgmParams::segment_min_size)

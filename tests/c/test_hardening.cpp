@@ -13,6 +13,7 @@
 #include <random>
 
 #include "config.hpp"
+#include "drop_meshes.hpp"
 #include "context.hpp"
 #include "error.hpp"
 #include "mesh_io.hpp"
@@ -177,6 +178,18 @@ TEST(Hardening, LargeAndFlatMeshesLoadWithAWarning) {
     load_mesh_file((dir / "sheet.obj").string(), 1.0, 0.0, &warnings);
     ASSERT_EQ(warnings.size(), 2u);
     EXPECT_NE(warnings[1].find("flat"), std::string::npos) << warnings[1];
+    // The same sheet tilted in its file, so that its bounding box is 7 cm thick: still flat.
+    write_file(dir / "tilted_sheet.obj",
+               "v 0 0 0\nv 0.1 0.05 0.05\nv 0.1 0.1 0\nv 0 0.05 -0.05\nf 1 2 3\nf 1 3 4\n");
+    load_mesh_file((dir / "tilted_sheet.obj").string(), 1.0, 0.0, &warnings);
+    ASSERT_EQ(warnings.size(), 3u);
+    EXPECT_NE(warnings[2].find("flat"), std::string::npos) << warnings[2];
+    // A thin but solid plate, tilted: 2 mm thick, no warning.
+    Mesh plate = make_box(0.1, 0.06, 0.002);
+    plate.transform(Eigen::Affine3d(Eigen::AngleAxisd(0.7, Vec3d(1, 2, 0.5).normalized())));
+    sgg::drop_meshes::write_obj((dir / "plate.obj").string(), plate);
+    load_mesh_file((dir / "plate.obj").string(), 1.0, 0.0, &warnings);
+    EXPECT_EQ(warnings.size(), 3u);
 }
 
 TEST(Hardening, OdeNeverWritesToStderrAndItsMessagesReachTheSample) {

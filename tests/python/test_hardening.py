@@ -142,3 +142,22 @@ def test_absurd_mesh_size_is_refused_at_load(tmp_path):
     with pytest.raises(sgmgrasp.SgmGraspError, match="huge.obj") as info:
         sgmgrasp.Generator(dict(SMALL_CONFIG, object_source="mesh_dir", mesh_dir=str(tmp_path)))
     assert info.value.code == -4
+
+
+def test_opencv_sgbm_with_more_threads_than_cores_keeps_stderr_clean():
+    # threads = 163 (the fuzz target found it) made OpenCV's TBB back end print "TBB Warning:
+    # The number of workers is currently limited to ..." on the host's stderr. In a subprocess,
+    # so that the process's own stderr is what is checked.
+    result = run_python("""
+import os, sgmgrasp
+config = dict(width=320, height=240, focal_px=271.5, cx=159.5, cy=119.5, max_objects=1, matcher="opencv_sgbm")
+with sgmgrasp.Generator(dict(config, threads=2)) as gen:
+    first = gen.generate(1).depth.copy()
+with sgmgrasp.Generator(dict(config, threads=min(163, os.cpu_count() + 100))) as gen:
+    again = gen.generate(1).depth.copy()
+assert (first == again).all(), "the depth depends on the thread count"
+print("done")
+""")
+    assert result.returncode == 0, result.stderr
+    assert "done" in result.stdout
+    assert result.stderr == "", result.stderr

@@ -18,7 +18,6 @@ import subprocess
 
 from setuptools import setup
 from setuptools.command.build_ext import build_ext
-from setuptools.command.build_py import build_py
 
 ROOT = os.path.dirname(os.path.abspath(__file__))
 HEADER = os.path.join(ROOT, "libsgmgrasp", "include", "sgmgrasp.h")
@@ -84,22 +83,10 @@ class BuildExt(build_ext):
         return outfile, True
 
 
-class BuildPy(build_py):
-    """Ships benchmarks/iou_benchmark.py inside torch_data for the `sgmgrasp-iou-benchmark` command
-    (torch_data/cli.py), until its logic moves into an importable module."""
-
-    def run(self):
-        super().run()
-        target = os.path.join(self.build_lib, "torch_data", "_benchmarks", "benchmarks")
-        os.makedirs(target, exist_ok=True)
-        self.copy_file(os.path.join(ROOT, "benchmarks", "iou_benchmark.py"),
-                       os.path.join(target, "iou_benchmark.py"))
-
-
 setup(
     version=version(),
     cffi_modules=["pybind/build_sgmgrasp.py:ffibuilder"],
-    cmdclass={"build_ext": BuildExt, "build_py": BuildPy},
+    cmdclass={"build_ext": BuildExt},
     # setuptools' own scratch space, out of the way of the Makefile's build/obj etc.
     options={"build": {"build_base": os.path.join("build", "python")},
              # The extension uses the stable ABI (cffi sets Py_LIMITED_API): one wheel for CPython >= 3.10.

@@ -1,7 +1,7 @@
 """DataLoader throughput of RcStreamDataset with 0, 1 and 2 workers, beside the GG-CNN training
 step rate, and the peak RSS of every process (main, or each worker).
 
-    PYTHONPATH=pybind:. .venv/bin/python benchmarks/bench_dataloader.py [--batches 10] [--json F]
+    .venv/bin/python benchmarks/bench_dataloader.py [--batches 10] [--json F]
 
 Defaults are the paper's input (rc_visard65 640x480, 300x300 crop, batch 8). Samples/s of a
 loader is measured after one warm-up batch (worker start-up excluded). A GPU trainer keeps up
@@ -12,17 +12,13 @@ import argparse
 import json
 import os
 import resource
-import sys
 import time
 
 import torch
 from torch.utils.data import DataLoader
 
-sys.path[:0] = [os.path.join(os.path.dirname(os.path.abspath(__file__)), '..', 'pybind'),
-                os.path.join(os.path.dirname(os.path.abspath(__file__)), '..')]
-
-from torch_data.dataset import RcStreamDataset  # noqa: E402
-from torch_data.models import GGCNN  # noqa: E402
+from torch_data.dataset import RcStreamDataset
+from torch_data.models import GGCNN
 
 
 def peak_rss_mib(pid):

@@ -15,19 +15,14 @@ object per image, 5,110 positive rectangles (5.8 per image), depth inpainted (no
 """
 
 import argparse
-import os
-import sys
 
 import numpy as np
 import torch
 from tqdm import tqdm
 
-sys.path[:0] = [os.path.join(os.path.dirname(os.path.abspath(__file__)), '..', 'pybind'),
-                os.path.join(os.path.dirname(os.path.abspath(__file__)), '..')]
-
-from torch_data.dataset import RcStreamDataset  # noqa: E402
-from torch_data.recipes import RECIPES  # noqa: E402
-from torch_data.targets import rectangle_length, rectangle_width  # noqa: E402
+from torch_data.dataset import RcStreamDataset
+from torch_data.recipes import RECIPES
+from torch_data.targets import rectangle_length, rectangle_width
 
 
 def statistics(dataset, count, workers):

@@ -6,22 +6,18 @@ the left image (or ``--background depth``: the SGM depth, holes black) with ever
 rectangle drawn: opening edges (p0->p1, p2->p3, along which the gripper closes) in red, jaw
 edges (p1->p2, p3->p0, where the fingers sit) in green.
 
-    PYTHONPATH=pybind:. .venv/bin/python benchmarks/labelled_samples.py             # out/labelled_samples.png
-    PYTHONPATH=pybind:. .venv/bin/python benchmarks/labelled_samples.py --columns 6 --background depth
+    .venv/bin/python benchmarks/labelled_samples.py             # out/labelled_samples.png
+    .venv/bin/python benchmarks/labelled_samples.py --columns 6 --background depth
 """
 
 import argparse
 import os
-import sys
 import time
 
 import numpy as np
 
-sys.path[:0] = [os.path.join(os.path.dirname(os.path.abspath(__file__)), '..', 'pybind'),
-                os.path.join(os.path.dirname(os.path.abspath(__file__)), '..')]
-
-from torch_data.dataset import RcStreamDataset  # noqa: E402
-from torch_data.targets import grasp_to_rectangle  # noqa: E402
+from torch_data.dataset import RcStreamDataset
+from torch_data.targets import grasp_to_rectangle
 
 ROWS = [((1, 1), False), ((3, 3), False), ((1, 1), True), ((3, 3), True)]
 

@@ -115,25 +115,61 @@ def batch_iou_success(predictions, grasps, num_grasps, no_grasps=1):
     return results
 
 
-@torch.no_grad()
-def evaluate_iou(model, loader, device='cpu', max_samples=None):
-    """IoU success over a loader of GG-CNN batches (dicts with x, grasps, num_grasps).
+def precision_autocast(device, precision):
+    """torch.autocast to bfloat16 for ``precision='bf16'``, a no-op context for 'fp32'."""
+    return torch.autocast(torch.device(device).type, torch.bfloat16,
+                          enabled=precision == 'bf16')
 
-    Returns (correct, total). The model is put in eval mode and restored afterwards.
+
+@torch.no_grad()
+def evaluate_held_out(model, loader, device='cpu', precision='fp32', keep=0, max_samples=None):
+    """GG-CNN's IoU success over a loader of GG-CNN batches (dicts with x, grasps, num_grasps
+    and, for the quality statistics, pos), with the quality map's reach.
+
+    Returns a dict: correct, total, iou_success, q_max_positive / q_max_elsewhere (medians over
+    the samples of the raw quality map's maximum on the target's positive pixels and off them;
+    detection needs > 0.2 after smoothing; 0 without ``pos``) and, for the first ``keep``
+    samples, the inputs, quality maps, detections and ground truth for a picture. The model is
+    put in eval mode and restored afterwards.
     """
     was_training = model.training
     model.eval()
-    correct = total = 0
+    correct, total, on_labels, off_labels, kept = 0, 0, [], [], []
     try:
         for batch in loader:
-            predictions = model(batch['x'].to(device))
+            with precision_autocast(device, precision):
+                predictions = model(batch['x'].to(device, memory_format=torch.channels_last))
+            predictions = [p.float().cpu() for p in predictions]
             successes = batch_iou_success(predictions, batch['grasps'], batch['num_grasps'])
             if max_samples is not None:
                 successes = successes[:max_samples - total]
             correct += sum(successes)
             total += len(successes)
+            quality = predictions[0][:, 0]
+            positive = batch['pos'][:, 0] > 0 if 'pos' in batch else None
+            for i, success in enumerate(successes):
+                if positive is not None:
+                    if positive[i].any():
+                        on_labels.append(float(quality[i][positive[i]].max()))
+                    off_labels.append(float(quality[i][~positive[i]].max()))
+                if len(kept) < keep:
+                    maps = post_process_output(*(p[i] for p in predictions))
+                    kept.append({'x': batch['x'][i, 0].numpy(), 'quality': maps[0],
+                                 'detected': detect_grasps(*maps),
+                                 'grasps': batch['grasps'][i, :int(batch['num_grasps'][i])]
+                                 .numpy(), 'success': bool(success)})
             if max_samples is not None and total >= max_samples:
                 break
     finally:
         model.train(was_training)
-    return correct, total
+    return {'correct': int(correct), 'total': total,
+            'iou_success': correct / total if total else 0.0,
+            'q_max_positive': float(np.median(on_labels)) if on_labels else 0.0,
+            'q_max_elsewhere': float(np.median(off_labels)) if off_labels else 0.0,
+            'samples': kept}
+
+
+def evaluate_iou(model, loader, device='cpu', max_samples=None):
+    """(correct, total) of GG-CNN's IoU success over a loader (see ``evaluate_held_out``)."""
+    result = evaluate_held_out(model, loader, device, max_samples=max_samples)
+    return result['correct'], result['total']

@@ -25,8 +25,7 @@ import torch
 from torch.utils.data import DataLoader
 from tqdm import tqdm
 
-from .evaluation import (PEAK_THRESHOLD, batch_iou_success, detect_grasps,
-                         post_process_output)
+from .evaluation import PEAK_THRESHOLD, precision_autocast, evaluate_held_out
 from .folders import collate_grasps
 from .models import GGCNN
 from .recipes import RECIPES
@@ -112,52 +111,6 @@ def _batches(loader):
             raise ValueError("the training dataset yielded no batch")
 
 
-def _autocast(device, precision):
-    return torch.autocast(torch.device(device).type, torch.bfloat16,
-                          enabled=precision == 'bf16')
-
-
-@torch.no_grad()
-def evaluate_held_out(model, loader, device='cpu', precision='fp32', keep=0):
-    """GG-CNN's IoU success over a loader, with the quality map's reach.
-
-    Returns a dict: correct, total, iou_success, q_max_positive / q_max_elsewhere (medians over
-    the samples of the raw quality map's maximum on the target's positive pixels and off them;
-    detection needs > 0.2 after smoothing) and, for the first ``keep`` samples, the inputs,
-    quality maps, detections and ground truth for a picture.
-    """
-    was_training = model.training
-    model.eval()
-    correct, on_labels, off_labels, kept = 0, [], [], []
-    try:
-        for batch in loader:
-            with _autocast(device, precision):
-                predictions = model(batch['x'].to(device, memory_format=torch.channels_last))
-            predictions = [p.float().cpu() for p in predictions]
-            successes = batch_iou_success(predictions, batch['grasps'], batch['num_grasps'])
-            correct += sum(successes)
-            quality = predictions[0][:, 0]
-            positive = batch['pos'][:, 0] > 0
-            for i, success in enumerate(successes):
-                if positive[i].any():
-                    on_labels.append(float(quality[i][positive[i]].max()))
-                off_labels.append(float(quality[i][~positive[i]].max()))
-                if len(kept) < keep:
-                    maps = post_process_output(*(p[i] for p in predictions))
-                    kept.append({'x': batch['x'][i, 0].numpy(), 'quality': maps[0],
-                                 'detected': detect_grasps(*maps),
-                                 'grasps': batch['grasps'][i, :int(batch['num_grasps'][i])]
-                                 .numpy(), 'success': bool(success)})
-    finally:
-        model.train(was_training)
-    total = len(off_labels)
-    return {'correct': int(correct), 'total': total,
-            'iou_success': correct / total if total else 0.0,
-            'q_max_positive': float(np.median(on_labels)) if on_labels else 0.0,
-            'q_max_elsewhere': float(np.median(off_labels)) if off_labels else 0.0,
-            'samples': kept}
-
-
 def train(model, train_loader, val_loader, *, epochs=30, batches_per_epoch=1000, steps=None,
           lr=1e-3, device='cpu', out_dir=None, progress=True, eval_every=None,
           precision='fp32', keep=0, positive_weight=1.0):
@@ -190,7 +143,7 @@ def train(model, train_loader, val_loader, *, epochs=30, batches_per_epoch=1000,
         batch = next(batches)
         x = batch['x'].to(device, non_blocking=True, memory_format=torch.channels_last)
         targets = [batch[k].to(device, non_blocking=True) for k in TARGETS]
-        with _autocast(device, precision):
+        with precision_autocast(device, precision):
             loss = model.compute_loss(x, targets, positive_weight)['loss']
         optimiser.zero_grad()
         loss.backward()

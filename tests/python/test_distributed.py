@@ -19,9 +19,6 @@ def test_two_ranks_two_workers_union_equals_single_process(tmp_path):
     import dist_worker
     out = tmp_path / 'seen.json'
     env = dict(os.environ)
-    repo = os.path.dirname(os.path.dirname(HERE))
-    env['PYTHONPATH'] = os.pathsep.join([os.path.join(repo, 'pybind'), repo,
-                                         env.get('PYTHONPATH', '')])
     env['OMP_NUM_THREADS'] = '1'
     result = subprocess.run([TORCHRUN, '--standalone', '--nproc_per_node', '2',
                              os.path.join(HERE, 'dist_worker.py'), str(out)],

@@ -23,8 +23,7 @@ import pytest
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 # What an sdist carries (MANIFEST.in): enough to build the wheel.
 SOURCES = ["Makefile", "pyproject.toml", "setup.py", "MANIFEST.in", "README.md", "requirements.txt",
-           "libsgmgrasp", "pybind/build_sgmgrasp.py", "pybind/sgmgrasp", "torch_data",
-           "benchmarks/iou_benchmark.py"]
+           "libsgmgrasp", "pybind/build_sgmgrasp.py", "pybind/sgmgrasp", "torch_data"]
 BUILD_OUTPUTS = ("_sgmgrasp_cffi", "libsgmgrasp.so", ".built", "__pycache__")
 
 DATASET = ("RcStreamDataset(11, length=4, crop=96, config={'width': 160, 'height': 120, "
@@ -51,7 +50,7 @@ COMMANDS = {   # console command: its `python -m` form
     "sgmgrasp-train": ["-m", "torch_data.train"],
     "sgmgrasp-export": ["-m", "torch_data.export"],
     "sgmgrasp-preview": ["-m", "sgmgrasp.preview"],
-    "sgmgrasp-iou-benchmark": [os.path.join(ROOT, "benchmarks", "iou_benchmark.py")],
+    "sgmgrasp-iou-benchmark": ["-m", "torch_data.iou_benchmark"],
 }
 
 
@@ -159,7 +158,7 @@ def test_wheel_carries_the_library_beside_the_extension(wheel, tmp_path):
         archive.extractall(tmp_path)
     assert {"sgmgrasp/libsgmgrasp.so.0", "sgmgrasp/_sgmgrasp_cffi.abi3.so", "sgmgrasp/__init__.py",
             "torch_data/__init__.py", "torch_data/cli.py",
-            "torch_data/_benchmarks/benchmarks/iou_benchmark.py"} <= names, sorted(names)
+            "torch_data/iou_benchmark.py"} <= names, sorted(names)
     assert not any(n.startswith(("benchmarks/", "tests/", "libsgmgrasp/")) for n in names)
     entry_points = next(n for n in names if n.endswith("entry_points.txt"))
     text = (tmp_path / entry_points).read_text()

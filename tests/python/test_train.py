@@ -161,11 +161,7 @@ def test_train_cli_short_run(tmp_path, capsys):
 
 
 def test_iou_benchmark_cross_evaluates_folders(tmp_path, capsys):
-    import importlib.util
-    path = os.path.join(os.path.dirname(__file__), '..', '..', 'benchmarks', 'iou_benchmark.py')
-    spec = importlib.util.spec_from_file_location('iou_benchmark', path)
-    benchmark = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(benchmark)
+    from torch_data import iou_benchmark as benchmark
     write_cornell_folder(tmp_path / 'cornell', images=3)
     results = benchmark.main(['--train-dir', str(tmp_path / 'cornell'), '--test-dir',
                               str(tmp_path / 'cornell'), '--format', 'cornell', '--crop',
@@ -177,6 +173,19 @@ def test_iou_benchmark_cross_evaluates_folders(tmp_path, capsys):
     assert 'correctly predicted grasps' in capsys.readouterr().out
     saved = json.loads((tmp_path / 'out' / 'results.json').read_text())
     assert saved['runs'][0]['total'] == 3
+
+
+def test_benchmark_script_is_the_module():
+    """benchmarks/iou_benchmark.py is a thin script over torch_data.iou_benchmark: run from
+    another folder it gives the module's --help, without any sys.path set-up of its own."""
+    import subprocess
+    import sys
+    script = os.path.join(os.path.dirname(__file__), '..', '..', 'benchmarks', 'iou_benchmark.py')
+    env = {k: v for k, v in os.environ.items() if k != 'PYTHONPATH'}
+    outputs = [subprocess.run([sys.executable, *form, '--help'], capture_output=True, text=True,
+                              check=True, cwd='/', env=env, timeout=300).stdout
+               for form in ([os.path.abspath(script)], ['-m', 'torch_data.iou_benchmark'])]
+    assert '--recipes' in outputs[0] and outputs[0] == outputs[1]
 
 
 def test_cornell_lines_round_trip_through_the_reader(tmp_path):
@@ -208,7 +217,7 @@ def test_short_training_on_a_small_fixed_stream_detects_grasps():
     pytest.importorskip("sgmgrasp")
     from torch_data.dataset import RcStreamDataset
     from torch_data.recipes import RECIPES
-    from torch_data.train import CachedSamples, evaluate_held_out
+    from torch_data.train import CachedSamples
     recipe = RECIPES['cpu']
     stream = RcStreamDataset(5, split='train', crop=SIZE, config=recipe.native_config())
     samples = CachedSamples(stream, 16, workers=0, progress=False)

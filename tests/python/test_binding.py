@@ -74,6 +74,15 @@ def test_sample_metadata(gen):
     assert t["total"] >= t["render"] > 0
 
 
+def test_mask_values_are_named():
+    assert (sgmgrasp.MASK_SUPPORT, sgmgrasp.MASK_BIN) == (0, 255)
+    with sgmgrasp.Generator(dict(SMALL_CONFIG, use_bin=1)) as g:
+        s = g.generate(3)
+    mask = s.mask
+    assert (mask == sgmgrasp.MASK_SUPPORT).any() and (mask == sgmgrasp.MASK_BIN).any()
+    np.testing.assert_array_equal(s.object_pixels(), (mask >= 1) & (mask <= len(s.objects)))
+
+
 def test_sgm_depth_is_bf_over_disparity(gen):
     s = gen.generate(22)
     d, z = s.disparity, s.depth

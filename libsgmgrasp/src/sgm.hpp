@@ -52,15 +52,21 @@
 // 5 paths ~12-13 MB.
 //
 // Instruction set: the kernels exist three times: portable C++ (compiled for the
-// library baseline), AVX2 and AVX-512 (F + BW + BITALG + VBMI). The path aggregation
-// with its WTA, the census, the adaptive P2, the finish and the median are written
-// once against small vector-traits types (sgm_kernels.hpp, included once per
-// instruction set inside `#pragma GCC target` regions); the cost kernel has
-// hand-written intrinsics in __attribute__((target(...))) functions.
-// SgmMatcher picks, at run time, AVX-512 when __builtin_cpu_supports reports avx512f,
-// avx512bw, avx512bitalg and avx512vbmi, else AVX2 when it reports avx2, else the
-// portable code, so the library needs no -mavx2/-mavx512 flag and still runs on CPUs
-// without them. All three give identical bytes (tested).
+// library baseline), AVX2 and AVX-512 (F + BW + BITALG + VBMI). Each stage kernel
+// (census, cost, aggregation with its WTA and the adaptive P2, finish, median) is
+// written once (sgm_<stage>_kernel.hpp) against a small vector-traits type
+// (sgm_lanes_<isa>.hpp) and compiled once per instruction set (sgm_isa_<isa>.cpp,
+// inside a `#pragma GCC target` region), which fills a table of the kernels
+// (SgmKernels, sgm_kernels.hpp). SgmMatcher picks its table once, when it is built:
+// AVX-512 when __builtin_cpu_supports reports avx512f, avx512bw, avx512bitalg and
+// avx512vbmi, else AVX2 when it reports avx2, else the portable code, so the library
+// needs no -mavx2/-mavx512 flag and still runs on CPUs without them. All three give
+// identical bytes (tested).
+//
+// Where each stage lives: the census and the Birchfield–Tomasi inputs of both images
+// in sgm_census.cpp, a stripe's cost / aggregation / finish rows in sgm_stripe.cpp,
+// the median in sgm_median.cpp, the segment filter in sgm_segments.cpp, the
+// matcher's stage sequence, its checks and its memory model in sgm.cpp.
 #pragma once
 
 #include <cstddef>
@@ -144,8 +150,60 @@ std::vector<float> median3_filter(const std::vector<float>& image, int width, in
 void remove_small_segments(std::vector<float>& disparity, int width, int height, int min_size,
                            float max_diff, int threads);
 
+// The segment filter as the matcher runs it (sgm_segments.cpp): on the disparity image
+// in place (stride in elements), clearing the confidence of each removed pixel too
+// (optional: nullptr), with working arrays reused across calls.
+struct SegmentBuffers {
+    std::vector<int32_t> labels, parent, used, count;
+};
+void remove_small_segments(float* disparity, size_t stride, float* confidence,
+                           size_t confidence_stride, int width, int height, int min_size,
+                           float max_diff, int threads, SegmentBuffers& buffers);
+
 bool sgm_avx2_supported();
 bool sgm_avx512_supported();  // AVX-512F + BW + BITALG + VBMI
+
+struct SgmKernels;  // sgm_kernels.hpp
+
+// The per-call state of SgmMatcher::match that its stripe tasks share, read-only: the
+// census byte-planes of both images and the Birchfield–Tomasi inputs (sgm_census.cpp).
+struct SgmFrame {
+    int32_t width = 0, height = 0, padded_d = 0, census_bytes = 0;
+    std::vector<uint8_t> left_planes;       // census byte-planes [byte][y][x]
+    std::vector<uint8_t> right_planes;      // [byte][y][reversed x + padding]
+    const uint8_t* left_image = nullptr;    // the caller's left image (grey for P2 and BT)
+    size_t left_image_stride = 0;
+    std::vector<uint8_t> right_grey_rev;    // BT only: the right image reversed like the planes,
+    std::vector<uint8_t> left_bt_min, left_bt_max, right_bt_min_rev, right_bt_max_rev;  // extrema
+};
+
+// The buffers of one stripe task, reused across calls.
+struct StripeBuffers {
+    AlignedVector<uint16_t> sum;       // top-down S of the stripe's output rows
+    AlignedVector<uint8_t> cost_row;   // C of one row
+    AlignedVector<uint16_t> sum_row;   // complete S of one row
+    AlignedVector<uint8_t> sum_row8;   // single sweep: 8-bit S of two rows
+    AlignedVector<uint8_t> path_rows;  // L' ring rows per path, guards, a zero row
+    std::vector<size_t> path_rows_geometry;  // what path_rows was set up for
+    std::vector<uint8_t> p2;           // P2 of one row, per path
+    std::vector<uint8_t> trail_p2;     // P2 of the fused right-to-left path (5 paths)
+    std::vector<uint8_t> pad_mask;     // 0xFF on lanes >= num_disparities
+    std::vector<uint16_t> right_min;   // right-image WTA, reversed x
+    std::vector<uint16_t> right_arg;
+    std::vector<uint8_t> right_min8;   // the same for the 8-bit S
+    std::vector<uint8_t> right_arg8;
+    std::vector<uint8_t> exclude;      // 8-bit WTA lane masks (see WtaRow)
+    std::vector<uint8_t> window;
+    std::vector<uint16_t> exclude16;   // the same for the 16-bit WTA
+    std::vector<uint16_t> window16;
+    std::vector<uint16_t> unique_bound;  // per best S: smallest passing second best
+    std::vector<int16_t> best;         // left WTA of one row
+    std::vector<uint16_t> best_cost;
+    std::vector<uint16_t> second_cost;
+    std::vector<uint16_t> below_cost;  // S at best - 1 and best + 1 (sub-pixel fit)
+    std::vector<uint16_t> above_cost;
+    std::vector<int16_t> right_best;   // right WTA index at each left winner's match
+};
 
 class SgmMatcher {
 public:
@@ -171,49 +229,27 @@ public:
     SgmIsa isa() const { return isa_; }
 
 private:
-    struct StripeBuffers {
-        AlignedVector<uint16_t> sum;       // top-down S of the stripe's output rows
-        AlignedVector<uint8_t> cost_row;   // C of one row
-        AlignedVector<uint16_t> sum_row;   // complete S of one row
-        AlignedVector<uint8_t> sum_row8;   // single sweep: 8-bit S of two rows
-        AlignedVector<uint8_t> path_rows;  // L' ring rows per path, guards, a zero row
-        std::vector<size_t> path_rows_geometry;  // what path_rows was set up for
-        std::vector<uint8_t> p2;           // P2 of one row, per path
-        std::vector<uint8_t> trail_p2;     // P2 of the fused right-to-left path (5 paths)
-        std::vector<uint8_t> pad_mask;     // 0xFF on lanes >= num_disparities
-        std::vector<uint16_t> right_min;   // right-image WTA, reversed x
-        std::vector<uint16_t> right_arg;
-        std::vector<uint8_t> right_min8;   // the same for the 8-bit S
-        std::vector<uint8_t> right_arg8;
-        std::vector<uint8_t> exclude;      // 8-bit WTA lane masks (see WtaRow)
-        std::vector<uint8_t> window;
-        std::vector<uint16_t> exclude16;   // the same for the 16-bit WTA
-        std::vector<uint16_t> window16;
-        std::vector<uint16_t> unique_bound;  // per best S: smallest passing second best
-        std::vector<int16_t> best;         // left WTA of one row
-        std::vector<uint16_t> best_cost;
-        std::vector<uint16_t> second_cost;
-        std::vector<uint16_t> below_cost;  // S at best - 1 and best + 1 (sub-pixel fit)
-        std::vector<uint16_t> above_cost;
-        std::vector<int16_t> right_best;   // right WTA index at each left winner's match
-    };
-
+    // The stages of match, in order.
+    void compute_census(const uint8_t* left, size_t left_stride, const uint8_t* right,
+                        size_t right_stride);                                  // sgm_census.cpp
+    void match_stripes(float* disparity, size_t disparity_stride, float* confidence,
+                       size_t confidence_stride);                              // sgm.cpp
     void run_stripe(int stripe, int num_stripes, StripeBuffers& buf, float* disparity,
-                    size_t disparity_stride, float* confidence, size_t confidence_stride);
+                    size_t disparity_stride, float* confidence, size_t confidence_stride);  // sgm_stripe.cpp
+    void median_filter(float* disparity, size_t disparity_stride, float* confidence,
+                       size_t confidence_stride);                              // sgm_median.cpp
+    // The median's padded input, whose rows the stripe tasks copy in (sgm_median.cpp).
+    void prepare_median_input();
+    void copy_median_input_rows(int y_begin, int y_end, const float* disparity,
+                                size_t disparity_stride);
 
     SgmParams params_;
     SgmIsa isa_;
-    // Per-call state shared (read-only) by the stripe tasks.
-    int32_t width_ = 0, height_ = 0, padded_d_ = 0, census_bytes_ = 0;
-    std::vector<uint8_t> left_planes_;       // census byte-planes [byte][y][x]
-    std::vector<uint8_t> right_planes_;      // [byte][y][reversed x + padding]
-    const uint8_t* left_image_ = nullptr;     // the caller's left image (grey for P2 and BT)
-    size_t left_image_stride_ = 0;
-    std::vector<uint8_t> right_grey_rev_;
-    std::vector<uint8_t> left_bt_min_, left_bt_max_, right_bt_min_rev_, right_bt_max_rev_;
+    const SgmKernels* kernels_;              // of isa_
+    SgmFrame frame_;
     std::vector<StripeBuffers> stripe_buffers_;
-    std::vector<float> scratch_;             // median work image
-    std::vector<int32_t> segment_labels_, segment_parent_, segment_used_, segment_count_;
+    std::vector<float> scratch_;             // median input image
+    SegmentBuffers segment_buffers_;
 };
 
 }  // namespace sgg::detail

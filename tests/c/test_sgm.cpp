@@ -14,6 +14,7 @@
 #include "rng.hpp"
 #include "sgbm_opencv.hpp"
 #include "sgm.hpp"
+#include "sgm_kernels.hpp"
 
 using namespace sgg::detail;
 
@@ -186,10 +187,30 @@ std::vector<uint64_t> naive_census(const uint8_t* image, size_t stride, int widt
     return census;
 }
 
+// The Birchfield–Tomasi dissimilarity of left pixel (x, y) and right pixel (xr, y): the
+// distance of each to the interval its counterpart spans with its half-pixel
+// interpolants (rounded up), the smaller of the two.
+int naive_bt(const Pair& pair, int x, int xr, int y) {
+    auto interval = [&](const std::vector<uint8_t>& image, int u, int& lo, int& hi) {
+        const uint8_t* row = &image[size_t(y) * pair.stride];
+        const int c = row[u];
+        const int l = (c + row[std::max(0, u - 1)] + 1) / 2;
+        const int r = (c + row[std::min(pair.width - 1, u + 1)] + 1) / 2;
+        lo = std::min({c, l, r});
+        hi = std::max({c, l, r});
+    };
+    int lmin, lmax, rmin, rmax;
+    interval(pair.left, x, lmin, lmax);
+    interval(pair.right, xr, rmin, rmax);
+    const int il = pair.left[size_t(y) * pair.stride + x], ir = pair.right[size_t(y) * pair.stride + xr];
+    return std::min(std::max({0, il - rmax, rmin - il}), std::max({0, ir - lmax, lmin - ir}));
+}
+
 // Semi-Global Matching as sgm.hpp defines it, written as plainly as possible (one path
 // at a time over whole-stripe arrays of ints): the reference the optimised matcher
 // must reproduce bit for bit with the median and the segment filter off. What it
-// spells out: the cost C = min(63, Hamming) (63 where the right pixel lies outside),
+// spells out: the cost C = min(63, Hamming + floor(BT · round(16 · bt_weight) / 16))
+// (63 where the right pixel lies outside),
 // L = C + min(L'(d), L'(d ± 1) + P1, P2) with L' = L - min L and L' = 0 before the
 // first pixel of a path, S = sum of the L' (3 and 5 paths: min(255, S), 255 = no winner),
 // each stripe swept from kSgmWarmupRows outside it and from kSgmWarmupCols left of
@@ -204,6 +225,7 @@ std::vector<float> reference_sgm(const Pair& pair, const SgmParams& p, std::vect
     const auto right = naive_census(pair.right.data(), pair.stride, W, H, p.census_width, p.census_height);
     auto grey = [&](int x, int y) { return int(pair.left[y * pair.stride + x]); };
     const int x_begin = p.match_left_strip ? 0 : std::clamp(min_d + D - 1 - kSgmWarmupCols, 0, W);
+    const int bt_q = int(std::lround(p.bt_weight * 16.0f));
 
     // Directions (dx, dy): the predecessor of (x, y) is (x - dx, y - dy).
     std::vector<std::pair<int, int>> dirs = {{1, 0}, {-1, 0}, {0, 1}};
@@ -234,9 +256,12 @@ std::vector<float> reference_sgm(const Pair& pair, const SgmParams& p, std::vect
                     int* l = &path[at(x, y)];
                     for (int d = 0; d < D; ++d) {
                         const int xr = x - min_d - d;
-                        const int c = xr < 0 ? kSgmMaxCost
-                                             : std::min<int>(kSgmMaxCost, __builtin_popcountll(
-                                                   left[size_t(y) * W + x] ^ right[size_t(y) * W + xr]));
+                        int c = kSgmMaxCost;
+                        if (xr >= 0) {
+                            c = __builtin_popcountll(left[size_t(y) * W + x] ^ right[size_t(y) * W + xr]);
+                            if (bt_q > 0) c += std::min(255, naive_bt(pair, x, xr, y) * bt_q / 16);
+                            c = std::min(c, kSgmMaxCost);
+                        }
                         int jump = 0;  // L' = 0 before the first pixel
                         if (inside) {
                             const int* q = &path[at(px, py)];
@@ -346,6 +371,130 @@ TEST(Census, MatchesNaiveReferenceOnOddSizesAndStrides) {
     }
 }
 
+std::vector<SgmIsa> supported_isas() {
+    std::vector<SgmIsa> isas = {SgmIsa::kPortable};
+    if (sgm_avx2_supported()) isas.push_back(SgmIsa::kAvx2);
+    if (sgm_avx512_supported()) isas.push_back(SgmIsa::kAvx512);
+    return isas;
+}
+
+// The cost stage on its own: every instruction set's kernel against the formula, for
+// each census size, with and without the BT term, on random descriptors and grey values.
+TEST(SgmStages, CostRowMatchesThePlainCost) {
+    const int width = 45, min_d = 3, x_begin = 2;
+    Rng rng(21);
+    for (SgmIsa isa : supported_isas())
+        for (const auto& [cw, ch] : std::vector<std::pair<int, int>>{{5, 5}, {7, 5}, {7, 7}, {9, 7}})
+            for (int padded_d : {64, 128})
+                for (int bt_q : {0, 8, 40}) {
+                    const int bytes = (cw * ch - 1 + 7) / 8;
+                    const int last_bits = cw * ch - 1 - 8 * (bytes - 1);  // of the last byte
+                    const size_t right_w = size_t(width + min_d + padded_d + 32);
+                    std::vector<std::vector<uint8_t>> left(bytes, std::vector<uint8_t>(width)),
+                        right(bytes, std::vector<uint8_t>(right_w));
+                    for (int k = 0; k < bytes; ++k) {
+                        const int mask = k + 1 < bytes ? 0xFF : (1 << last_bits) - 1;
+                        for (auto& v : left[k]) v = uint8_t(rng.uniform_int(0, 255) & mask);
+                        for (auto& v : right[k]) v = uint8_t(rng.uniform_int(0, 255) & mask);
+                    }
+                    auto grey = [&](size_t n) {
+                        std::vector<uint8_t> v(n);
+                        for (auto& g : v) g = uint8_t(rng.uniform_int(0, 255));
+                        return v;
+                    };
+                    const auto lg = grey(width), lmin = grey(width), lmax = grey(width);
+                    const auto rg = grey(right_w), rmin = grey(right_w), rmax = grey(right_w);
+                    std::vector<const uint8_t*> lp, rp;
+                    for (int k = 0; k < bytes; ++k) lp.push_back(left[k].data()), rp.push_back(right[k].data());
+                    std::vector<uint8_t> cost(size_t(width) * padded_d, 0xAB);
+                    const CostRowArgs a{lp.data(), rp.data(), bytes, lg.data(), lmin.data(), lmax.data(),
+                                        rg.data(), rmin.data(), rmax.data(), bt_q, x_begin, width, min_d,
+                                        padded_d, cost.data()};
+                    sgm_kernels(isa).cost_row(a);
+                    for (int x = 0; x < width; ++x)
+                        for (int i = 0; i < padded_d; ++i) {
+                            int expected = 0xAB;  // columns left of x_begin are not written
+                            if (x >= x_begin) {
+                                const int j = width - 1 - x + min_d + i;
+                                int c = 0;
+                                for (int k = 0; k < bytes; ++k) c += __builtin_popcount(unsigned(left[k][x] ^ right[k][j]));
+                                const int bt = std::min(std::max({0, lg[x] - rmax[j], rmin[j] - lg[x]}),
+                                                        std::max({0, rg[j] - lmax[x], lmin[x] - rg[j]}));
+                                if (bt_q > 0) c += std::min(255, bt * bt_q / 16);
+                                expected = std::min(c, kSgmMaxCost);
+                            }
+                            ASSERT_EQ(int(cost[size_t(x) * padded_d + i]), expected)
+                                << "isa " << int(isa) << " census " << cw << "x" << ch << " Dp " << padded_d
+                                << " bt " << bt_q << " at x " << x << " lane " << i;
+                        }
+                }
+}
+
+// The adaptive P2 on its own: max(P1, floor(P2·32 / (32 + |ΔI|))) for every gradient.
+TEST(SgmStages, AdaptiveP2MatchesTheIntegerFormula) {
+    std::vector<uint8_t> grey(256 * 3), pred(grey.size());
+    for (size_t i = 0; i < grey.size(); ++i) grey[i] = uint8_t(i % 256), pred[i] = uint8_t((i * 7 / 3) % 256);
+    for (SgmIsa isa : supported_isas())
+        for (const auto& [p1, p2] : std::vector<std::pair<int, int>>{{1, 1}, {11, 110}, {7, 192}, {192, 192}}) {
+            std::vector<uint8_t> out(grey.size());
+            sgm_kernels(isa).adaptive_p2_row(grey.data(), pred.data(), int(grey.size()), p1, p2, out.data());
+            for (size_t i = 0; i < grey.size(); ++i)
+                ASSERT_EQ(int(out[i]), std::max(p1, p2 * 32 / (32 + std::abs(grey[i] - pred[i]))))
+                    << "isa " << int(isa) << " P1 " << p1 << " P2 " << p2 << " at " << i;
+        }
+}
+
+// The finish stage on its own: uniqueness, left-right check, sub-pixel fit and the
+// confidence of random WTA outcomes, against the scalar definition of reference_sgm.
+TEST(SgmStages, FinishRowMatchesThePlainDefinition) {
+    const int width = 75, padded_w = 80, D = 32;  // padded_w: finish_row's blocks of 16
+    Rng rng(23);
+    for (SgmIsa isa : supported_isas())
+        for (int round = 0; round < 40; ++round) {
+            const int min_d = round % 3 == 0 ? 0 : 5;
+            const float ratio = round % 4 == 0 ? 0.0f : 0.1f;
+            const bool lr_check = round % 5 != 0, subpixel = round % 7 != 0;
+            std::vector<int16_t> best(padded_w, -1), right_best(padded_w, 0);
+            std::vector<uint16_t> best_cost(padded_w), second(padded_w), below(padded_w), above(padded_w);
+            for (int x = 0; x < width; ++x) {
+                const int lanes = std::min(D, x - min_d + 1);
+                best[x] = lanes > 0 && rng.uniform(0.0, 1.0) < 0.9 ? int16_t(rng.uniform_int(0, lanes - 1)) : -1;
+                best_cost[x] = uint16_t(rng.uniform_int(0, 400));
+                second[x] = rng.uniform(0.0, 1.0) < 0.1 ? kNoSecond : uint16_t(best_cost[x] + rng.uniform_int(0, 60));
+                below[x] = uint16_t(best_cost[x] + rng.uniform_int(0, 30));
+                above[x] = rng.uniform(0.0, 1.0) < 0.1 ? best_cost[x] : uint16_t(best_cost[x] + rng.uniform_int(0, 30));
+                right_best[x] = int16_t(std::max(0, best[x] + int(rng.uniform_int(-3, 3))));
+            }
+            std::vector<float> disparity(width, -1.0f), confidence(width, -1.0f);
+            const FinishRow a{best.data(), best_cost.data(), second.data(), below.data(), above.data(),
+                              right_best.data(), width, min_d, D, ratio, lr_check, 2, subpixel,
+                              disparity.data(), confidence.data()};
+            sgm_kernels(isa).finish_row(a);
+            for (int x = 0; x < width; ++x) {
+                const int i = best[x];
+                const bool has_second = second[x] != kNoSecond;
+                bool valid = i >= 0;
+                if (ratio > 0.0f && has_second && float(best_cost[x]) > (1.0f - ratio) * float(second[x]))
+                    valid = false;
+                if (lr_check && std::abs(right_best[x] - i) > 2) valid = false;
+                float d = float(min_d + i);
+                const int lanes = std::min(D, x - min_d + 1);
+                const int slope = std::max(below[x], above[x]) - best_cost[x];
+                if (subpixel && i > 0 && i < lanes - 1 && slope > 0)
+                    d += 0.5f * float(below[x] - above[x]) / float(slope);
+                const float expected = valid ? std::max(d, 0.0625f) : 0.0f;
+                const float expected_conf =
+                    !valid ? 0.0f
+                    : has_second && second[x] > 0 ? std::clamp(1.0f - float(best_cost[x]) / float(second[x]), 0.0f, 1.0f)
+                                                 : 1.0f;
+                ASSERT_EQ(std::memcmp(&disparity[x], &expected, sizeof(float)), 0)
+                    << "isa " << int(isa) << " round " << round << " x " << x << ": " << disparity[x] << " vs " << expected;
+                ASSERT_EQ(std::memcmp(&confidence[x], &expected_conf, sizeof(float)), 0)
+                    << "isa " << int(isa) << " round " << round << " x " << x;
+            }
+        }
+}
+
 TEST(Sgm, MatchesThePlainReferenceBitForBit) {
     std::vector<SgmIsa> isas = {SgmIsa::kPortable};
     if (sgm_avx2_supported()) isas.push_back(SgmIsa::kAvx2);
@@ -366,6 +515,7 @@ TEST(Sgm, MatchesThePlainReferenceBitForBit) {
             variants[1].match_left_strip = true;
             variants[1].census_width = 7;
             variants[1].census_height = 5;
+            variants[1].bt_weight = 0.75f;
             variants[2].num_disparities = 32;
             variants[2].p2_adaptive = false;
             variants[2].uniqueness_ratio = 0.15f;

@@ -44,7 +44,7 @@ ObjectSource procedural(std::vector<int32_t> families = {}) {
 
 ObjectSource from_dir(const std::string& dir, double scale) {
     ObjectSource s;
-    s.kind = SGG_OBJECTS_MESH_DIR;
+    s.from_meshes = true;
     for (const auto& file : list_mesh_files(dir))
         s.meshes.push_back(std::make_shared<const Mesh>(load_mesh_file(file, scale, 0.0, nullptr)));
     return s;
@@ -103,7 +103,7 @@ int main(int argc, char** argv) {
         double worst = 0;
         std::vector<double> ms;
         for (int seed = 0; seed < seeds; ++seed) {
-            Scene scene = build_scene(c.config, c.source, uint64_t(seed));
+            Scene scene = build_scene(scene_params_of(c.config), c.source, uint64_t(seed));
             const auto t0 = std::chrono::steady_clock::now();
             try {
                 simulate_drop(scene, physics_params_of(c.config), device);

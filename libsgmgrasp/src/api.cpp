@@ -12,8 +12,7 @@
 #include "embree_scene.hpp"
 #include "error.hpp"
 #include "procedural.hpp"
-#include "sgbm_opencv.hpp"
-#include "sgm.hpp"
+#include "stereo_matcher.hpp"
 
 using namespace sgg::detail;
 
@@ -34,10 +33,9 @@ struct sgg_sample {
     Sample impl;
 };
 struct sgg_matcher {
-    int32_t kind;
-    SgbmParams sgbm;
-    std::unique_ptr<SgmMatcher> sgm;
+    StereoMatcher impl;
     std::string last_error;
+    explicit sgg_matcher(const MatcherParams& p) : impl(p) {}
 };
 
 namespace {
@@ -308,11 +306,7 @@ SGG_API sgg_matcher* sgg_matcher_new(const sgg_config* config, int* status) {
         validate_config(*config);
         if (config->matcher == SGG_MATCHER_NONE)
             throw Error(kInvalidArgument, "matcher = SGG_MATCHER_NONE: choose SGG_MATCHER_SGM or SGG_MATCHER_OPENCV_SGBM");
-        auto owned = std::make_unique<sgg_matcher>();
-        owned->kind = config->matcher;
-        if (config->matcher == SGG_MATCHER_SGM) owned->sgm = std::make_unique<SgmMatcher>(sgm_params_of(*config));
-        owned->sgbm = sgbm_params_of(*config);
-        m = owned.release();
+        m = new sgg_matcher(matcher_params_of(*config));
     });
     if (status) *status = rc;
     return m;
@@ -345,14 +339,8 @@ SGG_API int sgg_matcher_compute(sgg_matcher* matcher, const uint8_t* left, int64
             if (confidence_stride % 4 != 0)
                 throw Error(kInvalidArgument, "confidence_stride = " + std::to_string(confidence_stride) + " must be a multiple of 4");
         }
-        if (matcher->kind == SGG_MATCHER_SGM) {
-            matcher->sgm->match(left, size_t(left_stride), right, size_t(right_stride), width, height, disparity,
-                                size_t(disparity_stride / 4), confidence, size_t(confidence ? confidence_stride / 4 : 0));
-        } else {
-            if (confidence) throw Error(kUnsupported, "confidence is only computed by SGG_MATCHER_SGM; pass NULL");
-            sgbm_match(left, size_t(left_stride), right, size_t(right_stride), width, height, matcher->sgbm, disparity,
-                       size_t(disparity_stride / 4));
-        }
+        matcher->impl.match(left, size_t(left_stride), right, size_t(right_stride), width, height, disparity,
+                            size_t(disparity_stride / 4), confidence, size_t(confidence ? confidence_stride / 4 : 0));
     });
 }
 

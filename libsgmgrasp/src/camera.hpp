@@ -3,6 +3,7 @@
 // Pixel (u, v) = (column, row); the centre of pixel (0, 0) is at (0, 0).
 #pragma once
 
+#include <cstddef>
 #include <cstdint>
 
 #include "mesh.hpp"
@@ -22,7 +23,12 @@ struct Intrinsics {
     }
     // Disparity (pixels) of a point at depth z: d = b·f/z, and z = b·f/d.
     double disparity_at(double z) const { return baseline * fx / z; }
-    double depth_at(double disparity) const { return baseline * fx / disparity; }
+    // The depth image the sensor reports: z = b·f/d in float, 0 where unmatched (d = 0).
+    void depth_from_disparity(const float* disparity, size_t n, float* depth) const {
+        const float bf = float(baseline * fx);
+        for (size_t i = 0; i < n; ++i)
+            if (disparity[i] > 0) depth[i] = bf / disparity[i];
+    }
 };
 
 }  // namespace sgg::detail

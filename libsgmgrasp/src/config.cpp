@@ -13,65 +13,40 @@ namespace sgg::detail {
 
 namespace {
 
-sgg_sgm_params to_c(const SgmParams& p) {
-    sgg_sgm_params c{};
-    c.min_disparity = p.min_disparity;
-    c.num_disparities = p.num_disparities;
-    c.census_width = p.census_width;
-    c.census_height = p.census_height;
-    c.bt_weight = p.bt_weight;
-    c.paths = p.paths;
-    c.p1 = p.p1;
-    c.p2 = p.p2;
-    c.p2_adaptive = p.p2_adaptive;
-    c.uniqueness_ratio = p.uniqueness_ratio;
-    c.lr_check = p.lr_check;
-    c.lr_max_diff = p.lr_max_diff;
-    c.segment_min_size = p.segment_min_size;
-    c.segment_max_diff = p.segment_max_diff;
-    c.median3 = p.median3;
-    c.subpixel = p.subpixel;
-    c.match_left_strip = p.match_left_strip;
-    return c;
+// The fields that each C parameter struct shares, by name, with its stage's struct: one
+// list for the copies both ways (flags convert between int32_t 0/1 and bool).
+#define SGG_SGM_SHARED_FIELDS(X)                                                           \
+    X(min_disparity) X(num_disparities) X(census_width) X(census_height) X(bt_weight)      \
+    X(paths) X(p1) X(p2) X(p2_adaptive) X(uniqueness_ratio) X(lr_check) X(lr_max_diff)    \
+    X(segment_min_size) X(segment_max_diff) X(median3) X(subpixel) X(match_left_strip)
+#define SGG_SGBM_SHARED_FIELDS(X)                                                          \
+    X(mode) X(min_disparity) X(num_disparities) X(block_size) X(p1) X(p2)                 \
+    X(disp12_max_diff) X(pre_filter_cap) X(uniqueness_ratio) X(speckle_window_size)       \
+    X(speckle_range)
+#define SGG_ANNOTATE_SHARED_FIELDS(X)                                                      \
+    X(candidates_per_object) X(friction) X(normal_tolerance_deg) X(line_tolerance_deg)    \
+    X(gripper_max_opening) X(finger_width) X(finger_thickness) X(opening_margin)          \
+    X(jaw_fraction) X(tiles_x) X(tiles_y) X(weight_distance) X(weight_antipodality)       \
+    X(max_grasps) X(min_opening)
+#define SGG_COPY_TO(field) to.field = from.field;
+
+sgg_sgm_params to_c(const SgmParams& from) {
+    sgg_sgm_params to{};
+    SGG_SGM_SHARED_FIELDS(SGG_COPY_TO)
+    return to;
 }
 
-sgg_sgbm_params to_c(const SgbmParams& p) {
-    sgg_sgbm_params c{};
-    c.mode = p.mode;
-    c.min_disparity = p.min_disparity;
-    c.num_disparities = p.num_disparities;
-    c.block_size = p.block_size;
-    c.p1 = p.p1;
-    c.p2 = p.p2;
-    c.disp12_max_diff = p.disp12_max_diff;
-    c.pre_filter_cap = p.pre_filter_cap;
-    c.uniqueness_ratio = p.uniqueness_ratio;
-    c.speckle_window_size = p.speckle_window_size;
-    c.speckle_range = p.speckle_range;
-    return c;
+sgg_sgbm_params to_c(const SgbmParams& from) {
+    sgg_sgbm_params to{};
+    SGG_SGBM_SHARED_FIELDS(SGG_COPY_TO)
+    return to;
 }
 
-sgg_annotate_params to_c(const AnnotateParams& p) {
-    sgg_annotate_params c{};
-    c.candidates_per_object = p.candidates_per_object;
-    c.friction = p.friction;
-    c.normal_tolerance_deg = p.normal_tolerance_deg;
-    c.line_tolerance_deg = p.line_tolerance_deg;
-    c.gripper_max_opening = p.gripper_max_opening;
-    c.finger_width = p.finger_width;
-    c.finger_thickness = p.finger_thickness;
-    c.opening_margin = p.opening_margin;
-    c.jaw_fraction = p.jaw_fraction;
-    c.tiles_x = p.tiles_x;
-    c.tiles_y = p.tiles_y;
-    c.weight_distance = p.weight_distance;
-    c.weight_antipodality = p.weight_antipodality;
-    c.max_grasps = p.max_grasps;
-    c.min_opening = p.min_opening;
-    return c;
+sgg_annotate_params to_c(const AnnotateParams& from) {
+    sgg_annotate_params to{};
+    SGG_ANNOTATE_SHARED_FIELDS(SGG_COPY_TO)
+    return to;
 }
-
-void check_flag(const char* field, int32_t value) { check_range<int32_t>(field, value, 0, 1); }
 
 void check_min_max(const char* min_field, double lo, const char* max_field, double hi) {
     if (!(lo <= hi))
@@ -98,43 +73,45 @@ sgg_config default_config() {
     sgg_config c{};
     c.struct_size = sizeof(sgg_config);
     apply_sensor_preset(c, SGG_SENSOR_RC_VISARD65);
-    c.min_objects = 1;
-    c.max_objects = 1;
+    const SceneParams scene;
+    c.min_objects = scene.min_objects;
+    c.max_objects = scene.max_objects;
     c.object_source = SGG_OBJECTS_PROCEDURAL;
     c.family_mask = (uint64_t(1) << kFamilyCount) - 1;
     c.procedural_detail = 32;
     c.mesh_dir = nullptr;
     c.mesh_scale = 1.0;
     c.mesh_normalize_size = 0.0;
-    c.use_bin = 0;
-    c.bin_inner_x = 0.36;  // a small load carrier (KLT-like)
-    c.bin_inner_y = 0.26;
-    c.bin_inner_z = 0.12;
-    c.bin_wall = 0.008;
+    c.use_bin = scene.use_bin;
+    c.bin_inner_x = scene.bin_inner_x;
+    c.bin_inner_y = scene.bin_inner_y;
+    c.bin_inner_z = scene.bin_inner_z;
+    c.bin_wall = scene.bin_wall;
     c.views_per_scene = 1;
-    c.support_albedo_min = 0.2;
-    c.support_albedo_max = 0.7;
+    c.support_albedo_min = scene.support_albedo_min;
+    c.support_albedo_max = scene.support_albedo_max;
     const PhysicsParams physics;
-    c.drop_height_min = 0.05;
-    c.drop_height_max = 0.25;
+    c.drop_height_min = scene.drop_height_min;
+    c.drop_height_max = scene.drop_height_max;
     c.physics_step_s = physics.step_s;
     c.physics_time_limit_s = physics.time_limit_s;
     c.rest_linear_velocity = physics.rest_linear_velocity;
     c.rest_angular_velocity = physics.rest_angular_velocity;
-    c.camera_distance_min = 0.30;
-    c.camera_distance_max = 0.80;
-    c.camera_tilt_max_deg = 35.0;
-    c.camera_tilt_max_bin_deg = 15.0;
-    c.camera_aim_jitter_m = 0.03;
+    const ViewpointParams view;
+    c.camera_distance_min = view.camera_distance_min;
+    c.camera_distance_max = view.camera_distance_max;
+    c.camera_tilt_max_deg = view.camera_tilt_max_deg;
+    c.camera_tilt_max_bin_deg = view.camera_tilt_max_bin_deg;
+    c.camera_aim_jitter_m = view.camera_aim_jitter_m;
     c.projector_power = 1.0;
     c.projector_fill = 0.5;
     c.projector_dot_px = 2.5;
     c.projector_pattern_seed = 0x5eed0f5eedull;
-    c.second_light = 0;
-    c.second_light_power = 0.5;
-    c.dark_probability = 0.15;
-    c.shiny_probability = 0.2;
     const RenderSettings render;
+    c.second_light = render.second_light;
+    c.second_light_power = render.second_light_power;
+    c.dark_probability = scene.dark_probability;
+    c.shiny_probability = scene.shiny_probability;
     c.ambient = render.ambient;
     c.exposure = render.exposure;
     c.gain = render.gain;
@@ -316,75 +293,23 @@ void validate_config(const sgg_config& c) {
         throw Error(kInvalidArgument, "struct_size = " + std::to_string(c.struct_size) + " but sizeof(sgg_config) = " +
                                           std::to_string(sizeof(sgg_config)) +
                                           " in this library: call sgg_config_init() first");
-    check_table(c);
-    check_range<int32_t>("width", c.width, 16, SGG_MAX_IMAGE_SIDE);
-    check_range<int32_t>("height", c.height, 16, SGG_MAX_IMAGE_SIDE);
+    check_table(c);  // every static range; what follows needs two fields or more than a range
     check_range<int64_t>("width*height", int64_t(c.width) * c.height, 256, SGG_MAX_IMAGE_PIXELS);
-    check_range("focal_px", c.focal_px, 1.0, 100000.0);
     check_range("cx", c.cx, 0.0, double(c.width - 1));
     check_range("cy", c.cy, 0.0, double(c.height - 1));
-    check_range("baseline_m", c.baseline_m, 0.001, 2.0);
-
-    check_range<int32_t>("min_objects", c.min_objects, 1, SGG_MAX_OBJECTS);
-    check_range<int32_t>("max_objects", c.max_objects, 1, SGG_MAX_OBJECTS);
     check_min_max("min_objects", c.min_objects, "max_objects", c.max_objects);
-    check_range<int32_t>("object_source", c.object_source, SGG_OBJECTS_PROCEDURAL, SGG_OBJECTS_MESH_DIR);
     const uint64_t all_families = (uint64_t(1) << kFamilyCount) - 1;
     if (c.family_mask == 0 || (c.family_mask & ~all_families) != 0)
         throw Error(kInvalidArgument, "family_mask = " + std::to_string(c.family_mask) +
                                           " must be a nonzero bitmask over families 0.." +
                                           std::to_string(kFamilyCount - 1));
-    check_range<int32_t>("procedural_detail", c.procedural_detail, 8, 128);
     if (c.object_source == SGG_OBJECTS_MESH_DIR && (!c.mesh_dir || !*c.mesh_dir))
         throw Error(kInvalidArgument, "mesh_dir must name a directory when object_source is SGG_OBJECTS_MESH_DIR");
-    check_range("mesh_scale", c.mesh_scale, 1e-6, 1000.0);
-    check_range("mesh_normalize_size", c.mesh_normalize_size, 0.0, 1.0);
-    check_flag("use_bin", c.use_bin);
-    check_range("bin_inner_x", c.bin_inner_x, 0.1, 2.0);
-    check_range("bin_inner_y", c.bin_inner_y, 0.1, 2.0);
-    check_range("bin_inner_z", c.bin_inner_z, 0.02, 2.0);
-    check_range("bin_wall", c.bin_wall, 0.002, 0.1);
-    check_range<int32_t>("views_per_scene", c.views_per_scene, 1, 1024);
-    check_range("support_albedo_min", c.support_albedo_min, 0.0, 1.0);
-    check_range("support_albedo_max", c.support_albedo_max, 0.0, 1.0);
     check_min_max("support_albedo_min", c.support_albedo_min, "support_albedo_max", c.support_albedo_max);
-
-    check_range("drop_height_min", c.drop_height_min, 0.0, 1.0);
-    check_range("drop_height_max", c.drop_height_max, 0.0, 1.0);
     check_min_max("drop_height_min", c.drop_height_min, "drop_height_max", c.drop_height_max);
-    check_range("physics_step_s", c.physics_step_s, 1e-4, 0.02);
-    check_range("physics_time_limit_s", c.physics_time_limit_s, 0.01, 30.0);
-    check_range("rest_linear_velocity", c.rest_linear_velocity, 1e-5, 1.0);
-    check_range("rest_angular_velocity", c.rest_angular_velocity, 1e-5, 10.0);
-
-    check_range("camera_distance_min", c.camera_distance_min, 0.1, 3.0);
-    check_range("camera_distance_max", c.camera_distance_max, 0.1, 3.0);
     check_min_max("camera_distance_min", c.camera_distance_min, "camera_distance_max", c.camera_distance_max);
-    check_range("camera_tilt_max_deg", c.camera_tilt_max_deg, 0.0, 80.0);
-    check_range("camera_tilt_max_bin_deg", c.camera_tilt_max_bin_deg, 0.0, 80.0);
-    check_range("camera_aim_jitter_m", c.camera_aim_jitter_m, 0.0, 0.5);
-
-    check_range("projector_power", c.projector_power, 0.0, 100.0);
-    check_range("projector_fill", c.projector_fill, 0.05, 0.95);
-    check_range("projector_dot_px", c.projector_dot_px, 0.5, 16.0);
-    check_range("projector_offset_m", c.projector_offset_m, -2.0, 2.0);
-    check_range("ambient", c.ambient, 0.0, 10.0);
-    check_flag("second_light", c.second_light);
-    check_range("second_light_power", c.second_light_power, 0.0, 100.0);
-    check_range("dark_probability", c.dark_probability, 0.0, 1.0);
-    check_range("shiny_probability", c.shiny_probability, 0.0, 1.0);
-
-    check_range("exposure", c.exposure, 0.01, 100.0);
-    check_range("gain", c.gain, 0.1, 16.0);
-    check_range("shot_noise", c.shot_noise, 0.0, 10.0);
-    check_range("read_noise", c.read_noise, 0.0, 50.0);
-    check_range<int32_t>("supersampling", c.supersampling, 1, 4);
-
-    check_range<int32_t>("threads", c.threads, 1, SGG_MAX_THREADS);
-    check_range<int32_t>("matcher", c.matcher, SGG_MATCHER_NONE, SGG_MATCHER_OPENCV_SGBM);
     if (c.matcher == SGG_MATCHER_SGM) validate_sgm_params(sgm_params_of(c), c.width, c.height);
     if (c.matcher == SGG_MATCHER_OPENCV_SGBM) validate_sgbm_params(sgbm_params_of(c), c.width, c.height);
-    check_flag("annotate", c.annotate);
     if (c.annotate) validate_annotate_params(annotate_params_of(c));
 }
 
@@ -409,66 +334,84 @@ PhysicsParams physics_params_of(const sgg_config& c) {
 }
 
 SgmParams sgm_params_of(const sgg_config& c) {
-    const sgg_sgm_params& s = c.sgm;
-    SgmParams p;
-    p.min_disparity = s.min_disparity;
-    p.num_disparities = s.num_disparities;
-    p.census_width = s.census_width;
-    p.census_height = s.census_height;
-    p.bt_weight = s.bt_weight;
-    p.paths = s.paths;
-    p.p1 = s.p1;
-    p.p2 = s.p2;
-    p.p2_adaptive = s.p2_adaptive != 0;
-    p.uniqueness_ratio = s.uniqueness_ratio;
-    p.lr_check = s.lr_check != 0;
-    p.lr_max_diff = s.lr_max_diff;
-    p.segment_min_size = s.segment_min_size;
-    p.segment_max_diff = s.segment_max_diff;
-    p.median3 = s.median3 != 0;
-    p.subpixel = s.subpixel != 0;
-    p.match_left_strip = s.match_left_strip != 0;
-    p.threads = c.threads;
-    return p;
+    const sgg_sgm_params& from = c.sgm;
+    SgmParams to;
+    SGG_SGM_SHARED_FIELDS(SGG_COPY_TO)
+    to.threads = c.threads;
+    return to;
 }
 
 SgbmParams sgbm_params_of(const sgg_config& c) {
-    const sgg_sgbm_params& s = c.sgbm;
-    SgbmParams p;
-    p.mode = s.mode;
-    p.min_disparity = s.min_disparity;
-    p.num_disparities = s.num_disparities;
-    p.block_size = s.block_size;
-    p.p1 = s.p1;
-    p.p2 = s.p2;
-    p.disp12_max_diff = s.disp12_max_diff;
-    p.pre_filter_cap = s.pre_filter_cap;
-    p.uniqueness_ratio = s.uniqueness_ratio;
-    p.speckle_window_size = s.speckle_window_size;
-    p.speckle_range = s.speckle_range;
-    p.threads = c.threads;
-    return p;
+    const sgg_sgbm_params& from = c.sgbm;
+    SgbmParams to;
+    SGG_SGBM_SHARED_FIELDS(SGG_COPY_TO)
+    to.threads = c.threads;
+    return to;
 }
 
 AnnotateParams annotate_params_of(const sgg_config& c) {
-    const sgg_annotate_params& a = c.annotation;
-    AnnotateParams p;
-    p.candidates_per_object = a.candidates_per_object;
-    p.friction = a.friction;
-    p.normal_tolerance_deg = a.normal_tolerance_deg;
-    p.line_tolerance_deg = a.line_tolerance_deg;
-    p.gripper_max_opening = a.gripper_max_opening;
-    p.finger_width = a.finger_width;
-    p.finger_thickness = a.finger_thickness;
-    p.opening_margin = a.opening_margin;
-    p.jaw_fraction = a.jaw_fraction;
-    p.tiles_x = a.tiles_x;
-    p.tiles_y = a.tiles_y;
-    p.weight_distance = a.weight_distance;
-    p.weight_antipodality = a.weight_antipodality;
-    p.max_grasps = a.max_grasps;
-    p.min_opening = a.min_opening;
+    const sgg_annotate_params& from = c.annotation;
+    AnnotateParams to;
+    SGG_ANNOTATE_SHARED_FIELDS(SGG_COPY_TO)
+    return to;
+}
+
+MatcherParams matcher_params_of(const sgg_config& c) {
+    MatcherParams p;
+    p.kind = c.matcher == SGG_MATCHER_SGM           ? MatcherKind::kSgm
+             : c.matcher == SGG_MATCHER_OPENCV_SGBM ? MatcherKind::kOpenCvSgbm
+                                                    : MatcherKind::kNone;
+    p.sgm = sgm_params_of(c);
+    p.sgbm = sgbm_params_of(c);
     return p;
+}
+
+SceneParams scene_params_of(const sgg_config& c) {
+    SceneParams p;
+    p.min_objects = c.min_objects;
+    p.max_objects = c.max_objects;
+    p.dark_probability = c.dark_probability;
+    p.shiny_probability = c.shiny_probability;
+    p.use_bin = c.use_bin != 0;
+    p.bin_inner_x = c.bin_inner_x;
+    p.bin_inner_y = c.bin_inner_y;
+    p.bin_inner_z = c.bin_inner_z;
+    p.bin_wall = c.bin_wall;
+    p.support_albedo_min = c.support_albedo_min;
+    p.support_albedo_max = c.support_albedo_max;
+    p.drop_height_min = c.drop_height_min;
+    p.drop_height_max = c.drop_height_max;
+    return p;
+}
+
+ViewpointParams viewpoint_params_of(const sgg_config& c) {
+    ViewpointParams p;
+    p.camera_distance_min = c.camera_distance_min;
+    p.camera_distance_max = c.camera_distance_max;
+    p.camera_tilt_max_deg = c.camera_tilt_max_deg;
+    p.camera_tilt_max_bin_deg = c.camera_tilt_max_bin_deg;
+    p.camera_aim_jitter_m = c.camera_aim_jitter_m;
+    return p;
+}
+
+RenderSettings render_settings_of(const sgg_config& c) {
+    RenderSettings s;
+    s.intrinsics = intrinsics_of(c);
+    s.ambient = c.ambient;
+    s.second_light = c.second_light != 0;
+    s.second_light_power = c.second_light_power;
+    s.exposure = c.exposure;
+    s.gain = c.gain;
+    s.shot_noise = c.shot_noise;
+    s.read_noise = c.read_noise;
+    s.supersampling = c.supersampling;
+    s.threads = c.threads;
+    return s;
+}
+
+Projector projector_of(const sgg_config& c) {
+    return Projector(c.projector_pattern_seed, c.projector_fill, c.projector_dot_px,
+                     Vec3d(c.projector_offset_m, 0, 0), c.focal_px, c.width, c.height, c.projector_power);
 }
 
 }  // namespace sgg::detail

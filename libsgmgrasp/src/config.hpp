@@ -1,15 +1,20 @@
-// Defaults, presets and validation of sgg_config, and its translation into the
-// parameter structs of the stages. The stage structs' own defaults are the
-// single source of the defaults that sgg_config_init reports.
+// Defaults, presets and validation of sgg_config, and its one-way translation into the
+// parameter structs of the stages: below the context nothing sees sgg_config (nor
+// includes sgmgrasp.h). The stage structs' own defaults are the source of the defaults
+// that sgg_config_init reports, where a stage struct has the field.
 #pragma once
 
 #include "annotate.hpp"
 #include "camera.hpp"
 #include "physics.hpp"
+#include "projector.hpp"
 #include "render.hpp"
+#include "scene.hpp"
 #include "sgbm_opencv.hpp"
 #include "sgm.hpp"
 #include "sgmgrasp.h"
+#include "stereo_matcher.hpp"
+#include "viewpoint.hpp"
 
 namespace sgg::detail {
 
@@ -37,5 +42,12 @@ PhysicsParams physics_params_of(const sgg_config& config);
 SgmParams sgm_params_of(const sgg_config& config);
 SgbmParams sgbm_params_of(const sgg_config& config);
 AnnotateParams annotate_params_of(const sgg_config& config);
+MatcherParams matcher_params_of(const sgg_config& config);
+SceneParams scene_params_of(const sgg_config& config);
+ViewpointParams viewpoint_params_of(const sgg_config& config);
+// The settings every view of a context shares; the view fills in its own (the second
+// light's position, the exposure at its height and its noise seed).
+RenderSettings render_settings_of(const sgg_config& config);
+Projector projector_of(const sgg_config& config);
 
 }  // namespace sgg::detail

@@ -1,8 +1,9 @@
-// The generation pipeline behind sgg_ctx: scene -> drop -> viewpoint -> stereo
-// render -> matching -> annotation, filling one Sample. The context owns what
-// lives across samples: the validated config, loaded meshes, the Embree
-// device, the projector pattern, the matcher's buffers and the last dropped
-// scene (reused by the other views of the same scene).
+// The generation pipeline behind sgg_ctx: scene -> drop -> view -> assemble ->
+// render -> match -> depth -> annotate, filling one Sample. The context owns what
+// lives across samples: each stage's parameters (translated from the validated
+// sgg_config once, by config.cpp), the loaded meshes, the Embree device, the
+// projector pattern, the matcher and its buffers and the last dropped scene (reused
+// by the other views of the same scene).
 #pragma once
 
 #include <memory>
@@ -13,11 +14,15 @@
 #include "annotate.hpp"
 #include "camera.hpp"
 #include "embree_scene.hpp"
+#include "physics.hpp"
 #include "projector.hpp"
 #include "render.hpp"
 #include "scene.hpp"
-#include "sgm.hpp"
-#include "sgmgrasp.h"
+#include "stereo_matcher.hpp"
+#include "view_scene.hpp"
+#include "viewpoint.hpp"
+
+struct sgg_config;  // sgmgrasp.h: only the constructor reads it
 
 namespace sgg::detail {
 
@@ -58,19 +63,30 @@ public:
     ~Context();
     void generate(uint64_t seed, Sample& out);
     int32_t mesh_count() const { return int32_t(source_.meshes.size()); }
-    const sgg_config& config() const { return config_; }
     std::string last_error;
     std::string warnings;  // one per line, from loading the meshes
 
 private:
-    const Scene& scene_for(uint64_t scene_index, double& physics_ms, double& scene_ms);
+    // The stages of generate, in order (assemble_view and render_stereo between view
+    // and match are stages of their own files).
+    const Scene& scene_for(uint64_t scene_index, double& physics_ms, double& scene_ms);  // scene, drop
+    RenderSettings view_render_settings(uint64_t seed, const Scene& scene,
+                                        const Iso3d& world_from_camera) const;
+    void match(Sample& out);
+    void annotate(uint64_t seed, const ViewScene& view, Sample& out) const;
 
-    sgg_config config_;
-    std::string mesh_dir_;  // owned copy of config.mesh_dir
+    uint32_t views_per_scene_;
+    Intrinsics intrinsics_;
+    SceneParams scene_params_;
+    PhysicsParams physics_params_;
+    ViewpointParams viewpoint_params_;
+    RenderSettings render_settings_;  // what every view shares
+    bool annotate_;
+    AnnotateParams annotate_params_;
     ObjectSource source_;
     EmbreeDevice device_;
     Projector projector_;
-    std::unique_ptr<SgmMatcher> matcher_;
+    std::unique_ptr<StereoMatcher> matcher_;  // none without a matcher
     std::optional<uint64_t> cached_scene_index_;
     Scene cached_scene_;
     std::string cached_scene_warnings_;  // physics messages of the cached scene's drop

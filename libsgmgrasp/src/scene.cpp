@@ -20,10 +20,10 @@ Eigen::Quaterniond random_rotation(Rng& rng) {
     return Eigen::Quaterniond(b * std::cos(u3), a * std::sin(u2), a * std::cos(u2), b * std::sin(u3));
 }
 
-Material random_material(const sgg_config& config, Rng& rng) {
+Material random_material(const SceneParams& params, Rng& rng) {
     Material m;
-    m.dark = rng.bernoulli(config.dark_probability);
-    m.shiny = rng.bernoulli(config.shiny_probability);
+    m.dark = rng.bernoulli(params.dark_probability);
+    m.shiny = rng.bernoulli(params.shiny_probability);
     m.albedo = float(m.dark ? rng.uniform(0.008, 0.035) : rng.uniform(0.2, 0.9));
     if (m.shiny) {
         m.specular = float(rng.uniform(0.6, 1.5));
@@ -85,17 +85,17 @@ std::vector<Mesh> Bin::parts() const {
     return parts;
 }
 
-Scene build_scene(const sgg_config& config, const ObjectSource& source, uint64_t scene_seed) {
+Scene build_scene(const SceneParams& params, const ObjectSource& source, uint64_t scene_seed) {
     Scene scene;
     Rng object_rng(derive_seed(scene_seed, kStreamObjects));
     Rng material_rng(derive_seed(scene_seed, kStreamMaterials));
     Rng pose_rng(derive_seed(scene_seed, kStreamPoses));
     Rng support_rng(derive_seed(scene_seed, kStreamSupport));
 
-    const int count = int(object_rng.uniform_int(config.min_objects, config.max_objects));
+    const int count = int(object_rng.uniform_int(params.min_objects, params.max_objects));
     for (int i = 0; i < count; ++i) {
         SceneObject obj;
-        if (source.kind == SGG_OBJECTS_PROCEDURAL) {
+        if (!source.from_meshes) {
             obj.family_id = source.families[size_t(object_rng.uniform_int(0, int64_t(source.families.size()) - 1))];
             ProceduralObject p = make_procedural_object(obj.family_id, object_rng, source.detail);
             obj.params = p.params;
@@ -106,25 +106,25 @@ Scene build_scene(const sgg_config& config, const ObjectSource& source, uint64_t
             const Eigen::Vector3f size = obj.mesh->bounds().sizes();
             obj.params = {size.x(), size.y(), size.z(), 0, 0, 0, 0, 0};
         }
-        obj.material = random_material(config, material_rng);
+        obj.material = random_material(params, material_rng);
         scene.objects.push_back(std::move(obj));
     }
 
-    scene.bin.present = config.use_bin != 0;
+    scene.bin.present = params.use_bin;
     if (scene.bin.present) {
-        scene.bin.inner_x = config.bin_inner_x;
-        scene.bin.inner_y = config.bin_inner_y;
-        scene.bin.inner_z = config.bin_inner_z;
-        scene.bin.wall = config.bin_wall;
+        scene.bin.inner_x = params.bin_inner_x;
+        scene.bin.inner_y = params.bin_inner_y;
+        scene.bin.inner_z = params.bin_inner_z;
+        scene.bin.wall = params.bin_wall;
     }
-    scene.support.albedo = float(support_rng.uniform(config.support_albedo_min, config.support_albedo_max));
+    scene.support.albedo = float(support_rng.uniform(params.support_albedo_min, params.support_albedo_max));
     scene.support.contrast = float(support_rng.uniform(0.0, 0.5));
     scene.support.cell_m = float(support_rng.uniform(0.005, 0.05));
     scene.support.set_seed(support_rng.next_u64());
 
     // Initial poses: random orientation, stacked in height so no two objects
     // overlap before the drop; spread over the bin floor or a disc on the plane.
-    double next_bottom = scene.bin.floor_top() + pose_rng.uniform(config.drop_height_min, config.drop_height_max);
+    double next_bottom = scene.bin.floor_top() + pose_rng.uniform(params.drop_height_min, params.drop_height_max);
     for (auto& obj : scene.objects) {
         const Eigen::Quaterniond q = random_rotation(pose_rng);
         double radius = 0;

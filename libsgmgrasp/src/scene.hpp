@@ -10,7 +10,6 @@
 #include <vector>
 
 #include "mesh.hpp"
-#include "sgmgrasp.h"
 
 namespace sgg::detail {
 
@@ -70,15 +69,28 @@ struct Scene {
 // Closed box mesh centred at `centre` with half extents `half`.
 Mesh make_box_mesh(const Vec3d& half, const Vec3d& centre = Vec3d::Zero());
 
+// What build_scene draws a scene from (config.cpp fills it from sgg_config; these
+// defaults are sgg_config_init's).
+struct SceneParams {
+    int32_t min_objects = 1, max_objects = 1;
+    double dark_probability = 0.15;   // chance an object gets a dark albedo
+    double shiny_probability = 0.2;   // chance an object gets a strong specular lobe
+    bool use_bin = false;             // else a support plane
+    double bin_inner_x = 0.36, bin_inner_y = 0.26, bin_inner_z = 0.12;  // a small load carrier (KLT-like)
+    double bin_wall = 0.008;
+    double support_albedo_min = 0.2, support_albedo_max = 0.7;
+    double drop_height_min = 0.05, drop_height_max = 0.25;  // lowest point above the support
+};
+
 // Where objects come from: procedural families or meshes loaded at context creation.
 struct ObjectSource {
-    int32_t kind = SGG_OBJECTS_PROCEDURAL;
+    bool from_meshes = false;                          // else procedural families
     std::vector<int32_t> families;                     // allowed family ids (procedural)
     int32_t detail = 32;
     std::vector<std::shared_ptr<const Mesh>> meshes;   // loaded files (mesh dir), index = family id
 };
 
 // Draws objects, materials, support/bin and initial drop poses from scene_seed.
-Scene build_scene(const sgg_config& config, const ObjectSource& source, uint64_t scene_seed);
+Scene build_scene(const SceneParams& params, const ObjectSource& source, uint64_t scene_seed);
 
 }  // namespace sgg::detail

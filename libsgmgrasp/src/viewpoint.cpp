@@ -6,18 +6,18 @@
 
 namespace sgg::detail {
 
-Iso3d sample_camera_pose(const sgg_config& config, const Scene& scene, uint64_t view_seed) {
+Iso3d sample_camera_pose(const ViewpointParams& params, const Scene& scene, uint64_t view_seed) {
     Rng rng(view_seed);
     Vec3d aim = Vec3d::Zero();
     for (const auto& obj : scene.objects) aim += obj.pose_world.translation();
     aim /= double(std::max<size_t>(1, scene.objects.size()));
     aim.z() = scene.bin.floor_top();
-    const double jitter_r = config.camera_aim_jitter_m * std::sqrt(rng.uniform());
+    const double jitter_r = params.camera_aim_jitter_m * std::sqrt(rng.uniform());
     const double jitter_a = rng.uniform(0, 2 * M_PI);
     aim += Vec3d(jitter_r * std::cos(jitter_a), jitter_r * std::sin(jitter_a), 0);
 
-    const double distance = rng.uniform(config.camera_distance_min, config.camera_distance_max);
-    const double tilt_max = scene.bin.present ? config.camera_tilt_max_bin_deg : config.camera_tilt_max_deg;
+    const double distance = rng.uniform(params.camera_distance_min, params.camera_distance_max);
+    const double tilt_max = scene.bin.present ? params.camera_tilt_max_bin_deg : params.camera_tilt_max_deg;
     const double tilt = rng.uniform(0, tilt_max) * M_PI / 180;
     const double azimuth = rng.uniform(0, 2 * M_PI);
     const double roll = rng.uniform(0, 2 * M_PI);

@@ -95,7 +95,7 @@ ObjectSource multipart_source() {
     for (const auto& [name, mesh] : sgg::drop_meshes::multipart_meshes())
         sgg::drop_meshes::write_obj((dir / (name + ".obj")).string(), mesh);
     ObjectSource s;
-    s.kind = SGG_OBJECTS_MESH_DIR;
+    s.from_meshes = true;
     for (const auto& file : list_mesh_files(dir.string()))
         s.meshes.push_back(std::make_shared<const Mesh>(load_mesh_file(file, 1.0, 0.0, nullptr)));
     return s;
@@ -108,7 +108,7 @@ void expect_supported(const char* what, const sgg_config& c, const ObjectSource&
     EmbreeDevice device(1);
     int unsettled = 0, objects = 0;
     for (int seed = 0; seed < seeds; ++seed) {
-        Scene scene = build_scene(c, source, uint64_t(seed));
+        Scene scene = build_scene(scene_params_of(c), source, uint64_t(seed));
         simulate_drop(scene, physics_params_of(c), device);
         const std::vector<double> gaps = support_gaps(scene, device);
         unsettled += !scene.settled;
@@ -239,7 +239,7 @@ TEST(Drop, ADropStoppedByTheTimeLimitIsNotSettled) {
     EmbreeDevice device(1);
     sgg_config c = drop_config(3, 3, true);
     c.physics_time_limit_s = 0.05;
-    Scene scene = build_scene(c, all_families(), 5);
+    Scene scene = build_scene(scene_params_of(c), all_families(), 5);
     simulate_drop(scene, physics_params_of(c), device);
     EXPECT_FALSE(scene.settled);
 }

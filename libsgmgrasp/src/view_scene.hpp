@@ -1,0 +1,25 @@
+// The scene of one view as the renderer and the annotator see it: the support, the bin
+// and the dropped objects moved into the left camera frame, in one Embree scene, with
+// the material of each geometry.
+#pragma once
+
+#include <vector>
+
+#include "camera.hpp"
+#include "embree_scene.hpp"
+#include "render.hpp"
+#include "scene.hpp"
+
+namespace sgg::detail {
+
+struct ViewScene {
+    explicit ViewScene(const EmbreeDevice& device) : rtc(device) {}
+    EmbreeScene rtc;                   // committed
+    SurfaceMaterials materials;        // by geometry id
+    std::vector<Mesh> object_meshes;   // left camera frame, object i has instance i + 1
+};
+
+// Fills `view` (freshly built) with `scene` seen from world_from_camera.
+void assemble_view(const Scene& scene, const Iso3d& world_from_camera, ViewScene& view);
+
+}  // namespace sgg::detail

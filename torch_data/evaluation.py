@@ -20,7 +20,8 @@ import skimage.feature
 import skimage.filters
 import torch
 
-from .targets import WIDTH_SCALE, grasp_to_rectangle, polygon, rectangle_angle
+from .targets import (WIDTH_SCALE, grasp_to_rectangle, polygon, rectangle_angle,
+                      rectangle_length)
 
 Q_SIGMA = 2.0
 ANGLE_SIGMA = 2.0
@@ -122,42 +123,59 @@ def precision_autocast(device, precision):
 
 
 @torch.no_grad()
+def detection_errors(detected, ground_truth):
+    """How one detected rectangle misses the ground truth nearest to its centre:
+    (centre distance px, angle difference degrees in [0, 90], opening ratio detected / truth)."""
+    centres = np.asarray(ground_truth, dtype=np.float64).mean(axis=1)
+    distances = np.linalg.norm(centres - detected.mean(axis=0), axis=1)
+    nearest = ground_truth[int(np.argmin(distances))]
+    angle = (rectangle_angle(detected) - rectangle_angle(nearest) + np.pi / 2) % np.pi - np.pi / 2
+    return (float(distances.min()), float(np.degrees(abs(angle))),
+            rectangle_length(detected) / max(rectangle_length(nearest), 1e-9))
+
+
 def evaluate_held_out(model, loader, device='cpu', precision='fp32', keep=0, max_samples=None):
     """GG-CNN's IoU success over a loader of GG-CNN batches (dicts with x, grasps, num_grasps
-    and, for the quality statistics, pos), with the quality map's reach.
+    and, for the quality statistics, pos), with the quality map's reach and how detections miss.
 
     Returns a dict: correct, total, iou_success, q_max_positive / q_max_elsewhere (medians over
     the samples of the raw quality map's maximum on the target's positive pixels and off them;
-    detection needs > 0.2 after smoothing; 0 without ``pos``) and, for the first ``keep``
-    samples, the inputs, quality maps, detections and ground truth for a picture. The model is
-    put in eval mode and restored afterwards.
+    detection needs > 0.2 after smoothing; 0 without ``pos``), detected (samples with a
+    detection), centre_error_px / angle_error_deg / opening_ratio (medians over those of
+    ``detection_errors`` against the nearest ground truth; None without detections) and, for
+    the first ``keep`` samples, the inputs, quality maps, detections and ground truth for a
+    picture. The model is put in eval mode and restored afterwards.
     """
     was_training = model.training
     model.eval()
-    correct, total, on_labels, off_labels, kept = 0, 0, [], [], []
+    correct, total, on_labels, off_labels, kept, misses = 0, 0, [], [], [], []
     try:
         for batch in loader:
             with precision_autocast(device, precision):
                 predictions = model(batch['x'].to(device, memory_format=torch.channels_last))
             predictions = [p.float().cpu() for p in predictions]
-            successes = batch_iou_success(predictions, batch['grasps'], batch['num_grasps'])
-            if max_samples is not None:
-                successes = successes[:max_samples - total]
-            correct += sum(successes)
-            total += len(successes)
             quality = predictions[0][:, 0]
             positive = batch['pos'][:, 0] > 0 if 'pos' in batch else None
-            for i, success in enumerate(successes):
+            count = quality.shape[0] if max_samples is None else \
+                min(quality.shape[0], max_samples - total)
+            for i in range(count):
+                # batch_iou_success's steps, one sample at a time, keeping the detection.
+                maps = post_process_output(*(p[i] for p in predictions))
+                truth = batch['grasps'][i, :int(batch['num_grasps'][i])].cpu().numpy()
+                success = calculate_iou_match(*maps[:2], truth, 1, maps[2])
+                correct += success
+                total += 1
+                detected = detect_grasps(*maps)
+                if detected and len(truth):
+                    misses.append(detection_errors(detected[0], truth))
                 if positive is not None:
                     if positive[i].any():
                         on_labels.append(float(quality[i][positive[i]].max()))
                     off_labels.append(float(quality[i][~positive[i]].max()))
                 if len(kept) < keep:
-                    maps = post_process_output(*(p[i] for p in predictions))
                     kept.append({'x': batch['x'][i, 0].numpy(), 'quality': maps[0],
-                                 'detected': detect_grasps(*maps),
-                                 'grasps': batch['grasps'][i, :int(batch['num_grasps'][i])]
-                                 .numpy(), 'success': bool(success)})
+                                 'detected': detected, 'grasps': truth,
+                                 'success': bool(success)})
             if max_samples is not None and total >= max_samples:
                 break
     finally:
@@ -166,6 +184,10 @@ def evaluate_held_out(model, loader, device='cpu', precision='fp32', keep=0, max
             'iou_success': correct / total if total else 0.0,
             'q_max_positive': float(np.median(on_labels)) if on_labels else 0.0,
             'q_max_elsewhere': float(np.median(off_labels)) if off_labels else 0.0,
+            'detected': len(misses),
+            **{name: float(np.median(values)) if misses else None
+               for name, values in zip(('centre_error_px', 'angle_error_deg', 'opening_ratio'),
+                                       zip(*misses) if misses else ((), (), ()))},
             'samples': kept}
 
 

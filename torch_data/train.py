@@ -111,6 +111,14 @@ def _batches(loader):
             raise ValueError("the training dataset yielded no batch")
 
 
+def _misses(entry):
+    """How the detections miss their nearest ground truth, for the progress line."""
+    if not entry['detected']:
+        return ''
+    return (f"; detections vs nearest ground truth: centre {entry['centre_error_px']:.1f} px, "
+            f"angle {entry['angle_error_deg']:.0f} deg, opening x{entry['opening_ratio']:.2f}")
+
+
 def train(model, train_loader, val_loader, *, epochs=30, batches_per_epoch=1000, steps=None,
           lr=1e-3, device='cpu', out_dir=None, progress=True, eval_every=None,
           precision='fp32', keep=0, positive_weight=1.0):
@@ -168,7 +176,7 @@ def train(model, train_loader, val_loader, *, epochs=30, batches_per_epoch=1000,
                            f"{entry['correct']}/{entry['total']} = "
                            f"{100 * entry['iou_success']:.1f}%, max quality on labels "
                            f"{entry['q_max_positive']:.2f}, elsewhere "
-                           f"{entry['q_max_elsewhere']:.2f}")
+                           f"{entry['q_max_elsewhere']:.2f}{_misses(entry)}")
             if out_dir and step % batches_per_epoch == 0:
                 torch.save(model.state_dict(), os.path.join(
                     out_dir, f"epoch_{entry['epoch']:02d}_statedict.pt"))

@@ -7,13 +7,24 @@ import torch
 import skimage.filters
 
 from torch_data.evaluation import (batch_iou_success, calculate_iou_match, detect_grasps,
-                                   max_iou, peak_local_max, post_process_output, rectangle_iou)
+                                   detection_errors, max_iou, peak_local_max,
+                                   post_process_output, rectangle_iou)
 from torch_data.targets import draw_targets, grasp_to_rectangle, rectangle_angle
 
 
 def test_identical_rectangles_have_iou_one():
     rect = grasp_to_rectangle(40, 40, 0.4, 40, 20)
     assert rectangle_iou(rect, rect) == 1.0
+
+
+def test_detection_errors_measure_against_the_nearest_ground_truth():
+    truth = np.stack([grasp_to_rectangle(40, 40, math.radians(20), 30, 15),
+                      grasp_to_rectangle(90, 90, math.radians(-60), 50, 25)])
+    detected = grasp_to_rectangle(43, 44, math.radians(-75), 45, 22.5)   # near the first
+    centre, angle, opening = detection_errors(detected, truth)
+    assert centre == pytest.approx(5.0)
+    assert angle == pytest.approx(85.0)              # 20 - (-75) = 95 degrees, mod 180
+    assert opening == pytest.approx(1.5)
 
 
 def test_angle_gate_rejects_31_degrees_and_keeps_29():

@@ -7,7 +7,7 @@ import pytest
 import torch
 from PIL import Image
 
-from torch_data.evaluation import evaluate_iou
+from torch_data.evaluation import evaluate_held_out, evaluate_iou
 from torch_data.folders import (CornellDataset, JacquardDataset, collate_grasps,
                                 load_cornell_rectangles, open_folder)
 from torch_data.models import GGCNN
@@ -88,6 +88,10 @@ def test_perfect_predictions_score_full_iou_success():
                          for k in ('pos', 'cos', 'sin', 'width'))
     samples = synthetic_samples(6)
     assert evaluate_iou(Oracle(samples), make_loader(samples, 3, 0)) == (6, 6)
+    result = evaluate_held_out(Oracle(samples), make_loader(samples, 3, 0))
+    assert (result['correct'], result['total'], result['detected']) == (6, 6, 6)
+    assert result['angle_error_deg'] < 5 and 0.8 < result['opening_ratio'] < 1.25
+    assert evaluate_iou(Oracle(samples), make_loader(samples, 4, 0), max_samples=5) == (5, 5)
 
 
 def write_tiff(path, array):

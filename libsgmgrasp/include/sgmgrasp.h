@@ -148,7 +148,9 @@ typedef struct sgg_annotate_params {
     float gripper_max_opening;     /* metres, [0.001, 2] */
     float finger_width;            /* metres, along the jaw axis, [1e-4, 0.5] */
     float finger_thickness;        /* metres, along the opening axis, [1e-4, 0.5] */
-    float opening_margin;          /* [0, 4]: opening = projected contact distance x (1 + margin) */
+    float opening_margin;          /* [0, 4]: each open finger's inner face sits margin x d / 2 outside
+                                      its contact (d: contact distance), at least 1 mm, the finger
+                                      gap d + 2 x that within gripper_max_opening */
     float jaw_fraction;            /* [0.01, 4]: jaw = fraction x opening (0.5: GG-CNN's drawing) */
     int32_t tiles_x, tiles_y;      /* pruning tiles, [1, 4096] */
     float weight_distance;         /* w1, [0, 1000] */
@@ -241,7 +243,8 @@ typedef struct sgg_image {
 typedef struct sgg_grasp {
     float center_x, center_y;      /* pixels (column, row) in the left image */
     float angle;                   /* radians, opening axis, GG-CNN convention, [-pi/2, pi/2) */
-    float opening;                 /* pixels along the opening axis (GG-CNN GraspRectangle.length) */
+    float opening;                 /* pixels along the opening axis (GG-CNN GraspRectangle.length):
+                                      the projected finger gap, <= gripper_max_opening in metres */
     float jaw;                     /* pixels along the jaw axis (GG-CNN GraspRectangle.width) */
     float antipodality;            /* mean contact-line/normal angle, radians */
     float score;                   /* S = w1*d_C + w2*antipodality, lower is better */

@@ -18,7 +18,10 @@ namespace sgg::detail {
 struct Grasp {
     float center_x, center_y;  // pixels (column, row) in the left image: projected midpoint of the contacts
     float angle;               // radians, GG-CNN convention of the opening axis, in [-pi/2, pi/2)
-    float opening;             // rectangle length along the opening axis, pixels (projected contact distance + margin)
+    // Rectangle length along the opening axis, pixels: the projected distance between the
+    // fingers' inner faces where the reachability check places them (see opening_margin), so
+    // in metres it never exceeds gripper_max_opening.
+    float opening;
     float jaw;                 // rectangle size along the jaw axis, pixels
     float antipodality;        // mean angle phi-bar between contact line and the two normals, radians
     float score;               // S = w1 * d_C + w2 * phi-bar (lower is better)
@@ -39,9 +42,12 @@ struct AnnotateParams {
     float gripper_max_opening = 0.10f;    // metres, cap on the shape-derived maximum opening
     float finger_width = 0.02f;           // metres, along the jaw axis
     float finger_thickness = 0.01f;       // metres, along the opening axis
-    // Fraction of the projected contact distance added to it: opening = d_px * (1 + margin).
-    // The fingers' inner faces sit at half the margin outside each contact (in metres, at least
-    // 1 mm), which is where the reachability check places them.
+    // Clearance of the open fingers: with contacts d metres apart, each finger's inner face
+    // sits c = margin * d / 2 outside its contact, at least 1 mm, and at most what keeps the
+    // finger gap d + 2c within gripper_max_opening (contacts more than gripper_max_opening -
+    // 2 mm apart are no grasp). The reachability check tests the fingers there, and the
+    // rectangle's length is that gap projected: opening = d_px * (d + 2c) / d, which is
+    // d_px * (1 + margin) unless one of the two bounds applies.
     float opening_margin = 0.2f;
     // Jaw size as a fraction of the rectangle's opening (GG-CNN draws predictions with jaw =
     // opening / 2, so 0.5 keeps labels and predictions the same shape for the IoU test).

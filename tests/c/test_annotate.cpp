@@ -83,7 +83,15 @@ void expect_valid_grasps(const AnnotateInput& in, const std::vector<Grasp>& gras
         const Eigen::Vector2d centre = in.intrinsics.project(0.5 * (a + b).cast<double>());
         EXPECT_NEAR(g.center_x, centre.x(), 1e-3);
         EXPECT_NEAR(g.center_y, centre.y(), 1e-3);
-        EXPECT_NEAR(g.opening, (ub - ua).norm() * (1 + p.opening_margin), 1e-3);
+        // The rectangle spans the fingers' inner faces: each `clearance` outside its contact
+        // (margin * d / 2, at least 1 mm, the gap d + 2 * clearance within the gripper).
+        const double dist = (b - a).norm();
+        const double clearance = std::min(std::max(0.001, 0.5 * p.opening_margin * dist),
+                                          0.5 * (p.gripper_max_opening - dist));
+        EXPECT_GE(clearance, 0.001 - 1e-6) << "no room for the fingers within the gripper";
+        EXPECT_NEAR(g.opening, (ub - ua).norm() * (dist + 2 * clearance) / dist, 1e-3);
+        EXPECT_LE(g.opening / (ub - ua).norm() * dist, p.gripper_max_opening * (1 + 1e-5))
+            << "the rectangle is wider than the gripper opens";
         EXPECT_NEAR(g.jaw, p.jaw_fraction * g.opening, 1e-3);
         EXPECT_GE(g.angle, -kPi / 2);
         EXPECT_LT(g.angle, kPi / 2);
@@ -566,4 +574,88 @@ TEST(Annotate, RejectsBadParametersNamingTheField) {
         EXPECT_EQ(e.status(), kInvalidArgument);
         EXPECT_NE(std::string(e.what()).find("instance_id"), std::string::npos) << e.what();
     }
+}
+
+// Issue 12 item 6: contacts 99.9 mm apart gave a 119.8 mm rectangle for a 100 mm gripper.
+// With a 5 cm gripper and boxes 3.5 to 4.9 cm across, every rectangle (in metres: the
+// projected finger gap scaled back by the contact distance) stays within 5 cm, and contacts
+// with no room for the 1 mm finger clearance inside it are no grasp.
+TEST(Annotate, RectangleNeverWiderThanTheGripper) {
+    AnnotateParams p;
+    p.gripper_max_opening = 0.05f;
+    p.tiles_x = 64;  // fine tiles: many rectangles per box
+    p.tiles_y = 48;
+    int grasps_seen = 0;
+    for (float width : {0.035f, 0.040f, 0.045f, 0.047f, 0.0485f, 0.049f}) {
+        const Vec3f half(0.5f * width, 0.03f, 0.012f);
+        TestScene s;
+        s.add_object(box_at(half, pose({0.01, -0.01, kSupportZ - half.z()}, 0.3)), 1);
+        const AnnotateInput& in = s.build();
+        const auto grasps = annotate_grasps(in, p, 11);
+        expect_valid_grasps(in, grasps, p);
+        for (const Grasp& g : grasps) {
+            const Vec3f a = contact_a(g), b = contact_b(g);
+            EXPECT_LE((b - a).norm(), p.gripper_max_opening - 0.002 + 1e-6) << "box " << width;
+        }
+        grasps_seen += int(grasps.size());
+        if (width <= 0.045f) {
+            EXPECT_FALSE(grasps.empty()) << "a " << width << " m box fits a 5 cm gripper";
+        }
+        if (width >= 0.0485f) {
+            EXPECT_TRUE(grasps.empty()) << "no room for the fingers around a " << width << " m box";
+        }
+    }
+    EXPECT_GT(grasps_seen, 10);
+}
+
+// Issue 12 item 6: finger boxes poked up to 1.75 mm into the grasped object above the
+// contact, in features thinner than the 4 mm spacing of the finger rays. A block with a
+// 1.2 mm thin fin along its top that sticks out 8 mm beyond both side faces: a finger
+// lowered next to a contact within 11 mm of the fin (half the finger width plus the fin)
+// would hit it. No grasp may have a finger box that overlaps the fin, and grasps far from
+// it remain.
+TEST(Annotate, FingersNeverEnterAThinFinAboveTheContact) {
+    const float half_x = 0.02f, half_y = 0.04f, half_z = 0.012f;
+    const float fin_half_y = 0.0006f, fin_half_x = half_x + 0.008f, fin_half_z = 0.003f;
+    const float top = kSupportZ - 2 * half_z;  // camera z of the block's top face
+    AnnotateParams p;
+    int checked = 0;
+    for (float fin_y : {0.0f, 0.0013f, 0.0027f, 0.0041f}) {
+        Mesh block = box_at(Vec3f(half_x, half_y, half_z), pose({0, 0, kSupportZ - half_z}));
+        block.append(box_at(Vec3f(fin_half_x, fin_half_y, fin_half_z), pose({0, fin_y, top - fin_half_z})));
+        TestScene s;
+        s.add_object(block, 1);
+        const AnnotateInput& in = s.build();
+        p.candidates_per_object = 600;
+        p.tiles_x = 64;
+        p.tiles_y = 48;
+        const auto grasps = annotate_grasps(in, p, 3);
+        ASSERT_FALSE(grasps.empty()) << "fin at y = " << fin_y;
+        for (const Grasp& g : grasps) {
+            const Vec3f a = contact_a(g), b = contact_b(g);
+            if (a.z() < top || b.z() < top) continue;  // a grasp of the fin itself
+            const double d = (b - a).norm();
+            const double clearance = std::max(0.001, 0.5 * p.opening_margin * d);
+            for (int k = 0; k < 2; ++k) {
+                // The finger's footprint (from `clearance` outside the contact, away from the
+                // other contact, finger_width across) against the fin's (|x| < fin_half_x,
+                // |y - fin_y| < fin_half_y); the fin lies above every contact on the sides.
+                const Vec3f contact = k == 0 ? a : b, other = k == 0 ? b : a;
+                const Eigen::Vector2d out = (contact - other).head<2>().cast<double>().normalized();
+                const Eigen::Vector2d across(-out.y(), out.x());
+                bool overlaps = false;
+                for (int i = 0; i <= 50 && !overlaps; ++i)
+                    for (int j = 0; j <= 100 && !overlaps; ++j) {
+                        const Eigen::Vector2d q = contact.head<2>().cast<double>() +
+                                                  (clearance + p.finger_thickness * i / 50.0) * out +
+                                                  p.finger_width * (j / 100.0 - 0.5) * across;
+                        overlaps = std::abs(q.x()) < fin_half_x - 1e-5 && std::abs(q.y() - fin_y) < fin_half_y - 1e-5;
+                    }
+                EXPECT_FALSE(overlaps) << "fin at y = " << fin_y << ": a finger at contact (" << contact.transpose()
+                                       << ") enters the fin";
+                ++checked;
+            }
+        }
+    }
+    EXPECT_GT(checked, 20);
 }

@@ -94,12 +94,15 @@ def max_iou(rect, ground_truth):
     return max((rectangle_iou(rect, gt) for gt in ground_truth), default=0.0)
 
 
+def matches_ground_truth(detected, ground_truth):
+    """The success test of ``calculate_iou_match`` on rectangles already detected."""
+    return any(max_iou(rect, ground_truth) > IOU_THRESHOLD for rect in detected)
+
+
 def calculate_iou_match(quality, angle, ground_truth, no_grasps=1, grasp_width=None):
     """GG-CNN ``calculate_iou_match``: True if a detected grasp has IoU > 0.25 with some GT."""
-    for rect in detect_grasps(quality, angle, grasp_width, no_grasps):
-        if max_iou(rect, ground_truth) > IOU_THRESHOLD:
-            return True
-    return False
+    return matches_ground_truth(detect_grasps(quality, angle, grasp_width, no_grasps),
+                                ground_truth)
 
 
 def batch_iou_success(predictions, grasps, num_grasps, no_grasps=1):
@@ -162,10 +165,10 @@ def evaluate_held_out(model, loader, device='cpu', precision='fp32', keep=0, max
                 # batch_iou_success's steps, one sample at a time, keeping the detection.
                 maps = post_process_output(*(p[i] for p in predictions))
                 truth = batch['grasps'][i, :int(batch['num_grasps'][i])].cpu().numpy()
-                success = calculate_iou_match(*maps[:2], truth, 1, maps[2])
+                detected = detect_grasps(*maps)
+                success = matches_ground_truth(detected, truth)
                 correct += success
                 total += 1
-                detected = detect_grasps(*maps)
                 if detected and len(truth):
                     misses.append(detection_errors(detected[0], truth))
                 if positive is not None:

@@ -154,7 +154,7 @@ def evaluate_held_out(model, loader, device='cpu', precision='fp32', keep=0, max
     correct, total, on_labels, off_labels, kept, misses = 0, 0, [], [], [], []
     try:
         for batch in loader:
-            with precision_autocast(device, precision):
+            with torch.no_grad(), precision_autocast(device, precision):
                 predictions = model(batch['x'].to(device, memory_format=torch.channels_last))
             predictions = [p.float().cpu() for p in predictions]
             quality = predictions[0][:, 0]

@@ -152,10 +152,10 @@ def run_once(args, run, recipe):
             val_loader = test_loader
         epochs, per_epoch, steps = schedule(args)
         result = train(model, loader, val_loader, epochs=epochs, batches_per_epoch=per_epoch,
-                       steps=steps, lr=recipe.lr, device=args.device,
+                       steps=steps, device=args.device,
                        out_dir=os.path.join(args.out, f'{recipe.name}_run{run + 1}'),
                        progress=progress, eval_every=args.eval_every,
-                       precision=args.precision, positive_weight=recipe.positive_weight)
+                       precision=args.precision, seed=run, **recipe.training_options())
         history = result['history']
         final = result['final'] if val_loader is test_loader else \
             evaluate_held_out(model, test_loader, args.device, args.precision)

@@ -54,11 +54,12 @@ class GGCNN(nn.Module):
                         torch.cat([head.bias for head in heads]))
         return tuple(maps.split(1, dim=1))
 
-    def compute_loss(self, x, targets, positive_weight=1.0, labelled_geometry=False):
+    def compute_loss(self, x, targets, positive_weight=1.0, labelled_geometry=False,
+                     width_weight=1.0):
         """GG-CNN's loss, the sum of the four per-map MSE terms, in GG-CNN's dict:
         ``{'loss': total, 'losses': {'p_loss', 'cos_loss', 'sin_loss', 'width_loss'},
         'pred': {'pos', 'cos', 'sin', 'width'}}``, computed in float32 also under autocast.
-        The defaults are GG-CNN's loss exactly; two options change it (``torch_data.recipes``):
+        The defaults are GG-CNN's loss exactly; three options change it (``torch_data.recipes``):
 
         * ``positive_weight`` w: each labelled pixel (``pos > 0``) of the quality term counts w
           times a background one, ``mean((1 + (w - 1) * pos) * (q - pos)^2)``. With a few
@@ -67,6 +68,9 @@ class GGCNN(nn.Module):
           labelled pixels only. Background pixels have no grasp, and as GG-CNN's targets there
           (cos 1, sin 0, width 0) outnumber the labels 50 to 1 they teach those heads the
           background's constants first.
+        * ``width_weight``: the width term counts this many times (the total and
+          ``losses['width_loss']``). GG-CNN divides the opening by a fixed 150 px, so where the
+          rectangles are small in pixels the width term is small against the angle terms.
         """
         predictions = dict(zip(('pos', 'cos', 'sin', 'width'), self(x)))
         labelled = targets[0]
@@ -80,6 +84,8 @@ class GGCNN(nn.Module):
                 losses[loss_name] = ((1.0 + (positive_weight - 1.0) * labelled) * squared).mean()
             else:
                 losses[loss_name] = squared.mean()
+        if width_weight != 1.0:
+            losses['width_loss'] = width_weight * losses['width_loss']
         return {'loss': sum(losses.values()), 'losses': losses, 'pred': predictions}
 
 

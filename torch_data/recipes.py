@@ -32,6 +32,13 @@ class Recipe:
     batch_size: int = 8
     # Loss weight of a labelled pixel against a background one (GGCNN.compute_loss); 1 = GG-CNN.
     positive_weight: float = 1.0
+    # Loss weight of the width term (GGCNN.compute_loss); 1 = GG-CNN.
+    width_weight: float = 1.0
+    # Train on each crop under a random one of the square's eight symmetries
+    # (torch_data.augment); the paper trains without augmentation.
+    augment: bool = False
+    # Adam's learning rate over the run: 'constant' (GG-CNN) or 'cosine' (down to zero).
+    lr_schedule: str = 'constant'
     crop: int = 300
     sensor_mode: dict = field(default_factory=dict)
     tiles: tuple = PAPER_TILES
@@ -51,6 +58,12 @@ class Recipe:
         if tiles != PAPER_TILES:
             config['annotation'] = {'tiles_x': tiles[0], 'tiles_y': tiles[1]}
         return config
+
+    def training_options(self):
+        """The keyword arguments of ``torch_data.train.train`` this recipe sets."""
+        return {'lr': self.lr, 'positive_weight': self.positive_weight,
+                'width_weight': self.width_weight, 'augment': self.augment,
+                'lr_schedule': self.lr_schedule}
 
     def with_changes(self, **overrides):
         """This recipe with some fields replaced (e.g. from command-line options)."""

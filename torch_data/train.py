@@ -26,11 +26,13 @@ from torch.utils.data import DataLoader
 from tqdm import tqdm
 
 from .evaluation import PEAK_THRESHOLD, precision_autocast, evaluate_held_out
+from .augment import random_dihedral
 from .folders import collate_grasps
 from .models import GGCNN
 from .recipes import RECIPES
 
 TARGETS = ('pos', 'cos', 'sin', 'width')
+LR_SCHEDULES = ('constant', 'cosine')
 
 
 def make_loader(dataset, batch_size, workers, shuffle=False, seed=0):
@@ -121,11 +123,15 @@ def _misses(entry):
 
 def train(model, train_loader, val_loader, *, epochs=30, batches_per_epoch=1000, steps=None,
           lr=1e-3, device='cpu', out_dir=None, progress=True, eval_every=None,
-          precision='fp32', keep=0, positive_weight=1.0):
+          precision='fp32', keep=0, positive_weight=1.0, width_weight=1.0, augment=False,
+          lr_schedule='constant', seed=0):
     """Train ``model``, validating every ``eval_every`` steps (default: every epoch) and after
     the last step.
 
-    ``steps`` caps the total batch count. Returns a dict with 'history' (per validation: steps,
+    ``steps`` caps the total batch count. ``positive_weight`` and ``width_weight`` weigh the
+    loss (``GGCNN.compute_loss``); ``augment`` transforms each training crop by one of the
+    square's eight symmetries drawn from ``seed`` (``torch_data.augment``); ``lr_schedule``
+    'constant' keeps Adam's rate (GG-CNN), 'cosine' lowers it to zero over the steps. Returns a dict with 'history' (per validation: steps,
     epoch, mean training loss since the last one, iou_success, correct, total, the quality
     maxima), 'final' (the last validation, with ``keep`` samples for a picture), 'samples',
     'train_seconds', 'eval_seconds' and 'samples_per_second' (training steps only, validation
@@ -137,6 +143,11 @@ def train(model, train_loader, val_loader, *, epochs=30, batches_per_epoch=1000,
     optimiser = torch.optim.Adam(model.parameters(), lr=lr)
     total_steps = epochs * batches_per_epoch if steps is None else min(steps,
                                                                        epochs * batches_per_epoch)
+    if lr_schedule not in LR_SCHEDULES:
+        raise ValueError(f"lr_schedule must be one of {LR_SCHEDULES}, got {lr_schedule!r}")
+    scheduler = torch.optim.lr_scheduler.CosineAnnealingLR(optimiser, total_steps) \
+        if lr_schedule == 'cosine' else None
+    augmentation = torch.Generator().manual_seed(seed)
     eval_every = eval_every or batches_per_epoch
     batches = _batches(train_loader)
     history, samples, train_seconds, eval_seconds = [], 0, 0.0, 0.0
@@ -149,13 +160,19 @@ def train(model, train_loader, val_loader, *, epochs=30, batches_per_epoch=1000,
     started = time.perf_counter()
     for step in bar:
         batch = next(batches)
-        x = batch['x'].to(device, non_blocking=True, memory_format=torch.channels_last)
-        targets = [batch[k].to(device, non_blocking=True) for k in TARGETS]
+        x, targets = batch['x'], [batch[k] for k in TARGETS]
+        if augment:
+            x, targets = random_dihedral(x, targets, augmentation)
+        x = x.to(device, non_blocking=True, memory_format=torch.channels_last)
+        targets = [target.to(device, non_blocking=True) for target in targets]
         with precision_autocast(device, precision):
-            loss = model.compute_loss(x, targets, positive_weight)['loss']
+            loss = model.compute_loss(x, targets, positive_weight,
+                                      width_weight=width_weight)['loss']
         optimiser.zero_grad()
         loss.backward()
         optimiser.step()
+        if scheduler:
+            scheduler.step()
         loss_sum += loss.item()
         loss_count += 1
         samples += x.shape[0]
@@ -349,10 +366,10 @@ def run(args):
     torch.manual_seed(args.torch_seed)
     model = GGCNN()
     result = train(model, train_loader, val_loader, epochs=args.epochs,
-                   batches_per_epoch=args.batches_per_epoch, steps=args.steps, lr=recipe.lr,
+                   batches_per_epoch=args.batches_per_epoch, steps=args.steps,
                    device=device, out_dir=args.out, progress=progress,
                    eval_every=args.eval_every, precision=args.precision, keep=12,
-                   positive_weight=recipe.positive_weight)
+                   seed=args.seed, **recipe.training_options())
     timings['training_s'] = result['train_seconds']
     timings['evaluation_s'] = result['eval_seconds']
     history, final = result['history'], result.pop('final')

@@ -78,3 +78,17 @@ def test_labelled_geometry_averages_angle_and_width_over_the_labels_only():
     empty = (torch.zeros_like(pos),) + targets[1:]
     result = model.compute_loss(x, empty, labelled_geometry=True)
     assert result['losses']['cos_loss'].item() == 0.0
+
+
+def test_width_weight_scales_the_width_term_only():
+    torch.manual_seed(4)
+    model = GGCNN()
+    x = torch.randn(2, 1, 48, 48)
+    pos = (torch.rand(2, 1, 48, 48) > 0.9).float()
+    targets = (pos,) + tuple(torch.rand(2, 1, 48, 48) for _ in range(3))
+    plain = model.compute_loss(x, targets, positive_weight=3.0)
+    weighted = model.compute_loss(x, targets, positive_weight=3.0, width_weight=4.0)
+    for name in ('p_loss', 'cos_loss', 'sin_loss'):
+        torch.testing.assert_close(weighted['losses'][name], plain['losses'][name])
+    torch.testing.assert_close(weighted['losses']['width_loss'], 4.0 * plain['losses']['width_loss'])
+    torch.testing.assert_close(weighted['loss'], plain['loss'] + 3.0 * plain['losses']['width_loss'])

@@ -75,6 +75,26 @@ def test_train_loop_on_a_map_dataset_writes_checkpoints(tmp_path):
     assert result['final']['correct'] == history[-1]['correct']
 
 
+def test_augmented_cosine_training_is_reproducible_from_its_seed():
+    samples = synthetic_samples(4)
+
+    def weights(seed):
+        torch.manual_seed(0)
+        model = GGCNN()
+        train(model, make_loader(samples, 2, 0, shuffle=True), make_loader(samples[:2], 2, 0),
+              epochs=1, batches_per_epoch=3, progress=False, augment=True,
+              lr_schedule='cosine', seed=seed)
+        return torch.cat([p.detach().flatten() for p in model.parameters()])
+
+    first = weights(1)
+    torch.testing.assert_close(weights(1), first, rtol=0, atol=0)
+    # another seed draws other symmetries, so the weights differ
+    assert not torch.equal(weights(2), first)
+    with pytest.raises(ValueError, match='lr_schedule'):
+        train(GGCNN(), make_loader(samples, 2, 0), make_loader(samples[:2], 2, 0), epochs=1,
+              batches_per_epoch=1, progress=False, lr_schedule='step')
+
+
 def test_perfect_predictions_score_full_iou_success():
     class Oracle(torch.nn.Module):
         """Returns the stored targets of the sample whose input it is given."""
@@ -228,8 +248,8 @@ def test_short_training_on_a_small_fixed_stream_detects_grasps():
     torch.manual_seed(0)
     model = GGCNN()
     result = train(model, make_loader(samples, 8, 0, shuffle=True), make_loader(samples, 16, 0),
-                   epochs=1, batches_per_epoch=100, lr=recipe.lr, progress=False,
-                   positive_weight=recipe.positive_weight)
+                   epochs=1, batches_per_epoch=100, progress=False,
+                   **recipe.training_options())
     final = result['final']
     assert final['total'] == 16
     assert final['q_max_positive'] > 0.2

@@ -55,15 +55,21 @@ class GGCNN(nn.Module):
         return tuple(maps.split(1, dim=1))
 
     def compute_loss(self, x, targets, positive_weight=1.0, labelled_geometry=False,
-                     width_weight=1.0):
+                     width_weight=1.0, balance_crops=False):
         """GG-CNN's loss, the sum of the four per-map MSE terms, in GG-CNN's dict:
         ``{'loss': total, 'losses': {'p_loss', 'cos_loss', 'sin_loss', 'width_loss'},
         'pred': {'pos', 'cos', 'sin', 'width'}}``, computed in float32 also under autocast.
-        The defaults are GG-CNN's loss exactly; three options change it (``torch_data.recipes``):
+        The defaults are GG-CNN's loss exactly; four options change it (``torch_data.recipes``):
 
-        * ``positive_weight`` w: each labelled pixel (``pos > 0``) of the quality term counts w
-          times a background one, ``mean((1 + (w - 1) * pos) * (q - pos)^2)``. With a few
+        * ``positive_weight`` w: in each of the four terms a labelled pixel (``pos > 0``) counts
+          w times a background one, ``mean((1 + (w - 1) * pos) * (q - pos)^2)``. With a few
           percent of labelled pixels the unweighted loss is smallest near a map of zeros.
+        * ``balance_crops``: the extra weight of the labelled pixels is shared out per crop, so
+          that every crop's labels weigh the same in total (the batch's mean labelled-pixel
+          count): ``pos`` above becomes ``pos * mean_n / n_crop``. GG-CNN's evaluation counts
+          each image once, but per pixel a large object with many labelled pixels outweighs a
+          small one; a head that cannot yet tell them apart then predicts the large objects'
+          openings everywhere.
         * ``labelled_geometry``: the angle (cos, sin) and width terms are means over the
           labelled pixels only. Background pixels have no grasp, and as GG-CNN's targets there
           (cos 1, sin 0, width 0) outnumber the labels 50 to 1 they teach those heads the
@@ -74,6 +80,10 @@ class GGCNN(nn.Module):
         """
         predictions = dict(zip(('pos', 'cos', 'sin', 'width'), self(x)))
         labelled = targets[0]
+        weight = labelled
+        if balance_crops:
+            count = labelled.sum(dim=(1, 2, 3), keepdim=True)
+            weight = labelled * (count.mean() / count.clamp(min=1.0))
         losses = {}
         for loss_name, name, target in zip(('p_loss', 'cos_loss', 'sin_loss', 'width_loss'),
                                            ('pos', 'cos', 'sin', 'width'), targets):
@@ -81,7 +91,7 @@ class GGCNN(nn.Module):
             if name != 'pos' and labelled_geometry:
                 losses[loss_name] = (labelled * squared).sum() / labelled.sum().clamp(min=1.0)
             elif positive_weight != 1.0:
-                losses[loss_name] = ((1.0 + (positive_weight - 1.0) * labelled) * squared).mean()
+                losses[loss_name] = ((1.0 + (positive_weight - 1.0) * weight) * squared).mean()
             else:
                 losses[loss_name] = squared.mean()
         if width_weight != 1.0:

@@ -92,3 +92,27 @@ def test_width_weight_scales_the_width_term_only():
         torch.testing.assert_close(weighted['losses'][name], plain['losses'][name])
     torch.testing.assert_close(weighted['losses']['width_loss'], 4.0 * plain['losses']['width_loss'])
     torch.testing.assert_close(weighted['loss'], plain['loss'] + 3.0 * plain['losses']['width_loss'])
+
+
+def test_balance_crops_gives_every_crops_labels_the_same_weight():
+    torch.manual_seed(5)
+    model = GGCNN()
+    x = torch.randn(2, 1, 48, 48)
+    pos = torch.zeros(2, 1, 48, 48)
+    pos[0, 0, 5:25, 5:25] = 1.0      # 400 labelled pixels: a large object
+    pos[1, 0, 30:35, 30:35] = 1.0    # 25: a small one
+    targets = (pos,) + tuple(torch.rand(2, 1, 48, 48) for _ in range(3))
+    result = model.compute_loss(x, targets, positive_weight=10.0, balance_crops=True)
+    pred = result['pred']
+    # each crop's labels share the batch mean count (212.5 pixels) of extra weight
+    scale = torch.tensor([212.5 / 400, 212.5 / 25]).view(2, 1, 1, 1)
+    weight = 1 + 9 * pos * scale
+    for name, key, target in zip(('pos', 'cos', 'sin', 'width'),
+                                 ('p_loss', 'cos_loss', 'sin_loss', 'width_loss'), targets):
+        torch.testing.assert_close(result['losses'][key], (weight * (pred[name] - target) ** 2).mean())
+    # equal label counts: the same as the per-pixel weighting
+    even = pos.clone()
+    even[1] = pos[0]
+    targets = (even,) + targets[1:]
+    torch.testing.assert_close(model.compute_loss(x, targets, 10.0, balance_crops=True)['loss'],
+                               model.compute_loss(x, targets, 10.0)['loss'])

@@ -34,6 +34,9 @@ class Recipe:
     positive_weight: float = 1.0
     # Loss weight of the width term (GGCNN.compute_loss); 1 = GG-CNN.
     width_weight: float = 1.0
+    # Share the labelled pixels' extra weight out so that every crop's labels weigh the same
+    # (GGCNN.compute_loss balance_crops); False = per pixel, as GG-CNN.
+    balance_crops: bool = False
     # Train on each crop under a random one of the square's eight symmetries
     # (torch_data.augment); the paper trains without augmentation.
     augment: bool = False
@@ -62,7 +65,8 @@ class Recipe:
     def training_options(self):
         """The keyword arguments of ``torch_data.train.train`` this recipe sets."""
         return {'lr': self.lr, 'positive_weight': self.positive_weight,
-                'width_weight': self.width_weight, 'augment': self.augment,
+                'width_weight': self.width_weight, 'balance_crops': self.balance_crops,
+                'augment': self.augment,
                 'lr_schedule': self.lr_schedule}
 
     def with_changes(self, **overrides):
@@ -76,14 +80,22 @@ RECIPES = {
     'paper_medium': _PAPER.with_changes(name='paper_medium', crop=192, sensor_mode=MEDIUM_MODE,
                                         cache=1500),
     'cpu': Recipe(
-        'cpu', lr=3e-3, positive_weight=10.0, crop=192, sensor_mode=MEDIUM_MODE, tiles=(32, 24),
+        'cpu', lr=3e-3, positive_weight=10.0, width_weight=4.0, balance_crops=True, augment=True,
+        lr_schedule='cosine', crop=192, sensor_mode=MEDIUM_MODE, tiles=(32, 24),
         best_last=True, cache=1500,
         changes=(
             "sensor in rc_visard's 320 x 240 Medium depth mode with a 192 px crop (the same "
             "crop rule): a training step costs 0.35x and a sample about 0.5x of 640 x 480 / 300",
             "1500 training images generated once and reused (the paper: 12,000)",
-            "labelled pixels weigh 10x in the loss (GG-CNN: 1x)",
-            "Adam learning rate 3e-3 (GG-CNN: 1e-3)",
+            "each training crop under a random one of the square's eight symmetries (GG-CNN's "
+            "Cornell loader rotates by k x 90 degrees; the paper trains without augmentation)",
+            "labelled pixels weigh 10x in the loss (GG-CNN: 1x), that extra weight shared out "
+            "so that every crop's labels weigh the same (GG-CNN: per pixel, so large objects "
+            "dominate)",
+            "the width term weighs 4x (GG-CNN: 1x): GG-CNN's fixed 150 px divisor was set for "
+            "Cornell's 640 x 480 close-ups; the Medium mode halves every length",
+            "Adam learning rate 3e-3 (GG-CNN: 1e-3), cosine decay to zero over the run "
+            "(GG-CNN: constant)",
             "training labels pruned on 32 x 24 tiles instead of 16 x 12 (held-out labels keep "
             "16 x 12), target maps drawn best rectangle last",
         )),

@@ -123,13 +123,13 @@ def _misses(entry):
 
 def train(model, train_loader, val_loader, *, epochs=30, batches_per_epoch=1000, steps=None,
           lr=1e-3, device='cpu', out_dir=None, progress=True, eval_every=None,
-          precision='fp32', keep=0, positive_weight=1.0, width_weight=1.0, augment=False,
-          lr_schedule='constant', seed=0):
+          precision='fp32', keep=0, positive_weight=1.0, width_weight=1.0,
+          balance_crops=False, augment=False, lr_schedule='constant', seed=0):
     """Train ``model``, validating every ``eval_every`` steps (default: every epoch) and after
     the last step.
 
-    ``steps`` caps the total batch count. ``positive_weight`` and ``width_weight`` weigh the
-    loss (``GGCNN.compute_loss``); ``augment`` transforms each training crop by one of the
+    ``steps`` caps the total batch count. ``positive_weight``, ``width_weight`` and
+    ``balance_crops`` weigh the loss (``GGCNN.compute_loss``); ``augment`` transforms each training crop by one of the
     square's eight symmetries drawn from ``seed`` (``torch_data.augment``); ``lr_schedule``
     'constant' keeps Adam's rate (GG-CNN), 'cosine' lowers it to zero over the steps. Returns a dict with 'history' (per validation: steps,
     epoch, mean training loss since the last one, iou_success, correct, total, the quality
@@ -166,8 +166,8 @@ def train(model, train_loader, val_loader, *, epochs=30, batches_per_epoch=1000,
         x = x.to(device, non_blocking=True, memory_format=torch.channels_last)
         targets = [target.to(device, non_blocking=True) for target in targets]
         with precision_autocast(device, precision):
-            loss = model.compute_loss(x, targets, positive_weight,
-                                      width_weight=width_weight)['loss']
+            loss = model.compute_loss(x, targets, positive_weight, width_weight=width_weight,
+                                      balance_crops=balance_crops)['loss']
         optimiser.zero_grad()
         loss.backward()
         optimiser.step()

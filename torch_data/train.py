@@ -307,6 +307,14 @@ def build_parser():
     optim.add_argument('--lr', type=float, default=None)
     optim.add_argument('--positive-weight', type=float, default=None,
                        help='loss weight of labelled pixels (1: GG-CNN\'s loss)')
+    optim.add_argument('--width-weight', type=float, default=None,
+                       help='loss weight of the width term (1: GG-CNN\'s loss)')
+    optim.add_argument('--balance-crops', action=argparse.BooleanOptionalAction, default=None,
+                       help='every crop\'s labels weigh the same in the loss (GG-CNN: per pixel)')
+    optim.add_argument('--augment', action=argparse.BooleanOptionalAction, default=None,
+                       help='train on random symmetries of each crop (the paper: none)')
+    optim.add_argument('--lr-schedule', choices=LR_SCHEDULES, default=None,
+                       help='learning rate over the run (GG-CNN: constant)')
     optim.add_argument('--precision', default='fp32', choices=('fp32', 'bf16'),
                        help='bf16: torch.autocast (fast only on CPUs with AMX or AVX512-BF16)')
     optim.add_argument('--threads', type=int, default=None,
@@ -322,7 +330,8 @@ def build_parser():
 def resolve_recipe(args):
     """The recipe named by --recipe with the options given explicitly applied."""
     overrides = {name: getattr(args, name) for name in ('crop', 'cache', 'batch_size', 'lr',
-                                                       'positive_weight')
+                                                       'positive_weight', 'width_weight',
+                                                       'balance_crops', 'augment', 'lr_schedule')
                  if getattr(args, name) is not None}
     recipe = RECIPES[args.recipe].with_changes(**overrides)
     if recipe.cache < 0:

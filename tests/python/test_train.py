@@ -273,3 +273,20 @@ def test_cached_samples_give_back_the_stream_items_bit_for_bit():
     with pytest.raises(ValueError, match="target maps"):
         bad = dict(expected, cos=torch.zeros_like(expected['cos']))
         CachedSamples._pack(bad)
+
+
+def test_train_cli_options_override_the_recipe():
+    from torch_data.train import build_parser, resolve_recipe
+    parser = build_parser()
+    default = resolve_recipe(parser.parse_args([]))
+    assert default.name == 'cpu' and default.augment and default.balance_crops
+    changed = resolve_recipe(parser.parse_args(['--no-augment', '--no-balance-crops',
+                                                '--width-weight', '1', '--lr-schedule',
+                                                'constant']))
+    assert changed.training_options() == {**default.training_options(), 'augment': False,
+                                          'balance_crops': False, 'width_weight': 1.0,
+                                          'lr_schedule': 'constant'}
+    paper = resolve_recipe(parser.parse_args(['--recipe', 'paper']))
+    assert paper.training_options() == {'lr': 1e-3, 'positive_weight': 1.0, 'width_weight': 1.0,
+                                        'balance_crops': False, 'augment': False,
+                                        'lr_schedule': 'constant'}

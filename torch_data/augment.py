@@ -6,8 +6,8 @@ GG-CNN's Cornell loader rotates every training crop by a random k x 90 degrees
 labelled grasp of the transformed crop, so the target maps transform with the depth: positions
 move with the pixels, the opening (width) is unchanged, and the grasp angle θ becomes θ + 90°
 (cos 2θ and sin 2θ change sign) under a quarter turn and -θ (sin 2θ changes sign) under a
-mirror; the background keeps GG-CNN's constants. The paper trains without augmentation (section IV-A); ``torch_data.recipes`` says which
-recipe uses it.
+mirror; the background keeps GG-CNN's constants. The paper trains without augmentation
+(section IV-A); ``torch_data.recipes`` says which recipe uses it.
 """
 
 import torch

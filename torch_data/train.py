@@ -25,8 +25,8 @@ import torch
 from torch.utils.data import DataLoader
 from tqdm import tqdm
 
-from .evaluation import PEAK_THRESHOLD, precision_autocast, evaluate_held_out
 from .augment import random_dihedral
+from .evaluation import PEAK_THRESHOLD, precision_autocast, evaluate_held_out
 from .folders import collate_grasps
 from .models import GGCNN
 from .recipes import RECIPES
@@ -129,9 +129,10 @@ def train(model, train_loader, val_loader, *, epochs=30, batches_per_epoch=1000,
     the last step.
 
     ``steps`` caps the total batch count. ``positive_weight``, ``width_weight`` and
-    ``balance_crops`` weigh the loss (``GGCNN.compute_loss``); ``augment`` transforms each training crop by one of the
-    square's eight symmetries drawn from ``seed`` (``torch_data.augment``); ``lr_schedule``
-    'constant' keeps Adam's rate (GG-CNN), 'cosine' lowers it to zero over the steps. Returns a dict with 'history' (per validation: steps,
+    ``balance_crops`` weigh the loss (``GGCNN.compute_loss``); ``augment`` transforms each
+    training crop by one of the square's eight symmetries drawn from ``seed``
+    (``torch_data.augment``); ``lr_schedule`` 'constant' keeps Adam's rate (GG-CNN), 'cosine'
+    lowers it to zero over the steps. Returns a dict with 'history' (per validation: steps,
     epoch, mean training loss since the last one, iou_success, correct, total, the quality
     maxima), 'final' (the last validation, with ``keep`` samples for a picture), 'samples',
     'train_seconds', 'eval_seconds' and 'samples_per_second' (training steps only, validation

@@ -90,8 +90,9 @@ def test_width_weight_scales_the_width_term_only():
     weighted = model.compute_loss(x, targets, positive_weight=3.0, width_weight=4.0)
     for name in ('p_loss', 'cos_loss', 'sin_loss'):
         torch.testing.assert_close(weighted['losses'][name], plain['losses'][name])
-    torch.testing.assert_close(weighted['losses']['width_loss'], 4.0 * plain['losses']['width_loss'])
-    torch.testing.assert_close(weighted['loss'], plain['loss'] + 3.0 * plain['losses']['width_loss'])
+    width = plain['losses']['width_loss']
+    torch.testing.assert_close(weighted['losses']['width_loss'], 4.0 * width)
+    torch.testing.assert_close(weighted['loss'], plain['loss'] + 3.0 * width)
 
 
 def test_balance_crops_gives_every_crops_labels_the_same_weight():
@@ -109,7 +110,8 @@ def test_balance_crops_gives_every_crops_labels_the_same_weight():
     weight = 1 + 9 * pos * scale
     for name, key, target in zip(('pos', 'cos', 'sin', 'width'),
                                  ('p_loss', 'cos_loss', 'sin_loss', 'width_loss'), targets):
-        torch.testing.assert_close(result['losses'][key], (weight * (pred[name] - target) ** 2).mean())
+        torch.testing.assert_close(result['losses'][key],
+                                   (weight * (pred[name] - target) ** 2).mean())
     # equal label counts: the same as the per-pixel weighting
     even = pos.clone()
     even[1] = pos[0]

@@ -45,12 +45,19 @@ def test_stacked_heads_compute_ggcnns_four_maps():
         torch.testing.assert_close(ours, theirs, rtol=1e-5, atol=1e-5)
 
 
-def test_positive_weight_scales_the_labelled_pixels_terms():
-    torch.manual_seed(2)
+def _random_loss_inputs(seed):
+    """A GG-CNN, a random 48 x 48 batch of two and targets with about 10 % labelled pixels."""
+    torch.manual_seed(seed)
     model = GGCNN()
     x = torch.randn(2, 1, 48, 48)
     pos = (torch.rand(2, 1, 48, 48) > 0.9).float()
     targets = (pos,) + tuple(torch.rand(2, 1, 48, 48) for _ in range(3))
+    return model, x, targets
+
+
+def test_positive_weight_scales_the_labelled_pixels_terms():
+    model, x, targets = _random_loss_inputs(2)
+    pos = targets[0]
     plain = model.compute_loss(x, targets)
     weighted = model.compute_loss(x, targets, positive_weight=10.0)
     preds = [plain['pred'][k] for k in ('pos', 'cos', 'sin', 'width')]
@@ -81,11 +88,7 @@ def test_labelled_geometry_averages_angle_and_width_over_the_labels_only():
 
 
 def test_width_weight_scales_the_width_term_only():
-    torch.manual_seed(4)
-    model = GGCNN()
-    x = torch.randn(2, 1, 48, 48)
-    pos = (torch.rand(2, 1, 48, 48) > 0.9).float()
-    targets = (pos,) + tuple(torch.rand(2, 1, 48, 48) for _ in range(3))
+    model, x, targets = _random_loss_inputs(4)
     plain = model.compute_loss(x, targets, positive_weight=3.0)
     weighted = model.compute_loss(x, targets, positive_weight=3.0, width_weight=4.0)
     for name in ('p_loss', 'cos_loss', 'sin_loss'):

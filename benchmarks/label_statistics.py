@@ -32,7 +32,7 @@ def statistics(dataset, count, workers):
             'depth holes in crop [%]': []}
     loader = torch.utils.data.DataLoader(dataset, batch_size=None, num_workers=workers)
     for item in tqdm(loader, total=count, desc=dataset.recipe_name, leave=False):
-        rows['positive pixels [%]'].append(100 * float(item['pos'].mean()))
+        rows['positive pixels [%]'].append(100 * float((item['pos'] > 0).float().mean()))
         rows['depth holes in crop [%]'].append(100 * float((item['x'] == 0).float().mean()))
         objects = int(item['num_objects'])
         rows['rectangles per object'].append(int(item['num_grasps']) / max(objects, 1))
@@ -59,7 +59,7 @@ def main(argv=None):
     for name in args.recipes:
         recipe = RECIPES[name]
         dataset = RcStreamDataset(0, split='train', output='full', max_grasps=128,
-                                  crop=recipe.crop, best_last=recipe.best_last,
+                                  crop=recipe.crop, **recipe.stream_options(),
                                   config=recipe.native_config())
         dataset.recipe_name = name
         tables[name] = statistics(dataset, args.samples, args.workers)

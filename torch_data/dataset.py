@@ -28,7 +28,7 @@ import torch
 from torch.utils.data import IterableDataset
 
 from .sharding import distributed_rank_world, shard_indices, shard_info, shard_length
-from .targets import crop_window, draw_targets, grasp_to_rectangle, normalise_depth
+from .targets import crop_window, draw_targets, grasp_to_rectangle, normalise_depth, ranked_quality
 
 SPLIT_TAGS = {'train': 0, 'test': 1}
 CROP_MODES = ('center', 'random', 'objects')
@@ -131,6 +131,9 @@ class RcStreamDataset(IterableDataset):
             the best first, so by default (False, the paper's recipe) where compact regions
             overlap, around an object's centre, the worse grasps set the angle and width
             targets. The ground truth in ``grasps`` is the same either way.
+        quality_floor: the ``pos`` target of each rectangle by its rank in the annotator's
+            score (``targets.ranked_quality``): 1 for the best, ``quality_floor`` for the worst.
+            1.0 (the paper's recipe) is GG-CNN's map, 1 on every rectangle.
         config: extra native configuration keys (e.g. width/height).
 
     Each item is a dict of tensors: ``x`` (1, crop, crop) normalised depth; ``pos``, ``cos``,
@@ -142,7 +145,7 @@ class RcStreamDataset(IterableDataset):
     def __init__(self, seed=0, *, sensor='rc_visard65', objects=(1, 1), length=None, crop=300,
                  crop_mode='center', output='ggcnn', split='train', test_families=None,
                  bin=False, views_per_scene=1, max_grasps=64, require_grasps=True,
-                 best_last=False, config=None):
+                 best_last=False, quality_floor=1.0, config=None):
         super().__init__()
         if not 0 <= int(seed) <= _UINT64:
             raise ValueError(f"seed must lie in [0, 2**64), got {seed}")
@@ -161,6 +164,8 @@ class RcStreamDataset(IterableDataset):
             raise ValueError(f"crop must be >= 1, got {crop}")
         if int(max_grasps) < 1:
             raise ValueError(f"max_grasps must be >= 1, got {max_grasps}")
+        if not 0.0 < float(quality_floor) <= 1.0:
+            raise ValueError(f"quality_floor must lie in (0, 1], got {quality_floor}")
         if test_families is None:
             test_families = family_split(0)[1]
         test_families = sorted({int(f) for f in test_families})
@@ -188,6 +193,7 @@ class RcStreamDataset(IterableDataset):
         self.max_grasps = int(max_grasps)
         self.require_grasps = bool(require_grasps)
         self.best_last = bool(best_last)
+        self.quality_floor = float(quality_floor)
         self.native_config = dict(config or {})
         self.native_config.update({
             'sensor': sensor, 'min_objects': min_objects, 'max_objects': max_objects,
@@ -279,7 +285,11 @@ class RcStreamDataset(IterableDataset):
                                 depth.shape, self.crop)
         x = normalise_depth(depth[top:top + self.crop, left:left + self.crop])
         rects = rects - np.array([top, left], dtype=np.float64)
-        maps = draw_targets(rects[::-1] if self.best_last else rects, (self.crop, self.crop))
+        quality = ranked_quality(len(rects), self.quality_floor)
+        if self.best_last:
+            maps = draw_targets(rects[::-1], (self.crop, self.crop), quality[::-1])
+        else:
+            maps = draw_targets(rects, (self.crop, self.crop), quality)
         kept = min(len(rects), self.max_grasps)
         grasps = np.zeros((self.max_grasps, 4, 2), dtype=np.float32)
         grasps[:kept] = rects[:kept]
@@ -319,7 +329,8 @@ class RcStreamDataset(IterableDataset):
                  f"    sensor={self.sensor!r}, objects={self.objects}, bin={self.bin}, "
                  f"views_per_scene={self.views_per_scene},",
                  f"    crop={self.crop}, crop_mode={self.crop_mode!r}, output={self.output!r}, "
-                 f"max_grasps={self.max_grasps}, best_last={self.best_last},",
+                 f"max_grasps={self.max_grasps}, best_last={self.best_last}, "
+                 f"quality_floor={self.quality_floor},",
                  f"    test_families={list(self.test_families)},"]
         extra = {k: v for k, v in self.native_config.items()
                  if k not in ('sensor', 'min_objects', 'max_objects', 'family_mask', 'use_bin',

@@ -139,7 +139,7 @@ def run_once(args, run, recipe):
             val_loader = test_loader if generated_test else make_loader(
                 open_folder(args.train_dir, args.format, recipe.crop, args.val_samples), 16, 0)
         else:
-            stream = RcStreamDataset(run, split='train', best_last=recipe.best_last, config={
+            stream = RcStreamDataset(run, split='train', **recipe.stream_options(), config={
                 **recipe.native_config(training=True), **extra}, **common)
             if recipe.cache:
                 torch.set_num_threads(os.cpu_count() or 1)   # generation is over by then

@@ -62,14 +62,14 @@ class GGCNN(nn.Module):
         The defaults are GG-CNN's loss exactly; four options change it (``torch_data.recipes``):
 
         * ``positive_weight`` w: in each of the four terms a labelled pixel (``pos > 0``) counts
-          w times a background one, ``mean((1 + (w - 1) * pos) * (q - pos)^2)``. With a few
+          w times a background one, ``mean((1 + (w - 1) * [pos > 0]) * (q - pos)^2)``. With a few
           percent of labelled pixels the unweighted loss is smallest near a map of zeros.
         * ``balance_crops``: the extra weight of the labelled pixels is shared out per crop, so
           that every crop's labels weigh the same in total (the batch's mean labelled-pixel
-          count): ``pos`` above becomes ``pos * mean_n / n_crop``. GG-CNN's evaluation counts
-          each image once, but per pixel a large object with many labelled pixels outweighs a
-          small one; a head that cannot yet tell them apart then predicts the large objects'
-          openings everywhere.
+          count): ``[pos > 0]`` above becomes ``[pos > 0] * mean_n / n_crop``. GG-CNN's
+          evaluation counts each image once, but per pixel a large object with many labelled
+          pixels outweighs a small one; a head that cannot yet tell them apart then predicts
+          the large objects' openings everywhere.
         * ``labelled_geometry``: the angle (cos, sin) and width terms are means over the
           labelled pixels only. Background pixels have no grasp, and as GG-CNN's targets there
           (cos 1, sin 0, width 0) outnumber the labels 50 to 1 they teach those heads the
@@ -79,7 +79,8 @@ class GGCNN(nn.Module):
           rectangles are small in pixels the width term is small against the angle terms.
         """
         predictions = dict(zip(('pos', 'cos', 'sin', 'width'), self(x)))
-        labelled = targets[0]
+        # The weights count labelled pixels, whatever quality value a recipe's map gives them.
+        labelled = (targets[0] > 0).to(targets[0].dtype)
         weight = labelled
         if balance_crops:
             count = labelled.sum(dim=(1, 2, 3), keepdim=True)

@@ -47,6 +47,9 @@ class Recipe:
     tiles: tuple = PAPER_TILES
     # Draw each training sample's target maps best rectangle last (RcStreamDataset best_last).
     best_last: bool = False
+    # The training maps' quality (pos) by the rectangle's rank in the annotator's score: 1 for
+    # the best, this for the worst (RcStreamDataset quality_floor); 1.0 = GG-CNN's binary map.
+    quality_floor: float = 1.0
     # 0: every training item is a fresh sample of the stream; N > 0: N samples are generated
     # once and the training reshuffles them every pass.
     cache: int = 12000
@@ -61,6 +64,10 @@ class Recipe:
         if tiles != PAPER_TILES:
             config['annotation'] = {'tiles_x': tiles[0], 'tiles_y': tiles[1]}
         return config
+
+    def stream_options(self):
+        """The keyword arguments of the training ``RcStreamDataset`` this recipe sets."""
+        return {'best_last': self.best_last, 'quality_floor': self.quality_floor}
 
     def training_options(self):
         """The keyword arguments of ``torch_data.train.train`` this recipe sets."""

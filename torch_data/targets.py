@@ -88,21 +88,38 @@ def compact_polygon_coords(points, shape):
     return polygon(compact[:, 0], compact[:, 1], shape)
 
 
-def draw_targets(rectangles, shape):
+def ranked_quality(count, floor):
+    """Quality targets for ``count`` rectangles listed best first: 1 for the best, ``floor`` for
+    the worst, linear in the rank between (all 1 for a single rectangle)."""
+    if not 0.0 < floor <= 1.0:
+        raise ValueError(f"quality floor must lie in (0, 1], got {floor}")
+    if count <= 1:
+        return np.ones(count)
+    return 1.0 - (1.0 - floor) * np.arange(count) / (count - 1)
+
+
+def draw_targets(rectangles, shape, quality=None):
     """GG-CNN training maps ``(pos, cos2θ, sin2θ, width/150)`` as float32 (H, W) arrays.
 
     As ``GraspRectangles.draw`` + ``GraspDatasetBase.__getitem__``: each rectangle paints its
     compact region (centre third, full jaw width) in order, later ones overwriting earlier ones;
     cos/sin are taken over the whole angle map, so background reads cos=1, sin=0; width is
-    clipped to [0, 150] px and divided by 150.
+    clipped to [0, 150] px and divided by 150. ``quality`` (one value in (0, 1] per rectangle)
+    replaces GG-CNN's pos value 1.
     """
+    if quality is None:
+        quality = np.ones(len(rectangles))
+    if len(quality) != len(rectangles):
+        raise ValueError(f"{len(quality)} quality values for {len(rectangles)} rectangles")
+    if not all(0.0 < value <= 1.0 for value in quality):
+        raise ValueError("quality values must lie in (0, 1]")
     pos = np.zeros(shape, dtype=np.float64)
     angle = np.zeros(shape, dtype=np.float64)
     width = np.zeros(shape, dtype=np.float64)
-    for points in rectangles:
+    for points, value in zip(rectangles, quality):
         points = np.asarray(points, dtype=np.float64)
         rr, cc = compact_polygon_coords(points, shape)
-        pos[rr, cc] = 1.0
+        pos[rr, cc] = value
         angle[rr, cc] = rectangle_angle(points)
         width[rr, cc] = rectangle_length(points)
     width = np.clip(width, 0.0, WIDTH_SCALE) / WIDTH_SCALE

@@ -52,7 +52,8 @@ class CachedSamples(torch.utils.data.Dataset):
     Items keep the dataset's GG-CNN fields (x, the four target maps, padded grasps,
     num_grasps, index) and come back bit for bit. The target maps are stored sparsely: off the
     labelled pixels GG-CNN's maps are the constants pos 0, cos 1, sin 0, width 0, so only the
-    labelled pixels' values are kept (12,000 images of 300 x 300 take 4.4 GB instead of 22).
+    labelled pixels' values are kept (12,000 images of 300 x 300 take 4.4 GB instead of 22;
+    a recipe's graded ``pos`` keeps its values there too).
     ``seconds`` is the generation time.
     """
 
@@ -78,12 +79,12 @@ class CachedSamples(torch.utils.data.Dataset):
             (item['cos'].flatten()[~labelled] == 1).all() and \
             (item['sin'].flatten()[~labelled] == 0).all() and \
             (item['width'].flatten()[~labelled] == 0).all()
-        if not (background and (item['pos'].flatten()[labelled] == 1).all()):
-            raise ValueError("target maps are not GG-CNN's (pos 0/1, background cos 1, sin 0, "
-                             "width 0)")
+        if not (background and (item['pos'].flatten()[labelled] <= 1).all()):
+            raise ValueError("target maps are not GG-CNN's (pos in [0, 1], background pos 0, "
+                             "cos 1, sin 0, width 0)")
         packed['labelled'] = labelled.nonzero().flatten().to(torch.int32)
-        packed['geometry'] = torch.stack([item[key].flatten()[labelled]
-                                          for key in ('cos', 'sin', 'width')])
+        packed['targets'] = torch.stack([item[key].flatten()[labelled]
+                                         for key in ('pos', 'cos', 'sin', 'width')])
         packed['shape'] = tuple(item['pos'].shape)
         return packed
 
@@ -94,10 +95,10 @@ class CachedSamples(torch.utils.data.Dataset):
         packed = self.items[index]
         item = {key: packed[key] for key in self.KEYS}
         labelled = packed['labelled'].long()
-        for key, background, values in (('pos', 0.0, None), ('cos', 1.0, 0), ('sin', 0.0, 1),
-                                        ('width', 0.0, 2)):
+        for row, (key, background) in enumerate((('pos', 0.0), ('cos', 1.0), ('sin', 0.0),
+                                                 ('width', 0.0))):
             flat = torch.full((int(np.prod(packed['shape'])),), background, dtype=torch.float32)
-            flat[labelled] = 1.0 if values is None else packed['geometry'][values]
+            flat[labelled] = packed['targets'][row]
             item[key] = flat.view(packed['shape'])
         return item
 
@@ -295,6 +296,9 @@ def build_parser():
     data.add_argument('--cache', type=int, default=None,
                       help='generate this many training samples once and reuse them '
                            '(0: a fresh sample per item)')
+    data.add_argument('--quality-floor', type=float, default=None,
+                      help='quality target of the worst-ranked training rectangle, the best '
+                           'being 1 (1: GG-CNN\'s binary map)')
     data.add_argument('--val-samples', type=int, default=200,
                       help='size of the fixed held-out validation set')
     data.add_argument('--workers', type=int, default=2, help='DataLoader workers')
@@ -332,11 +336,14 @@ def resolve_recipe(args):
     """The recipe named by --recipe with the options given explicitly applied."""
     overrides = {name: getattr(args, name) for name in ('crop', 'cache', 'batch_size', 'lr',
                                                        'positive_weight', 'width_weight',
-                                                       'balance_crops', 'augment', 'lr_schedule')
+                                                       'balance_crops', 'augment', 'lr_schedule',
+                                                       'quality_floor')
                  if getattr(args, name) is not None}
     recipe = RECIPES[args.recipe].with_changes(**overrides)
     if recipe.cache < 0:
         raise SystemExit("--cache must be >= 0")
+    if not 0.0 < recipe.quality_floor <= 1.0:
+        raise SystemExit(f"--quality-floor must lie in (0, 1], got {recipe.quality_floor}")
     return recipe
 
 
@@ -349,7 +356,7 @@ def run(args):
     common = dict(sensor=args.sensor, objects=tuple(args.objects), crop=recipe.crop,
                   crop_mode=args.crop_mode, bin=args.bin, test_families=args.test_families)
     extra = args.config or {}
-    train_set = RcStreamDataset(args.seed, split='train', best_last=recipe.best_last, **common,
+    train_set = RcStreamDataset(args.seed, split='train', **recipe.stream_options(), **common,
                                 config={**recipe.native_config(training=True), **extra})
     val_set = RcStreamDataset(args.val_seed, split='test', **common,
                               config={**recipe.native_config(training=False), **extra})

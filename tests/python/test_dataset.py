@@ -96,6 +96,25 @@ def test_target_maps_agree_with_rectangles():
         assert np.all(covered[1:-1, 1:-1][item['pos'][0].numpy() == 1])
 
 
+def test_quality_floor_grades_pos_by_score_rank_and_keeps_the_rest():
+    for best_last in (False, True):
+        binary = small_dataset(max_grasps=256, best_last=best_last)
+        graded = small_dataset(max_grasps=256, best_last=best_last, quality_floor=0.25)
+        for index in range(3):
+            plain, item = binary.get(index), graded.get(index)
+            for name in ('x', 'cos', 'sin', 'width', 'grasps', 'num_grasps'):
+                assert torch.equal(item[name], plain[name]), name
+            np.testing.assert_array_equal(item['pos'] > 0, plain['pos'] > 0)
+            # the maps drawn by hand: the binding lists the best first, quality by rank
+            rects = item['grasps'][:int(item['num_grasps'])].numpy().astype(np.float64)
+            quality = 1.0 - 0.75 * np.arange(len(rects)) / max(len(rects) - 1, 1)
+            order = slice(None, None, -1) if best_last else slice(None)
+            expected = draw_targets(rects[order], (CROP, CROP), quality[order])[0]
+            np.testing.assert_array_equal(item['pos'][0].numpy(), expected)
+            labelled = item['pos'][plain['pos'] > 0]
+            assert labelled.min() >= 0.25 and labelled.max() <= 1.0
+
+
 def test_same_samples_with_0_1_2_workers():
     dataset = small_dataset()
     reference = collect(DataLoader(dataset, batch_size=None, num_workers=0))
@@ -195,6 +214,7 @@ def test_full_output_has_images_and_geometry():
     ({'crop_mode': 'middle'}, "crop_mode"), ({'output': 'rgb'}, "output"),
     ({'split': 'val'}, "split"), ({'objects': (2, 1)}, "objects"), ({'crop': 0}, "crop"),
     ({'test_families': [49]}, "test_families"), ({'max_grasps': 0}, "max_grasps"),
+    ({'quality_floor': 0.0}, "quality_floor"), ({'quality_floor': 1.5}, "quality_floor"),
 ])
 def test_bad_arguments_are_rejected(kwargs, match):
     with pytest.raises(ValueError, match=match):

@@ -67,6 +67,20 @@ def test_positive_weight_scales_the_labelled_pixels_terms():
                                plain['loss'])
 
 
+def test_graded_quality_targets_keep_the_labelled_pixels_weight():
+    model, x, targets = _random_loss_inputs(6)
+    labelled = targets[0]
+    graded = (labelled * torch.rand_like(labelled).clamp(min=0.1),) + targets[1:]
+    result = model.compute_loss(x, graded, positive_weight=10.0, balance_crops=True)
+    pred = result['pred']
+    count = labelled.sum(dim=(1, 2, 3), keepdim=True)
+    weight = 1 + 9 * labelled * count.mean() / count
+    for name, key, target in zip(('pos', 'cos', 'sin', 'width'),
+                                 ('p_loss', 'cos_loss', 'sin_loss', 'width_loss'), graded):
+        torch.testing.assert_close(result['losses'][key],
+                                   (weight * (pred[name] - target) ** 2).mean())
+
+
 def test_labelled_geometry_averages_angle_and_width_over_the_labels_only():
     torch.manual_seed(3)
     model = GGCNN()

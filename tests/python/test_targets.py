@@ -4,8 +4,8 @@ import numpy as np
 import pytest
 
 from torch_data.targets import (crop_window, draw_targets, grasp_to_rectangle, normalise_depth,
-                                polygon, rectangle_angle, rectangle_center, rectangle_length,
-                                rectangle_width)
+                                polygon, ranked_quality, rectangle_angle, rectangle_center,
+                                rectangle_length, rectangle_width)
 
 
 def pixel_set(rr, cc):
@@ -104,6 +104,37 @@ def test_draw_targets_later_rectangle_overwrites_and_width_clips():
     assert width[20, 20] == pytest.approx(1.0)
     # a pixel of the first rectangle outside the thin second one keeps the first's values
     assert pos[25, 25] == 1 and cos[25, 25] == 1 and width[25, 25] == pytest.approx(0.2)
+
+
+def test_draw_targets_paints_each_rectangles_quality_and_keeps_the_geometry():
+    first = grasp_to_rectangle(20, 20, 0.0, 30, 10)
+    second = grasp_to_rectangle(20, 26, math.pi / 2, 24, 6)
+    binary = draw_targets([first, second], (40, 40))
+    graded = draw_targets([first, second], (40, 40), quality=[0.5, 0.75])
+    np.testing.assert_array_equal(graded[0] > 0, binary[0] > 0)
+    for graded_map, binary_map in zip(graded[1:], binary[1:]):
+        np.testing.assert_array_equal(graded_map, binary_map)
+    assert graded[0][20, 26] == 0.75            # the later rectangle overwrites
+    assert graded[0][20, 18] == 0.5             # the first one's pixels off the second
+    assert set(np.unique(graded[0])) == {0.0, 0.5, 0.75}
+    np.testing.assert_array_equal(draw_targets([first], (40, 40), quality=[1.0])[0],
+                                  draw_targets([first], (40, 40))[0])
+    with pytest.raises(ValueError, match="2 rectangles"):
+        draw_targets([first, second], (40, 40), quality=[1.0])
+    with pytest.raises(ValueError, match=r"\(0, 1\]"):
+        draw_targets([first], (40, 40), quality=[0.0])
+    with pytest.raises(ValueError, match=r"\(0, 1\]"):
+        draw_targets([first], (40, 40), quality=[1.5])
+
+
+def test_ranked_quality_is_linear_from_one_to_the_floor():
+    np.testing.assert_allclose(ranked_quality(5, 0.5), [1.0, 0.875, 0.75, 0.625, 0.5])
+    np.testing.assert_array_equal(ranked_quality(1, 0.5), [1.0])
+    assert ranked_quality(0, 0.5).shape == (0,)
+    np.testing.assert_array_equal(ranked_quality(4, 1.0), np.ones(4))
+    for floor in (0.0, -0.1, 1.01):
+        with pytest.raises(ValueError, match="quality floor"):
+            ranked_quality(3, floor)
 
 
 def test_draw_targets_vertical_opening():

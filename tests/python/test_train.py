@@ -243,7 +243,8 @@ def test_short_training_on_a_small_fixed_stream_detects_grasps():
     from torch_data.recipes import RECIPES
     from torch_data.train import CachedSamples
     recipe = RECIPES['cpu']
-    stream = RcStreamDataset(5, split='train', crop=SIZE, config=recipe.native_config())
+    stream = RcStreamDataset(5, split='train', crop=SIZE, config=recipe.native_config(),
+                             **recipe.stream_options())
     samples = CachedSamples(stream, 16, workers=0, progress=False)
     torch.manual_seed(0)
     model = GGCNN()
@@ -273,6 +274,14 @@ def test_cached_samples_give_back_the_stream_items_bit_for_bit():
     with pytest.raises(ValueError, match="target maps"):
         bad = dict(expected, cos=torch.zeros_like(expected['cos']))
         CachedSamples._pack(bad)
+    graded = RcStreamDataset(3, split='train', crop=SIZE, config=SMALL_NATIVE, best_last=True,
+                             quality_floor=0.5)
+    cached = CachedSamples(graded, 6, workers=0, progress=False)
+    values = torch.cat([cached[i]['pos'].flatten() for i in range(6)])
+    assert ((values > 0) & (values < 1)).any()
+    for index in range(6):
+        for key in CachedSamples.KEYS + ('pos', 'cos', 'sin', 'width'):
+            assert torch.equal(cached[index][key], graded.get(index)[key]), key
 
 
 def test_train_cli_options_override_the_recipe():
@@ -286,7 +295,12 @@ def test_train_cli_options_override_the_recipe():
     assert changed.training_options() == {**default.training_options(), 'augment': False,
                                           'balance_crops': False, 'width_weight': 1.0,
                                           'lr_schedule': 'constant'}
+    assert resolve_recipe(parser.parse_args(['--quality-floor', '0.75'])).stream_options() == \
+        {**default.stream_options(), 'quality_floor': 0.75}
+    with pytest.raises(SystemExit, match="quality-floor"):
+        resolve_recipe(parser.parse_args(['--quality-floor', '0']))
     paper = resolve_recipe(parser.parse_args(['--recipe', 'paper']))
     assert paper.training_options() == {'lr': 1e-3, 'positive_weight': 1.0, 'width_weight': 1.0,
                                         'balance_crops': False, 'augment': False,
                                         'lr_schedule': 'constant'}
+    assert paper.stream_options() == {'best_last': False, 'quality_floor': 1.0}

@@ -89,7 +89,7 @@ RECIPES = {
     'cpu': Recipe(
         'cpu', lr=3e-3, positive_weight=10.0, width_weight=4.0, balance_crops=True, augment=True,
         lr_schedule='cosine', crop=192, sensor_mode=MEDIUM_MODE, tiles=(32, 24),
-        best_last=True, cache=1500,
+        best_last=True, quality_floor=0.5, cache=1500,
         changes=(
             "sensor in rc_visard's 320 x 240 Medium depth mode with a 192 px crop (the same "
             "crop rule): a training step costs 0.35x and a sample about 0.5x of 640 x 480 / 300",
@@ -105,5 +105,9 @@ RECIPES = {
             "(GG-CNN: constant)",
             "training labels pruned on 32 x 24 tiles instead of 16 x 12 (held-out labels keep "
             "16 x 12), target maps drawn best rectangle last",
+            "the quality target graded by the annotator's score rank, 1 for the best rectangle "
+            "down to 0.5 for the worst (GG-CNN: 1 on every rectangle): GG-CNN's evaluation "
+            "scores the one highest peak, and the annotator's best grasp is always in the "
+            "held-out ground truth",
         )),
 }

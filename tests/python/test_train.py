@@ -237,7 +237,8 @@ def test_train_cli_rejects_bad_sizes(flag, value):
 def test_short_training_on_a_small_fixed_stream_detects_grasps():
     """The CPU recipe's loss crosses GG-CNN's detection threshold within a short training on
     16 generated samples and gets grasps right on them: a recipe whose quality map can never
-    reach 0.2 fails here."""
+    reach 0.2 fails here. 300 steps: with the recipe's own training labels (best last, graded
+    quality) 100 steps got none right and 300 got 4 of 16."""
     pytest.importorskip("sgmgrasp")
     from torch_data.dataset import RcStreamDataset
     from torch_data.recipes import RECIPES
@@ -249,7 +250,7 @@ def test_short_training_on_a_small_fixed_stream_detects_grasps():
     torch.manual_seed(0)
     model = GGCNN()
     result = train(model, make_loader(samples, 8, 0, shuffle=True), make_loader(samples, 16, 0),
-                   epochs=1, batches_per_epoch=100, progress=False,
+                   epochs=1, batches_per_epoch=300, progress=False,
                    **recipe.training_options())
     final = result['final']
     assert final['total'] == 16

@@ -286,10 +286,8 @@ class RcStreamDataset(IterableDataset):
         x = normalise_depth(depth[top:top + self.crop, left:left + self.crop])
         rects = rects - np.array([top, left], dtype=np.float64)
         quality = ranked_quality(len(rects), self.quality_floor)
-        if self.best_last:
-            maps = draw_targets(rects[::-1], (self.crop, self.crop), quality[::-1])
-        else:
-            maps = draw_targets(rects, (self.crop, self.crop), quality)
+        order = slice(None, None, -1) if self.best_last else slice(None)
+        maps = draw_targets(rects[order], (self.crop, self.crop), quality[order])
         kept = min(len(rects), self.max_grasps)
         grasps = np.zeros((self.max_grasps, 4, 2), dtype=np.float32)
         grasps[:kept] = rects[:kept]

@@ -305,3 +305,28 @@ def test_train_cli_options_override_the_recipe():
                                         'balance_crops': False, 'augment': False,
                                         'lr_schedule': 'constant'}
     assert paper.stream_options() == {'best_last': False, 'quality_floor': 1.0}
+
+
+def _benchmark_script(name):
+    import importlib.util
+    path = os.path.join(os.path.dirname(__file__), '..', '..', 'benchmarks', f'{name}.py')
+    spec = importlib.util.spec_from_file_location(name, path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_training_fit_scores_own_crops_of_each_training_size(capsys):
+    """benchmarks/training_fit.py trains once per size on the first N cached scenes and scores
+    up to --own-samples of exactly those crops, evenly spaced, beside the held-out set."""
+    fit = _benchmark_script('training_fit')
+    assert fit.evenly_spaced(10, 4) == [0, 2, 4, 6]
+    assert fit.evenly_spaced(3, 200) == [0, 1, 2]
+    results = fit.main(['--train-sizes', '2', '5', '--steps', '2', '--own-samples', '3',
+                        '--test-samples', '2', '--workers', '0', '--no-progress'])
+    assert [r['train_size'] for r in results] == [2, 5]
+    assert [r['own']['total'] for r in results] == [2, 3]
+    assert all(r['held_out']['total'] == 2 and r['steps'] == 2 for r in results)
+    assert 'own crops' in capsys.readouterr().out
+    with pytest.raises(SystemExit, match='--train-sizes'):
+        fit.main(['--train-sizes', '0'])

@@ -29,7 +29,7 @@ from torch_data.dataset import RcStreamDataset
 from torch_data.evaluation import evaluate_held_out
 from torch_data.models import GGCNN
 from torch_data.recipes import RECIPES
-from torch_data.train import CachedSamples, make_loader, train
+from torch_data.train import CachedSamples, describe_misses, make_loader, train
 
 
 def evenly_spaced(count, limit):
@@ -50,13 +50,6 @@ def fit_one(recipe, cached, held_out_loader, size, steps, own_samples, progress)
     return {'train_size': size, 'steps': steps, 'held_out': result['final'],
             'own': evaluate_held_out(model, make_loader(own, 16, 0)),
             'train_seconds': result['train_seconds']}
-
-
-def describe(entry):
-    if not entry['detected']:
-        return 'no detection'
-    return (f"centre {entry['centre_error_px']:.1f} px, angle {entry['angle_error_deg']:.0f} "
-            f"deg, opening x{entry['opening_ratio']:.2f}")
 
 
 def main(argv=None):
@@ -106,7 +99,8 @@ def main(argv=None):
         results.append(result)
         own, held = result['own'], result['held_out']
         print(f"{size:>12}  {own['correct']:>5}/{own['total']:<5}  "
-              f"{held['correct']:>5}/{held['total']:<5}  {describe(own)}", flush=True)
+              f"{held['correct']:>5}/{held['total']:<5}  "
+              f"{describe_misses(own) or 'no detection'}", flush=True)
     return results
 
 

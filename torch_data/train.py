@@ -114,12 +114,19 @@ def _batches(loader):
             raise ValueError("the training dataset yielded no batch")
 
 
-def _misses(entry):
-    """How the detections miss their nearest ground truth, for the progress line."""
+def describe_misses(entry):
+    """How an evaluation's detections miss their nearest ground truth (median centre, angle and
+    opening errors of ``evaluate_held_out``), or '' when nothing was detected."""
     if not entry['detected']:
         return ''
-    return (f"; detections vs nearest ground truth: centre {entry['centre_error_px']:.1f} px, "
-            f"angle {entry['angle_error_deg']:.0f} deg, opening x{entry['opening_ratio']:.2f}")
+    return (f"centre {entry['centre_error_px']:.1f} px, angle {entry['angle_error_deg']:.0f} "
+            f"deg, opening x{entry['opening_ratio']:.2f}")
+
+
+def _misses(entry):
+    """The progress line's tail: how the detections miss."""
+    misses = describe_misses(entry)
+    return f"; detections vs nearest ground truth: {misses}" if misses else ''
 
 
 def train(model, train_loader, val_loader, *, epochs=30, batches_per_epoch=1000, steps=None,

@@ -44,7 +44,9 @@ OPT ?= -O3
 SAN ?=
 CXXFLAGS ?= $(OPT) -g -march=x86-64-v2
 WARN := -Wall -Wextra -Wno-unused-parameter
-ALL_CXXFLAGS = -std=c++17 -fPIC -fvisibility=hidden -fvisibility-inlines-hidden $(WARN) $(SAN) \
+# -ffp-contract=off: no fused multiply-add contraction, even where CXXFLAGS allow FMA
+# instructions, so the library's own geometry gives the same bits however it is built.
+ALL_CXXFLAGS = -std=c++17 -fPIC -fvisibility=hidden -fvisibility-inlines-hidden -ffp-contract=off $(WARN) $(SAN) \
                 $(CXXFLAGS) -Ilibsgmgrasp/include -Ilibsgmgrasp/src $(PKG_CFLAGS)
 ALL_LDFLAGS := $(SAN) $(LDFLAGS)
 

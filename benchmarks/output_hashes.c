@@ -45,8 +45,9 @@ static const char* const kImageNames[] = {"left", "right", "depth_gt", "mask",
 static void hash_samples(const char* name, const sgg_config* config, uint64_t first_seed, int count) {
     int status = 0, i;
     sgg_ctx* ctx = sgg_ctx_new(config, &status);
-    sgg_sample* sample = sgg_sample_new();
-    if (!ctx) fail(name, status, sgg_last_error());
+    sgg_sample* sample;
+    if (!ctx) fail(name, status, sgg_last_error());  /* before sgg_sample_new resets it */
+    sample = sgg_sample_new();
     for (i = 0; i < count; ++i) {
         const uint64_t seed = first_seed + (uint64_t)i;
         const sgg_grasp* grasps = NULL;
@@ -159,6 +160,29 @@ int main(void) {
     c = base;
     c.threads = 2;
     hash_samples("threads2", &c, 1, 2);  /* the seeds of "plane": the same hashes */
+
+    c = base;  /* 1-3 objects on the plane, and 3 in the bin */
+    c.min_objects = 1;
+    c.max_objects = 3;
+    hash_samples("objects1to3", &c, 600, 3);
+    c.min_objects = 3;
+    c.use_bin = 1;
+    hash_samples("bin3", &c, 650, 2);
+
+    c = base;  /* rc_visard's Medium depth mode (the cpu recipe's sensor mode) */
+    c.width = 320;
+    c.height = 240;
+    c.focal_px = 271.5;
+    c.cx = 159.5;
+    c.cy = 119.5;
+    c.sgm.num_disparities = 64;
+    hash_samples("medium", &c, 700, 3);
+
+    c = base;  /* the room light's shadows and supersampled radiance */
+    c.second_light = 1;
+    c.supersampling = 2;
+    c.use_bin = 1;
+    hash_samples("light_ss2", &c, 800, 2);
 
     c = base;
     c.use_bin = 1;

@@ -264,10 +264,8 @@ void clip_polygon(std::vector<Vec3f>& poly, const Eigen::Vector2f& normal, float
 class Annotator {
 public:
     Annotator(const AnnotateInput& in, const AnnotateParams& p) : in_(in), p_(p) {
-        RTCBounds bounds;
-        rtcGetSceneBounds(in.scene->get(), &bounds);
         // Fingers start above everything in the scene (the camera side) and descend along +z.
-        ray_start_z_ = std::min(0.0f, bounds.lower_z) - 0.01f;
+        ray_start_z_ = std::min(0.0f, in.scene->lower_z()) - 0.01f;
         soups_.reserve(in.objects.size());
         for (const auto& o : in.objects) soups_.emplace_back(*o.mesh);
     }

@@ -7,6 +7,7 @@
 #include <embree3/rtcore.h>
 
 #include <cstdint>
+#include <memory>
 #include <vector>
 
 #include "mesh.hpp"
@@ -29,22 +30,33 @@ private:
     RTCDevice device_ = nullptr;
 };
 
+// Embree builds and traverses the bounding-volume hierarchy; the triangles are Embree user
+// geometries whose hits the library computes itself (ray_triangle.hpp), so that every
+// answer below is the same on any Embree kernel set. Where several triangles are hit at
+// the same distance the lowest (geometry, primitive) wins, whatever order Embree visits
+// them in.
 class EmbreeScene {
 public:
-    // inside_queries: the scene will answer contains(), which needs Embree's context filter
-    // (every hit along a ray, not only the closest); off for rendering scenes.
+    // inside_queries: the scene will answer contains(), which counts every crossing along a
+    // ray instead of stopping at the first.
     explicit EmbreeScene(const EmbreeDevice& device, bool inside_queries = false);
     ~EmbreeScene();
     EmbreeScene(const EmbreeScene&) = delete;
     EmbreeScene& operator=(const EmbreeScene&) = delete;
 
-    // Copies the mesh into an Embree triangle geometry; returns its geometry id.
+    // Copies the mesh into the scene; returns its geometry id (0, 1, ... in call order).
     unsigned add_mesh(const Mesh& mesh, int32_t instance_id);
     void commit();
     RTCScene get() const { return scene_; }
-    int32_t instance_of(unsigned geom_id) const { return instance_ids_.at(geom_id); }
+    int32_t instance_of(unsigned geom_id) const { return geometries_.at(geom_id)->instance; }
+    // The meshes as added (geometry ids 0 .. geometry_count() - 1), for the rasteriser.
+    struct Geometry;
+    size_t geometry_count() const { return geometries_.size(); }
+    const Geometry& geometry(unsigned geom_id) const { return *geometries_.at(geom_id); }
+    // The lowest z of any vertex (Embree's scene bounds are padded; this is exact).
+    float lower_z() const { return lower_z_; }
     // Closest hit along a ray (origin, unit direction); returns false on a miss.
-    // t is the distance along the ray, n the geometric normal (unnormalised, as Embree gives it).
+    // t is the distance along the ray, n the face normal (b - a) x (c - a), unnormalised.
     struct Hit {
         float t;
         Vec3f normal;
@@ -62,14 +74,24 @@ public:
     // ambiguous, and the next of three fixed oblique directions is tried. Needs
     // inside_queries.
     bool contains(const Vec3f& p) const;
-    // True if anything is hit within (t_near, t_far).
+    // True if anything is hit within [t_near, t_far].
     bool occluded(const Vec3f& origin, const Vec3f& direction, float t_near, float t_far) const;
+
+    // One mesh as the callbacks and the rasteriser see it.
+    struct Geometry {
+        std::vector<Vec3f> vertices;
+        std::vector<Eigen::Vector3i> triangles;
+        int32_t instance;
+        unsigned id;
+        bool count_crossings;  // inside_queries: occlusion queries count instead of stopping
+    };
 
 private:
     RTCDevice device_;
     RTCScene scene_ = nullptr;
     bool inside_queries_ = false;
-    std::vector<int32_t> instance_ids_;
+    float lower_z_;
+    std::vector<std::unique_ptr<Geometry>> geometries_;
 };
 
 }  // namespace sgg::detail

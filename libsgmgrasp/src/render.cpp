@@ -52,6 +52,22 @@ inline void set_shadow_lane(RTCRay16& ray, int i, const Vec3f& point, const Vec3
     ray.flags[i] = 0;
 }
 
+// Fills every lane of a shadow packet with a valid zero-length ray at the origin. Embree's
+// non-AVX-512 kernels read the inactive lanes too (and Debian's build asserts that they
+// hold valid rays), so no lane may keep what the stack held.
+inline void clear_shadow_packet(RTCRay16& ray) {
+    for (int i = 0; i < 16; ++i) {
+        ray.org_x[i] = ray.org_y[i] = ray.org_z[i] = 0.0f;
+        ray.dir_x[i] = ray.dir_y[i] = 0.0f;
+        ray.dir_z[i] = 1.0f;
+        ray.tnear[i] = ray.tfar[i] = 0.0f;
+        ray.time[i] = 0.0f;
+        ray.mask[i] = 0xFFFFFFFFu;
+        ray.id[i] = unsigned(i);
+        ray.flags[i] = 0;
+    }
+}
+
 // Traces the valid lanes of a shadow packet and zeroes `light[i]` where the
 // path to the light is blocked.
 inline void apply_shadows(RTCScene scene, int valid[16], RTCRay16& ray, float light[16]) {
@@ -113,6 +129,7 @@ public:
         Lanes lanes;
         alignas(64) int shadow_valid[16];
         alignas(64) RTCRay16 shadow;
+        clear_shadow_packet(shadow);
         const Vec3f proj = projector_.position();
         for (int i = 0; i < 16; ++i) {
             shadow_valid[i] = 0;
@@ -212,6 +229,7 @@ private:
         if (!s_.second_light) return;
         alignas(64) int valid[16];
         alignas(64) RTCRay16 ray;
+        clear_shadow_packet(ray);
         const Vec3f light = s_.second_light_position.cast<float>();
         for (int i = 0; i < 16; ++i) {
             valid[i] = 0;

@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "error.hpp"
+#include "isa.hpp"
 #include "parallel.hpp"
 #include "sgm_geometry.hpp"
 #include "sgm_kernels.hpp"
@@ -96,9 +97,7 @@ size_t sgm_working_bytes(const SgmParams& p, int32_t width, int32_t height) {
 
 SgmMatcher::SgmMatcher(const SgmParams& p) : params_(p) {
     validate_sgm_params(p, 1, 1);
-    isa_ = sgm_avx512_supported() ? SgmIsa::kAvx512
-           : sgm_avx2_supported() ? SgmIsa::kAvx2
-                                  : SgmIsa::kPortable;
+    isa_ = isa_choice().sgm;  // the best table, unless SGMGRASP_ISA / SGMGRASP_SGM_ISA say otherwise
     kernels_ = &sgm_kernels(isa_);
 }
 

@@ -1,9 +1,6 @@
 // support_gaps (declared in physics.hpp): how far each dropped object stands above what
-// is below it, measured with vertical rays on the exact meshes. It uses Embree's C API
-// directly (no EmbreeScene), so that a benchmark can link it against an older build of
-// the library and measure that build's drops the same way.
-#include <embree3/rtcore.h>
-
+// is below it, measured with vertical rays on the exact meshes (EmbreeScene, so the hit
+// distances are the library's own and the same on any Embree kernel set).
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -27,64 +24,13 @@ constexpr double kRayLength = 2.0;
 constexpr double kFacingSlack = 0.05;
 constexpr int kMaxSubdivisions = 64;
 
-class RayScene {
-public:
-    explicit RayScene(RTCDevice device) : device_(device), scene_(rtcNewScene(device)) {
-        if (!scene_) throw Error(kInternal, "Embree scene creation failed (rtcNewScene)");
-        rtcSetSceneFlags(scene_, RTC_SCENE_FLAG_ROBUST);
-    }
-    ~RayScene() { rtcReleaseScene(scene_); }
-    RayScene(const RayScene&) = delete;
-    RayScene& operator=(const RayScene&) = delete;
-
-    void add(const Mesh& mesh) {
-        if (mesh.triangles.empty()) return;
-        RTCGeometry geom = rtcNewGeometry(device_, RTC_GEOMETRY_TYPE_TRIANGLE);
-        auto* vb = static_cast<float*>(rtcSetNewGeometryBuffer(geom, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3,
-                                                               3 * sizeof(float), mesh.vertices.size()));
-        auto* ib = static_cast<unsigned*>(rtcSetNewGeometryBuffer(geom, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3,
-                                                                  3 * sizeof(unsigned), mesh.triangles.size()));
-        if (!vb || !ib) {
-            rtcReleaseGeometry(geom);
-            throw Error(kOutOfMemory, "Embree geometry buffer allocation failed");
-        }
-        for (size_t i = 0; i < mesh.vertices.size(); ++i)
-            for (int k = 0; k < 3; ++k) vb[3 * i + k] = mesh.vertices[i][k];
-        for (size_t i = 0; i < mesh.triangles.size(); ++i)
-            for (int k = 0; k < 3; ++k) ib[3 * i + k] = unsigned(mesh.triangles[i][k]);
-        rtcCommitGeometry(geom);
-        rtcAttachGeometry(scene_, geom);
-        rtcReleaseGeometry(geom);
-    }
-    void commit() { rtcCommitScene(scene_); }
-
-    // Distance to the first hit along +z (up) or -z, or infinity.
-    double vertical_hit(const Vec3d& origin, bool up) const {
-        RTCIntersectContext context;
-        rtcInitIntersectContext(&context);
-        RTCRayHit rh;
-        rh.ray.org_x = float(origin.x());
-        rh.ray.org_y = float(origin.y());
-        rh.ray.org_z = float(origin.z());
-        rh.ray.dir_x = 0;
-        rh.ray.dir_y = 0;
-        rh.ray.dir_z = up ? 1.0f : -1.0f;
-        rh.ray.tnear = 0;
-        rh.ray.tfar = float(kRayLength);
-        rh.ray.time = 0;
-        rh.ray.mask = 0xFFFFFFFFu;
-        rh.ray.id = 0;
-        rh.ray.flags = 0;
-        rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
-        rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
-        rtcIntersect1(scene_, &context, &rh);
-        return rh.hit.geomID == RTC_INVALID_GEOMETRY_ID ? std::numeric_limits<double>::infinity() : double(rh.ray.tfar);
-    }
-
-private:
-    RTCDevice device_;
-    RTCScene scene_;
-};
+// Distance to the first hit along +z (up) or -z from origin, or infinity.
+double vertical_hit(const EmbreeScene& scene, const Vec3d& origin, bool up) {
+    EmbreeScene::Hit hit;
+    return scene.intersect(origin.cast<float>(), Vec3f(0, 0, up ? 1.0f : -1.0f), 0.0f, float(kRayLength), hit)
+               ? double(hit.t)
+               : std::numeric_limits<double>::infinity();
+}
 
 Mesh posed(const SceneObject& obj) {
     Mesh m = *obj.mesh;
@@ -147,24 +93,24 @@ std::vector<double> support_gaps(const Scene& scene, const EmbreeDevice& device,
         double gap = std::numeric_limits<double>::infinity();
         {
             // Down from the object's underside onto everything else.
-            RayScene below(device.get());
-            below.add(ground_quad());
-            for (const Mesh& part : bin_parts) below.add(part);
+            EmbreeScene below(device);
+            below.add_mesh(ground_quad(), kSupportInstance);
+            for (const Mesh& part : bin_parts) below.add_mesh(part, kBinInstance);
             for (size_t j = 0; j < count; ++j)
-                if (j != i) below.add(world[j]);
+                if (j != i) below.add_mesh(world[j], int32_t(j + 1));
             below.commit();
             sample_faces(world[i], true, spacing, [&](const Vec3d& p) {
-                gap = std::min(gap, below.vertical_hit(p + Vec3d(0, 0, kRayOffset), false) - kRayOffset);
+                gap = std::min(gap, vertical_hit(below, p + Vec3d(0, 0, kRayOffset), false) - kRayOffset);
             });
         }
         {
             // Up from the top sides of the other objects, and from the bin's edges, onto the
             // object: a corner or edge beneath a face that the down rays step over.
-            RayScene self(device.get());
-            self.add(world[i]);
+            EmbreeScene self(device);
+            self.add_mesh(world[i], int32_t(i + 1));
             self.commit();
             auto up = [&](const Vec3d& q) {
-                gap = std::min(gap, self.vertical_hit(q - Vec3d(0, 0, kRayOffset), true) - kRayOffset);
+                gap = std::min(gap, vertical_hit(self, q - Vec3d(0, 0, kRayOffset), true) - kRayOffset);
             };
             for (size_t j = 0; j < count; ++j)
                 if (j != i) sample_faces(world[j], false, spacing, up);

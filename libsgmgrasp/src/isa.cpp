@@ -1,0 +1,107 @@
+#include "isa.hpp"
+
+#include <cstdlib>
+
+#include "error.hpp"
+
+namespace sgg::detail {
+
+namespace {
+
+struct Level {
+    const char* name;
+    CpuIsa isa;
+};
+// Embree's own names for its kernel sets (rtcNewDevice "isa="), lowest first.
+constexpr Level kLevels[] = {{"sse4.2", CpuIsa::kSse42}, {"avx", CpuIsa::kAvx}, {"avx2", CpuIsa::kAvx2},
+                             {"avx512", CpuIsa::kAvx512}};
+
+const char* name_of(CpuIsa isa) {
+    for (const Level& l : kLevels)
+        if (l.isa == isa) return l.name;
+    return "?";
+}
+
+// The SGM table a CPU of this level runs natively: the best table it supports.
+SgmIsa sgm_isa_for(CpuIsa isa) {
+    const SgmIsa native = native_sgm_isa();
+    if (isa == CpuIsa::kAvx512) return native;
+    if (isa == CpuIsa::kAvx2) return native == SgmIsa::kPortable ? SgmIsa::kPortable : SgmIsa::kAvx2;
+    return SgmIsa::kPortable;
+}
+
+std::string env(const char* name) {
+    const char* v = std::getenv(name);
+    return v ? std::string(v) : std::string();
+}
+
+}  // namespace
+
+bool cpu_supports(CpuIsa isa) {
+    switch (isa) {
+        case CpuIsa::kSse42: return __builtin_cpu_supports("sse4.2");
+        case CpuIsa::kAvx: return __builtin_cpu_supports("avx");
+        // Embree's AVX2 kernels also use FMA3 and BMI1/2.
+        case CpuIsa::kAvx2:
+            return __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma") &&
+                   __builtin_cpu_supports("bmi") && __builtin_cpu_supports("bmi2");
+        // Embree's AVX-512 kernels are its Skylake-X set: F, CD, DQ, BW and VL.
+        case CpuIsa::kAvx512:
+            return cpu_supports(CpuIsa::kAvx2) && __builtin_cpu_supports("avx512f") &&
+                   __builtin_cpu_supports("avx512cd") && __builtin_cpu_supports("avx512dq") &&
+                   __builtin_cpu_supports("avx512bw") && __builtin_cpu_supports("avx512vl");
+    }
+    return false;
+}
+
+CpuIsa native_cpu_isa() {
+    CpuIsa best = CpuIsa::kSse42;
+    for (const Level& l : kLevels)
+        if (cpu_supports(l.isa)) best = l.isa;
+    return best;
+}
+
+SgmIsa native_sgm_isa() {
+    return sgm_avx512_supported() ? SgmIsa::kAvx512 : sgm_avx2_supported() ? SgmIsa::kAvx2 : SgmIsa::kPortable;
+}
+
+IsaChoice isa_choice() {
+    IsaChoice choice;
+    choice.embree = native_cpu_isa();
+    const std::string requested = env("SGMGRASP_ISA");
+    if (!requested.empty() && requested != "native") {
+        bool known = false;
+        for (const Level& l : kLevels)
+            if (requested == l.name) {
+                choice.embree = l.isa;
+                known = true;
+            }
+        if (!known)
+            throw Error(kInvalidArgument, "SGMGRASP_ISA = '" + requested +
+                                              "' is not one of sse4.2, avx, avx2, avx512, native");
+        if (!cpu_supports(choice.embree))
+            throw Error(kUnsupported, "SGMGRASP_ISA = '" + requested + "': this CPU lacks it (its best is " +
+                                          name_of(native_cpu_isa()) + ")");
+    }
+    choice.embree_name = name_of(choice.embree);
+    choice.sgm = sgm_isa_for(choice.embree);
+    const std::string sgm = env("SGMGRASP_SGM_ISA");
+    if (!sgm.empty() && sgm != "native") {
+        if (sgm == "portable") choice.sgm = SgmIsa::kPortable;
+        else if (sgm == "avx2") choice.sgm = SgmIsa::kAvx2;
+        else if (sgm == "avx512") choice.sgm = SgmIsa::kAvx512;
+        else
+            throw Error(kInvalidArgument, "SGMGRASP_SGM_ISA = '" + sgm +
+                                              "' is not one of portable, avx2, avx512, native");
+        if ((choice.sgm == SgmIsa::kAvx2 && !sgm_avx2_supported()) ||
+            (choice.sgm == SgmIsa::kAvx512 && !sgm_avx512_supported()))
+            throw Error(kUnsupported, "SGMGRASP_SGM_ISA = '" + sgm +
+                                          "': this CPU lacks it (avx2 needs AVX2; avx512 needs AVX-512 F, BW, "
+                                          "BITALG and VBMI)");
+    } else if (sgm.empty() && requested.empty()) {
+        choice.sgm = native_sgm_isa();
+    }
+    return choice;
+}
+
+}  // namespace sgg::detail

@@ -1,0 +1,37 @@
+// Which instruction set the library's two CPU-dispatched parts run: Embree's kernels
+// (chosen by rtcNewDevice's "isa=" option) and the SGM kernel table (sgm_kernels.hpp).
+// By default both take the best this CPU has. The environment variable SGMGRASP_ISA
+// (sse4.2, avx, avx2, avx512 or native) caps both at one level, so that tests, and users
+// who want to see what another machine runs, can force the kernels of a CPU without
+// AVX-512; SGMGRASP_SGM_ISA (portable, avx2, avx512 or native) overrides the SGM table
+// alone. Outputs do not depend on the choice (the library computes every geometric
+// result in its own scalar code, and the SGM tables are bit-identical; both tested),
+// only speed does. A level this CPU lacks, or an unknown name, is an Error naming the
+// variable, the value and what is missing.
+#pragma once
+
+#include <string>
+
+#include "sgm.hpp"
+
+namespace sgg::detail {
+
+enum class CpuIsa { kSse42, kAvx, kAvx2, kAvx512 };
+
+struct IsaChoice {
+    CpuIsa embree;            // the Embree kernel set
+    SgmIsa sgm;               // the SGM kernel table
+    std::string embree_name;  // as rtcNewDevice's isa= option spells it
+};
+
+// The choice from the environment (read on each call: a context or matcher takes it when
+// it is created). Throws Error(kInvalidArgument) for an unknown name and
+// Error(kUnsupported) for a level this CPU lacks.
+IsaChoice isa_choice();
+
+// The best level of each on this CPU.
+CpuIsa native_cpu_isa();
+SgmIsa native_sgm_isa();
+bool cpu_supports(CpuIsa isa);
+
+}  // namespace sgg::detail

@@ -2,23 +2,29 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
+#include <memory>
 
 #include "parallel.hpp"
+#include "raster.hpp"
+#include "ray_triangle.hpp"
 #include "rng.hpp"
 
 namespace sgg::detail {
 
 namespace {
 
-constexpr int kBlock = 4;           // 4x4 pixels = one 16-ray packet
-constexpr int kBandRows = 8;        // rows per parallel task
-constexpr float kShadowEpsilon = 1e-4f;
+constexpr int kBandRows = 8;  // rows per parallel shading task
+// A shadow test starts this far off the surface (along its normal, towards the light) and
+// ends this fraction short of the light, as a shadow ray would, to avoid self-hits.
+constexpr double kShadowEpsilon = 1e-4;
 constexpr float kReferenceDistance2 = float(kReferenceDistanceM * kReferenceDistanceM);
-
-struct Camera {
-    Vec3f origin;
-    float fx, fy, cx, cy;
-};
+// Shadow maps have about the cameras' angular resolution, and at most this many times
+// their pixel count (a light far to the side sees the stereo pair's frustum small).
+constexpr double kShadowMapMaxPixelRatio = 4.0;
+// The depth range the shadow maps cover: the centre samples' hits, widened by this
+// fraction on each side for the hits that only supersampling sees.
+constexpr double kSlabMargin = 0.1;
 
 // Approximately standard normal noise from one counter-based hash: the sum of
 // four 16-bit uniforms (Irwin-Hall), rescaled to unit variance. Sensor noise
@@ -31,247 +37,283 @@ inline float hash_normal(uint64_t seed, uint64_t index) {
     return (sum - 4 * 32767.5f) * kScale;
 }
 
-// Fills lane i of a shadow-ray packet from a surface point (offset along its
-// normal to avoid self-hits) towards a light at `target`, stopping just short of it.
-inline void set_shadow_lane(RTCRay16& ray, int i, const Vec3f& point, const Vec3f& normal, const Vec3f& target) {
-    const Vec3f to_target = target - point;
-    const float dist = to_target.norm();
-    const Vec3f dir = to_target / dist;
-    const Vec3f o = point + kShadowEpsilon * normal;
-    ray.org_x[i] = o.x();
-    ray.org_y[i] = o.y();
-    ray.org_z[i] = o.z();
-    ray.dir_x[i] = dir.x();
-    ray.dir_y[i] = dir.y();
-    ray.dir_z[i] = dir.z();
-    ray.tnear[i] = 0.0f;
-    ray.tfar[i] = dist * (1.0f - kShadowEpsilon);
-    ray.time[i] = 0.0f;
-    ray.mask[i] = 0xFFFFFFFFu;
-    ray.id[i] = unsigned(i);
-    ray.flags[i] = 0;
-}
-
-// Fills every lane of a shadow packet with a valid zero-length ray at the origin. Embree's
-// non-AVX-512 kernels read the inactive lanes too (and Debian's build asserts that they
-// hold valid rays), so no lane may keep what the stack held.
-inline void clear_shadow_packet(RTCRay16& ray) {
-    for (int i = 0; i < 16; ++i) {
-        ray.org_x[i] = ray.org_y[i] = ray.org_z[i] = 0.0f;
-        ray.dir_x[i] = ray.dir_y[i] = 0.0f;
-        ray.dir_z[i] = 1.0f;
-        ray.tnear[i] = ray.tfar[i] = 0.0f;
-        ray.time[i] = 0.0f;
-        ray.mask[i] = 0xFFFFFFFFu;
-        ray.id[i] = unsigned(i);
-        ray.flags[i] = 0;
+// What a light at `position` sees of the scene: a rasterised view (a shadow map of
+// triangle ids), oriented like the cameras, over the part of space the stereo pair sees.
+// A point is lit if no triangle lies between it and the light. Every point of the segment
+// to the light projects to the same place in the map, so the four texels around that
+// place show what is in the way: where all four are clear of the segment (their own
+// triangle, or triangles the library's exact test finds not crossing it) the point is
+// lit; where all four are another mesh that the segment crosses, it is in shadow; where
+// they are mixed (the edge of a shadow) one exact shadow ray through the EmbreeScene
+// decides. The result agrees with a shadow ray per pixel (tested against the ray-traced
+// renderer) except for occluders thinner than a texel.
+class ShadowMap {
+public:
+    ShadowMap(const EmbreeScene& scene, const SceneTriangles& triangles, const Vec3d& position,
+              const Vec3d (&corners)[16], const Intrinsics& K, int threads)
+        : scene_(scene), triangles_(triangles) {
+        view_.origin = position;
+        double u_lo = std::numeric_limits<double>::infinity(), u_hi = -u_lo, v_lo = u_lo, v_hi = -u_lo;
+        for (const Vec3d& corner : corners) {
+            const Vec3d q = corner - position;
+            if (!(q.z() > kRasterNear)) return;  // the light is among what the cameras see: no map
+            u_lo = std::min(u_lo, q.x() / q.z());
+            u_hi = std::max(u_hi, q.x() / q.z());
+            v_lo = std::min(v_lo, q.y() / q.z());
+            v_hi = std::max(v_hi, q.y() / q.z());
+        }
+        double focal = std::max(K.fx, K.fy);
+        const double cap = kShadowMapMaxPixelRatio * double(K.width) * double(K.height);
+        const double texels = (u_hi - u_lo) * (v_hi - v_lo) * focal * focal;
+        if (texels > cap) focal *= std::sqrt(cap / texels);
+        view_.fx = view_.fy = focal;
+        view_.width = int32_t(std::ceil((u_hi - u_lo) * focal)) + 3;
+        view_.height = int32_t(std::ceil((v_hi - v_lo) * focal)) + 3;
+        view_.cx = 1.0 - u_lo * focal;
+        view_.cy = 1.0 - v_lo * focal;
+        rasterize(triangles_, view_, 0.0, 0.0, threads, map_);
+        valid_ = true;
     }
-}
 
-// Traces the valid lanes of a shadow packet and zeroes `light[i]` where the
-// path to the light is blocked.
-inline void apply_shadows(RTCScene scene, int valid[16], RTCRay16& ray, float light[16]) {
-    if (std::none_of(valid, valid + 16, [](int v) { return v != 0; })) return;
-    RTCIntersectContext context;
-    rtcInitIntersectContext(&context);
-    rtcOccluded16(valid, scene, &context, &ray);
-    for (int i = 0; i < 16; ++i)
-        if (valid[i] && ray.tfar[i] < 0) light[i] = 0.0f;  // Embree sets tfar to -inf on a hit
-}
+    // p on triangle `own`, with unit normal n facing the light.
+    bool lit(const Vec3d& p, const Vec3d& n, uint32_t own) const {
+        const Vec3d origin = p + kShadowEpsilon * n, to_light = view_.origin - p;
+        const Vec3d q = p - view_.origin;
+        const double u = view_.fx * q.x() / q.z() + view_.cx, v = view_.fy * q.y() / q.z() + view_.cy;
+        if (!valid_ || !(q.z() > kRasterNear) ||
+            !(u >= 0 && v >= 0 && u < double(view_.width - 1) && v < double(view_.height - 1)))
+            return !ray_blocked(origin, to_light);
+        // The four texels around the projection: each shows a triangle that is clear of the
+        // segment to the light, or one of another mesh whose plane the segment crosses.
+        const size_t x0 = size_t(u), y0 = size_t(v), w = size_t(view_.width);
+        const uint32_t around[4] = {map_.triangle[y0 * w + x0], map_.triangle[y0 * w + x0 + 1],
+                                    map_.triangle[(y0 + 1) * w + x0], map_.triangle[(y0 + 1) * w + x0 + 1]};
+        const uint32_t own_geometry = triangles_.geometry[own];
+        int clear = 0, in_front = 0;
+        for (uint32_t t : around) {
+            if (t == kNoTriangle || t == own) {
+                ++clear;
+                continue;
+            }
+            RayTriangleHit hit;
+            const Vec3d& a = triangles_.a[t];
+            if (ray_triangle(origin, to_light, a, triangles_.b[t], triangles_.c[t], 0.0, 1.0 - kShadowEpsilon, hit))
+                return false;
+            if (triangles_.geometry[t] == own_geometry) {
+                ++clear;
+                continue;
+            }
+            const Vec3d nt = (triangles_.b[t] - a).cross(triangles_.c[t] - a);
+            const double crossing = nt.dot(a - origin) / nt.dot(to_light);  // the segment meets t's plane here
+            if (crossing > 0 && crossing < 1.0 - kShadowEpsilon) ++in_front;
+            else ++clear;
+        }
+        // All clear: lit. Another surface in front at all four, finer than the texels
+        // (its triangle at the projection itself was not sampled): in its shadow. Mixed:
+        // the edge of a shadow, traced exactly.
+        if (clear == 4) return true;
+        if (in_front == 4) return false;
+        return !ray_blocked(origin, to_light);
+    }
 
-// Per-lane shading inputs gathered from the primary-ray packet.
-struct Lanes {
-    bool hit[16];
-    Vec3f point[16], normal[16], view[16];
-    float pattern[16];
-    unsigned geom[16];
-    float t[16];
+private:
+    bool ray_blocked(const Vec3d& origin, const Vec3d& to_light) const {
+        return scene_.occluded(origin.cast<float>(), to_light.cast<float>(), 0.0f, float(1.0 - kShadowEpsilon));
+    }
+
+    const EmbreeScene& scene_;
+    const SceneTriangles& triangles_;
+    RasterView view_;
+    VisibilityBuffer map_;
+    bool valid_ = false;
+};
+
+// One visible surface point, as the shader needs it.
+struct Surface {
+    Vec3f point, normal, view;  // normal faces the camera; view points back to it
+    unsigned geometry;
+    float pattern;              // projector pattern reaching it, 0 in shadow
+    float second_cosine;        // cosine to the room light, 0 in shadow or facing away
 };
 
 class StereoRenderer {
 public:
     StereoRenderer(const EmbreeScene& scene, const SurfaceMaterials& materials,
                    const Projector& projector, const RenderSettings& settings)
-        : scene_(scene), materials_(materials), projector_(projector), s_(settings) {}
-
-    // Radiance of 16 rays through (u, v) sample positions of a 4x4 block. Also
-    // returns depth and instance when requested (centre rays of the left camera).
-    void trace_block(const Camera& cam, int x0, int y0, float ox, float oy, float radiance[16],
-                     float* depth, uint8_t* instance) const {
+        : scene_(scene), materials_(materials), projector_(projector), s_(settings) {
+        for (unsigned g = 0; g < scene.geometry_count(); ++g) {
+            const EmbreeScene::Geometry& geom = scene.geometry(g);
+            Mesh mesh;
+            mesh.vertices = geom.vertices;
+            mesh.triangles = geom.triangles;
+            triangles_.add_mesh(mesh, g);
+        }
+        unit_normals_.resize(triangles_.size());
+        plane_offsets_.resize(triangles_.size());
+        for (size_t t = 0; t < triangles_.size(); ++t) {
+            const Vec3d n = (triangles_.b[t] - triangles_.a[t]).cross(triangles_.c[t] - triangles_.a[t]);
+            unit_normals_[t] = n / n.norm();  // the rasteriser drew no degenerate triangle
+            plane_offsets_[t] = unit_normals_[t].dot(triangles_.a[t]);
+        }
         const auto& K = s_.intrinsics;
-        alignas(64) int valid[16];
-        alignas(64) RTCRayHit16 rh;
-        for (int i = 0; i < 16; ++i) {
-            const int x = x0 + (i & 3), y = y0 + (i >> 2);
-            valid[i] = (x < K.width && y < K.height) ? -1 : 0;
-            Vec3f d((float(x) + ox - cam.cx) / cam.fx, (float(y) + oy - cam.cy) / cam.fy, 1.0f);
-            d.normalize();
-            rh.ray.org_x[i] = cam.origin.x();
-            rh.ray.org_y[i] = cam.origin.y();
-            rh.ray.org_z[i] = cam.origin.z();
-            rh.ray.dir_x[i] = d.x();
-            rh.ray.dir_y[i] = d.y();
-            rh.ray.dir_z[i] = d.z();
-            rh.ray.tnear[i] = 0.0f;
-            rh.ray.tfar[i] = std::numeric_limits<float>::infinity();
-            rh.ray.time[i] = 0.0f;
-            rh.ray.mask[i] = 0xFFFFFFFFu;
-            rh.ray.id[i] = unsigned(i);
-            rh.ray.flags[i] = 0;
-            rh.hit.geomID[i] = RTC_INVALID_GEOMETRY_ID;
-            rh.hit.instID[0][i] = RTC_INVALID_GEOMETRY_ID;
-        }
-        RTCIntersectContext context;
-        rtcInitIntersectContext(&context);
-        context.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
-        rtcIntersect16(valid, scene_.get(), &context, &rh);
-
-        Lanes lanes;
-        alignas(64) int shadow_valid[16];
-        alignas(64) RTCRay16 shadow;
-        clear_shadow_packet(shadow);
-        const Vec3f proj = projector_.position();
-        for (int i = 0; i < 16; ++i) {
-            shadow_valid[i] = 0;
-            lanes.hit[i] = valid[i] && rh.hit.geomID[i] != RTC_INVALID_GEOMETRY_ID;
-            lanes.pattern[i] = 0.0f;
-            if (!lanes.hit[i]) continue;
-            const Vec3f d(rh.ray.dir_x[i], rh.ray.dir_y[i], rh.ray.dir_z[i]);
-            Vec3f n(rh.hit.Ng_x[i], rh.hit.Ng_y[i], rh.hit.Ng_z[i]);
-            n.normalize();
-            if (n.dot(d) > 0) n = -n;  // shade the side that faces the camera
-            const float t = rh.ray.tfar[i];
-            const Vec3f p = cam.origin + t * d;
-            lanes.point[i] = p;
-            lanes.normal[i] = n;
-            lanes.view[i] = -d;
-            lanes.geom[i] = rh.hit.geomID[i];
-            lanes.t[i] = t * d.z();
-            const float pattern = projector_.pattern_at(p);
-            const Vec3f to_proj = proj - p;
-            if (pattern > 0 && n.dot(to_proj) > 0) {
-                lanes.pattern[i] = pattern;
-                set_shadow_lane(shadow, i, p, n, proj);
-                shadow_valid[i] = -1;
-            }
-        }
-        apply_shadows(scene_.get(), shadow_valid, shadow, lanes.pattern);  // projector shadows
-        float second_lit[16];
-        shade_second_light(lanes, second_lit);
-
-        for (int i = 0; i < 16; ++i) {
-            if (!lanes.hit[i]) {
-                radiance[i] = 0.0f;
-                if (depth) depth[i] = 0.0f;
-                if (instance) instance[i] = 0;
-                continue;
-            }
-            radiance[i] = shade(lanes, i, second_lit[i]);
-            if (depth) depth[i] = lanes.t[i];
-            if (instance) instance[i] = uint8_t(scene_.instance_of(lanes.geom[i]));
+        for (int c = 0; c < 2; ++c) {
+            views_[c].origin = Vec3d(c == 0 ? 0.0 : K.baseline, 0, 0);
+            views_[c].fx = K.fx;
+            views_[c].fy = K.fy;
+            views_[c].cx = K.cx;
+            views_[c].cy = K.cy;
+            views_[c].width = K.width;
+            views_[c].height = K.height;
         }
     }
 
-    void render(StereoImages& out) const {
+    void render(StereoImages& out) {
         const auto& K = s_.intrinsics;
         const size_t n = size_t(K.width) * size_t(K.height);
         out.left.assign(n, 0);
         out.right.assign(n, 0);
         out.depth_gt.assign(n, 0.0f);
         out.mask.assign(n, 0);
-        const Camera left{Vec3f::Zero(), float(K.fx), float(K.fy), float(K.cx), float(K.cy)};
-        const Camera right{Vec3f(float(K.baseline), 0, 0), float(K.fx), float(K.fy), float(K.cx), float(K.cy)};
+        VisibilityBuffer centre[2];
+        for (int c = 0; c < 2; ++c) rasterize(triangles_, views_[c], 0.0, 0.0, s_.threads, centre[c]);
+        build_shadow_maps(centre);
+
+        std::vector<float> radiance[2];
+        const int ss = s_.supersampling;
+        for (int c = 0; c < 2; ++c) {
+            radiance[c].assign(n, 0.0f);
+            if (ss == 1) {
+                shade_pass(c, centre[c], 0.0, 0.0, radiance[c], c == 0 ? &out : nullptr);
+                continue;
+            }
+            // The centre samples give depth and mask; the radiance is the mean over a
+            // stratified ss x ss grid inside the pixel.
+            if (c == 0) shade_pass(c, centre[c], 0.0, 0.0, radiance[c], &out);
+            std::fill(radiance[c].begin(), radiance[c].end(), 0.0f);
+            VisibilityBuffer pass;
+            for (int sy = 0; sy < ss; ++sy)
+                for (int sx = 0; sx < ss; ++sx) {
+                    const double ox = (double(sx) + 0.5) / double(ss) - 0.5, oy = (double(sy) + 0.5) / double(ss) - 0.5;
+                    rasterize(triangles_, views_[c], ox, oy, s_.threads, pass);
+                    shade_pass(c, pass, ox, oy, radiance[c], nullptr);
+                }
+            for (float& r : radiance[c]) r /= float(ss * ss);
+        }
+        for (int c = 0; c < 2; ++c) {
+            uint8_t* image = c == 0 ? out.left.data() : out.right.data();
+            const uint64_t base = uint64_t(c) * uint64_t(n);
+            for (size_t i = 0; i < n; ++i) image[i] = sensor_response(radiance[c][i], base + i);
+        }
+    }
+
+private:
+    // The slab of space both cameras see, between the nearest and the farthest hit of
+    // their centre samples (widened), as 16 corners: the image corners of each camera at
+    // the two depths. The lights' maps cover it.
+    void build_shadow_maps(const VisibilityBuffer (&centre)[2]) {
+        double w_lo = std::numeric_limits<double>::infinity(), w_hi = 0;  // inverse depths
+        for (const auto& buffer : centre)
+            for (double w : buffer.inv_depth)
+                if (w > 0) {
+                    w_lo = std::min(w_lo, w);
+                    w_hi = std::max(w_hi, w);
+                }
+        if (!(w_hi > 0)) return;  // nothing in view
+        double z_lo = 1.0 / w_hi, z_hi = 1.0 / w_lo;
+        z_lo = std::max(kRasterNear * 2, z_lo * (1.0 - kSlabMargin));
+        z_hi *= 1.0 + kSlabMargin;
+        const auto& K = s_.intrinsics;
+        Vec3d corners[16];
+        int k = 0;
+        for (int c = 0; c < 2; ++c)
+            for (double z : {z_lo, z_hi})
+                for (double u : {-1.0, double(K.width)})
+                    for (double v : {-1.0, double(K.height)}) corners[k++] = views_[c].origin + z * views_[c].direction(u, v);
+        projector_map_ = std::make_unique<ShadowMap>(scene_, triangles_, projector_.position().cast<double>(), corners, K,
+                                                     s_.threads);
+        if (s_.second_light)
+            second_map_ = std::make_unique<ShadowMap>(scene_, triangles_, s_.second_light_position, corners, K, s_.threads);
+    }
+
+    // Adds the radiance of every sample of one rasterised pass of camera c; with `out`,
+    // also writes the left camera's depth and mask.
+    void shade_pass(int c, const VisibilityBuffer& vis, double ox, double oy, std::vector<float>& radiance,
+                    StereoImages* out) const {
+        const auto& K = s_.intrinsics;
         const int bands = (K.height + kBandRows - 1) / kBandRows;
         parallel_for(bands, s_.threads, [&](int band) {
-            const int y_begin = band * kBandRows, y_end = std::min(K.height, y_begin + kBandRows);
-            for (int y0 = y_begin; y0 < y_end; y0 += kBlock)
-                for (int x0 = 0; x0 < K.width; x0 += kBlock) {
-                    render_block(left, 0, x0, y0, out.left.data(), out.depth_gt.data(), out.mask.data());
-                    render_block(right, 1, x0, y0, out.right.data(), nullptr, nullptr);
+            const int y_end = std::min(K.height, (band + 1) * kBandRows);
+            for (int y = band * kBandRows; y < y_end; ++y)
+                for (int x = 0; x < K.width; ++x) {
+                    const size_t idx = size_t(y) * size_t(K.width) + size_t(x);
+                    const uint32_t t = vis.triangle[idx];
+                    if (t == kNoTriangle) continue;  // nothing hit: black, depth 0, mask 0
+                    float depth;
+                    const Surface s = surface(c, t, double(x) + ox, double(y) + oy, depth);
+                    radiance[idx] += shade(s);
+                    if (out) {
+                        out->depth_gt[idx] = depth;
+                        out->mask[idx] = uint8_t(scene_.instance_of(s.geometry));
+                    }
                 }
         });
     }
 
-private:
-    void render_block(const Camera& cam, int camera_index, int x0, int y0, uint8_t* image,
-                      float* depth_img, uint8_t* mask_img) const {
-        const auto& K = s_.intrinsics;
-        float radiance[16], depth[16], sum[16] = {};
-        uint8_t instance[16];
-        const int ss = s_.supersampling;
-        // The centre rays give depth and mask; with supersampling the radiance
-        // is the mean over a stratified ss x ss grid inside the pixel.
-        trace_block(cam, x0, y0, 0.0f, 0.0f, radiance, depth_img ? depth : nullptr,
-                    mask_img ? instance : nullptr);
-        if (ss > 1) {
-            for (int sy = 0; sy < ss; ++sy)
-                for (int sx = 0; sx < ss; ++sx) {
-                    float r[16];
-                    trace_block(cam, x0, y0, (float(sx) + 0.5f) / float(ss) - 0.5f,
-                                (float(sy) + 0.5f) / float(ss) - 0.5f, r, nullptr, nullptr);
-                    for (int i = 0; i < 16; ++i) sum[i] += r[i];
-                }
-            for (int i = 0; i < 16; ++i) radiance[i] = sum[i] / float(ss * ss);
+    Surface surface(int c, uint32_t t, double u, double v, float& depth) const {
+        const RasterView& view = views_[c];
+        const Vec3d d = view.direction(u, v);
+        Vec3d n = unit_normals_[t];
+        const double n_dot_d = n.dot(d);
+        const double z = (plane_offsets_[t] - n.dot(view.origin)) / n_dot_d;  // n.p = offset, p = origin + z d
+        const Vec3d p = view.origin + z * d;
+        if (n_dot_d > 0) n = -n;  // shade the side that faces the camera
+        depth = float(z);
+        Surface s;
+        s.point = p.cast<float>();
+        s.normal = n.cast<float>();
+        s.view = (-d.normalized()).cast<float>();
+        s.geometry = triangles_.geometry[t];
+        s.pattern = projector_.pattern_at(s.point);
+        if (s.pattern > 0 && (!(n.dot(projector_.position().cast<double>() - p) > 0) || !projector_map_ ||
+                              !projector_map_->lit(p, n, t)))
+            s.pattern = 0.0f;
+        s.second_cosine = 0.0f;
+        if (s_.second_light) {
+            const Vec3d to_light = s_.second_light_position - p;
+            const double cosine = n.dot(to_light) / to_light.norm();
+            if (cosine > 0 && second_map_ && second_map_->lit(p, n, t)) s.second_cosine = float(cosine);
         }
-        for (int i = 0; i < 16; ++i) {
-            const int x = x0 + (i & 3), y = y0 + (i >> 2);
-            if (x >= K.width || y >= K.height) continue;
-            const size_t idx = size_t(y) * size_t(K.width) + size_t(x);
-            image[idx] = sensor_response(radiance[i], uint64_t(camera_index) * uint64_t(K.width) *
-                                                              uint64_t(K.height) + idx);
-            if (depth_img) depth_img[idx] = depth[i];
-            if (mask_img) mask_img[idx] = instance[i];
-        }
+        return s;
     }
 
-    void shade_second_light(const Lanes& lanes, float lit[16]) const {
-        for (int i = 0; i < 16; ++i) lit[i] = 0.0f;
-        if (!s_.second_light) return;
-        alignas(64) int valid[16];
-        alignas(64) RTCRay16 ray;
-        clear_shadow_packet(ray);
-        const Vec3f light = s_.second_light_position.cast<float>();
-        for (int i = 0; i < 16; ++i) {
-            valid[i] = 0;
-            if (!lanes.hit[i]) continue;
-            const Vec3f to_light = light - lanes.point[i];
-            const float cosine = lanes.normal[i].dot(to_light) / to_light.norm();
-            if (cosine <= 0) continue;
-            lit[i] = cosine;
-            set_shadow_lane(ray, i, lanes.point[i], lanes.normal[i], light);
-            valid[i] = -1;
-        }
-        apply_shadows(scene_.get(), valid, ray, lit);
-    }
-
-    float shade(const Lanes& lanes, int i, float second_cosine) const {
-        const unsigned g = lanes.geom[i];
+    float shade(const Surface& s) const {
+        const unsigned g = s.geometry;
         const Material& m = materials_.by_geometry[g];
         float albedo = m.albedo;
         if (materials_.textured_support[g]) {
-            const Vec3f w = materials_.world_from_camera * lanes.point[i];
+            const Vec3f w = materials_.world_from_camera * s.point;
             albedo = materials_.support->at(w.x(), w.y());
         }
-        const Vec3f& p = lanes.point[i];
-        const Vec3f& n = lanes.normal[i];
+        const Vec3f& p = s.point;
+        const Vec3f& n = s.normal;
         float projector_term = 0.0f, specular_term = 0.0f;
-        if (lanes.pattern[i] > 0) {
+        if (s.pattern > 0) {
             const Vec3f to_proj = projector_.position() - p;
             const float dist2 = to_proj.squaredNorm();
             const Vec3f l = to_proj / std::sqrt(dist2);
             // Irradiance normalised so that a lit dot at kReferenceDistanceM facing the
             // projector gets `power`.
-            const float irradiance = float(projector_.power()) * lanes.pattern[i] * kReferenceDistance2 / dist2;
+            const float irradiance = float(projector_.power()) * s.pattern * kReferenceDistance2 / dist2;
             projector_term = irradiance * std::max(0.0f, n.dot(l));
             if (m.specular > 1e-3f) {
-                const Vec3f h = (l + lanes.view[i]).normalized();
+                const Vec3f h = (l + s.view).normalized();
                 specular_term = m.specular * irradiance * std::pow(std::max(0.0f, n.dot(h)), m.specular_exponent);
             }
         }
         float second = 0.0f;
-        if (second_cosine > 0) {
+        if (s.second_cosine > 0) {
             const float dist2 = (s_.second_light_position.cast<float>() - p).squaredNorm();
-            second = float(s_.second_light_power) * second_cosine * kReferenceDistance2 / dist2;
+            second = float(s_.second_light_power) * s.second_cosine * kReferenceDistance2 / dist2;
         }
         return albedo * (float(s_.ambient) + projector_term + second) + specular_term;
     }
@@ -290,6 +332,11 @@ private:
     const SurfaceMaterials& materials_;
     const Projector& projector_;
     const RenderSettings& s_;
+    SceneTriangles triangles_;
+    std::vector<Vec3d> unit_normals_;   // per triangle
+    std::vector<double> plane_offsets_; // unit normal . any point of the triangle
+    RasterView views_[2];
+    std::unique_ptr<ShadowMap> projector_map_, second_map_;
 };
 
 }  // namespace

@@ -1,10 +1,12 @@
-// Stereo rendering with Embree: the rectified left/right images a stereo sensor
-// with a random-dot projector sees (projector shadows included, because a point
-// is lit only where a shadow ray reaches the projector), the ground-truth depth
-// and the instance mask of the left camera, and the sensor's noise and 8-bit
-// quantisation. Rays are traced in 4x4 packets (rtcIntersect16) over bands of
-// rows; every pixel depends only on its own rays and its counter-based noise, so
-// the images are identical for any thread count.
+// Stereo rendering: the rectified left/right images a stereo sensor with a random-dot
+// projector sees (projector shadows included: a point is lit only where nothing lies
+// between it and the projector), the ground-truth depth and the instance mask of the left
+// camera, and the sensor's noise and 8-bit quantisation. Primary visibility is rasterised
+// (raster.hpp) for both cameras from one triangle list; the shadows come from a shadow map
+// per light with exact tests where it is ambiguous (render.cpp). Every pixel depends only
+// on its own samples and its counter-based noise, and every geometric value is the
+// library's own arithmetic, so the images are identical for any thread count and on any
+// x86-64 CPU.
 #pragma once
 
 #include <cstdint>

@@ -1,0 +1,130 @@
+// The rasterised renderer against the ray-traced one it replaced (reference_render.hpp),
+// on many generated views (plane and bin, 1-3 objects): ground-truth depth, instance mask
+// and projector shadows must agree; and the rasteriser's fill rule must give every sample
+// of a tiled surface to exactly one triangle.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "config.hpp"
+#include "physics.hpp"
+#include "procedural.hpp"
+#include "raster.hpp"
+#include "reference_render.hpp"
+#include "render.hpp"
+#include "render_fixtures.hpp"
+#include "scene.hpp"
+#include "view_scene.hpp"
+#include "viewpoint.hpp"
+
+using namespace sgg::detail;
+using namespace sgg::render_fixtures;
+
+namespace {
+
+struct Agreement {
+    size_t pixels = 0, depth_close = 0, mask_same = 0;
+    size_t shadow_reference = 0, shadow_both = 0, shadow_raster = 0;
+};
+
+// Counts per pixel of one view: depth within 1 mm (both hit, or both miss), the same mask,
+// and the projector's shadows, seen in a render with only the projector's light (ambient 0,
+// every dot lit, no noise), where a hit pixel is black exactly where the projector does not
+// reach it: shadowed, facing away, or outside its field.
+void compare_view(const ViewScene& view, const sgg_config& c, Agreement& a) {
+    RenderSettings settings = render_settings_of(c);
+    settings.shot_noise = settings.read_noise = 0;
+    settings.ambient = 0;
+    const Projector& projector = projector_of(c);
+    const Projector all_lit(1, 1.0, c.projector_dot_px, projector.position().cast<double>(), c.focal_px, c.width,
+                            c.height, 1.0);
+    StereoImages raster, traced;
+    render_stereo(view.rtc, view.materials, all_lit, settings, raster);
+    sgg::reference_render::render_stereo_ray_traced(view.rtc, view.materials, all_lit, settings, traced);
+    for (size_t i = 0; i < raster.depth_gt.size(); ++i) {
+        ++a.pixels;
+        const float dr = raster.depth_gt[i], dt = traced.depth_gt[i];
+        a.depth_close += (dr > 0) == (dt > 0) && std::abs(dr - dt) <= 1e-3f;
+        a.mask_same += raster.mask[i] == traced.mask[i];
+        if (dr == 0 || dt == 0) continue;
+        const bool shadow_r = raster.left[i] == 0, shadow_t = traced.left[i] == 0;
+        a.shadow_reference += shadow_t;
+        a.shadow_raster += shadow_r;
+        a.shadow_both += shadow_r && shadow_t;
+    }
+}
+
+}  // namespace
+
+TEST(Render, RasterisedViewsAgreeWithTheRayTracedRenderer) {
+    EmbreeDevice device(2);
+    Agreement a;
+    int views = 0;
+    for (int bin = 0; bin < 2; ++bin)
+        for (uint64_t seed = 0; seed < 12; ++seed) {
+            sgg_config c = default_config();
+            c.width = 320;
+            c.height = 240;
+            c.focal_px = 271.5;
+            c.cx = 159.5;
+            c.cy = 119.5;
+            c.use_bin = bin;
+            c.min_objects = 1;
+            c.max_objects = 3;
+            c.threads = 2;
+            ObjectSource source;
+            for (int32_t f = 0; f < kFamilyCount; ++f) source.families.push_back(f);
+            Scene scene = build_scene(scene_params_of(c), source, 1000 + seed);
+            simulate_drop(scene, physics_params_of(c), device);
+            const Iso3d pose = sample_camera_pose(viewpoint_params_of(c), scene, 2000 + seed);
+            ViewScene view(device);
+            assemble_view(scene, pose, view);
+            compare_view(view, c, a);
+            ++views;
+        }
+    const double depth = double(a.depth_close) / double(a.pixels), mask = double(a.mask_same) / double(a.pixels);
+    const double recall = double(a.shadow_both) / double(std::max<size_t>(1, a.shadow_reference));
+    const double precision = double(a.shadow_both) / double(std::max<size_t>(1, a.shadow_raster));
+    std::printf("%d views, %zu pixels: depth within 1 mm %.5f, mask %.5f; unlit pixels %zu (ray traced), "
+                "%zu (rasterised), %zu both: %.4f of the traced, %.4f of the rasterised\n",
+                views, a.pixels, depth, mask, a.shadow_reference, a.shadow_raster, a.shadow_both, recall, precision);
+    EXPECT_GE(depth, 0.999);
+    EXPECT_GE(mask, 0.999);
+    ASSERT_GT(a.shadow_reference, a.pixels / 200) << "the views must have shadows to compare";
+    EXPECT_GE(recall, 0.99);
+    EXPECT_GE(precision, 0.99);
+}
+
+TEST(Render, FillRuleGivesEverySampleOfATiledQuadToExactlyOneTriangle) {
+    // A plane cut into a fan of thin triangles around an off-centre vertex: samples on the
+    // shared edges (many, with the vertex on a pixel centre) go to exactly one triangle, so
+    // the visibility buffer has no hole, and a second layer behind never shows through.
+    Mesh fan;
+    const int spokes = 37;
+    fan.vertices.push_back(Vec3f(0.0f, 0.0f, 1.0f));  // projects onto pixel (cx, cy) exactly
+    for (int k = 0; k < spokes; ++k) {
+        const double angle = 2 * M_PI * k / spokes;
+        fan.vertices.push_back(Vec3f(float(3 * std::cos(angle)), float(3 * std::sin(angle)), 1.0f));
+    }
+    for (int k = 0; k < spokes; ++k) fan.triangles.push_back(Eigen::Vector3i(0, 1 + k, 1 + (k + 1) % spokes));
+    SceneTriangles tris;
+    tris.add_mesh(fan, 0);
+    tris.add_mesh(facing_plane(2.0), 1);
+    RasterView view;
+    view.fx = view.fy = 100;
+    view.cx = 40;
+    view.cy = 30;
+    view.width = 81;
+    view.height = 61;
+    VisibilityBuffer vis;
+    rasterize(tris, view, 0.0, 0.0, 1, vis);
+    for (size_t i = 0; i < vis.triangle.size(); ++i) {
+        ASSERT_NE(vis.triangle[i], kNoTriangle) << "pixel " << i;
+        ASSERT_LT(vis.triangle[i], uint32_t(spokes)) << "the plane behind shows through at pixel " << i;
+        ASSERT_NEAR(1.0 / vis.inv_depth[i], 1.0, 1e-12);
+    }
+    // Each thread count gives the same buffer.
+    VisibilityBuffer two;
+    rasterize(tris, view, 0.0, 0.0, 2, two);
+    EXPECT_EQ(vis.triangle, two.triangle);
+}

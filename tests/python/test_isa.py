@@ -1,0 +1,103 @@
+"""The same bytes whatever instruction set runs (issue 26): benchmarks/output_hashes.c, the
+fixed list of configs and seeds (plane, bin, 1-3 objects, the Medium mode, OpenCV SGBM,
+several views, 2 threads, the room light with supersampling, the standalone matcher), is run
+in its own process under every Embree kernel set and every SGM kernel table this CPU has,
+through SGMGRASP_ISA / SGMGRASP_SGM_ISA; every run must finish and print the same listing.
+The best level of each is the reference run (what this CPU picks by itself)."""
+import os
+import shutil
+import subprocess
+from concurrent.futures import ThreadPoolExecutor
+
+import pytest
+
+from conftest import ROOT
+
+BUILD = os.path.join(ROOT, "build")
+LEVELS = ("sse4.2", "avx", "avx2", "avx512")
+
+
+def cpu_flags():
+    with open("/proc/cpuinfo") as f:
+        for line in f:
+            if line.startswith("flags"):
+                return set(line.split(":", 1)[1].split())
+    return set()
+
+
+def supported_levels(flags):
+    need = {"sse4.2": {"sse4_2"}, "avx": {"avx"}, "avx2": {"avx2", "fma", "bmi1", "bmi2"},
+            "avx512": {"avx2", "fma", "bmi1", "bmi2", "avx512f", "avx512cd", "avx512dq", "avx512bw",
+                       "avx512vl"}}
+    return [level for level in LEVELS if need[level] <= flags]
+
+
+def supported_sgm_tables(flags):
+    tables = ["portable"]
+    if "avx2" in flags:
+        tables.append("avx2")
+    if {"avx512f", "avx512bw", "avx512_bitalg", "avx512vbmi"} <= flags:
+        tables.append("avx512")
+    return tables
+
+
+@pytest.fixture(scope="module")
+def output_hashes(tmp_path_factory):
+    cc = shutil.which("cc") or shutil.which("gcc")
+    if cc is None:
+        pytest.skip("no C compiler")
+    exe = str(tmp_path_factory.mktemp("isa") / "output_hashes")
+    subprocess.run([cc, "-std=c99", "-O2", "-I", os.path.join(ROOT, "libsgmgrasp", "include"),
+                    os.path.join(ROOT, "benchmarks", "output_hashes.c"), "-L", BUILD, "-lsgmgrasp",
+                    "-Wl,-rpath," + BUILD, "-o", exe], check=True)
+    return exe
+
+
+def run_listings(exe, envs):
+    """The listing of each environment, two processes at a time (the machine's 2 cores)."""
+    def run(env):
+        result = subprocess.run([exe], capture_output=True, text=True, env=dict(os.environ, **env), timeout=900)
+        assert result.returncode == 0, f"{env}: exit {result.returncode}\n{result.stderr[-2000:]}"
+        return result.stdout.splitlines()
+    with ThreadPoolExecutor(max_workers=2) as pool:
+        return list(pool.map(run, envs))
+
+
+def test_every_kernel_set_gives_the_same_bytes(output_hashes):
+    flags = cpu_flags()
+    levels, tables = supported_levels(flags), supported_sgm_tables(flags)
+    assert "sse4.2" in levels  # the library's baseline (x86-64-v2)
+    # Each Embree level with the SGM table such a CPU runs, then each SGM table on its own;
+    # the reference is this CPU's own choice of both.
+    runs = [{"SGMGRASP_ISA": "native"}] + [{"SGMGRASP_ISA": level} for level in levels[:-1]]
+    runs += [{"SGMGRASP_SGM_ISA": table} for table in tables[:-1]]
+    reference, *listings = run_listings(output_hashes, runs)
+    assert len(reference) > 250
+    for env, listing in zip(runs[1:], listings):
+        differing = [f"{a}  |  {b}" for a, b in zip(reference, listing) if a != b]
+        assert len(listing) == len(reference), env
+        assert not differing, f"{env}: {len(differing)} lines differ, e.g.\n" + "\n".join(differing[:5])
+
+
+def test_a_kernel_set_the_cpu_lacks_or_an_unknown_name_is_a_clear_error():
+    import sgmgrasp
+    for var, value, words in (("SGMGRASP_ISA", "avx1024", "not one of sse4.2, avx, avx2, avx512"),
+                              ("SGMGRASP_SGM_ISA", "sse2", "not one of portable, avx2, avx512")):
+        old = os.environ.get(var)
+        os.environ[var] = value
+        try:
+            with pytest.raises(ValueError, match=f"{var} = '{value}' is {words}"):
+                sgmgrasp.Generator({})
+        finally:
+            if old is None:
+                del os.environ[var]
+            else:
+                os.environ[var] = old
+    missing = [level for level in LEVELS if level not in supported_levels(cpu_flags())]
+    if missing:  # only on a CPU without AVX-512 (or AVX2)
+        os.environ["SGMGRASP_ISA"] = missing[-1]
+        try:
+            with pytest.raises(sgmgrasp.SgmGraspError, match="this CPU lacks it"):
+                sgmgrasp.Generator({})
+        finally:
+            del os.environ["SGMGRASP_ISA"]

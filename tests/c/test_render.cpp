@@ -5,8 +5,10 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <limits>
 
 #include "config.hpp"
+#include "error.hpp"
 #include "physics.hpp"
 #include "procedural.hpp"
 #include "raster.hpp"
@@ -127,4 +129,27 @@ TEST(Render, FillRuleGivesEverySampleOfATiledQuadToExactlyOneTriangle) {
     VisibilityBuffer two;
     rasterize(tris, view, 0.0, 0.0, 2, two);
     EXPECT_EQ(vis.triangle, two.triangle);
+}
+
+TEST(EmbreeScene, CoincidentHitsGoToTheLowerGeometryAndInvalidRaysAreRefused) {
+    // Two copies of one plane: whichever Embree visits first, the hit is geometry 0's, at the
+    // distance the library's own test computes.
+    EmbreeDevice device(1);
+    EmbreeScene scene(device);
+    scene.add_mesh(facing_plane(0.5), 1);
+    scene.add_mesh(facing_plane(0.5), 2);
+    scene.commit();
+    for (float x : {-0.3f, 0.0f, 0.01f, 0.25f}) {
+        EmbreeScene::Hit hit;
+        ASSERT_TRUE(scene.intersect(Vec3f(x, 0.1f, 0.0f), Vec3f(0, 0, 1), 0.0f, 10.0f, hit));
+        EXPECT_EQ(hit.geom_id, 0u);
+        EXPECT_EQ(hit.t, 0.5f);
+    }
+    // Every ray is checked before Embree sees it (Debian's Embree asserts on invalid ones).
+    const float nan = std::numeric_limits<float>::quiet_NaN();
+    EXPECT_THROW(scene.occluded(Vec3f(nan, 0, 0), Vec3f(0, 0, 1), 0.0f, 1.0f), Error);
+    EXPECT_THROW(scene.occluded(Vec3f(0, 0, 0), Vec3f(0, 0, 0), 0.0f, 1.0f), Error);
+    EXPECT_THROW(scene.occluded(Vec3f(0, 0, 0), Vec3f(0, 0, 1), 2.0f, 1.0f), Error);
+    EmbreeScene::Hit hit;
+    EXPECT_THROW(scene.intersect(Vec3f(0, 0, 0), Vec3f(0, nan, 1), 0.0f, 1.0f, hit), Error);
 }

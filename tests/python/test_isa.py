@@ -41,6 +41,14 @@ def supported_sgm_tables(flags):
     return tables
 
 
+def without_above(level):
+    """What else such a CPU lacks: glibc's libm and OpenCV dispatch on the CPU too, so their
+    wider variants (FMA, AVX2, AVX-512) are switched off through their own variables."""
+    glibc = {"sse4.2": "-AVX512F,-AVX2,-FMA,-AVX", "avx": "-AVX512F,-AVX2,-FMA", "avx2": "-AVX512F"}[level]
+    opencv = {"sse4.2": "AVX512F,AVX2,FMA3,AVX", "avx": "AVX512F,AVX2,FMA3", "avx2": "AVX512F"}[level]
+    return {"GLIBC_TUNABLES": "glibc.cpu.hwcaps=" + glibc, "OPENCV_CPU_DISABLE": opencv}
+
+
 @pytest.fixture(scope="module")
 def output_hashes(tmp_path_factory):
     cc = shutil.which("cc") or shutil.which("gcc")
@@ -69,7 +77,7 @@ def test_every_kernel_set_gives_the_same_bytes(output_hashes):
     assert "sse4.2" in levels  # the library's baseline (x86-64-v2)
     # Each Embree level with the SGM table such a CPU runs, then each SGM table on its own;
     # the reference is this CPU's own choice of both.
-    runs = [{"SGMGRASP_ISA": "native"}] + [{"SGMGRASP_ISA": level} for level in levels[:-1]]
+    runs = [{"SGMGRASP_ISA": "native"}] + [dict(SGMGRASP_ISA=level, **without_above(level)) for level in levels[:-1]]
     runs += [{"SGMGRASP_SGM_ISA": table} for table in tables[:-1]]
     reference, *listings = run_listings(output_hashes, runs)
     assert len(reference) > 250

@@ -48,20 +48,20 @@ struct Corners {
     Vec3d a, b, c;
 };
 Corners corners(const Geometry& g, unsigned prim) {
-    const Eigen::Vector3i& t = g.triangles[prim];
-    return {g.vertices[size_t(t[0])].cast<double>(), g.vertices[size_t(t[1])].cast<double>(),
-            g.vertices[size_t(t[2])].cast<double>()};
+    const Eigen::Vector3i& t = g.mesh.triangles[prim];
+    const std::vector<Vec3f>& v = g.mesh.vertices;
+    return {v[size_t(t[0])].cast<double>(), v[size_t(t[1])].cast<double>(), v[size_t(t[2])].cast<double>()};
 }
 
 // Embree prunes its traversal with these boxes in float; padded by a few ulps, a triangle
 // the library's own test hits is never pruned, whatever the kernel set's rounding.
 void triangle_bounds(const RTCBoundsFunctionArguments* args) {
     const auto& g = *static_cast<const Geometry*>(args->geometryUserPtr);
-    const Eigen::Vector3i& t = g.triangles[args->primID];
-    Vec3f lo = g.vertices[size_t(t[0])], hi = lo;
+    const Eigen::Vector3i& t = g.mesh.triangles[args->primID];
+    Vec3f lo = g.mesh.vertices[size_t(t[0])], hi = lo;
     for (int k = 1; k < 3; ++k) {
-        lo = lo.cwiseMin(g.vertices[size_t(t[k])]);
-        hi = hi.cwiseMax(g.vertices[size_t(t[k])]);
+        lo = lo.cwiseMin(g.mesh.vertices[size_t(t[k])]);
+        hi = hi.cwiseMax(g.mesh.vertices[size_t(t[k])]);
     }
     const float pad = 1e-6f * std::max(lo.cwiseAbs().maxCoeff(), hi.cwiseAbs().maxCoeff()) + 1e-9f;
     RTCBounds& b = *args->bounds_o;
@@ -186,8 +186,7 @@ EmbreeScene::~EmbreeScene() { rtcReleaseScene(scene_); }
 
 unsigned EmbreeScene::add_mesh(const Mesh& mesh, int32_t instance_id) {
     auto data = std::make_unique<Geometry>();
-    data->vertices = mesh.vertices;
-    data->triangles = mesh.triangles;
+    data->mesh = mesh;
     data->instance = instance_id;
     data->id = unsigned(geometries_.size());
     data->count_crossings = inside_queries_;

@@ -79,8 +79,7 @@ public:
 
     // One mesh as the callbacks and the rasteriser see it.
     struct Geometry {
-        std::vector<Vec3f> vertices;
-        std::vector<Eigen::Vector3i> triangles;
+        Mesh mesh;
         int32_t instance;
         unsigned id;
         bool count_crossings;  // inside_queries: occlusion queries count instead of stopping

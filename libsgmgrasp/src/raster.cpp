@@ -152,6 +152,7 @@ void SceneTriangles::add_mesh(const Mesh& mesh, uint32_t geometry_id) {
         a.push_back(mesh.vertices[size_t(t[0])].cast<double>());
         b.push_back(mesh.vertices[size_t(t[1])].cast<double>());
         c.push_back(mesh.vertices[size_t(t[2])].cast<double>());
+        normal.push_back((b.back() - a.back()).cross(c.back() - a.back()));
         geometry.push_back(geometry_id);
     }
 }
@@ -170,12 +171,6 @@ void rasterize(const SceneTriangles& triangles, const RasterView& view, double o
         const int32_t begin = band * kBandRows, end = std::min(view.height, begin + kBandRows);
         for (const ScreenTriangle& t : screen) draw(t, begin, end, offset_x, offset_y, out);
     });
-}
-
-double plane_depth(const SceneTriangles& triangles, uint32_t i, const RasterView& view, double u, double v) {
-    const Vec3d a = triangles.a[i] - view.origin, b = triangles.b[i] - view.origin, c = triangles.c[i] - view.origin;
-    const Vec3d n = (b - a).cross(c - a);
-    return n.dot(a) / n.dot(view.direction(u, v));
 }
 
 }  // namespace sgg::detail

@@ -24,9 +24,10 @@ constexpr uint32_t kNoTriangle = 0xFFFFFFFFu;
 constexpr double kRasterNear = 1e-3;  // metres: nearer than this nothing is drawn
 
 // Every triangle of a view, in the left camera frame, indexed in the order added: triangle
-// i belongs to geometry geometry[i] (the EmbreeScene geometry id of its mesh).
+// i belongs to geometry geometry[i] (the EmbreeScene geometry id of its mesh); normal[i] is
+// (b - a) x (c - a), unnormalised.
 struct SceneTriangles {
-    std::vector<Vec3d> a, b, c;
+    std::vector<Vec3d> a, b, c, normal;
     std::vector<uint32_t> geometry;
 
     size_t size() const { return a.size(); }
@@ -52,9 +53,5 @@ struct VisibilityBuffer {
 // Draws every triangle into `out` (resized to the view), with samples at the given offset.
 void rasterize(const SceneTriangles& triangles, const RasterView& view, double offset_x, double offset_y,
                int threads, VisibilityBuffer& out);
-
-// The depth along the view's optical axis at which the ray through (u, v) meets triangle
-// i's plane (what the z-buffer's inverse depth approximates, exactly).
-double plane_depth(const SceneTriangles& triangles, uint32_t i, const RasterView& view, double u, double v);
 
 }  // namespace sgg::detail

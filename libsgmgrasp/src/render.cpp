@@ -103,7 +103,7 @@ public:
                 ++clear;
                 continue;
             }
-            const Vec3d nt = (triangles_.b[t] - a).cross(triangles_.c[t] - a);
+            const Vec3d& nt = triangles_.normal[t];
             const double crossing = nt.dot(a - origin) / nt.dot(to_light);  // the segment meets t's plane here
             if (crossing > 0 && crossing < 1.0 - kShadowEpsilon) ++in_front;
             else ++clear;
@@ -141,17 +141,11 @@ public:
     StereoRenderer(const EmbreeScene& scene, const SurfaceMaterials& materials,
                    const Projector& projector, const RenderSettings& settings)
         : scene_(scene), materials_(materials), projector_(projector), s_(settings) {
-        for (unsigned g = 0; g < scene.geometry_count(); ++g) {
-            const EmbreeScene::Geometry& geom = scene.geometry(g);
-            Mesh mesh;
-            mesh.vertices = geom.vertices;
-            mesh.triangles = geom.triangles;
-            triangles_.add_mesh(mesh, g);
-        }
+        for (unsigned g = 0; g < scene.geometry_count(); ++g) triangles_.add_mesh(scene.geometry(g).mesh, g);
         unit_normals_.resize(triangles_.size());
         plane_offsets_.resize(triangles_.size());
         for (size_t t = 0; t < triangles_.size(); ++t) {
-            const Vec3d n = (triangles_.b[t] - triangles_.a[t]).cross(triangles_.c[t] - triangles_.a[t]);
+            const Vec3d& n = triangles_.normal[t];
             unit_normals_[t] = n / n.norm();  // the rasteriser drew no degenerate triangle
             plane_offsets_[t] = unit_normals_[t].dot(triangles_.a[t]);
         }

@@ -128,14 +128,6 @@ private:
     bool valid_ = false;
 };
 
-// One visible surface point, as the shader needs it.
-struct Surface {
-    Vec3f point, normal, view;  // normal faces the camera; view points back to it
-    unsigned geometry;
-    float pattern;              // projector pattern reaching it, 0 in shadow
-    float second_cosine;        // cosine to the room light, 0 in shadow or facing away
-};
-
 class StereoRenderer {
 public:
     StereoRenderer(const EmbreeScene& scene, const SurfaceMaterials& materials,
@@ -196,7 +188,7 @@ public:
         for (int c = 0; c < 2; ++c) {
             uint8_t* image = c == 0 ? out.left.data() : out.right.data();
             const uint64_t base = uint64_t(c) * uint64_t(n);
-            for (size_t i = 0; i < n; ++i) image[i] = sensor_response(radiance[c][i], base + i);
+            for (size_t i = 0; i < n; ++i) image[i] = sensor_response(radiance[c][i], base + i, s_);
         }
     }
 
@@ -243,8 +235,8 @@ private:
                     const uint32_t t = vis.triangle[idx];
                     if (t == kNoTriangle) continue;  // nothing hit: black, depth 0, mask 0
                     float depth;
-                    const Surface s = surface(c, t, double(x) + ox, double(y) + oy, depth);
-                    radiance[idx] += shade(s);
+                    const SurfacePoint s = surface(c, t, double(x) + ox, double(y) + oy, depth);
+                    radiance[idx] += surface_radiance(s, materials_, projector_, s_);
                     if (out) {
                         out->depth_gt[idx] = depth;
                         out->mask[idx] = uint8_t(scene_.instance_of(s.geometry));
@@ -253,7 +245,7 @@ private:
         });
     }
 
-    Surface surface(int c, uint32_t t, double u, double v, float& depth) const {
+    SurfacePoint surface(int c, uint32_t t, double u, double v, float& depth) const {
         const RasterView& view = views_[c];
         const Vec3d d = view.direction(u, v);
         Vec3d n = unit_normals_[t];
@@ -262,7 +254,7 @@ private:
         const Vec3d p = view.origin + z * d;
         if (n_dot_d > 0) n = -n;  // shade the side that faces the camera
         depth = float(z);
-        Surface s;
+        SurfacePoint s;
         s.point = p.cast<float>();
         s.normal = n.cast<float>();
         s.view = (-d.normalized()).cast<float>();
@@ -280,48 +272,6 @@ private:
         return s;
     }
 
-    float shade(const Surface& s) const {
-        const unsigned g = s.geometry;
-        const Material& m = materials_.by_geometry[g];
-        float albedo = m.albedo;
-        if (materials_.textured_support[g]) {
-            const Vec3f w = materials_.world_from_camera * s.point;
-            albedo = materials_.support->at(w.x(), w.y());
-        }
-        const Vec3f& p = s.point;
-        const Vec3f& n = s.normal;
-        float projector_term = 0.0f, specular_term = 0.0f;
-        if (s.pattern > 0) {
-            const Vec3f to_proj = projector_.position() - p;
-            const float dist2 = to_proj.squaredNorm();
-            const Vec3f l = to_proj / std::sqrt(dist2);
-            // Irradiance normalised so that a lit dot at kReferenceDistanceM facing the
-            // projector gets `power`.
-            const float irradiance = float(projector_.power()) * s.pattern * kReferenceDistance2 / dist2;
-            projector_term = irradiance * std::max(0.0f, n.dot(l));
-            if (m.specular > 1e-3f) {
-                const Vec3f h = (l + s.view).normalized();
-                specular_term = m.specular * irradiance * std::pow(std::max(0.0f, n.dot(h)), m.specular_exponent);
-            }
-        }
-        float second = 0.0f;
-        if (s.second_cosine > 0) {
-            const float dist2 = (s_.second_light_position.cast<float>() - p).squaredNorm();
-            second = float(s_.second_light_power) * s.second_cosine * kReferenceDistance2 / dist2;
-        }
-        return albedo * (float(s_.ambient) + projector_term + second) + specular_term;
-    }
-
-    uint8_t sensor_response(float radiance, uint64_t noise_index) const {
-        const float signal = float(s_.exposure) * 255.0f * radiance;
-        float dn = signal;
-        if (s_.shot_noise > 0)
-            dn += float(s_.shot_noise) * std::sqrt(std::max(0.0f, signal)) * hash_normal(s_.noise_seed, 2 * noise_index);
-        dn *= float(s_.gain);
-        if (s_.read_noise > 0) dn += float(s_.read_noise) * hash_normal(s_.noise_seed, 2 * noise_index + 1);
-        return uint8_t(std::clamp(dn + 0.5f, 0.0f, 255.0f));  // round to nearest, 8-bit quantisation
-    }
-
     const EmbreeScene& scene_;
     const SurfaceMaterials& materials_;
     const Projector& projector_;
@@ -334,6 +284,50 @@ private:
 };
 
 }  // namespace
+
+float surface_radiance(const SurfacePoint& s, const SurfaceMaterials& materials, const Projector& projector,
+                       const RenderSettings& settings) {
+    const unsigned g = s.geometry;
+    const Material& m = materials.by_geometry[g];
+    float albedo = m.albedo;
+    if (materials.textured_support[g]) {
+        const Vec3f w = materials.world_from_camera * s.point;
+        albedo = materials.support->at(w.x(), w.y());
+    }
+    const Vec3f& p = s.point;
+    const Vec3f& n = s.normal;
+    float projector_term = 0.0f, specular_term = 0.0f;
+    if (s.pattern > 0) {
+        const Vec3f to_proj = projector.position() - p;
+        const float dist2 = to_proj.squaredNorm();
+        const Vec3f l = to_proj / std::sqrt(dist2);
+        // Irradiance normalised so that a lit dot at kReferenceDistanceM facing the
+        // projector gets `power`.
+        const float irradiance = float(projector.power()) * s.pattern * kReferenceDistance2 / dist2;
+        projector_term = irradiance * std::max(0.0f, n.dot(l));
+        if (m.specular > 1e-3f) {
+            const Vec3f h = (l + s.view).normalized();
+            specular_term = m.specular * irradiance * std::pow(std::max(0.0f, n.dot(h)), m.specular_exponent);
+        }
+    }
+    float second = 0.0f;
+    if (s.second_cosine > 0) {
+        const float dist2 = (settings.second_light_position.cast<float>() - p).squaredNorm();
+        second = float(settings.second_light_power) * s.second_cosine * kReferenceDistance2 / dist2;
+    }
+    return albedo * (float(settings.ambient) + projector_term + second) + specular_term;
+}
+
+uint8_t sensor_response(float radiance, uint64_t noise_index, const RenderSettings& settings) {
+    const float signal = float(settings.exposure) * 255.0f * radiance;
+    float dn = signal;
+    if (settings.shot_noise > 0)
+        dn += float(settings.shot_noise) * std::sqrt(std::max(0.0f, signal)) *
+              hash_normal(settings.noise_seed, 2 * noise_index);
+    dn *= float(settings.gain);
+    if (settings.read_noise > 0) dn += float(settings.read_noise) * hash_normal(settings.noise_seed, 2 * noise_index + 1);
+    return uint8_t(std::clamp(dn + 0.5f, 0.0f, 255.0f));  // round to nearest, 8-bit quantisation
+}
 
 void render_stereo(const EmbreeScene& scene, const SurfaceMaterials& materials,
                    const Projector& projector, const RenderSettings& settings, StereoImages& out) {

@@ -53,6 +53,24 @@ struct StereoImages {
     std::vector<uint8_t> mask;          // W*H instance ids
 };
 
+// One visible point as the shader sees it, in the left camera frame.
+struct SurfacePoint {
+    Vec3f point, normal, view;  // normal faces the camera; view points back to it (unit)
+    unsigned geometry;          // EmbreeScene geometry id: the material
+    float pattern;              // projector pattern reaching it, 0 in shadow
+    float second_cosine;        // cosine to the room light, 0 in shadow or facing away
+};
+
+// The radiance the point sends to the camera: its albedo (or the support's texture) under
+// the ambient light, the projector's dots and the room light, plus the projector's
+// specular highlight.
+float surface_radiance(const SurfacePoint& s, const SurfaceMaterials& materials, const Projector& projector,
+                       const RenderSettings& settings);
+
+// The 8-bit value the sensor reads for a pixel's radiance: exposure, shot and read noise
+// from a counter-based hash of (settings.noise_seed, noise_index), gain, rounding.
+uint8_t sensor_response(float radiance, uint64_t noise_index, const RenderSettings& settings);
+
 void render_stereo(const EmbreeScene& scene, const SurfaceMaterials& materials,
                    const Projector& projector, const RenderSettings& settings, StereoImages& out);
 

@@ -1,6 +1,7 @@
 // The renderer as it was before the rasteriser (issue 22): Embree ray packets for primary
 // visibility and for the shadows of the projector and the room light, one ray per pixel
-// and light. Kept for the tests as the plain reference the rasterised renderer must agree
+// and light. The shading and the sensor model are the library's own (surface_radiance,
+// sensor_response), so only visibility and shadows differ. Kept for the tests as the plain reference the rasterised renderer must agree
 // with (depth, mask, projector shadows).
 #pragma once
 
@@ -12,7 +13,6 @@
 #include <cmath>
 
 #include "parallel.hpp"
-#include "rng.hpp"
 
 namespace sgg::reference_render {
 
@@ -23,23 +23,11 @@ namespace ray_traced {
 constexpr int kBlock = 4;           // 4x4 pixels = one 16-ray packet
 constexpr int kBandRows = 8;        // rows per parallel task
 constexpr float kShadowEpsilon = 1e-4f;
-constexpr float kReferenceDistance2 = float(kReferenceDistanceM * kReferenceDistanceM);
 
 struct Camera {
     Vec3f origin;
     float fx, fy, cx, cy;
 };
-
-// Approximately standard normal noise from one counter-based hash: the sum of
-// four 16-bit uniforms (Irwin-Hall), rescaled to unit variance. Sensor noise
-// needs the right variance, not exact tails, and this is 5x cheaper than
-// Box-Muller's log and cos.
-inline float hash_normal(uint64_t seed, uint64_t index) {
-    const uint64_t h = mix64(seed ^ mix64(index));
-    const float sum = float(h & 0xFFFF) + float((h >> 16) & 0xFFFF) + float((h >> 32) & 0xFFFF) + float(h >> 48);
-    constexpr float kScale = 1.7320508f / 32768.0f;  // sqrt(12 / 4) per 65536 units
-    return (sum - 4 * 32767.5f) * kScale;
-}
 
 // Fills lane i of a shadow-ray packet from a surface point (offset along its
 // normal to avoid self-hits) towards a light at `target`, stopping just short of it.
@@ -176,7 +164,9 @@ public:
                 if (instance) instance[i] = 0;
                 continue;
             }
-            radiance[i] = shade(lanes, i, second_lit[i]);
+            radiance[i] = surface_radiance(SurfacePoint{lanes.point[i], lanes.normal[i], lanes.view[i], lanes.geom[i],
+                                                       lanes.pattern[i], second_lit[i]},
+                                          materials_, projector_, s_);
             if (depth) depth[i] = lanes.t[i];
             if (instance) instance[i] = uint8_t(scene_.instance_of(lanes.geom[i]));
         }
@@ -227,8 +217,8 @@ private:
             const int x = x0 + (i & 3), y = y0 + (i >> 2);
             if (x >= K.width || y >= K.height) continue;
             const size_t idx = size_t(y) * size_t(K.width) + size_t(x);
-            image[idx] = sensor_response(radiance[i], uint64_t(camera_index) * uint64_t(K.width) *
-                                                              uint64_t(K.height) + idx);
+            image[idx] = sensor_response(
+                radiance[i], uint64_t(camera_index) * uint64_t(K.width) * uint64_t(K.height) + idx, s_);
             if (depth_img) depth_img[idx] = depth[i];
             if (mask_img) mask_img[idx] = instance[i];
         }
@@ -252,48 +242,6 @@ private:
             valid[i] = -1;
         }
         apply_shadows(scene_.get(), valid, ray, lit);
-    }
-
-    float shade(const Lanes& lanes, int i, float second_cosine) const {
-        const unsigned g = lanes.geom[i];
-        const Material& m = materials_.by_geometry[g];
-        float albedo = m.albedo;
-        if (materials_.textured_support[g]) {
-            const Vec3f w = materials_.world_from_camera * lanes.point[i];
-            albedo = materials_.support->at(w.x(), w.y());
-        }
-        const Vec3f& p = lanes.point[i];
-        const Vec3f& n = lanes.normal[i];
-        float projector_term = 0.0f, specular_term = 0.0f;
-        if (lanes.pattern[i] > 0) {
-            const Vec3f to_proj = projector_.position() - p;
-            const float dist2 = to_proj.squaredNorm();
-            const Vec3f l = to_proj / std::sqrt(dist2);
-            // Irradiance normalised so that a lit dot at kReferenceDistanceM facing the
-            // projector gets `power`.
-            const float irradiance = float(projector_.power()) * lanes.pattern[i] * kReferenceDistance2 / dist2;
-            projector_term = irradiance * std::max(0.0f, n.dot(l));
-            if (m.specular > 1e-3f) {
-                const Vec3f h = (l + lanes.view[i]).normalized();
-                specular_term = m.specular * irradiance * std::pow(std::max(0.0f, n.dot(h)), m.specular_exponent);
-            }
-        }
-        float second = 0.0f;
-        if (second_cosine > 0) {
-            const float dist2 = (s_.second_light_position.cast<float>() - p).squaredNorm();
-            second = float(s_.second_light_power) * second_cosine * kReferenceDistance2 / dist2;
-        }
-        return albedo * (float(s_.ambient) + projector_term + second) + specular_term;
-    }
-
-    uint8_t sensor_response(float radiance, uint64_t noise_index) const {
-        const float signal = float(s_.exposure) * 255.0f * radiance;
-        float dn = signal;
-        if (s_.shot_noise > 0)
-            dn += float(s_.shot_noise) * std::sqrt(std::max(0.0f, signal)) * hash_normal(s_.noise_seed, 2 * noise_index);
-        dn *= float(s_.gain);
-        if (s_.read_noise > 0) dn += float(s_.read_noise) * hash_normal(s_.noise_seed, 2 * noise_index + 1);
-        return uint8_t(std::clamp(dn + 0.5f, 0.0f, 255.0f));  // round to nearest, 8-bit quantisation
     }
 
     const EmbreeScene& scene_;

@@ -169,19 +169,18 @@ public:
         for (int c = 0; c < 2; ++c) {
             radiance[c].assign(n, 0.0f);
             if (ss == 1) {
-                shade_pass(c, centre[c], 0.0, 0.0, radiance[c], c == 0 ? &out : nullptr);
+                shade_pass(c, centre[c], 0.0, 0.0, &radiance[c], c == 0 ? &out : nullptr);
                 continue;
             }
             // The centre samples give depth and mask; the radiance is the mean over a
             // stratified ss x ss grid inside the pixel.
-            if (c == 0) shade_pass(c, centre[c], 0.0, 0.0, radiance[c], &out);
-            std::fill(radiance[c].begin(), radiance[c].end(), 0.0f);
+            if (c == 0) shade_pass(c, centre[c], 0.0, 0.0, nullptr, &out);
             VisibilityBuffer pass;
             for (int sy = 0; sy < ss; ++sy)
                 for (int sx = 0; sx < ss; ++sx) {
                     const double ox = (double(sx) + 0.5) / double(ss) - 0.5, oy = (double(sy) + 0.5) / double(ss) - 0.5;
                     rasterize(triangles_, views_[c], ox, oy, s_.threads, pass);
-                    shade_pass(c, pass, ox, oy, radiance[c], nullptr);
+                    shade_pass(c, pass, ox, oy, &radiance[c], nullptr);
                 }
             for (float& r : radiance[c]) r /= float(ss * ss);
         }
@@ -221,9 +220,9 @@ private:
             second_map_ = std::make_unique<ShadowMap>(scene_, triangles_, s_.second_light_position, corners, K, s_.threads);
     }
 
-    // Adds the radiance of every sample of one rasterised pass of camera c; with `out`,
-    // also writes the left camera's depth and mask.
-    void shade_pass(int c, const VisibilityBuffer& vis, double ox, double oy, std::vector<float>& radiance,
+    // Adds the radiance of every sample of one rasterised pass of camera c (with
+    // `radiance`), and writes the left camera's depth and mask (with `out`).
+    void shade_pass(int c, const VisibilityBuffer& vis, double ox, double oy, std::vector<float>* radiance,
                     StereoImages* out) const {
         const auto& K = s_.intrinsics;
         const int bands = (K.height + kBandRows - 1) / kBandRows;
@@ -234,26 +233,28 @@ private:
                     const size_t idx = size_t(y) * size_t(K.width) + size_t(x);
                     const uint32_t t = vis.triangle[idx];
                     if (t == kNoTriangle) continue;  // nothing hit: black, depth 0, mask 0
-                    float depth;
-                    const SurfacePoint s = surface(c, t, double(x) + ox, double(y) + oy, depth);
-                    radiance[idx] += surface_radiance(s, materials_, projector_, s_);
+                    const Vec3d d = views_[c].direction(double(x) + ox, double(y) + oy);
+                    const double z = hit_depth(c, t, d);
+                    if (radiance) (*radiance)[idx] += surface_radiance(surface(c, t, d, z), materials_, projector_, s_);
                     if (out) {
-                        out->depth_gt[idx] = depth;
-                        out->mask[idx] = uint8_t(scene_.instance_of(s.geometry));
+                        out->depth_gt[idx] = float(z);
+                        out->mask[idx] = uint8_t(scene_.instance_of(triangles_.geometry[t]));
                     }
                 }
         });
     }
 
-    SurfacePoint surface(int c, uint32_t t, double u, double v, float& depth) const {
-        const RasterView& view = views_[c];
-        const Vec3d d = view.direction(u, v);
+    // The depth along the optical axis where camera c's ray d (z = 1) meets triangle t's
+    // plane: n.p = offset with p = origin + z d.
+    double hit_depth(int c, uint32_t t, const Vec3d& d) const {
+        return (plane_offsets_[t] - unit_normals_[t].dot(views_[c].origin)) / unit_normals_[t].dot(d);
+    }
+
+    // The point of triangle t that camera c's ray d meets at depth z, lit or in shadow.
+    SurfacePoint surface(int c, uint32_t t, const Vec3d& d, double z) const {
         Vec3d n = unit_normals_[t];
-        const double n_dot_d = n.dot(d);
-        const double z = (plane_offsets_[t] - n.dot(view.origin)) / n_dot_d;  // n.p = offset, p = origin + z d
-        const Vec3d p = view.origin + z * d;
-        if (n_dot_d > 0) n = -n;  // shade the side that faces the camera
-        depth = float(z);
+        const Vec3d p = views_[c].origin + z * d;
+        if (n.dot(d) > 0) n = -n;  // shade the side that faces the camera
         SurfacePoint s;
         s.point = p.cast<float>();
         s.normal = n.cast<float>();

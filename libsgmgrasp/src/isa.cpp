@@ -25,7 +25,7 @@ const char* name_of(CpuIsa isa) {
 // The SGM table a CPU of this level runs natively: the best table it supports.
 SgmIsa sgm_isa_for(CpuIsa isa) {
     const SgmIsa native = native_sgm_isa();
-    if (isa == CpuIsa::kAvx512) return native;
+    if (isa == native_cpu_isa()) return native;  // this CPU's own level (avx512 is always that)
     if (isa == CpuIsa::kAvx2) return native == SgmIsa::kPortable ? SgmIsa::kPortable : SgmIsa::kAvx2;
     return SgmIsa::kPortable;
 }
@@ -98,8 +98,6 @@ IsaChoice isa_choice() {
             throw Error(kUnsupported, "SGMGRASP_SGM_ISA = '" + sgm +
                                           "': this CPU lacks it (avx2 needs AVX2; avx512 needs AVX-512 F, BW, "
                                           "BITALG and VBMI)");
-    } else if (sgm.empty() && requested.empty()) {
-        choice.sgm = native_sgm_isa();
     }
     return choice;
 }

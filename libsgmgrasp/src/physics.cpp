@@ -342,9 +342,10 @@ void simulate_drop(Scene& scene, const PhysicsParams& params, const EmbreeDevice
     }
     const std::vector<bool> moved = separate_objects(scene, device);
     // An object the separation moved may have been lifted off what it rested on; ODE's own
-    // rest poses are supported. Only those are measured (the rays cost a few milliseconds).
+    // rest poses are supported. Only those are measured, and only as far as needed to tell
+    // whether each is within kMaxSupportGap.
     if (std::find(moved.begin(), moved.end(), true) != moved.end()) {
-        const std::vector<double> gaps = support_gaps(scene, device, 0.002, &moved);
+        const std::vector<double> gaps = support_gaps(scene, device, 0.002, &moved, kMaxSupportGap);
         for (size_t i = 0; i < gaps.size(); ++i)
             if (moved[i] && gaps[i] > kMaxSupportGap) scene.settled = false;
     }

@@ -49,8 +49,11 @@ size_t count_deep_vertices(const Scene& scene, size_t index, double depth, const
 // flat face is found as well as a flat face beneath a corner. An object resting on
 // something reads 0 (or the depth of the ODE contact layer); one left hovering reads its
 // height above its support. With `only`, the objects not flagged in it are skipped (gap 0).
+// An object's rays stop at the first distance of at most `enough`, which is then its gap: a
+// caller that only asks whether each object is within `enough` of its support casts a few
+// rays per resting object instead of thousands.
 std::vector<double> support_gaps(const Scene& scene, const EmbreeDevice& device, double spacing = 0.002,
-                                 const std::vector<bool>* only = nullptr);
+                                 const std::vector<bool>* only = nullptr, double enough = 0);
 
 // Largest depth (metres) by which any object vertex lies below the support
 // surface (plane or bin floor); 0 if none. Used after the drop and in tests.

@@ -39,21 +39,24 @@ Mesh posed(const SceneObject& obj) {
 }
 
 // Calls f(point) on a barycentric grid over the triangle, points at most `spacing` apart
-// along each edge (coarser for triangles longer than kMaxSubdivisions * spacing).
+// along each edge (coarser for triangles longer than kMaxSubdivisions * spacing), until f
+// returns false; returns false if it did.
 template <class F>
-void sample_triangle(const Vec3d& a, const Vec3d& b, const Vec3d& c, double spacing, F&& f) {
+bool sample_triangle(const Vec3d& a, const Vec3d& b, const Vec3d& c, double spacing, F&& f) {
     const double longest = std::max({(b - a).norm(), (c - b).norm(), (a - c).norm()});
     const int n = std::clamp(int(std::ceil(longest / spacing)), 1, kMaxSubdivisions);
     for (int i = 0; i <= n; ++i)
         for (int j = 0; i + j <= n; ++j) {
             const double u = double(i) / n, v = double(j) / n;
-            f(Vec3d(a + u * (b - a) + v * (c - a)));
+            if (!f(Vec3d(a + u * (b - a) + v * (c - a)))) return false;
         }
+    return true;
 }
 
-// Calls f(point) on the triangles of `mesh` that face down (down = true) or up.
+// Calls f(point) on the triangles of `mesh` that face down (down = true) or up, until f
+// returns false; returns false if it did.
 template <class F>
-void sample_faces(const Mesh& mesh, bool down, double spacing, F&& f) {
+bool sample_faces(const Mesh& mesh, bool down, double spacing, F&& f) {
     for (const auto& t : mesh.triangles) {
         const Vec3d a = mesh.vertices[t[0]].cast<double>(), b = mesh.vertices[t[1]].cast<double>(),
                     c = mesh.vertices[t[2]].cast<double>();
@@ -62,8 +65,9 @@ void sample_faces(const Mesh& mesh, bool down, double spacing, F&& f) {
         if (!(length > 0)) continue;
         const double nz = n.z() / length;
         if (down ? nz > kFacingSlack : nz < -kFacingSlack) continue;
-        sample_triangle(a, b, c, spacing, f);
+        if (!sample_triangle(a, b, c, spacing, f)) return false;
     }
+    return true;
 }
 
 Mesh ground_quad() {
@@ -74,10 +78,53 @@ Mesh ground_quad() {
     return m;
 }
 
+// The smallest vertical distance from object i to what is below it, or the first one found
+// that is at most `enough` (the rays stop there).
+double object_gap(const std::vector<Mesh>& world, size_t i, const std::vector<Mesh>& bin_parts,
+                  const EmbreeDevice& device, double spacing, double enough) {
+    double gap = std::numeric_limits<double>::infinity();
+    auto record = [&](double distance) {
+        gap = std::min(gap, distance);
+        return gap > enough;  // keep casting
+    };
+    {
+        // Down from the object's underside onto everything else.
+        EmbreeScene below(device);
+        below.add_mesh(ground_quad(), kSupportInstance);
+        for (const Mesh& part : bin_parts) below.add_mesh(part, kBinInstance);
+        for (size_t j = 0; j < world.size(); ++j)
+            if (j != i) below.add_mesh(world[j], int32_t(j + 1));
+        below.commit();
+        const bool all_cast = sample_faces(world[i], true, spacing, [&](const Vec3d& p) {
+            return record(vertical_hit(below, p + Vec3d(0, 0, kRayOffset), false) - kRayOffset);
+        });
+        if (!all_cast) return gap;
+    }
+    // Up from the top sides of the other objects, and from the bin's edges, onto the
+    // object: a corner or edge beneath a face that the down rays step over.
+    EmbreeScene self(device);
+    self.add_mesh(world[i], int32_t(i + 1));
+    self.commit();
+    auto up = [&](const Vec3d& q) {
+        return record(vertical_hit(self, q - Vec3d(0, 0, kRayOffset), true) - kRayOffset);
+    };
+    for (size_t j = 0; j < world.size(); ++j)
+        if (j != i && !sample_faces(world[j], false, spacing, up)) return gap;
+    for (const Mesh& part : bin_parts)
+        for (const auto& t : part.triangles)
+            for (int k = 0; k < 3; ++k) {
+                const Vec3d a = part.vertices[t[k]].cast<double>(), b = part.vertices[t[(k + 1) % 3]].cast<double>();
+                const int n = std::clamp(int(std::ceil((b - a).norm() / spacing)), 1, 4096);
+                for (int s = 0; s <= n; ++s)
+                    if (!up(a + (b - a) * (double(s) / n))) return gap;
+            }
+    return gap;
+}
+
 }  // namespace
 
 std::vector<double> support_gaps(const Scene& scene, const EmbreeDevice& device, double spacing,
-                                 const std::vector<bool>* only) {
+                                 const std::vector<bool>* only, double enough) {
     if (!(spacing > 0)) throw Error(kInvalidArgument, "support_gaps: spacing must be positive");
     const size_t count = scene.objects.size();
     std::vector<Mesh> world;
@@ -90,39 +137,7 @@ std::vector<double> support_gaps(const Scene& scene, const EmbreeDevice& device,
             gaps[i] = 0;
             continue;
         }
-        double gap = std::numeric_limits<double>::infinity();
-        {
-            // Down from the object's underside onto everything else.
-            EmbreeScene below(device);
-            below.add_mesh(ground_quad(), kSupportInstance);
-            for (const Mesh& part : bin_parts) below.add_mesh(part, kBinInstance);
-            for (size_t j = 0; j < count; ++j)
-                if (j != i) below.add_mesh(world[j], int32_t(j + 1));
-            below.commit();
-            sample_faces(world[i], true, spacing, [&](const Vec3d& p) {
-                gap = std::min(gap, vertical_hit(below, p + Vec3d(0, 0, kRayOffset), false) - kRayOffset);
-            });
-        }
-        {
-            // Up from the top sides of the other objects, and from the bin's edges, onto the
-            // object: a corner or edge beneath a face that the down rays step over.
-            EmbreeScene self(device);
-            self.add_mesh(world[i], int32_t(i + 1));
-            self.commit();
-            auto up = [&](const Vec3d& q) {
-                gap = std::min(gap, vertical_hit(self, q - Vec3d(0, 0, kRayOffset), true) - kRayOffset);
-            };
-            for (size_t j = 0; j < count; ++j)
-                if (j != i) sample_faces(world[j], false, spacing, up);
-            for (const Mesh& part : bin_parts)
-                for (const auto& t : part.triangles)
-                    for (int k = 0; k < 3; ++k) {
-                        const Vec3d a = part.vertices[t[k]].cast<double>(), b = part.vertices[t[(k + 1) % 3]].cast<double>();
-                        const int n = std::clamp(int(std::ceil((b - a).norm() / spacing)), 1, 4096);
-                        for (int s = 0; s <= n; ++s) up(a + (b - a) * (double(s) / n));
-                    }
-        }
-        gaps[i] = std::max(0.0, gap);
+        gaps[i] = std::max(0.0, object_gap(world, i, bin_parts, device, spacing, enough));
     }
     return gaps;
 }

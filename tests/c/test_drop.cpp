@@ -193,6 +193,18 @@ TEST(SupportGap, MeasuresTheHeightAboveThePlaneAndOtherObjects) {
     std::vector<double> gaps = support_gaps(scene, device);
     EXPECT_NEAR(gaps[0], 0.005, 1e-4);
     EXPECT_NEAR(gaps[1], 0.002, 2e-4);
+    // With `enough`, the rays stop at a distance within it: the same verdict on each side of
+    // the bound, and an object beyond it still gets its exact gap.
+    for (double enough : {0.001, 0.003, 0.006}) {
+        const std::vector<double> quick = support_gaps(scene, device, 0.002, nullptr, enough);
+        for (size_t i = 0; i < gaps.size(); ++i) {
+            EXPECT_EQ(quick[i] <= enough, gaps[i] <= enough) << "object " << i << " enough " << enough;
+            EXPECT_GE(quick[i], gaps[i]) << "object " << i << " enough " << enough;
+            if (gaps[i] > enough) {
+                EXPECT_EQ(quick[i], gaps[i]) << "object " << i << " enough " << enough;
+            }
+        }
+    }
     // Resting: both 0.
     scene.objects[0].pose_world.translation().z() = 0.02;
     scene.objects[1].pose_world.translation().z() = 0.04 + 0.03;

@@ -181,6 +181,48 @@ void push_inside_bin(const Bin& bin, SceneObject& obj) {
     obj.pose_world.translation().y() += under_y - over_y;
 }
 
+// The bodies a vertex may lie inside, and a query for how many of an object's vertices lie
+// deeper than some depth inside them. The EmbreeScene is built only when a query has a
+// vertex within the bodies' bounding box: a point outside every closed surface's box is
+// outside it, and after a drop most objects have no vertex near the others at all.
+class Obstacles {
+public:
+    explicit Obstacles(const EmbreeDevice& device) : scene_(device, true) {}
+
+    void add(const Mesh& world_mesh, int32_t instance) {
+        scene_.add_mesh(world_mesh, instance);
+        for (const Vec3f& v : world_mesh.vertices) bounds_.extend(v);
+    }
+
+    // Vertices of obj pulled `depth` towards its centre that are still inside an obstacle.
+    size_t count_deep(const SceneObject& obj, double depth) {
+        if (bounds_.isEmpty()) return 0;
+        // Padded like Embree's triangle boxes (embree_scene.cpp), so no crossing is missed.
+        const float pad = 1e-6f * std::max(bounds_.min().cwiseAbs().maxCoeff(), bounds_.max().cwiseAbs().maxCoeff()) + 1e-9f;
+        const Eigen::AlignedBox3f padded(bounds_.min().array() - pad, bounds_.max().array() + pad);
+        const Vec3d centre = obj.pose_world.translation();
+        size_t deep = 0;
+        for (const auto& v : obj.mesh->vertices) {
+            const Vec3d w = obj.pose_world * v.cast<double>();
+            const Vec3d to_centre = centre - w;
+            const double dist = to_centre.norm();
+            const Vec3f pulled = (dist > depth ? Vec3d(w + depth * to_centre / dist) : centre).cast<float>();
+            if (!padded.contains(pulled)) continue;
+            if (!committed_) {
+                scene_.commit();
+                committed_ = true;
+            }
+            deep += scene_.contains(pulled);
+        }
+        return deep;
+    }
+
+private:
+    EmbreeScene scene_;
+    Eigen::AlignedBox3f bounds_;
+    bool committed_ = false;
+};
+
 // Lifts objects, lowest first, out of the support and out of the objects
 // already placed beneath them. Returns, per object, whether it was moved.
 std::vector<bool> separate_objects(Scene& scene, const EmbreeDevice& device) {
@@ -191,6 +233,7 @@ std::vector<bool> separate_objects(Scene& scene, const EmbreeDevice& device) {
         return lowest_point(scene.objects[a]) < lowest_point(scene.objects[b]);
     });
     std::vector<bool> placed(scene.objects.size(), false), moved(scene.objects.size(), false);
+    const std::vector<Mesh> bin_parts = scene.bin.parts();
     constexpr double kLiftStep = 0.0005;
     constexpr int kMaxLiftSteps = 400;  // 20 cm: beyond that the drop itself failed
     for (size_t k : order) {
@@ -199,15 +242,19 @@ std::vector<bool> separate_objects(Scene& scene, const EmbreeDevice& device) {
         const double sink = floor - lowest_point(obj);
         if (sink > 0) obj.pose_world.translation().z() += sink;
         if (scene.bin.present) push_inside_bin(scene.bin, obj);
+        // What is already placed does not move while k is lifted: one scene for it.
+        Obstacles below(device);
+        for (size_t j = 0; j < scene.objects.size(); ++j)
+            if (placed[j]) below.add(world_mesh(scene.objects[j]), int32_t(j + 1));
+        for (const Mesh& part : bin_parts) below.add(part, kBinInstance);
         // Penetration is checked both ways: k's vertices inside the placed
         // bodies, and the placed objects' vertices (a sharp corner) inside k.
         auto penetrates = [&] {
-            if (count_deep_vertices(scene, k, kMaxPenetration, device, placed) > 0) return true;
-            std::vector<bool> only_k(scene.objects.size(), false);
-            only_k[k] = true;
+            if (below.count_deep(obj, kMaxPenetration) > 0) return true;
+            Obstacles lifted(device);
+            lifted.add(world_mesh(obj), int32_t(k + 1));
             for (size_t j = 0; j < scene.objects.size(); ++j)
-                if (placed[j] && count_deep_vertices(scene, j, kMaxPenetration, device, only_k, false) > 0)
-                    return true;
+                if (placed[j] && lifted.count_deep(scene.objects[j], kMaxPenetration) > 0) return true;
             return false;
         };
         for (int step = 0; step < kMaxLiftSteps && penetrates(); ++step)
@@ -222,31 +269,12 @@ std::vector<bool> separate_objects(Scene& scene, const EmbreeDevice& device) {
 
 size_t count_deep_vertices(const Scene& scene, size_t index, double depth, const EmbreeDevice& device,
                            const std::vector<bool>& against, bool include_bin) {
-    EmbreeScene others(device, true);
-    bool any = false;
-    for (size_t b = 0; b < scene.objects.size(); ++b) {
-        if (b == index || !against[b]) continue;
-        others.add_mesh(world_mesh(scene.objects[b]), int32_t(b + 1));
-        any = true;
-    }
+    Obstacles others(device);
+    for (size_t b = 0; b < scene.objects.size(); ++b)
+        if (b != index && against[b]) others.add(world_mesh(scene.objects[b]), int32_t(b + 1));
     if (include_bin)
-        for (const Mesh& part : scene.bin.parts()) {
-            others.add_mesh(part, kBinInstance);
-            any = true;
-        }
-    if (!any) return 0;
-    others.commit();
-    const SceneObject& obj = scene.objects[index];
-    const Vec3d centre = obj.pose_world.translation();
-    size_t deep = 0;
-    for (const auto& v : obj.mesh->vertices) {
-        const Vec3d w = obj.pose_world * v.cast<double>();
-        const Vec3d to_centre = centre - w;
-        const double dist = to_centre.norm();
-        const Vec3d pulled = dist > depth ? Vec3d(w + depth * to_centre / dist) : centre;
-        deep += others.contains(pulled.cast<float>());
-    }
-    return deep;
+        for (const Mesh& part : scene.bin.parts()) others.add(part, kBinInstance);
+    return others.count_deep(scene.objects[index], depth);
 }
 
 const std::vector<std::string>& physics_messages() {

@@ -54,10 +54,14 @@ bool sample_triangle(const Vec3d& a, const Vec3d& b, const Vec3d& c, double spac
 }
 
 // Calls f(point) on the triangles of `mesh` that face down (down = true) or up, until f
-// returns false; returns false if it did.
+// returns false; returns false if it did. The triangles nearest the other side come first
+// (lowest first going down, highest first going up): those are where a resting object
+// touches its support, so a caller that stops at the first contact stops early.
 template <class F>
 bool sample_faces(const Mesh& mesh, bool down, double spacing, F&& f) {
-    for (const auto& t : mesh.triangles) {
+    std::vector<std::pair<float, size_t>> facing;  // (height key, triangle)
+    for (size_t i = 0; i < mesh.triangles.size(); ++i) {
+        const auto& t = mesh.triangles[i];
         const Vec3d a = mesh.vertices[t[0]].cast<double>(), b = mesh.vertices[t[1]].cast<double>(),
                     c = mesh.vertices[t[2]].cast<double>();
         const Vec3d n = (b - a).cross(c - a);
@@ -65,7 +69,16 @@ bool sample_faces(const Mesh& mesh, bool down, double spacing, F&& f) {
         if (!(length > 0)) continue;
         const double nz = n.z() / length;
         if (down ? nz > kFacingSlack : nz < -kFacingSlack) continue;
-        if (!sample_triangle(a, b, c, spacing, f)) return false;
+        const float low = std::min({mesh.vertices[t[0]].z(), mesh.vertices[t[1]].z(), mesh.vertices[t[2]].z()});
+        const float high = std::max({mesh.vertices[t[0]].z(), mesh.vertices[t[1]].z(), mesh.vertices[t[2]].z()});
+        facing.emplace_back(down ? low : -high, i);
+    }
+    std::sort(facing.begin(), facing.end());
+    for (const auto& entry : facing) {
+        const Eigen::Vector3i& t = mesh.triangles[entry.second];
+        if (!sample_triangle(mesh.vertices[t[0]].cast<double>(), mesh.vertices[t[1]].cast<double>(),
+                             mesh.vertices[t[2]].cast<double>(), spacing, f))
+            return false;
     }
     return true;
 }

@@ -1,47 +1,33 @@
-// Deterministic fork-join parallelism: the work is cut into a fixed number of
-// tasks that does not depend on the thread count, so results are identical for
-// any number of threads (each task writes only its own output range).
+// Deterministic fork-join parallelism on a persistent pool of worker threads: the work is
+// cut into a fixed number of tasks that does not depend on the thread count, so results are
+// identical for any number of threads (each task writes only its own output range).
 #pragma once
 
-#include <algorithm>
-#include <atomic>
-#include <exception>
-#include <thread>
-#include <vector>
+#include <functional>
 
 namespace sgg::detail {
 
-// Runs fn(task) for task in [0, num_tasks) on up to `threads` threads (1 = inline,
-// no thread is started). The first exception thrown by a task is rethrown here.
+// Runs fn(task) for task in [0, num_tasks) on the calling thread and up to `threads` - 1
+// of the process's pool workers (1 = inline, no worker involved). The workers are started
+// on first use, grow to the largest count asked for, and wait between calls instead of
+// being started per call. Several threads may call this at once, and a task may call it
+// again (the caller always works on its own call, so nothing waits on a busy worker). The
+// first exception thrown by a task is rethrown here once the running tasks have ended;
+// the tasks not yet started are skipped. In a child of fork() the pool starts empty again:
+// the parent's workers do not exist there.
+void parallel_for_tasks(int num_tasks, int threads, const std::function<void(int)>& fn);
+
 template <typename Fn>
 void parallel_for(int num_tasks, int threads, Fn&& fn) {
     if (num_tasks <= 0) return;
-    threads = std::max(1, std::min(threads, num_tasks));
-    if (threads == 1) {
+    if (threads <= 1 || num_tasks == 1) {
         for (int t = 0; t < num_tasks; ++t) fn(t);
         return;
     }
-    std::atomic<int> next{0};
-    std::exception_ptr failure;
-    std::atomic<bool> failed{false};
-    auto worker = [&]() {
-        for (;;) {
-            const int t = next.fetch_add(1);
-            if (t >= num_tasks || failed.load()) return;
-            try {
-                fn(t);
-            } catch (...) {
-                if (!failed.exchange(true)) failure = std::current_exception();
-                return;
-            }
-        }
-    };
-    std::vector<std::thread> pool;
-    pool.reserve(threads - 1);
-    for (int i = 1; i < threads; ++i) pool.emplace_back(worker);
-    worker();
-    for (auto& th : pool) th.join();
-    if (failure) std::rethrow_exception(failure);
+    parallel_for_tasks(num_tasks, threads, std::function<void(int)>(std::ref(fn)));
 }
+
+// The pool's current number of worker threads (for tests).
+int pool_worker_count();
 
 }  // namespace sgg::detail

@@ -50,12 +50,16 @@ TEST(Pipeline, SameSeedSameBytesAndThreadCountDoesNotMatter) {
     Context one(c);
     c.threads = 2;
     Context two(c);
+    c.threads = 16;
+    Context sixteen(c);
     for (uint64_t seed : {3ull, 1234567ull}) {
-        Sample a, b, again;
+        Sample a, b, many, again;
         one.generate(seed, a);
         two.generate(seed, b);
+        sixteen.generate(seed, many);
         one.generate(seed, again);
         EXPECT_TRUE(same_images(a, b)) << "seed " << seed << ": 1 vs 2 threads differ";
+        EXPECT_TRUE(same_images(a, many)) << "seed " << seed << ": 1 vs 16 threads differ";
         EXPECT_TRUE(same_images(a, again)) << "seed " << seed << ": repeat differs";
     }
 }

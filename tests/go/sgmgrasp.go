@@ -13,6 +13,7 @@ import "C"
 
 import (
 	"fmt"
+	"runtime"
 	"unsafe"
 )
 
@@ -50,6 +51,9 @@ type Config struct{ c C.sgg_config }
 
 // NewConfig returns the library's default configuration.
 func NewConfig() (*Config, error) {
+	// sgg_last_error is per OS thread: the goroutine must not move between the call and it.
+	runtime.LockOSThread()
+	defer runtime.UnlockOSThread()
 	cfg := &Config{}
 	if rc := int(C.sgg_config_init(&cfg.c)); rc != StatusOK {
 		return nil, &Error{rc, C.GoString(C.sgg_last_error())}
@@ -71,6 +75,8 @@ func (cfg *Config) SetNumDisparities(n int) { cfg.c.sgm.num_disparities = C.int3
 
 // Validate is sgg_config_validate.
 func (cfg *Config) Validate() error {
+	runtime.LockOSThread()
+	defer runtime.UnlockOSThread()
 	if rc := int(C.sgg_config_validate(&cfg.c)); rc != StatusOK {
 		return &Error{rc, C.GoString(C.sgg_last_error())}
 	}
@@ -82,6 +88,8 @@ type Context struct{ c *C.sgg_ctx }
 
 // NewContext is sgg_ctx_new: it validates and copies the configuration.
 func NewContext(cfg *Config) (*Context, error) {
+	runtime.LockOSThread()
+	defer runtime.UnlockOSThread()
 	var status C.int
 	ctx := C.sgg_ctx_new(&cfg.c, &status)
 	if ctx == nil {

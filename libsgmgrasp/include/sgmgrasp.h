@@ -98,9 +98,9 @@ enum sgg_shape_category {
 };
 
 /* ---- Semi-Global Matching parameters (our matcher) ----
- * paths = 8 (the default) is the most accurate; paths = 3 (OpenCV SGBM_3WAY's set)
- * and 5 (SGBM's set) are one top-down sweep each, faster and a little less accurate
- * (measured in the README). Peak working memory: about 2 bytes per pixel per disparity
+ * paths = 5 (the default, OpenCV SGBM's set) and 3 (SGBM_3WAY's set) are one top-down
+ * sweep each; 8 is a little more accurate at about 1.7x the time of 5 (measured in the
+ * README). Peak working memory: about 2 bytes per pixel per disparity
  * of the image stripes in flight (one stripe of ~120 rows per thread) with 4, 8 or 16
  * paths; 3 and 5 paths need no stored sum (a few MB). */
 typedef struct sgg_sgm_params {

@@ -31,9 +31,11 @@
 // S = min(255, sum of L'), with 255 read as "unknown" (no winner): on the rendered
 // pairs of bench_sgm this gives the same disparities as the 16-bit sum.
 //
-// Defaults: 8 paths and lr_max_diff = 2 px. On the rendered VGA pairs of bench_sgm
-// 8, 5 and 3 paths all give a lower bad-2 and a higher density than every OpenCV
-// StereoSGBM mode. reference_sgm in tests/c/test_sgm.cpp spells out every step; the
+// Defaults: 5 paths (OpenCV SGBM's set, one sweep) and lr_max_diff = 2 px. On the real
+// Middlebury pair of benchmarks/sgm_real_pair.py 5 paths keep a lower bad-2 and a higher
+// density than every OpenCV StereoSGBM mode (8 paths are a little more accurate still)
+// at about 0.6x the time of 8; on the rendered VGA pairs of bench_sgm 8, 5 and 3 paths
+// all do. reference_sgm in tests/c/test_sgm.cpp spells out every step; the
 // matcher reproduces it bit for bit.
 //
 // Threads and memory: the image is cut into a fixed number of horizontal stripes
@@ -89,7 +91,7 @@ struct SgmParams {
     int32_t census_width = 9;          // odd, 5..9
     int32_t census_height = 7;         // odd, 5..7
     float bt_weight = 0.0f;            // [0, 4]; 0 = census only
-    int32_t paths = 8;                 // 3, 4, 5, 8 or 16 (3 and 5: one sweep)
+    int32_t paths = 5;                 // 3, 4, 5, 8 or 16 (3 and 5: one sweep); see Defaults above
     int32_t p1 = 11;                   // [1, 192], in cost units (see the scale above)
     int32_t p2 = 110;                  // [p1, 192]
     bool p2_adaptive = true;           // P2·32/(32 + |ΔI|) along the path, never below P1

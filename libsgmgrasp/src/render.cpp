@@ -184,11 +184,16 @@ public:
                 }
             for (float& r : radiance[c]) r /= float(ss * ss);
         }
-        for (int c = 0; c < 2; ++c) {
+        const size_t band_pixels = size_t(kBandRows) * size_t(K.width);
+        const int bands = int((n + band_pixels - 1) / band_pixels);
+        parallel_for(2 * bands, s_.threads, [&](int task) {
+            const int c = task / bands;
             uint8_t* image = c == 0 ? out.left.data() : out.right.data();
             const uint64_t base = uint64_t(c) * uint64_t(n);
-            for (size_t i = 0; i < n; ++i) image[i] = sensor_response(radiance[c][i], base + i, s_);
-        }
+            const size_t end = std::min(n, size_t(task % bands + 1) * band_pixels);
+            for (size_t i = size_t(task % bands) * band_pixels; i < end; ++i)
+                image[i] = sensor_response(radiance[c][i], base + i, s_);
+        });
     }
 
 private:

@@ -197,12 +197,12 @@ def train(model, train_loader, val_loader, *, epochs=30, batches_per_epoch=1000,
                      **{k: v for k, v in result.items() if k != 'samples'}}
             history.append(entry)
             loss_sum, loss_count = 0.0, 0
-            if progress:
-                tqdm.write(f"step {step}: loss {entry['loss']:.4f}, held-out IoU success "
-                           f"{entry['correct']}/{entry['total']} = "
-                           f"{100 * entry['iou_success']:.1f}%, max quality on labels "
-                           f"{entry['q_max_positive']:.2f}, elsewhere "
-                           f"{entry['q_max_elsewhere']:.2f}{_misses(entry)}")
+            # Printed with or without the bars: a run logged to a file shows its learning.
+            tqdm.write(f"step {step}: loss {entry['loss']:.4f}, held-out IoU success "
+                       f"{entry['correct']}/{entry['total']} = "
+                       f"{100 * entry['iou_success']:.1f}%, max quality on labels "
+                       f"{entry['q_max_positive']:.2f}, elsewhere "
+                       f"{entry['q_max_elsewhere']:.2f}{_misses(entry)}")
             if out_dir and step % batches_per_epoch == 0:
                 torch.save(model.state_dict(), os.path.join(
                     out_dir, f"epoch_{entry['epoch']:02d}_statedict.pt"))

@@ -179,6 +179,8 @@ def test_train_cli_short_run(tmp_path, capsys):
           '--config', json.dumps(SMALL_NATIVE)])
     printed = capsys.readouterr().out
     assert 'samples/s' in printed and 'final held-out IoU success' in printed
+    # --no-progress hides the bars only: every validation's held-out figure is still printed.
+    assert 'step 2: loss' in printed and 'step 3: loss' in printed
     history = json.loads((out / 'history.json').read_text())['history']
     assert [entry['steps'] for entry in history] == [2, 3]
     assert (out / 'curves.png').stat().st_size > 0 and (out / 'final_statedict.pt').exists()

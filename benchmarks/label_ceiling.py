@@ -22,8 +22,8 @@ from tqdm import tqdm
 from torch_data.dataset import RcStreamDataset
 from torch_data.evaluation import batch_iou_success
 from torch_data.recipes import RECIPES
+from torch_data.targets import TARGET_MAPS
 
-TARGETS = ('pos', 'cos', 'sin', 'width')
 
 
 def ceiling(dataset, count, sigmas, workers):
@@ -33,7 +33,7 @@ def ceiling(dataset, count, sigmas, workers):
     loader = torch.utils.data.DataLoader(dataset, batch_size=None, num_workers=workers)
     for item in tqdm(loader, total=count, leave=False):
         for sigma in sigmas:
-            maps = [item[key][0].numpy().astype(np.float64) for key in TARGETS]
+            maps = [item[key][0].numpy().astype(np.float64) for key in TARGET_MAPS]
             if sigma:
                 maps = [scipy.ndimage.gaussian_filter(m, sigma) for m in maps]
             maps = [torch.from_numpy(m[None, None].astype(np.float32)) for m in maps]

@@ -29,7 +29,8 @@ from torch_data.dataset import RcStreamDataset
 from torch_data.evaluation import evaluate_held_out
 from torch_data.models import GGCNN
 from torch_data.recipes import RECIPES
-from torch_data.train import CachedSamples, describe_misses, make_loader, train
+from torch_data.cache import CachedSamples, make_loader
+from torch_data.train import describe_misses, train
 
 
 def evenly_spaced(count, limit):

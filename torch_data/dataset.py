@@ -28,7 +28,8 @@ import torch
 from torch.utils.data import IterableDataset
 
 from .sharding import distributed_rank_world, shard_indices, shard_info, shard_length
-from .targets import crop_window, draw_targets, grasp_to_rectangle, normalise_depth, ranked_quality
+from .targets import (TARGET_MAPS, crop_window, draw_targets, grasp_to_rectangle, normalise_depth,
+                      ranked_quality)
 
 SPLIT_TAGS = {'train': 0, 'test': 1}
 CROP_MODES = ('center', 'random', 'objects')
@@ -292,7 +293,7 @@ class RcStreamDataset(IterableDataset):
         grasps = np.zeros((self.max_grasps, 4, 2), dtype=np.float32)
         grasps[:kept] = rects[:kept]
         item = {'x': torch.from_numpy(x[None])}
-        for name, values in zip(('pos', 'cos', 'sin', 'width'), maps):
+        for name, values in zip(TARGET_MAPS, maps):
             item[name] = torch.from_numpy(values[None])
         item.update(grasps=torch.from_numpy(grasps), num_grasps=torch.tensor(kept),
                     index=torch.tensor(index), crop_offset=torch.tensor([top, left]))

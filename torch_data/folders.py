@@ -26,7 +26,7 @@ import torch
 from PIL import Image
 from torch.utils.data import Dataset, default_collate
 
-from .targets import crop_window, draw_targets, grasp_to_rectangle, normalise_depth
+from .targets import TARGET_MAPS, crop_window, draw_targets, grasp_to_rectangle, normalise_depth
 
 
 def read_depth_tiff(path):
@@ -73,7 +73,7 @@ def _item(depth_input, rects, index, offset):
     size = depth_input.shape
     maps = draw_targets(rects, size)
     item = {'x': torch.from_numpy(depth_input[None].astype(np.float32))}
-    for name, values in zip(('pos', 'cos', 'sin', 'width'), maps):
+    for name, values in zip(TARGET_MAPS, maps):
         item[name] = torch.from_numpy(values[None])
     item.update(grasps=torch.from_numpy(rects.astype(np.float32)),
                 num_grasps=torch.tensor(len(rects)), index=torch.tensor(index),

@@ -39,7 +39,8 @@ from .evaluation import evaluate_held_out
 from .folders import open_folder
 from .models import GGCNN
 from .recipes import RECIPES
-from .train import CachedSamples, make_loader, train
+from .cache import CachedSamples, make_loader
+from .train import train
 
 CPU_DEFAULTS = dict(recipes=['cpu'], runs=2, epochs=1, batches_per_epoch=3500, steps=None,
                     test_samples=250, eval_every=500)

@@ -4,6 +4,8 @@ import torch
 import torch.nn.functional as F
 from torch import nn
 
+from .targets import TARGET_MAPS
+
 # (out channels, kernel, stride, padding) of the three encoder convolutions; the decoder mirrors
 # them with transposed convolutions (output_padding 1), as in the reference implementation.
 _FILTER_SIZES = (32, 16, 8, 8, 16, 32)
@@ -54,12 +56,12 @@ class GGCNN(nn.Module):
                         torch.cat([head.bias for head in heads]))
         return tuple(maps.split(1, dim=1))
 
-    def compute_loss(self, x, targets, positive_weight=1.0, labelled_geometry=False,
-                     width_weight=1.0, balance_crops=False):
+    def compute_loss(self, x, targets, positive_weight=1.0, width_weight=1.0,
+                     balance_crops=False):
         """GG-CNN's loss, the sum of the four per-map MSE terms, in GG-CNN's dict:
         ``{'loss': total, 'losses': {'p_loss', 'cos_loss', 'sin_loss', 'width_loss'},
         'pred': {'pos', 'cos', 'sin', 'width'}}``, computed in float32 also under autocast.
-        The defaults are GG-CNN's loss exactly; four options change it (``torch_data.recipes``):
+        The defaults are GG-CNN's loss exactly; three options change it (``torch_data.recipes``):
 
         * ``positive_weight`` w: in each of the four terms a labelled pixel (``pos > 0``) counts
           w times a background one, ``mean((1 + (w - 1) * [pos > 0]) * (q - pos)^2)``. With a few
@@ -70,15 +72,11 @@ class GGCNN(nn.Module):
           evaluation counts each image once, but per pixel a large object with many labelled
           pixels outweighs a small one; a head that cannot yet tell them apart then predicts
           the large objects' openings everywhere.
-        * ``labelled_geometry``: the angle (cos, sin) and width terms are means over the
-          labelled pixels only. Background pixels have no grasp, and as GG-CNN's targets there
-          (cos 1, sin 0, width 0) outnumber the labels 50 to 1 they teach those heads the
-          background's constants first.
         * ``width_weight``: the width term counts this many times (the total and
           ``losses['width_loss']``). GG-CNN divides the opening by a fixed 150 px, so where the
           rectangles are small in pixels the width term is small against the angle terms.
         """
-        predictions = dict(zip(('pos', 'cos', 'sin', 'width'), self(x)))
+        predictions = dict(zip(TARGET_MAPS, self(x)))
         # The weights count labelled pixels, whatever quality value a recipe's map gives them.
         labelled = (targets[0] > 0).to(targets[0].dtype)
         weight = labelled
@@ -87,11 +85,9 @@ class GGCNN(nn.Module):
             weight = labelled * (count.mean() / count.clamp(min=1.0))
         losses = {}
         for loss_name, name, target in zip(('p_loss', 'cos_loss', 'sin_loss', 'width_loss'),
-                                           ('pos', 'cos', 'sin', 'width'), targets):
+                                           TARGET_MAPS, targets):
             squared = (predictions[name].float() - target) ** 2
-            if name != 'pos' and labelled_geometry:
-                losses[loss_name] = (labelled * squared).sum() / labelled.sum().clamp(min=1.0)
-            elif positive_weight != 1.0:
+            if positive_weight != 1.0:
                 losses[loss_name] = ((1.0 + (positive_weight - 1.0) * weight) * squared).mean()
             else:
                 losses[loss_name] = squared.mean()

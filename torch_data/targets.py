@@ -17,6 +17,11 @@ import skimage.draw
 # GG-CNN normalises the width target by a fixed 150 px (grasp_data.py), whatever the crop size.
 WIDTH_SCALE = 150.0
 
+# GG-CNN's four target maps, in the order of its network's heads and its loss terms, and the
+# value each holds off the labelled pixels.
+TARGET_MAPS = ('pos', 'cos', 'sin', 'width')
+TARGET_BACKGROUND = {'pos': 0.0, 'cos': 1.0, 'sin': 0.0, 'width': 0.0}
+
 
 def polygon(rows, cols, shape=None):
     """Pixels of a polygon: ``skimage.draw.polygon(rows, cols, shape)``, the rasteriser GG-CNN

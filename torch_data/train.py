@@ -20,87 +20,18 @@ import json
 import os
 import time
 
-import numpy as np
 import torch
-from torch.utils.data import DataLoader
 from tqdm import tqdm
 
 from .augment import random_dihedral
-from .evaluation import PEAK_THRESHOLD, precision_autocast, evaluate_held_out
-from .folders import collate_grasps
+from .cache import CachedSamples, make_loader
+from .evaluation import evaluate_held_out, precision_autocast
 from .models import GGCNN
+from .plots import save_curves, save_predictions
 from .recipes import RECIPES
+from .targets import TARGET_MAPS
 
-TARGETS = ('pos', 'cos', 'sin', 'width')
 LR_SCHEDULES = ('constant', 'cosine')
-
-
-def make_loader(dataset, batch_size, workers, shuffle=False, seed=0):
-    """DataLoader for stream (iterable) or in-memory / folder (map-style) datasets."""
-    iterable = isinstance(dataset, torch.utils.data.IterableDataset)
-    generator = torch.Generator().manual_seed(seed) if shuffle and not iterable else None
-    return DataLoader(dataset, batch_size=batch_size, num_workers=workers,
-                      shuffle=shuffle and not iterable, generator=generator,
-                      collate_fn=collate_grasps, pin_memory=torch.cuda.is_available(),
-                      persistent_workers=workers > 0)
-
-
-class CachedSamples(torch.utils.data.Dataset):
-    """``count`` items of a dataset, generated once on ``workers`` DataLoader workers and kept
-    in memory (each worker's tensors are copied out, so no shared-memory handle stays open).
-
-    Items keep the dataset's GG-CNN fields (x, the four target maps, padded grasps,
-    num_grasps, index) and come back bit for bit. The target maps are stored sparsely: off the
-    labelled pixels GG-CNN's maps are the constants pos 0, cos 1, sin 0, width 0, so only the
-    labelled pixels' values are kept (12,000 images of 300 x 300 take 4.4 GB instead of 22;
-    a recipe's graded ``pos`` keeps its values there too).
-    ``seconds`` is the generation time.
-    """
-
-    KEYS = ('x', 'grasps', 'num_grasps', 'index')
-
-    def __init__(self, dataset, count, workers=2, desc='generating', progress=True):
-        if count < 1:
-            raise ValueError(f"count must be >= 1, got {count}")
-        dataset.length = count
-        self.items = []
-        started = time.perf_counter()
-        loader = DataLoader(dataset, batch_size=None, num_workers=workers)
-        for item in tqdm(loader, total=count, desc=desc, unit='sample', disable=not progress,
-                         leave=False):
-            self.items.append(self._pack(item))
-        self.seconds = time.perf_counter() - started
-
-    @classmethod
-    def _pack(cls, item):
-        packed = {key: item[key].clone() for key in cls.KEYS}
-        labelled = item['pos'].flatten() > 0
-        background = (item['pos'].flatten()[~labelled] == 0).all() and \
-            (item['cos'].flatten()[~labelled] == 1).all() and \
-            (item['sin'].flatten()[~labelled] == 0).all() and \
-            (item['width'].flatten()[~labelled] == 0).all()
-        if not (background and (item['pos'].flatten()[labelled] <= 1).all()):
-            raise ValueError("target maps are not GG-CNN's (pos in [0, 1], background pos 0, "
-                             "cos 1, sin 0, width 0)")
-        packed['labelled'] = labelled.nonzero().flatten().to(torch.int32)
-        packed['targets'] = torch.stack([item[key].flatten()[labelled]
-                                         for key in ('pos', 'cos', 'sin', 'width')])
-        packed['shape'] = tuple(item['pos'].shape)
-        return packed
-
-    def __len__(self):
-        return len(self.items)
-
-    def __getitem__(self, index):
-        packed = self.items[index]
-        item = {key: packed[key] for key in self.KEYS}
-        labelled = packed['labelled'].long()
-        for row, (key, background) in enumerate((('pos', 0.0), ('cos', 1.0), ('sin', 0.0),
-                                                 ('width', 0.0))):
-            flat = torch.full((int(np.prod(packed['shape'])),), background, dtype=torch.float32)
-            flat[labelled] = packed['targets'][row]
-            item[key] = flat.view(packed['shape'])
-        return item
 
 
 def _batches(loader):
@@ -169,7 +100,7 @@ def train(model, train_loader, val_loader, *, epochs=30, batches_per_epoch=1000,
     started = time.perf_counter()
     for step in bar:
         batch = next(batches)
-        x, targets = batch['x'], [batch[k] for k in TARGETS]
+        x, targets = batch['x'], [batch[k] for k in TARGET_MAPS]
         if augment:
             x, targets = random_dihedral(x, targets, augmentation)
         x = x.to(device, non_blocking=True, memory_format=torch.channels_last)
@@ -213,74 +144,6 @@ def train(model, train_loader, val_loader, *, epochs=30, batches_per_epoch=1000,
             'train_seconds': train_seconds,
             'eval_seconds': eval_seconds,
             'samples_per_second': samples / train_seconds if train_seconds else 0.0}
-
-
-def save_curves(history, path, title=''):
-    """PNG: training loss, held-out IoU success and the quality-map maxima against steps."""
-    import matplotlib
-    matplotlib.use('Agg')
-    import matplotlib.pyplot as plt
-    figure, (loss_axis, iou_axis, q_axis) = plt.subplots(1, 3, figsize=(14, 4))
-    steps = [entry['steps'] for entry in history]
-    loss_axis.plot(steps, [entry['loss'] for entry in history], marker='o')
-    loss_axis.set(xlabel='training step', ylabel='mean training loss', yscale='log',
-                  title='GG-CNN loss')
-    iou_axis.plot(steps, [100 * entry['iou_success'] for entry in history], marker='o')
-    iou_axis.set(xlabel='training step', ylabel='IoU success [%]', ylim=(0, 100),
-                 title=f"held-out IoU success ({history[-1]['total']} samples)")
-    q_axis.plot(steps, [entry['q_max_positive'] for entry in history], marker='o',
-                label='on labelled pixels')
-    q_axis.plot(steps, [entry['q_max_elsewhere'] for entry in history], marker='o',
-                label='elsewhere')
-    q_axis.axhline(PEAK_THRESHOLD, color='grey', ls='--', label='detection threshold')
-    q_axis.set(xlabel='training step', ylabel='median of the per-crop maximum',
-               title='held-out quality map')
-    q_axis.legend()
-    if title:
-        figure.suptitle(title)
-    figure.tight_layout()
-    figure.savefig(path, dpi=100)
-    plt.close(figure)
-
-
-def _outline(ax, rect, colour, width):
-    corners = np.vstack([rect, rect[:1]])
-    ax.plot(corners[:, 1], corners[:, 0], color=colour, lw=width)
-
-
-def save_predictions(samples, path, columns=6):
-    """PNG of held-out crops: depth with ground truth (green) and the detected grasp (red,
-    its opening edges thick), and the network's smoothed quality map below each."""
-    import matplotlib
-    matplotlib.use('Agg')
-    import matplotlib.pyplot as plt
-    columns = min(columns, len(samples))
-    rows = 2 * ((len(samples) + columns - 1) // columns)
-    figure, axes = plt.subplots(rows, columns, figsize=(2.6 * columns, 2.6 * rows),
-                                squeeze=False)
-    for ax in axes.flat:
-        ax.set_axis_off()
-    for k, sample in enumerate(samples):
-        top, bottom = axes[2 * (k // columns)][k % columns], axes[2 * (k // columns) + 1][k % columns]
-        x = np.ma.masked_where(sample['x'] == 0, sample['x'])
-        top.imshow(x, cmap='gray')
-        top.set_facecolor('black')
-        for rect in sample['grasps']:
-            _outline(top, rect, 'lime', 0.8)
-        for rect in sample['detected']:
-            _outline(top, rect, 'red', 1.0)
-            top.plot(rect[:2, 1], rect[:2, 0], color='red', lw=2.5)
-            top.plot(rect[2:, 1], rect[2:, 0], color='red', lw=2.5)
-        verdict = 'correct' if sample['success'] else ('wrong' if sample['detected']
-                                                        else 'no detection')
-        top.set_title(verdict, fontsize=8, color='green' if sample['success'] else 'red')
-        image = bottom.imshow(sample['quality'], cmap='magma', vmin=0, vmax=1)
-        bottom.set_title(f"quality, max {sample['quality'].max():.2f}", fontsize=8)
-    figure.colorbar(image, ax=axes.ravel().tolist(), shrink=0.5, label='grasp quality')
-    figure.suptitle('held-out predictions: green ground truth, red detection '
-                    '(thick: opening edges)')
-    figure.savefig(path, dpi=90)
-    plt.close(figure)
 
 
 def build_parser():
@@ -374,12 +237,12 @@ def run(args):
     torch.set_num_threads(max(1, args.threads or cores))
     held_out = CachedSamples(val_set, args.val_samples, args.workers, 'held-out set', progress)
     generation = held_out.seconds
-    train_items = len(held_out)
+    cached_training = 0  # a streamed recipe generates its training samples while it trains
     if recipe.cache:
         cached = CachedSamples(train_set, recipe.cache, args.workers, 'training set', progress)
         generation += cached.seconds
         train_loader = make_loader(cached, recipe.batch_size, 0, shuffle=True, seed=args.seed)
-        train_items += len(cached)
+        cached_training = len(cached)
     else:
         # Workers generate while the main process trains: leave them their cores.
         torch.set_num_threads(max(1, args.threads or cores - args.workers))
@@ -400,13 +263,15 @@ def run(args):
     torch.save(model.state_dict(), os.path.join(args.out, 'final_statedict.pt'))
     save_curves(history, os.path.join(args.out, 'curves.png'), f"recipe {recipe.name}")
     save_predictions(final.pop('samples'), os.path.join(args.out, 'predictions.png'))
+    generated = len(held_out) + cached_training
     summary = {'recipe': recipe.name, 'final': final, 'timings': timings,
-               'generated_samples': train_items,
-               'generated_per_second': train_items / generation if generation else 0.0,
+               'generated': {'held_out': len(held_out), 'training': cached_training},
+               'generated_per_second': generated / generation if generation else 0.0,
                **result}
     with open(os.path.join(args.out, 'history.json'), 'w') as handle:
         json.dump({'args': vars(args), **summary}, handle, indent=2)
-    print(f"stages: generation {timings['generation_s']:.1f} s ({train_items} samples, "
+    print(f"stages: generation {timings['generation_s']:.1f} s ({len(held_out)} held-out + "
+          f"{cached_training} training samples, "
           f"{summary['generated_per_second']:.1f} samples/s), training "
           f"{timings['training_s']:.1f} s, evaluation {timings['evaluation_s']:.1f} s")
     print(f"training throughput: {result['samples_per_second']:.1f} samples/s "

@@ -81,26 +81,6 @@ def test_graded_quality_targets_keep_the_labelled_pixels_weight():
                                    (weight * (pred[name] - target) ** 2).mean())
 
 
-def test_labelled_geometry_averages_angle_and_width_over_the_labels_only():
-    torch.manual_seed(3)
-    model = GGCNN()
-    x = torch.randn(2, 1, 48, 48)
-    pos = torch.zeros(2, 1, 48, 48)
-    pos[0, 0, 10:20, 10:30] = 1.0
-    targets = (pos,) + tuple(torch.rand(2, 1, 48, 48) for _ in range(3))
-    result = model.compute_loss(x, targets, positive_weight=5.0, labelled_geometry=True)
-    pred = result['pred']
-    torch.testing.assert_close(result['losses']['p_loss'],
-                               ((1 + 4 * pos) * (pred['pos'] - pos) ** 2).mean())
-    for name, target in zip(('cos', 'sin', 'width'), targets[1:]):
-        expected = ((pred[name] - target)[0, 0, 10:20, 10:30] ** 2).mean()
-        torch.testing.assert_close(result['losses'][f'{name}_loss'], expected)
-    # background-only targets: the geometry terms vanish instead of dividing by zero
-    empty = (torch.zeros_like(pos),) + targets[1:]
-    result = model.compute_loss(x, empty, labelled_geometry=True)
-    assert result['losses']['cos_loss'].item() == 0.0
-
-
 def test_width_weight_scales_the_width_term_only():
     model, x, targets = _random_loss_inputs(4)
     plain = model.compute_loss(x, targets, positive_weight=3.0)

@@ -13,7 +13,8 @@ from torch_data.folders import (CornellDataset, JacquardDataset, collate_grasps,
 from torch_data.models import GGCNN
 from torch_data.targets import (draw_targets, grasp_to_rectangle, normalise_depth,
                                 rectangle_angle, rectangle_length)
-from torch_data.train import make_loader, train
+from torch_data.cache import make_loader
+from torch_data.train import train
 
 # The shared CPUs are oversubscribed; intra-op threads then spin instead of helping.
 torch.set_num_threads(1)
@@ -244,7 +245,7 @@ def test_short_training_on_a_small_fixed_stream_detects_grasps():
     pytest.importorskip("sgmgrasp")
     from torch_data.dataset import RcStreamDataset
     from torch_data.recipes import RECIPES
-    from torch_data.train import CachedSamples
+    from torch_data.cache import CachedSamples
     recipe = RECIPES['cpu']
     stream = RcStreamDataset(5, split='train', crop=SIZE, config=recipe.native_config(),
                              **recipe.stream_options())
@@ -263,7 +264,7 @@ def test_short_training_on_a_small_fixed_stream_detects_grasps():
 def test_cached_samples_give_back_the_stream_items_bit_for_bit():
     pytest.importorskip("sgmgrasp")
     from torch_data.dataset import RcStreamDataset
-    from torch_data.train import CachedSamples
+    from torch_data.cache import CachedSamples
     stream = RcStreamDataset(3, split='train', crop=SIZE, config=SMALL_NATIVE, best_last=True)
     cached = CachedSamples(stream, 6, workers=1, progress=False)
     assert len(cached) == 6

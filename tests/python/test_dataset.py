@@ -6,7 +6,7 @@ import pytest
 import torch
 from torch.utils.data import DataLoader
 
-sgmgrasp = pytest.importorskip("sgmgrasp")
+import sgmgrasp
 
 from torch_data.dataset import RcStreamDataset, family_split, sample_seed  # noqa: E402
 from torch_data.sharding import shard_indices  # noqa: E402

@@ -6,7 +6,7 @@ import sys
 
 import pytest
 
-pytest.importorskip("sgmgrasp")
+import sgmgrasp  # noqa: F401  (the binding make test builds; its absence is a failure)
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 TORCHRUN = shutil.which('torchrun', path=os.path.dirname(sys.executable)) or \

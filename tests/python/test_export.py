@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 from PIL import Image
 
-sgmgrasp = pytest.importorskip("sgmgrasp")
+import sgmgrasp
 
 from torch_data.dataset import RcStreamDataset, rectangles_from_grasps  # noqa: E402
 from torch_data.export import main, resample_nearest  # noqa: E402

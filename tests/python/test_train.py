@@ -172,7 +172,6 @@ def test_jacquard_folder_reader(tmp_path):
 
 
 def test_train_cli_short_run(tmp_path, capsys):
-    pytest.importorskip("sgmgrasp")
     from torch_data.train import main
     out = tmp_path / 'run'
     main(['--steps', '3', '--batches-per-epoch', '2', '--batch-size', '2', '--crop', str(SIZE),
@@ -242,7 +241,6 @@ def test_short_training_on_a_small_fixed_stream_detects_grasps():
     16 generated samples and gets grasps right on them: a recipe whose quality map can never
     reach 0.2 fails here. 300 steps: with the recipe's own training labels (best last, graded
     quality) 100 steps got none right and 300 got 4 of 16."""
-    pytest.importorskip("sgmgrasp")
     from torch_data.dataset import RcStreamDataset
     from torch_data.recipes import RECIPES
     from torch_data.cache import CachedSamples
@@ -262,7 +260,6 @@ def test_short_training_on_a_small_fixed_stream_detects_grasps():
 
 
 def test_cached_samples_give_back_the_stream_items_bit_for_bit():
-    pytest.importorskip("sgmgrasp")
     from torch_data.dataset import RcStreamDataset
     from torch_data.cache import CachedSamples
     stream = RcStreamDataset(3, split='train', crop=SIZE, config=SMALL_NATIVE, best_last=True)

@@ -256,9 +256,10 @@ TEST(Hardening, LongFocalLengthAnnotatesInSeconds) {
     }
 }
 
-TEST(Hardening, TableMatchesTheValidationAtEveryBound) {
-    // Every row: its default validates, and an int field one past either bound is refused
-    // naming the field (the Python test walks every field through the C ABI as well).
+TEST(Hardening, EveryTableRowIsFoundByNameAndHoldsItsDefault) {
+    // Every row can be looked up by its name and its default lies within its bounds. One step
+    // past each bound, at both ends, through the C ABI, is
+    // tests/python/test_config_table.py::test_every_field_valid_at_its_bounds_and_refused_just_outside.
     ASSERT_GE(config_field_count(), 90);
     for (int32_t i = 0; i < config_field_count(); ++i) {
         const ConfigField* f = config_field(i);

@@ -4,7 +4,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <cstdio>
 #include <cstring>
 #include <functional>
 #include <string>
@@ -718,7 +717,6 @@ TEST(Sgm, PortableAvx2AndAvx512KernelsIdentical) {
     if (!sgm_avx2_supported()) GTEST_SKIP() << "CPU without AVX2";
     std::vector<SgmIsa> simd = {SgmIsa::kAvx2};
     if (sgm_avx512_supported()) simd.push_back(SgmIsa::kAvx512);
-    else std::printf("CPU without AVX-512BW/BITALG/VBMI: comparing AVX2 only\n");
     const Pair pair = make_step(170, 131, 9.5, 27.25, 70, 130, 20, 100);
     // Cover padding lanes (48 -> 64, 80 -> 128), BT blend, 3/4/5/16 paths, min disparity,
     // left strip (partial WTA lanes), census sizes, the single sweeps as used.
@@ -764,6 +762,9 @@ TEST(Sgm, PortableAvx2AndAvx512KernelsIdentical) {
                 << "variant " << v << " isa " << int(isa) << " without confidence";
         }
     }
+    // AVX2 was compared; the AVX-512 kernels were not, and the run says so as a skip.
+    if (!sgm_avx512_supported())
+        GTEST_SKIP() << "CPU without AVX-512BW/BITALG/VBMI: the AVX-512 kernels were not compared";
 }
 
 TEST(Sgm, OptionsChangeTheResultAsDocumented) {

@@ -94,6 +94,7 @@ def test_two_threads_on_one_generator_never_get_wrong_samples():
         t.join()
     gen.close()
     assert len(results) + len(refused) == 12
+    assert results, "every call was refused: nothing was compared"
     for seed, left in results:
         assert left == expected[seed], seed
 

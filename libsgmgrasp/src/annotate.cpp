@@ -33,8 +33,6 @@ constexpr float kFingerTouchTolerance = 1e-4f;
 // large (metres), at most kFingerGridMaxCells a side.
 constexpr float kFingerGridCell = 0.004f;
 constexpr int kFingerGridMaxCells = 64;
-// The fingers never touch the surface before closing, whatever opening_margin says.
-constexpr float kMinFingerClearance = 0.001f;
 // Rectangles tried per tile, in score order, before the tile is given up: bounds the
 // ray casting when every good candidate of a tile is blocked.
 constexpr int kMaxTriesPerTile = 32;
@@ -329,9 +327,8 @@ public:
         g.angle = grasp_angle(edge.x(), edge.y());
         // The fingers' inner faces: `clearance` outside each contact, the gap within the gripper.
         const float distance = (b - a).norm();
-        const float room = 0.5f * (p_.gripper_max_opening - distance);  // the most the gripper allows
-        if (!(room >= kMinFingerClearance)) return false;                // no room for the fingers
-        const float clearance = std::min(std::max(kMinFingerClearance, 0.5f * p_.opening_margin * distance), room);
+        const float clearance = finger_clearance(distance, p_);
+        if (!(clearance >= 0)) return false;  // no room for the fingers
         g.opening = float(projected * (distance + 2 * clearance) / distance);
         g.jaw = p_.jaw_fraction * g.opening;
         g.antipodality = pc.antipodality;
@@ -533,6 +530,12 @@ float grasp_angle(double dx, double dy) {
     // Rounding to float can land exactly on +pi/2, which the half-open range excludes.
     if (result >= float(0.5 * kPi)) result = -float(0.5 * kPi);
     return result;
+}
+
+float finger_clearance(float distance, const AnnotateParams& p) {
+    const float room = 0.5f * (p.gripper_max_opening - distance);  // the most the gripper allows
+    if (!(room >= kMinFingerClearance)) return -1.0f;
+    return std::min(std::max(kMinFingerClearance, 0.5f * p.opening_margin * distance), room);
 }
 
 void validate_annotate_params(const AnnotateParams& p) {

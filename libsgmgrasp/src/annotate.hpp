@@ -71,6 +71,15 @@ struct AnnotateParams {
 // Throws Error(kInvalidArgument, "annotate.<field> = v is out of range [lo, hi]").
 void validate_annotate_params(const AnnotateParams& p);
 
+// The fingers never touch the surface before closing, whatever opening_margin says.
+constexpr float kMinFingerClearance = 0.001f;
+
+// How far outside each contact the fingers' inner faces stand for contacts `distance` apart:
+// opening_margin * distance / 2, at least kMinFingerClearance, at most what the gripper's
+// maximum opening leaves on each side. Negative when not even kMinFingerClearance fits: the
+// gripper cannot take the pair.
+float finger_clearance(float distance, const AnnotateParams& p);
+
 struct AnnotateObject {
     const Mesh* mesh;      // closed, outward-oriented, already in the LEFT CAMERA frame
     int32_t instance_id;   // 1..254, as in the scene and the mask

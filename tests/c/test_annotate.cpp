@@ -86,9 +86,8 @@ void expect_valid_grasps(const AnnotateInput& in, const std::vector<Grasp>& gras
         // The rectangle spans the fingers' inner faces: each `clearance` outside its contact
         // (margin * d / 2, at least 1 mm, the gap d + 2 * clearance within the gripper).
         const double dist = (b - a).norm();
-        const double clearance = std::min(std::max(0.001, 0.5 * p.opening_margin * dist),
-                                          0.5 * (p.gripper_max_opening - dist));
-        EXPECT_GE(clearance, 0.001 - 1e-6) << "no room for the fingers within the gripper";
+        const double clearance = finger_clearance((b - a).norm(), p);
+        EXPECT_GE(clearance, kMinFingerClearance) << "no room for the fingers within the gripper";
         EXPECT_NEAR(g.opening, (ub - ua).norm() * (dist + 2 * clearance) / dist, 1e-3);
         EXPECT_LE(g.opening / (ub - ua).norm() * dist, p.gripper_max_opening * (1 + 1e-5))
             << "the rectangle is wider than the gripper opens";
@@ -126,6 +125,18 @@ TEST(Annotate, GraspAngleFollowsGgcnnConvention) {
     EXPECT_NEAR(grasp_angle(-1, -1), -kPi / 4, 1e-6);  // same line, opposite direction
     EXPECT_NEAR(grasp_angle(0, -1), -kPi / 2, 1e-6);   // vertical lines map to -pi/2, never +pi/2
     EXPECT_NEAR(grasp_angle(0, 1), -kPi / 2, 1e-6);
+}
+
+TEST(Annotate, FingerClearanceIsTheMarginWithinTheGrippersRoom) {
+    AnnotateParams p;
+    p.gripper_max_opening = 0.10f;
+    p.opening_margin = 0.2f;
+    EXPECT_FLOAT_EQ(finger_clearance(0.05f, p), 0.005f);   // 0.2 * 5 cm / 2
+    EXPECT_FLOAT_EQ(finger_clearance(0.005f, p), 0.001f);  // 0.5 mm raised to the 1 mm floor
+    EXPECT_NEAR(finger_clearance(0.094f, p), 0.003f, 1e-8);  // 9.4 mm wanted, 3 mm of room a side
+    EXPECT_LT(finger_clearance(0.0995f, p), 0.0f);         // 0.25 mm of room: no grasp
+    p.opening_margin = 0.0f;
+    EXPECT_FLOAT_EQ(finger_clearance(0.05f, p), 0.001f);
 }
 
 TEST(Annotate, LyingBoxIsGraspedAcrossParallelSideFacesOnly) {
@@ -300,7 +311,7 @@ TEST(Annotate, BoxAgainstBinWallGetsNoGraspIntoTheWall) {
         Vec3f axis(b.x() - a.x(), b.y() - a.y(), 0);
         axis.normalize();
         const Vec3f across(-axis.y(), axis.x(), 0);
-        const float clearance = std::max(0.001f, 0.5f * p.opening_margin * (b - a).norm());
+        const float clearance = finger_clearance((b - a).norm(), p);
         for (const auto& [contact, out] : {std::pair{a, Vec3f(-axis)}, std::pair{b, axis}})
             for (float s1 : {clearance, clearance + p.finger_thickness})
                 for (float s2 : {-0.5f * p.finger_width, 0.5f * p.finger_width})
@@ -634,8 +645,7 @@ TEST(Annotate, FingersNeverEnterAThinFinAboveTheContact) {
         for (const Grasp& g : grasps) {
             const Vec3f a = contact_a(g), b = contact_b(g);
             if (a.z() < top || b.z() < top) continue;  // a grasp of the fin itself
-            const double d = (b - a).norm();
-            const double clearance = std::max(0.001, 0.5 * p.opening_margin * d);
+            const double clearance = finger_clearance((b - a).norm(), p);
             for (int k = 0; k < 2; ++k) {
                 // The finger's footprint (from `clearance` outside the contact, away from the
                 // other contact, finger_width across) against the fin's (|x| < fin_half_x,

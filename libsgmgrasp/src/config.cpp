@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "error.hpp"
+#include "mesh_io.hpp"
 #include "procedural.hpp"
 
 namespace sgg::detail {
@@ -412,6 +413,22 @@ RenderSettings render_settings_of(const sgg_config& c) {
 Projector projector_of(const sgg_config& c) {
     return Projector(c.projector_pattern_seed, c.projector_fill, c.projector_dot_px,
                      Vec3d(c.projector_offset_m, 0, 0), c.focal_px, c.width, c.height, c.projector_power);
+}
+
+ObjectSource object_source_of(const sgg_config& c, std::string& warnings) {
+    ObjectSource source;
+    source.from_meshes = c.object_source == SGG_OBJECTS_MESH_DIR;
+    source.detail = c.procedural_detail;
+    for (int32_t f = 0; f < kFamilyCount; ++f)
+        if (c.family_mask & (uint64_t(1) << f)) source.families.push_back(f);
+    if (!source.from_meshes) return source;
+    for (const auto& file : list_mesh_files(c.mesh_dir)) {
+        std::vector<std::string> file_warnings;
+        source.meshes.push_back(std::make_shared<const Mesh>(
+            load_mesh_file(file, c.mesh_scale, c.mesh_normalize_size, &file_warnings)));
+        for (const auto& w : file_warnings) warnings += w + "\n";
+    }
+    return source;
 }
 
 }  // namespace sgg::detail

@@ -4,6 +4,8 @@
 // that sgg_config_init reports, where a stage struct has the field.
 #pragma once
 
+#include <string>
+
 #include "annotate.hpp"
 #include "camera.hpp"
 #include "physics.hpp"
@@ -49,5 +51,8 @@ ViewpointParams viewpoint_params_of(const sgg_config& config);
 // light's position, the exposure at its height and its noise seed).
 RenderSettings render_settings_of(const sgg_config& config);
 Projector projector_of(const sgg_config& config);
+// The families to draw from, or the meshes of mesh_dir loaded (throws on a bad file); each
+// loader warning is appended to `warnings` as a line.
+ObjectSource object_source_of(const sgg_config& config, std::string& warnings);
 
 }  // namespace sgg::detail

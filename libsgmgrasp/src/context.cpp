@@ -4,8 +4,6 @@
 
 #include "config.hpp"
 #include "error.hpp"
-#include "mesh_io.hpp"
-#include "procedural.hpp"
 #include "rng.hpp"
 
 namespace sgg::detail {
@@ -14,29 +12,24 @@ namespace {
 
 enum SampleStream : uint64_t { kStreamScene = 11, kStreamView = 12, kStreamNoise = 13, kStreamGrasps = 14 };
 
-double ms_since(std::chrono::steady_clock::time_point start) {
-    return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
-}
+// Writes the milliseconds from its construction to the end of its scope into `into`.
+class StageTimer {
+public:
+    explicit StageTimer(double& into) : into_(into), start_(std::chrono::steady_clock::now()) {}
+    ~StageTimer() {
+        into_ = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start_).count();
+    }
+    StageTimer(const StageTimer&) = delete;
+    StageTimer& operator=(const StageTimer&) = delete;
+
+private:
+    double& into_;
+    std::chrono::steady_clock::time_point start_;
+};
 
 const sgg_config& validated(const sgg_config& config) {
     validate_config(config);
     return config;
-}
-
-ObjectSource object_source_of(const sgg_config& c, std::string& warnings) {
-    ObjectSource source;
-    source.from_meshes = c.object_source == SGG_OBJECTS_MESH_DIR;
-    source.detail = c.procedural_detail;
-    for (int32_t f = 0; f < kFamilyCount; ++f)
-        if (c.family_mask & (uint64_t(1) << f)) source.families.push_back(f);
-    if (!source.from_meshes) return source;
-    for (const auto& file : list_mesh_files(c.mesh_dir)) {
-        std::vector<std::string> file_warnings;
-        source.meshes.push_back(std::make_shared<const Mesh>(
-            load_mesh_file(file, c.mesh_scale, c.mesh_normalize_size, &file_warnings)));
-        for (const auto& w : file_warnings) warnings += w + "\n";
-    }
-    return source;
 }
 
 // What a sample reports of each object: its instance, family, poses and material.
@@ -81,14 +74,17 @@ const Scene& Context::scene_for(uint64_t scene_index, double& physics_ms, double
     physics_ms = scene_ms = 0;
     if (cached_scene_index_ && *cached_scene_index_ == scene_index) return cached_scene_;
     cached_scene_index_.reset();
-    auto t0 = std::chrono::steady_clock::now();
-    Scene scene = build_scene(scene_params_, source_, derive_seed(scene_index, kStreamScene));
-    scene_ms = ms_since(t0);
-    t0 = std::chrono::steady_clock::now();
-    cached_scene_warnings_.clear();
-    simulate_drop(scene, physics_params_, device_);
-    for (const auto& m : physics_messages()) cached_scene_warnings_ += m + "\n";
-    physics_ms = ms_since(t0);
+    Scene scene;
+    {
+        StageTimer timer(scene_ms);
+        scene = build_scene(scene_params_, source_, derive_seed(scene_index, kStreamScene));
+    }
+    {
+        StageTimer timer(physics_ms);
+        cached_scene_warnings_.clear();
+        simulate_drop(scene, physics_params_, device_);
+        for (const auto& m : physics_messages()) cached_scene_warnings_ += m + "\n";
+    }
     cached_scene_ = std::move(scene);
     cached_scene_index_ = scene_index;
     return cached_scene_;
@@ -140,35 +136,35 @@ void Context::annotate(uint64_t seed, const ViewScene& view, Sample& out) const 
 }
 
 void Context::generate(uint64_t seed, Sample& out) {
-    const auto t_start = std::chrono::steady_clock::now();
+    StageTimer total(out.times.total);
     out.valid = false;
     out.seed = seed;
     out.scene_index = seed / uint64_t(views_per_scene_);
     out.view_index = uint32_t(seed % uint64_t(views_per_scene_));
     out.intrinsics = intrinsics_;
-
     out.warnings.clear();
+
     const Scene& scene = scene_for(out.scene_index, out.times.physics, out.times.scene);
     out.physics_settled = scene.settled;
     out.warnings = cached_scene_warnings_;
 
-    auto t0 = std::chrono::steady_clock::now();
-    out.world_from_camera = sample_camera_pose(viewpoint_params_, scene, derive_seed(seed, kStreamView));
     ViewScene view(device_);
-    assemble_view(scene, out.world_from_camera, view);
-    out.objects = sample_objects(scene, out.world_from_camera);
-    render_stereo(view.rtc, view.materials, projector_, view_render_settings(seed, scene, out.world_from_camera),
-                  out.images);
-    out.times.render = ms_since(t0);
-
-    t0 = std::chrono::steady_clock::now();
-    match(out);
-    out.times.match = ms_since(t0);
-
-    t0 = std::chrono::steady_clock::now();
-    annotate(seed, view, out);
-    out.times.annotate = ms_since(t0);
-    out.times.total = ms_since(t_start);
+    {
+        StageTimer timer(out.times.render);  // the view, its scene and the stereo pair
+        out.world_from_camera = sample_camera_pose(viewpoint_params_, scene, derive_seed(seed, kStreamView));
+        assemble_view(scene, out.world_from_camera, view);
+        out.objects = sample_objects(scene, out.world_from_camera);
+        render_stereo(view.rtc, view.materials, projector_, view_render_settings(seed, scene, out.world_from_camera),
+                      out.images);
+    }
+    {
+        StageTimer timer(out.times.match);
+        match(out);
+    }
+    {
+        StageTimer timer(out.times.annotate);
+        annotate(seed, view, out);
+    }
     out.valid = true;
 }
 

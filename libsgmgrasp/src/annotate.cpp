@@ -6,6 +6,8 @@
 #include <string>
 #include <tuple>
 
+#include "annotate_contacts.hpp"
+#include "annotate_fingers.hpp"
 #include "error.hpp"
 #include "rng.hpp"
 
@@ -13,137 +15,13 @@ namespace sgg::detail {
 
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
-constexpr double kDegToRad = kPi / 180.0;
-
-// Edges bending more than this are modelled features (box edges, rims), not the facets
-// of a tessellated curved surface, so they do not widen the normal tolerance.
-constexpr double kCreaseAngle = 30.0 * kDegToRad;
 // The shape-derived maximum opening is this factor times the object's footprint width
 // across its minor principal axis: wide enough for grasps oblique within the friction
 // cone, narrow enough to forbid end-to-end grasps along a long object.
 constexpr double kShapeOpeningSlack = 1.2;
-// Spacing of the vertical rays sampling each finger volume against the support and the bin
-// (the objects' triangles are tested exactly, see finger_in_object).
-constexpr float kFingerRaySpacing = 0.004f;
-// A finger volume may graze an object's surface by this much (metres) at the contact's
-// height: float rounding of surfaces the finger only touches.
-constexpr float kFingerTouchTolerance = 1e-4f;
-// The exact finger test buckets each object's triangles in an x-y grid of cells at least this
-// large (metres), at most kFingerGridMaxCells a side.
-constexpr float kFingerGridCell = 0.004f;
-constexpr int kFingerGridMaxCells = 64;
 // Rectangles tried per tile, in score order, before the tile is given up: bounds the
 // ray casting when every good candidate of a tile is blocked.
 constexpr int kMaxTriesPerTile = 32;
-
-// Candidate contacts of one object, structure-of-arrays for the pair loop.
-struct Contacts {
-    std::vector<float> px, py, pz, nx, ny, nz;
-    size_t size() const { return px.size(); }
-    void push(const Vec3f& p, const Vec3f& n) {
-        px.push_back(p.x()); py.push_back(p.y()); pz.push_back(p.z());
-        nx.push_back(n.x()); ny.push_back(n.y()); nz.push_back(n.z());
-    }
-    Vec3f point(size_t i) const { return {px[i], py[i], pz[i]}; }
-    Vec3f normal(size_t i) const { return {nx[i], ny[i], nz[i]}; }
-};
-
-// Largest bend (angle between unit normals) from each face to its edge-neighbours that
-// are part of the same smooth surface (bend below kCreaseAngle), for the faces in
-// `considered`; others get 0. This is our cheap stand-in for the paper's principal
-// curvature: on a tessellated surface a facet's normal is only the chord normal, and the
-// true surface normal sweeps half that bend to either side across the facet.
-std::vector<float> smooth_bend(const Mesh& mesh, const std::vector<Vec3f>& unit_normals,
-                               const std::vector<char>& considered) {
-    struct EdgeFace {
-        uint64_t key;
-        int32_t face;
-        bool operator<(const EdgeFace& o) const { return std::tie(key, face) < std::tie(o.key, o.face); }
-    };
-    std::vector<EdgeFace> edges;
-    for (size_t f = 0; f < mesh.triangles.size(); ++f) {
-        if (!considered[f]) continue;
-        const auto& t = mesh.triangles[f];
-        for (int e = 0; e < 3; ++e) {
-            const uint32_t a = uint32_t(t[e]), b = uint32_t(t[(e + 1) % 3]);
-            edges.push_back({(uint64_t(std::min(a, b)) << 32) | std::max(a, b), int32_t(f)});
-        }
-    }
-    std::sort(edges.begin(), edges.end());
-    std::vector<float> bend(mesh.triangles.size(), 0.0f);
-    const float cos_crease = float(std::cos(kCreaseAngle));
-    for (size_t i = 0; i < edges.size();) {
-        size_t j = i + 1;
-        while (j < edges.size() && edges[j].key == edges[i].key) ++j;
-        if (j - i == 2) {  // a manifold edge between two considered faces
-            const int fa = edges[i].face, fb = edges[i + 1].face;
-            const float c = std::clamp(unit_normals[fa].dot(unit_normals[fb]), -1.0f, 1.0f);
-            if (c > cos_crease) {
-                const float angle = std::acos(c);
-                bend[fa] = std::max(bend[fa], angle);
-                bend[fb] = std::max(bend[fb], angle);
-            }
-        }
-        i = j;
-    }
-    return bend;
-}
-
-// Step 1: N contact candidates, area-uniform over the faces whose normal is perpendicular
-// to the camera z-axis within the tolerance, each with its exact face normal.
-Contacts sample_contacts(const Mesh& mesh, const AnnotateParams& p, uint64_t seed) {
-    Contacts out;
-    const size_t faces = mesh.triangles.size();
-    const double tolerance = p.normal_tolerance_deg * kDegToRad;
-    std::vector<Vec3f> unit_normals(faces);
-    std::vector<double> elevation(faces);  // angle between normal and image plane
-    std::vector<double> area(faces);
-    // A face can pass only if elevation - bend/2 <= tolerance with bend < crease; its smooth
-    // neighbours are then within another crease angle, so the adjacency search needs no more.
-    const double considered_limit = tolerance + 1.5 * kCreaseAngle;
-    std::vector<char> considered(faces, 0);
-    for (size_t f = 0; f < faces; ++f) {
-        const Vec3f n = mesh.face_normal_area(f);
-        const float length = n.norm();
-        area[f] = 0.5 * length;
-        if (!(length > 0)) continue;
-        unit_normals[f] = n / length;
-        elevation[f] = std::asin(std::min(1.0f, std::abs(unit_normals[f].z())));
-        considered[f] = elevation[f] <= considered_limit;
-    }
-    const std::vector<float> bend = smooth_bend(mesh, unit_normals, considered);
-
-    std::vector<double> cumulative_area;
-    std::vector<int32_t> face_of;
-    double total = 0;
-    for (size_t f = 0; f < faces; ++f) {
-        if (!considered[f] || area[f] <= 0) continue;
-        if (elevation[f] - 0.5 * bend[f] > tolerance) continue;
-        total += area[f];
-        cumulative_area.push_back(total);
-        face_of.push_back(int32_t(f));
-    }
-    if (face_of.empty()) return out;
-
-    Rng rng(seed);
-    for (int32_t k = 0; k < p.candidates_per_object; ++k) {
-        const double pick = rng.uniform() * total;
-        const size_t slot = std::min(
-            size_t(std::upper_bound(cumulative_area.begin(), cumulative_area.end(), pick) -
-                   cumulative_area.begin()),
-            face_of.size() - 1);
-        const int32_t f = face_of[slot];
-        const auto& t = mesh.triangles[f];
-        const double s = std::sqrt(rng.uniform()), r = rng.uniform();
-        const Vec3d point = (1 - s) * mesh.vertices[t[0]].cast<double>() +
-                            s * (1 - r) * mesh.vertices[t[1]].cast<double>() +
-                            s * r * mesh.vertices[t[2]].cast<double>();
-        if (point.z() <= 0) continue;  // behind the camera: cannot be projected
-        out.push(point.cast<float>(), unit_normals[f]);
-    }
-    return out;
-}
 
 // Width of the object's footprint in the image plane (x, y) across its minor principal
 // axis: the "dynamic" maximum opening of the paper.
@@ -193,80 +71,9 @@ struct ObjectData {
     Eigen::Vector2d projected_com;
 };
 
-// One object's triangles as flat arrays with their x-y bounds, bucketed in a uniform x-y grid,
-// for the exact finger test.
-struct TriangleSoup {
-    Eigen::AlignedBox3f bounds;
-    std::vector<Vec3f> corners;               // 3 per triangle
-    std::vector<Eigen::Vector4f> xy_bounds;   // min x, min y, max x, max y per triangle
-    // The grid: cell (ix, iy) lists the triangles whose x-y bounds meet it (CSR arrays).
-    Eigen::Vector2f origin = Eigen::Vector2f::Zero();
-    float cell = 1.0f;
-    int nx = 1, ny = 1;
-    std::vector<uint32_t> cell_start, cell_items;
-
-    explicit TriangleSoup(const Mesh& mesh) {
-        corners.reserve(3 * mesh.triangles.size());
-        xy_bounds.reserve(mesh.triangles.size());
-        for (const auto& t : mesh.triangles) {
-            Eigen::AlignedBox3f b;
-            for (int k = 0; k < 3; ++k) {
-                corners.push_back(mesh.vertices[t[k]]);
-                b.extend(mesh.vertices[t[k]]);
-            }
-            bounds.extend(b);
-            xy_bounds.emplace_back(b.min().x(), b.min().y(), b.max().x(), b.max().y());
-        }
-        if (bounds.isEmpty()) return;
-        origin = bounds.min().head<2>();
-        const Eigen::Vector2f extent = bounds.sizes().head<2>();
-        cell = std::max(kFingerGridCell, extent.maxCoeff() / float(kFingerGridMaxCells));
-        nx = std::min(kFingerGridMaxCells, int(extent.x() / cell) + 1);
-        ny = std::min(kFingerGridMaxCells, int(extent.y() / cell) + 1);
-        std::vector<uint32_t> count(size_t(nx) * ny + 1, 0);
-        for (int pass = 0; pass < 2; ++pass) {
-            if (pass == 1) {
-                cell_start.assign(count.size(), 0);
-                for (size_t c = 0; c + 1 < count.size(); ++c) cell_start[c + 1] = cell_start[c] + count[c];
-                cell_items.resize(cell_start.back());
-                std::fill(count.begin(), count.end(), 0);
-            }
-            for (size_t f = 0; f < xy_bounds.size(); ++f) {
-                const Eigen::Vector4f& b = xy_bounds[f];
-                for (int iy = cell_y(b[1]); iy <= cell_y(b[3]); ++iy)
-                    for (int ix = cell_x(b[0]); ix <= cell_x(b[2]); ++ix) {
-                        const size_t c = size_t(iy) * nx + ix;
-                        if (pass == 1) cell_items[cell_start[c] + count[c]] = uint32_t(f);
-                        ++count[c];
-                    }
-            }
-        }
-    }
-    int cell_x(float x) const { return std::clamp(int(std::floor((x - origin.x()) / cell)), 0, nx - 1); }
-    int cell_y(float y) const { return std::clamp(int(std::floor((y - origin.y()) / cell)), 0, ny - 1); }
-};
-
-// Clips the polygon to {p : dot(p.xy, normal) <= limit} (a vertical half-space).
-void clip_polygon(std::vector<Vec3f>& poly, const Eigen::Vector2f& normal, float limit, std::vector<Vec3f>& scratch) {
-    scratch.clear();
-    for (size_t i = 0; i < poly.size(); ++i) {
-        const Vec3f& a = poly[i];
-        const Vec3f& b = poly[(i + 1) % poly.size()];
-        const float da = normal.dot(a.head<2>()) - limit, db = normal.dot(b.head<2>()) - limit;
-        if (da <= 0) scratch.push_back(a);
-        if ((da < 0 && db > 0) || (da > 0 && db < 0)) scratch.push_back(a + (da / (da - db)) * (b - a));
-    }
-    poly.swap(scratch);
-}
-
 class Annotator {
 public:
-    Annotator(const AnnotateInput& in, const AnnotateParams& p) : in_(in), p_(p) {
-        // Fingers start above everything in the scene (the camera side) and descend along +z.
-        ray_start_z_ = std::min(0.0f, in.scene->lower_z()) - 0.01f;
-        soups_.reserve(in.objects.size());
-        for (const auto& o : in.objects) soups_.emplace_back(*o.mesh);
-    }
+    Annotator(const AnnotateInput& in, const AnnotateParams& p) : in_(in), p_(p), fingers_(in, p) {}
 
     // Step 2: every antipodal pair of one object's candidates, scored and assigned a tile.
     void collect_pairs(int32_t object, const ObjectData& data, double max_opening,
@@ -344,8 +151,7 @@ public:
         const float axis_length = axis.norm();
         if (!(axis_length > 0)) return false;
         axis /= axis_length;
-        return !finger_in_object(a, -axis, clearance) && !finger_in_object(b, axis, clearance) &&
-               finger_clear(a, -axis, clearance) && finger_clear(b, axis, clearance);
+        return fingers_.clear(a, -axis, clearance) && fingers_.clear(b, axis, clearance);
     }
 
 private:
@@ -418,87 +224,9 @@ private:
         last = std::min(last, int(std::ceil(hi)));
     }
 
-    // Step 3: the finger volume (finger_thickness along `outward` starting `clearance` outside
-    // the contact, finger_width across it), swept from above the scene down to the contact's
-    // height, must hit nothing; sampled by a grid of vertical rays.
-    bool finger_clear(const Vec3f& contact, const Vec3f& outward, float clearance) const {
-        const Vec3f across(-outward.y(), outward.x(), 0.0f);
-        const float depth = contact.z() - ray_start_z_;
-        if (!(depth > 0)) return false;
-        const int n_thick = 1 + std::max(1, int(std::ceil(p_.finger_thickness / kFingerRaySpacing)));
-        const int n_wide = 1 + std::max(1, int(std::ceil(p_.finger_width / kFingerRaySpacing)));
-        const Vec3f down(0.0f, 0.0f, 1.0f);
-        for (int i = 0; i < n_thick; ++i) {
-            const float s = clearance + p_.finger_thickness * float(i) / float(n_thick - 1);
-            for (int j = 0; j < n_wide; ++j) {
-                const float t = p_.finger_width * (float(j) / float(n_wide - 1) - 0.5f);
-                Vec3f origin = contact + s * outward + t * across;
-                origin.z() = ray_start_z_;
-                if (in_.scene->occluded(origin, down, 0.0f, depth)) return false;
-            }
-        }
-        return true;
-    }
-
-    // Step 3 against the objects, exactly: does any object triangle (the grasped object's
-    // own included: a rim or fin above the contact) reach into the finger volume, i.e. the
-    // finger's footprint (finger_thickness along `outward` from `clearance` outside the
-    // contact, finger_width across) from above the scene down to the contact's height? Each
-    // triangle is clipped to the footprint's four vertical planes; the finger is blocked if
-    // the clipped part rises above the contact (camera z smaller). A finger box between two
-    // of the rays of finger_clear is not missed here.
-    bool finger_in_object(const Vec3f& contact, const Vec3f& outward, float clearance) const {
-        const Eigen::Vector2f out = outward.head<2>(), across(-out.y(), out.x());
-        const Eigen::Vector2f c = contact.head<2>();
-        const float half_width = 0.5f * p_.finger_width;
-        const float near = out.dot(c) + clearance, far = near + p_.finger_thickness;
-        const float mid_across = across.dot(c);
-        // The footprint's x-y bounds.
-        Eigen::Vector2f lo(std::numeric_limits<float>::max(), std::numeric_limits<float>::max()), hi = -lo;
-        for (float s : {near, far})
-            for (float t : {-half_width, half_width}) {
-                const Eigen::Vector2f q = s * out + (mid_across + t) * across;
-                lo = lo.cwiseMin(q);
-                hi = hi.cwiseMax(q);
-            }
-        const float top = contact.z() - kFingerTouchTolerance;  // the finger's lowest point
-        std::vector<Vec3f> poly, scratch;
-        for (const TriangleSoup& soup : soups_) {
-            if (soup.bounds.isEmpty() || soup.bounds.min().z() >= top || soup.bounds.max().x() < lo.x() ||
-                soup.bounds.min().x() > hi.x() || soup.bounds.max().y() < lo.y() || soup.bounds.min().y() > hi.y())
-                continue;
-            // Each triangle is tested once: in the cell holding the low corner of its bounds'
-            // overlap with the footprint's bounds.
-            const int ix0 = soup.cell_x(lo.x()), ix1 = soup.cell_x(hi.x());
-            const int iy0 = soup.cell_y(lo.y()), iy1 = soup.cell_y(hi.y());
-            for (int iy = iy0; iy <= iy1; ++iy)
-                for (int ix = ix0; ix <= ix1; ++ix) {
-                    const size_t c = size_t(iy) * soup.nx + ix;
-                    for (uint32_t k = soup.cell_start[c]; k < soup.cell_start[c + 1]; ++k) {
-                        const uint32_t f = soup.cell_items[k];
-                        const Eigen::Vector4f& b = soup.xy_bounds[f];
-                        if (b[2] < lo.x() || b[0] > hi.x() || b[3] < lo.y() || b[1] > hi.y()) continue;
-                        if (soup.cell_x(std::max(b[0], lo.x())) != ix || soup.cell_y(std::max(b[1], lo.y())) != iy)
-                            continue;
-                        const Vec3f* v = &soup.corners[3 * size_t(f)];
-                        if (std::min({v[0].z(), v[1].z(), v[2].z()}) >= top) continue;
-                        poly.assign(v, v + 3);
-                        clip_polygon(poly, out, far, scratch);
-                        if (!poly.empty()) clip_polygon(poly, -out, -near, scratch);
-                        if (!poly.empty()) clip_polygon(poly, across, mid_across + half_width, scratch);
-                        if (!poly.empty()) clip_polygon(poly, -across, -(mid_across - half_width), scratch);
-                        for (const Vec3f& q : poly)
-                            if (q.z() < top) return true;
-                    }
-                }
-        }
-        return false;
-    }
-
     const AnnotateInput& in_;
     const AnnotateParams& p_;
-    float ray_start_z_;
-    std::vector<TriangleSoup> soups_;
+    FingerTest fingers_;
 };
 
 void validate_input(const AnnotateInput& in) {

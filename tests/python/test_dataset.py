@@ -1,5 +1,7 @@
+import hashlib
 import os
 import pickle
+import struct
 
 import numpy as np
 import pytest
@@ -35,6 +37,12 @@ def collect(loader):
 
 
 def test_sample_seed_is_documented_hash_and_splits_differ():
+    # The module docstring's recipe, recomputed here: blake2b of the five little-endian words.
+    for seed, split, tag, index, epoch, attempt in ((1, 'train', 0, 5, 0, 0), (7, 'test', 1, 3, 2, 1)):
+        digest = hashlib.blake2b(struct.pack('<5Q', seed, tag, epoch, index, attempt), digest_size=8,
+                                 person=b'sgmgrasp.sample').digest()
+        assert sample_seed(seed, split, index, epoch=epoch, attempt=attempt) == \
+            int.from_bytes(digest, 'little')
     assert sample_seed(1, 'train', 5) == sample_seed(1, 'train', 5)
     seeds = {sample_seed(1, split, i) for split in ('train', 'test') for i in range(100)}
     assert len(seeds) == 200
@@ -82,9 +90,21 @@ def test_target_maps_agree_with_rectangles():
     for index in range(3):
         item = dataset.get(index)
         rects = item['grasps'][:int(item['num_grasps'])].numpy().astype(np.float64)
-        expected = draw_targets(rects, (CROP, CROP))
-        for name, values in zip(('pos', 'cos', 'sin', 'width'), expected):
-            np.testing.assert_array_equal(item[name][0].numpy(), values)
+        # Every labelled pixel carries the angle and opening of one of the rectangles, by
+        # GG-CNN's definition (cos 2a, sin 2a, length / 150 px with a = atan2(-drow, dcol) of
+        # the opening edge p0 -> p1), and the background holds GG-CNN's constants.
+        edge = rects[:, 1] - rects[:, 0]
+        angle = np.arctan2(-edge[:, 0], edge[:, 1])
+        per_rect = np.stack([np.cos(2 * angle), np.sin(2 * angle),
+                             np.hypot(edge[:, 0], edge[:, 1]) / 150.0], axis=1)
+        labelled = item['pos'][0].numpy() > 0
+        assert labelled.any()
+        per_pixel = np.stack([item[k][0].numpy()[labelled] for k in ('cos', 'sin', 'width')], axis=1)
+        distance = np.abs(per_pixel[:, None, :] - per_rect[None, :, :]).max(axis=2).min(axis=1)
+        assert distance.max() < 1e-5, f"a labelled pixel matches no rectangle ({distance.max():.2e})"
+        assert np.all(item['pos'][0].numpy()[labelled] <= 1)
+        for name, background in (('pos', 0), ('cos', 1), ('sin', 0), ('width', 0)):
+            assert np.all(item[name][0].numpy()[~labelled] == background), name
         # every positive pixel lies in some full ground-truth rectangle, give or take the one
         # pixel GG-CNN's truncated integer centre can shift the centre third by
         covered = np.zeros((CROP + 2, CROP + 2), dtype=bool)

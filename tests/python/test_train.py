@@ -195,10 +195,17 @@ def test_iou_benchmark_cross_evaluates_folders(tmp_path, capsys):
                               '--workers', '0', '--val-samples', '2', '--no-progress',
                               '--out', str(tmp_path / 'out')])
     assert len(results) == 1 and results[0]['total'] == 3
-    assert 0 <= results[0]['correct'] <= 3
     assert 'correctly predicted grasps' in capsys.readouterr().out
     saved = json.loads((tmp_path / 'out' / 'results.json').read_text())
     assert saved['runs'][0]['total'] == 3
+    # The model after the last step, saved as the last epoch's checkpoint and scored again
+    # through --load, gets the count the training run reported.
+    run_dir = tmp_path / 'out' / f"{results[0]['recipe']}_run1"
+    last = sorted(run_dir.glob('epoch_*_statedict.pt'))[-1]
+    reloaded = benchmark.main(['--load', str(last), '--test-dir', str(tmp_path / 'cornell'),
+                               '--format', 'cornell', '--crop', str(SIZE), '--workers', '0',
+                               '--no-progress', '--out', str(tmp_path / 'reloaded')])
+    assert (reloaded[0]['correct'], reloaded[0]['total']) == (results[0]['correct'], 3)
 
 
 def test_benchmark_script_is_the_module():

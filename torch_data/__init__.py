@@ -4,9 +4,10 @@ The native binding (``sgmgrasp``) is imported only when a dataset needs it, so t
 targets and evaluation work without it.
 """
 
-from .dataset import RcStreamDataset, family_split, sample_seed
+from .dataset import RcStreamDataset
 from .evaluation import calculate_iou_match, evaluate_iou, post_process_output
 from .models import GGCNN
+from .splits import family_split, sample_seed
 from .targets import draw_targets, normalise_depth, polygon
 
 __all__ = ['GGCNN', 'RcStreamDataset', 'calculate_iou_match', 'draw_targets', 'evaluate_iou',

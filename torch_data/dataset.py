@@ -1,13 +1,12 @@
 """``RcStreamDataset``: an endless (or fixed-length) stream of generated rc_visard SGM samples.
 
 Seeds. Sample ``i`` of a dataset is generated natively from
-``sample_seed(seed, split, i, epoch, attempt)``: the first 8 bytes (little endian) of
-``blake2b(pack('<5Q', seed, split_tag, epoch, i, attempt), digest_size=8,
-person=b'sgmgrasp.sample')`` with split_tag 0 for 'train' and 1 for 'test'. The split tag puts
-test samples in a seed space disjoint from training (distinct hash inputs), and the two splits
-also draw from disjoint object families (``family_mask``). ``epoch`` is 0 for fixed-length
-datasets (a fixed train or validation set stays fixed) and the ``set_epoch`` value for endless
-streams. ``attempt`` counts regenerations of a scene without any grasp (see ``require_grasps``).
+``sample_seed(seed, split, i, epoch, attempt)`` (``torch_data.splits``, which documents the hash):
+the split puts test samples in a seed space disjoint from training, and the two splits also draw
+from disjoint object families (``family_mask``, ``family_split``). ``epoch`` is 0 for
+fixed-length datasets (a fixed train or validation set stays fixed) and the ``set_epoch`` value
+for endless streams. ``attempt`` counts regenerations of a scene without any grasp (see
+``require_grasps``).
 
 Sharding (see ``torch_data.sharding``): indices are split strided over
 ``rank x DataLoader worker``. Results depend only on (seed, split, index, epoch), never on the
@@ -20,75 +19,19 @@ each worker. ``set_epoch`` changes an endless stream's seeds; with ``persistent_
 cannot reach worker copies, so keep one long-lived iterator over an endless stream instead.
 """
 
-import hashlib
-import struct
-
 import numpy as np
 import torch
 from torch.utils.data import IterableDataset
 
 from .sharding import distributed_rank_world, shard_indices, shard_info, shard_length
+from .splits import SPLIT_TAGS, UINT64_MAX, family_split, hash64, sample_seed
 from .targets import (TARGET_MAPS, crop_window, draw_targets, grasp_to_rectangle, normalise_depth,
                       ranked_quality)
 
-SPLIT_TAGS = {'train': 0, 'test': 1}
 CROP_MODES = ('center', 'random', 'objects')
 OUTPUTS = ('ggcnn', 'full')
-NUM_TEST_FAMILIES = 10
 # Regenerations allowed for a scene without any grasp before the empty sample is kept.
 MAX_ATTEMPTS = 8
-_UINT64 = (1 << 64) - 1
-
-
-def _hash64(person, *words):
-    for word in words:
-        if not 0 <= word <= _UINT64:
-            raise ValueError(f"hash input {word} must lie in [0, 2**64)")
-    digest = hashlib.blake2b(struct.pack(f'<{len(words)}Q', *words), digest_size=8,
-                             person=person).digest()
-    return int.from_bytes(digest, 'little')
-
-
-def sample_seed(seed, split, index, epoch=0, attempt=0, views_per_scene=1):
-    """Native seed of sample ``index`` (documented in the module docstring).
-
-    With ``views_per_scene = V`` the native library derives the scene from
-    ``native_seed // V`` and the viewpoint from ``native_seed % V``; consecutive
-    indices ``V*k .. V*k + V-1`` therefore get seeds with the same quotient (one
-    dropped scene, V viewpoints): the hash is taken of ``index // V``.
-    """
-    if split not in SPLIT_TAGS:
-        raise ValueError(f"split must be one of {sorted(SPLIT_TAGS)}, got {split!r}")
-    scene = _hash64(b'sgmgrasp.sample', seed, SPLIT_TAGS[split], epoch, index // views_per_scene, attempt)
-    return (scene // views_per_scene) * views_per_scene + index % views_per_scene
-
-
-def family_split(run=0):
-    """(train_ids, test_ids) for evaluation run ``run``: 10 held-out of the 49 families.
-
-    Held-out families are picked round-robin over the categories (``sgmgrasp.family_categories``)
-    so the test set covers as many categories as possible, like the paper's Table II; within a
-    category, and for the category order, a blake2b hash of (run, id) decides. Run 0 is the
-    default held-out set of ``RcStreamDataset``.
-    """
-    import sgmgrasp
-    if run < 0:
-        raise ValueError(f"run must be >= 0, got {run}")
-    categories = sgmgrasp.family_categories()
-    by_category = {}
-    for family, category in enumerate(categories):
-        by_category.setdefault(category, []).append(family)
-    rank = {family: _hash64(b'sgmgrasp.split', run, family) for family in range(len(categories))}
-    queues = [sorted(members, key=rank.get) for members in by_category.values()]
-    queues.sort(key=lambda members: rank[members[0]])
-    test = []
-    while len(test) < min(NUM_TEST_FAMILIES, len(categories)):
-        for queue in queues:
-            if queue and len(test) < NUM_TEST_FAMILIES:
-                test.append(queue.pop(0))
-    test = sorted(test)
-    train = [family for family in range(len(categories)) if family not in test]
-    return train, test
 
 
 def rectangles_from_grasps(grasps):
@@ -148,7 +91,7 @@ class RcStreamDataset(IterableDataset):
                  bin=False, views_per_scene=1, max_grasps=64, require_grasps=True,
                  best_last=False, quality_floor=1.0, config=None):
         super().__init__()
-        if not 0 <= int(seed) <= _UINT64:
+        if not 0 <= int(seed) <= UINT64_MAX:
             raise ValueError(f"seed must lie in [0, 2**64), got {seed}")
         if split not in SPLIT_TAGS:
             raise ValueError(f"split must be one of {sorted(SPLIT_TAGS)}, got {split!r}")
@@ -265,8 +208,8 @@ class RcStreamDataset(IterableDataset):
     def _crop_center(self, sample, rects, seed, shape):
         height, width = shape
         if self.crop_mode == 'random':
-            return (self.crop // 2 + _hash64(b'sgmgrasp.crop', seed, 0) % (height - self.crop + 1),
-                    self.crop // 2 + _hash64(b'sgmgrasp.crop', seed, 1) % (width - self.crop + 1))
+            return (self.crop // 2 + hash64(b'sgmgrasp.crop', seed, 0) % (height - self.crop + 1),
+                    self.crop // 2 + hash64(b'sgmgrasp.crop', seed, 1) % (width - self.crop + 1))
         if self.crop_mode == 'center' and len(rects):
             center = rects.reshape(-1, 2).mean(axis=0).astype(np.int64)
             return int(center[0]), int(center[1])

@@ -34,7 +34,8 @@ import time
 
 import torch
 
-from .dataset import RcStreamDataset, family_split
+from .dataset import RcStreamDataset
+from .splits import family_split
 from .evaluation import evaluate_held_out
 from .folders import open_folder
 from .models import GGCNN

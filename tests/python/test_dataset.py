@@ -10,7 +10,8 @@ from torch.utils.data import DataLoader
 
 import sgmgrasp
 
-from torch_data.dataset import RcStreamDataset, family_split, sample_seed  # noqa: E402
+from torch_data.dataset import RcStreamDataset  # noqa: E402
+from torch_data.splits import family_split, sample_seed  # noqa: E402
 from torch_data.sharding import shard_indices  # noqa: E402
 from torch_data.targets import draw_targets, polygon  # noqa: E402
 
@@ -37,7 +38,7 @@ def collect(loader):
 
 
 def test_sample_seed_is_documented_hash_and_splits_differ():
-    # The module docstring's recipe, recomputed here: blake2b of the five little-endian words.
+    # torch_data.splits' documented recipe, recomputed here: blake2b of the five little-endian words.
     for seed, split, tag, index, epoch, attempt in ((1, 'train', 0, 5, 0, 0), (7, 'test', 1, 3, 2, 1)):
         digest = hashlib.blake2b(struct.pack('<5Q', seed, tag, epoch, index, attempt), digest_size=8,
                                  person=b'sgmgrasp.sample').digest()

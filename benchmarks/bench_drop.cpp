@@ -36,7 +36,7 @@ struct Case {
 ObjectSource procedural(std::vector<int32_t> families = {}) {
     ObjectSource s;
     if (families.empty())
-        for (int f = 0; f < kFamilyCount; ++f) s.families.push_back(f);
+        for (int f = 0; f < kShapeFamilyCount; ++f) s.families.push_back(f);
     else
         s.families = std::move(families);
     return s;
@@ -44,7 +44,7 @@ ObjectSource procedural(std::vector<int32_t> families = {}) {
 
 ObjectSource from_dir(const std::string& dir, double scale) {
     ObjectSource s;
-    s.from_meshes = true;
+    s.kind = ObjectSource::Kind::kMeshes;
     for (const auto& file : list_mesh_files(dir))
         s.meshes.push_back(std::make_shared<const Mesh>(load_mesh_file(file, scale, 0.0, nullptr)));
     return s;

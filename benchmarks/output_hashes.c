@@ -39,6 +39,26 @@ static void fail(const char* what, int status, const char* detail) {
     exit(1);
 }
 
+/* Field by field, so that a field added to sgg_object_info does not change the hash of
+ * what was there: `source` (added with the random objects) counts only where an object
+ * is a mesh, and a listing from a build before it compares equal. */
+static uint64_t hash_object(uint64_t h, const sgg_object_info* o) {
+    h = fnv1a(h, &o->instance, sizeof o->instance);
+    h = fnv1a(h, &o->family_id, sizeof o->family_id);
+#ifdef SGG_FAMILY_RANDOM_CONVEX
+    if (o->source != SGG_OBJECTS_PROCEDURAL) h = fnv1a(h, &o->source, sizeof o->source);
+#endif
+    h = fnv1a(h, o->params, sizeof o->params);
+    h = fnv1a(h, o->pose_world, sizeof o->pose_world);
+    h = fnv1a(h, o->pose_camera, sizeof o->pose_camera);
+    h = fnv1a(h, &o->triangle_count, sizeof o->triangle_count);
+    h = fnv1a(h, &o->material_dark, sizeof o->material_dark);
+    h = fnv1a(h, &o->material_shiny, sizeof o->material_shiny);
+    h = fnv1a(h, &o->albedo, sizeof o->albedo);
+    h = fnv1a(h, &o->specular, sizeof o->specular);
+    return fnv1a(h, &o->specular_exponent, sizeof o->specular_exponent);
+}
+
 static const char* const kImageNames[] = {"left", "right", "depth_gt", "mask",
                                           "disparity", "depth", "confidence"};
 
@@ -71,7 +91,7 @@ static void hash_samples(const char* name, const sgg_config* config, uint64_t fi
         for (o = 0; o < info.object_count; ++o) {
             sgg_object_info object;
             sgg_sample_object(sample, o, &object);
-            h = fnv1a(h, &object, sizeof object);
+            h = hash_object(h, &object);
         }
         h = fnv1a(h, info.camera_pose, sizeof info.camera_pose);
         printf("%s seed %llu objects %u settled %d %016llx\n", name, (unsigned long long)seed,
@@ -183,6 +203,16 @@ int main(void) {
     c.supersampling = 2;
     c.use_bin = 1;
     hash_samples("light_ss2", &c, 800, 2);
+
+#ifdef SGG_FAMILY_RANDOM_CONVEX
+    c = base;  /* each object a shape family or a random object, half and half */
+    c.min_objects = 1;
+    c.max_objects = 3;
+    c.object_source = SGG_OBJECTS_MIXED;
+    c.source_weight_families = 1.0;
+    c.source_weight_random = 1.0;
+    hash_samples("mixed_random", &c, 900, 3);
+#endif
 
     c = base;
     c.use_bin = 1;

@@ -26,7 +26,7 @@ def header_cdef(path):
     lines = []
     for line in text.splitlines():
         # Plain integer constants are the only macros cffi needs.
-        m = re.match(r"#define (SGG_(?:VERSION_(?:MAJOR|MINOR|PATCH)|MAX_\w+)) (\d+)$", line)
+        m = re.match(r"#define (SGG_\w+) (\d+)$", line)
         if m:
             lines.append(f"#define {m.group(1)} {m.group(2)}")
     for line in body.splitlines():

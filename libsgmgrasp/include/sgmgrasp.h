@@ -74,7 +74,10 @@ enum sgg_status {
 
 /* ---- enumerations (passed as int32_t) ---- */
 enum sgg_sensor { SGG_SENSOR_RC_VISARD65 = 0, SGG_SENSOR_RC_VISARD160 = 1 };
-enum sgg_object_source { SGG_OBJECTS_PROCEDURAL = 0, SGG_OBJECTS_MESH_DIR = 1 };
+/* Where objects come from: procedural families (family_mask), the meshes of mesh_dir, or
+ * a mix in which each object draws one of families, random objects and meshes with the
+ * source_weight_* fields. */
+enum sgg_object_source { SGG_OBJECTS_PROCEDURAL = 0, SGG_OBJECTS_MESH_DIR = 1, SGG_OBJECTS_MIXED = 2 };
 enum sgg_matcher_kind { SGG_MATCHER_NONE = 0, SGG_MATCHER_SGM = 1, SGG_MATCHER_OPENCV_SGBM = 2 };
 enum sgg_sgbm_mode { SGG_SGBM_MODE_SGBM = 0, SGG_SGBM_MODE_HH = 1, SGG_SGBM_MODE_SGBM_3WAY = 2, SGG_SGBM_MODE_HH4 = 3 };
 enum sgg_image_kind {
@@ -94,8 +97,15 @@ enum sgg_mask_value {
 enum sgg_pixel_format { SGG_FORMAT_U8 = 0, SGG_FORMAT_F32 = 1 };
 enum sgg_shape_category {
     SGG_SHAPE_THIN = 0, SGG_SHAPE_SPHERICAL = 1, SGG_SHAPE_CYLINDRICAL = 2,
-    SGG_SHAPE_POLYHEDRAL = 3, SGG_SHAPE_BULKY = 4, SGG_SHAPE_TOOL = 5
+    SGG_SHAPE_POLYHEDRAL = 3, SGG_SHAPE_BULKY = 4, SGG_SHAPE_TOOL = 5,
+    SGG_SHAPE_RANDOM = 6     /* the random objects (SGG_FAMILY_RANDOM_CONVEX) */
 };
+/* Family ids 0 .. SGG_SHAPE_FAMILY_COUNT - 1 are the shape families (stand-ins for the
+ * paper's rc_49 objects) that family splits divide. SGG_FAMILY_RANDOM_CONVEX is the
+ * random objects, unions of 2-6 random convex pieces 3-20 cm across (Tobin et al. 2018),
+ * a training family that no split holds out; sgg_family_count() counts both. */
+#define SGG_SHAPE_FAMILY_COUNT 49
+#define SGG_FAMILY_RANDOM_CONVEX 49
 
 /* ---- Semi-Global Matching parameters (our matcher) ----
  * paths = 5 (the default, OpenCV SGBM's set) and 3 (SGBM_3WAY's set) are one top-down
@@ -177,9 +187,16 @@ typedef struct sgg_config {
     /* scene */
     int32_t min_objects, max_objects;  /* 1 <= min <= max <= SGG_MAX_OBJECTS */
     int32_t object_source;         /* enum sgg_object_source */
-    uint64_t family_mask;          /* procedural families allowed (bit i = family i), nonzero, < 2^49 */
+    uint64_t family_mask;          /* procedural families allowed (bit i = family i), nonzero, < 2^50;
+                                      default: the 49 shape families (bits 0..48) */
     int32_t procedural_detail;     /* segments around a circle, [8, 128] */
-    const char* mesh_dir;          /* with SGG_OBJECTS_MESH_DIR; copied by sgg_ctx_new */
+    const char* mesh_dir;          /* with SGG_OBJECTS_MESH_DIR, or SGG_OBJECTS_MIXED and source_weight_meshes > 0:
+                                      a folder, or several separated by ':' (their files in that order);
+                                      copied by sgg_ctx_new */
+    /* SGG_OBJECTS_MIXED: each object's source is drawn with these relative weights (sum > 0) */
+    double source_weight_families; /* a family of family_mask, [0, 1000000] */
+    double source_weight_random;   /* a random object (SGG_FAMILY_RANDOM_CONVEX), [0, 1000000] */
+    double source_weight_meshes;   /* a mesh of mesh_dir, [0, 1000000] */
     double mesh_scale;             /* file units to metres (0.001 for mm), [1e-6, 1000] */
     double mesh_normalize_size;    /* > 0: scale each mesh so its largest dimension is this (m); 0 = off; [0, 1] */
     int32_t use_bin;               /* 0: support plane; 1: drop into a load carrier */
@@ -255,7 +272,8 @@ typedef struct sgg_grasp {
 
 typedef struct sgg_object_info {
     int32_t instance;              /* value in the mask, 1..K */
-    int32_t family_id;             /* procedural family, or mesh file index with SGG_OBJECTS_MESH_DIR */
+    int32_t family_id;             /* procedural family, or mesh file index when source is SGG_OBJECTS_MESH_DIR */
+    int32_t source;                /* SGG_OBJECTS_PROCEDURAL (random objects included) or SGG_OBJECTS_MESH_DIR */
     float params[8];               /* family parameters (procedural), or scale and size (mesh) */
     double pose_world[16];         /* world_from_object */
     double pose_camera[16];        /* left_camera_from_object */
@@ -336,7 +354,7 @@ SGG_API
 int32_t sgg_family_category(int32_t family_id);
 
 /* ---- generation context ---- */
-/* Validates and copies the config (mesh_dir included); with SGG_OBJECTS_MESH_DIR
+/* Validates and copies the config (mesh_dir included); when it uses meshes,
  * loads every mesh file now, so a broken file is reported here. NULL on failure,
  * with *status (if not NULL) and sgg_last_error() set. */
 SGG_API

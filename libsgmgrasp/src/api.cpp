@@ -276,6 +276,7 @@ SGG_API int sgg_sample_object(const sgg_sample* sample, uint32_t index, sgg_obje
         *info = sgg_object_info{};
         info->instance = o.instance;
         info->family_id = o.family_id;
+        info->source = o.from_mesh ? SGG_OBJECTS_MESH_DIR : SGG_OBJECTS_PROCEDURAL;
         for (int k = 0; k < 8; ++k) info->params[k] = o.params[size_t(k)];
         copy_pose(o.pose_world, info->pose_world);
         copy_pose(o.pose_camera, info->pose_camera);

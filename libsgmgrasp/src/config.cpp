@@ -49,6 +49,21 @@ sgg_annotate_params to_c(const AnnotateParams& from) {
     return to;
 }
 
+// Whether the config draws objects from mesh_dir (so its files are loaded).
+bool uses_meshes(const sgg_config& c) {
+    return c.object_source == SGG_OBJECTS_MESH_DIR || (c.object_source == SGG_OBJECTS_MIXED && c.source_weight_meshes > 0);
+}
+
+// mesh_dir's folders: one, or several separated by ':'.
+std::vector<std::string> mesh_folders(const char* mesh_dir) {
+    std::vector<std::string> folders;
+    std::string rest = mesh_dir;
+    for (size_t colon; (colon = rest.find(':')) != std::string::npos; rest.erase(0, colon + 1))
+        folders.push_back(rest.substr(0, colon));
+    folders.push_back(rest);
+    return folders;
+}
+
 void check_min_max(const char* min_field, double lo, const char* max_field, double hi) {
     if (!(lo <= hi))
         throw Error(kInvalidArgument, std::string(min_field) + " = " + std::to_string(lo) +
@@ -78,9 +93,12 @@ sgg_config default_config() {
     c.min_objects = scene.min_objects;
     c.max_objects = scene.max_objects;
     c.object_source = SGG_OBJECTS_PROCEDURAL;
-    c.family_mask = (uint64_t(1) << kFamilyCount) - 1;
+    c.family_mask = (uint64_t(1) << kShapeFamilyCount) - 1;
     c.procedural_detail = 32;
     c.mesh_dir = nullptr;
+    c.source_weight_families = 1.0;
+    c.source_weight_random = 0.0;
+    c.source_weight_meshes = 0.0;
     c.mesh_scale = 1.0;
     c.mesh_normalize_size = 0.0;
     c.use_bin = scene.use_bin;
@@ -147,8 +165,11 @@ namespace {
     X(baseline_m, 0.001, 2.0, kAlways)                              \
     X(min_objects, 1, SGG_MAX_OBJECTS, kAlways)                     \
     X(max_objects, 1, SGG_MAX_OBJECTS, kAlways)                     \
-    X(object_source, SGG_OBJECTS_PROCEDURAL, SGG_OBJECTS_MESH_DIR, kAlways) \
+    X(object_source, SGG_OBJECTS_PROCEDURAL, SGG_OBJECTS_MIXED, kAlways) \
     X(procedural_detail, 8, 128, kAlways)                           \
+    X(source_weight_families, 0.0, 1e6, kAlways)                    \
+    X(source_weight_random, 0.0, 1e6, kAlways)                      \
+    X(source_weight_meshes, 0.0, 1e6, kAlways)                      \
     X(mesh_scale, 1e-6, 1000.0, kAlways)                            \
     X(mesh_normalize_size, 0.0, 1.0, kAlways)                       \
     X(use_bin, 0, 1, kAlways)                                       \
@@ -299,13 +320,20 @@ void validate_config(const sgg_config& c) {
     check_range("cx", c.cx, 0.0, double(c.width - 1));
     check_range("cy", c.cy, 0.0, double(c.height - 1));
     check_min_max("min_objects", c.min_objects, "max_objects", c.max_objects);
-    const uint64_t all_families = (uint64_t(1) << kFamilyCount) - 1;
+    const uint64_t all_families = (uint64_t(1) << kFamilyCount) - 1;  // the random family included
     if (c.family_mask == 0 || (c.family_mask & ~all_families) != 0)
         throw Error(kInvalidArgument, "family_mask = " + std::to_string(c.family_mask) +
                                           " must be a nonzero bitmask over families 0.." +
                                           std::to_string(kFamilyCount - 1));
-    if (c.object_source == SGG_OBJECTS_MESH_DIR && (!c.mesh_dir || !*c.mesh_dir))
-        throw Error(kInvalidArgument, "mesh_dir must name a directory when object_source is SGG_OBJECTS_MESH_DIR");
+    if (c.object_source == SGG_OBJECTS_MIXED &&
+        !(c.source_weight_families + c.source_weight_random + c.source_weight_meshes > 0))
+        throw Error(kInvalidArgument, "source_weight_families, source_weight_random and source_weight_meshes are all 0: "
+                                      "with object_source SGG_OBJECTS_MIXED at least one must be positive");
+    if (uses_meshes(c) && (!c.mesh_dir || !*c.mesh_dir))
+        throw Error(kInvalidArgument, c.object_source == SGG_OBJECTS_MESH_DIR
+                                          ? "mesh_dir must name a directory when object_source is SGG_OBJECTS_MESH_DIR"
+                                          : "mesh_dir must name a directory when object_source is SGG_OBJECTS_MIXED "
+                                            "and source_weight_meshes > 0");
     check_min_max("support_albedo_min", c.support_albedo_min, "support_albedo_max", c.support_albedo_max);
     check_min_max("drop_height_min", c.drop_height_min, "drop_height_max", c.drop_height_max);
     check_min_max("camera_distance_min", c.camera_distance_min, "camera_distance_max", c.camera_distance_max);
@@ -416,18 +444,25 @@ Projector projector_of(const sgg_config& c) {
 }
 
 ObjectSource object_source_of(const sgg_config& c, std::string& warnings) {
+    using Kind = ObjectSource::Kind;
     ObjectSource source;
-    source.from_meshes = c.object_source == SGG_OBJECTS_MESH_DIR;
+    source.kind = c.object_source == SGG_OBJECTS_MESH_DIR ? Kind::kMeshes
+                  : c.object_source == SGG_OBJECTS_MIXED  ? Kind::kMixed
+                                                          : Kind::kFamilies;
     source.detail = c.procedural_detail;
+    source.weight_families = c.source_weight_families;
+    source.weight_random = c.source_weight_random;
+    source.weight_meshes = c.source_weight_meshes;
     for (int32_t f = 0; f < kFamilyCount; ++f)
         if (c.family_mask & (uint64_t(1) << f)) source.families.push_back(f);
-    if (!source.from_meshes) return source;
-    for (const auto& file : list_mesh_files(c.mesh_dir)) {
-        std::vector<std::string> file_warnings;
-        source.meshes.push_back(std::make_shared<const Mesh>(
-            load_mesh_file(file, c.mesh_scale, c.mesh_normalize_size, &file_warnings)));
-        for (const auto& w : file_warnings) warnings += w + "\n";
-    }
+    if (!uses_meshes(c)) return source;
+    for (const auto& folder : mesh_folders(c.mesh_dir))
+        for (const auto& file : list_mesh_files(folder)) {
+            std::vector<std::string> file_warnings;
+            source.meshes.push_back(std::make_shared<const Mesh>(
+                load_mesh_file(file, c.mesh_scale, c.mesh_normalize_size, &file_warnings)));
+            for (const auto& w : file_warnings) warnings += w + "\n";
+        }
     return source;
 }
 

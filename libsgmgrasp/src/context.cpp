@@ -41,6 +41,7 @@ std::vector<SampleObject> sample_objects(const Scene& scene, const Iso3d& world_
         SampleObject rec;
         rec.instance = int32_t(i + 1);
         rec.family_id = obj.family_id;
+        rec.from_mesh = obj.from_mesh;
         rec.params = obj.params;
         rec.pose_world = obj.pose_world;
         rec.pose_camera = camera_from_world * obj.pose_world;

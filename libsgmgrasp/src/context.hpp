@@ -29,6 +29,7 @@ namespace sgg::detail {
 struct SampleObject {
     int32_t instance = 0;
     int32_t family_id = 0;
+    bool from_mesh = false;
     std::array<float, 8> params{};
     Iso3d pose_world = Iso3d::Identity();
     Iso3d pose_camera = Iso3d::Identity();

@@ -6,6 +6,7 @@
 #include <string>
 
 #include "error.hpp"
+#include "random_objects.hpp"
 
 namespace sgg::detail {
 
@@ -1007,6 +1008,7 @@ const FamilySpec kFamilies[kFamilyCount] = {
     {{46, "spoon", C::kTool, 0.11f, 0.21f}, build_spoon},
     {{47, "knife", C::kTool, 0.15f, 0.29f}, build_knife},
     {{48, "allen_key", C::kTool, 0.05f, 0.15f}, build_allen_key},
+    {{49, "random_convex", C::kRandom, 0.03f, 0.20f}, build_random_convex},
 };
 
 }  // namespace

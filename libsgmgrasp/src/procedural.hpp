@@ -1,6 +1,7 @@
-// Procedural objects: 49 seeded families of household objects and tools (stand-ins
+// Procedural objects: 49 seeded shape families of household objects and tools (stand-ins
 // for the 49 objects of the paper's rc_49 set), so that training and evaluation can
-// be split by family. Each family is a shape kind plus per-family parameter ranges.
+// be split by family, and one family of random objects (random_objects.hpp) for
+// training only. Each family is a shape kind plus per-family parameter ranges.
 //
 // Every object is a closed, outward-oriented (CCW) mesh in metres, centred at its
 // volume centroid, in a canonical pose (the physics drop randomises orientation).
@@ -18,7 +19,7 @@
 
 namespace sgg::detail {
 
-enum class ShapeCategory : int32_t { kThin, kSpherical, kCylindrical, kPolyhedral, kBulky, kTool };
+enum class ShapeCategory : int32_t { kThin, kSpherical, kCylindrical, kPolyhedral, kBulky, kTool, kRandom };
 
 struct FamilyInfo {
     int32_t id;
@@ -30,7 +31,11 @@ struct FamilyInfo {
     float max_size_m;
 };
 
-constexpr int32_t kFamilyCount = 49;
+// Family ids 0..48 are the shape families that family splits divide; 49 is the random
+// objects, which no split holds out.
+constexpr int32_t kShapeFamilyCount = 49;
+constexpr int32_t kRandomFamily = 49;
+constexpr int32_t kFamilyCount = 50;
 constexpr int32_t kMinDetail = 8;
 constexpr int32_t kMaxDetail = 256;
 
@@ -105,6 +110,7 @@ struct ProceduralObject {
 //  47 knife             tool         handle length, handle width, handle thickness, blade length,
 //                                    blade height, blade thickness
 //  48 allen_key         tool         long leg, short leg, across-flats
+//  49 random_convex     random       largest extent, pieces, faceted pieces, rounded pieces, boxes
 ProceduralObject make_procedural_object(int32_t family_id, Rng& rng, int32_t detail = 32);
 
 // ---- Building blocks (each returns a closed, outward-oriented mesh) ----------------

@@ -2,6 +2,7 @@
 // sample seed through these functions; nothing reads time or global state.
 #pragma once
 
+#include <Eigen/Geometry>
 #include <cmath>
 #include <cstdint>
 
@@ -69,5 +70,12 @@ private:
     static uint64_t rotl(uint64_t x, int k) { return (x << k) | (x >> (64 - k)); }
     uint64_t state_[4];
 };
+
+// A rotation uniform over SO(3), by Shoemake's method (three uniforms).
+inline Eigen::Quaterniond uniform_rotation(Rng& rng) {
+    const double u1 = rng.uniform(), u2 = rng.uniform() * 2 * M_PI, u3 = rng.uniform() * 2 * M_PI;
+    const double a = std::sqrt(1 - u1), b = std::sqrt(u1);
+    return Eigen::Quaterniond(b * std::cos(u3), a * std::sin(u2), a * std::cos(u2), b * std::sin(u3));
+}
 
 }  // namespace sgg::detail

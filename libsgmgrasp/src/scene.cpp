@@ -13,13 +13,6 @@ namespace {
 
 enum SceneStream : uint64_t { kStreamObjects = 1, kStreamMaterials = 2, kStreamPoses = 3, kStreamSupport = 4 };
 
-Eigen::Quaterniond random_rotation(Rng& rng) {
-    // Shoemake's method: uniform over SO(3).
-    const double u1 = rng.uniform(), u2 = rng.uniform() * 2 * M_PI, u3 = rng.uniform() * 2 * M_PI;
-    const double a = std::sqrt(1 - u1), b = std::sqrt(u1);
-    return Eigen::Quaterniond(b * std::cos(u3), a * std::sin(u2), a * std::cos(u2), b * std::sin(u3));
-}
-
 Material random_material(const SceneParams& params, Rng& rng) {
     Material m;
     m.dark = rng.bernoulli(params.dark_probability);
@@ -93,18 +86,32 @@ Scene build_scene(const SceneParams& params, const ObjectSource& source, uint64_
     Rng support_rng(derive_seed(scene_seed, kStreamSupport));
 
     const int count = int(object_rng.uniform_int(params.min_objects, params.max_objects));
+    using Kind = ObjectSource::Kind;
     for (int i = 0; i < count; ++i) {
         SceneObject obj;
-        if (!source.from_meshes) {
-            obj.family_id = source.families[size_t(object_rng.uniform_int(0, int64_t(source.families.size()) - 1))];
-            ProceduralObject p = make_procedural_object(obj.family_id, object_rng, source.detail);
-            obj.params = p.params;
-            obj.mesh = std::make_shared<const Mesh>(std::move(p.mesh));
-        } else {
+        enum { kFamily, kRandom, kMesh } from = source.kind == Kind::kMeshes ? kMesh : kFamily;
+        if (source.kind == Kind::kMixed) {
+            const double total = source.weight_families + source.weight_random + source.weight_meshes;
+            const double u = object_rng.uniform() * total;
+            // A source of weight 0 is never drawn, even where u rounds onto a boundary.
+            const bool no_random = source.weight_random == 0, no_meshes = source.weight_meshes == 0;
+            from = u < source.weight_families || (no_random && no_meshes)        ? kFamily
+                   : u < source.weight_families + source.weight_random || no_meshes ? kRandom
+                                                                                    : kMesh;
+        }
+        if (from == kMesh) {
+            obj.from_mesh = true;
             obj.family_id = int32_t(object_rng.uniform_int(0, int64_t(source.meshes.size()) - 1));
             obj.mesh = source.meshes[size_t(obj.family_id)];
             const Eigen::Vector3f size = obj.mesh->bounds().sizes();
             obj.params = {size.x(), size.y(), size.z(), 0, 0, 0, 0, 0};
+        } else {
+            obj.family_id = from == kRandom ? kRandomFamily
+                                            : source.families[size_t(object_rng.uniform_int(
+                                                  0, int64_t(source.families.size()) - 1))];
+            ProceduralObject p = make_procedural_object(obj.family_id, object_rng, source.detail);
+            obj.params = p.params;
+            obj.mesh = std::make_shared<const Mesh>(std::move(p.mesh));
         }
         obj.material = random_material(params, material_rng);
         scene.objects.push_back(std::move(obj));
@@ -126,7 +133,7 @@ Scene build_scene(const SceneParams& params, const ObjectSource& source, uint64_
     // overlap before the drop; spread over the bin floor or a disc on the plane.
     double next_bottom = scene.bin.floor_top() + pose_rng.uniform(params.drop_height_min, params.drop_height_max);
     for (auto& obj : scene.objects) {
-        const Eigen::Quaterniond q = random_rotation(pose_rng);
+        const Eigen::Quaterniond q = uniform_rotation(pose_rng);
         double radius = 0;
         for (const auto& v : obj.mesh->vertices) radius = std::max(radius, double(v.norm()));
         double spread_x, spread_y;

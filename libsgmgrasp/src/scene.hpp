@@ -23,7 +23,8 @@ struct Material {
 
 struct SceneObject {
     std::shared_ptr<const Mesh> mesh;  // object frame, centred; shared with the mesh cache
-    int32_t family_id = 0;
+    int32_t family_id = 0;             // the family, or the mesh index when from_mesh
+    bool from_mesh = false;
     std::array<float, 8> params{};
     Material material;
     Iso3d pose_world = Iso3d::Identity();  // world_from_object
@@ -83,11 +84,14 @@ struct SceneParams {
 };
 
 // Where objects come from: procedural families or meshes loaded at context creation.
+// Where each object of a scene comes from: a family of `families`, a loaded mesh, or,
+// mixed, one of a family, a random object and a mesh drawn per object with the weights.
 struct ObjectSource {
-    bool from_meshes = false;                          // else procedural families
-    std::vector<int32_t> families;                     // allowed family ids (procedural)
+    enum class Kind { kFamilies, kMeshes, kMixed } kind = Kind::kFamilies;
+    std::vector<int32_t> families;                     // allowed family ids
     int32_t detail = 32;
-    std::vector<std::shared_ptr<const Mesh>> meshes;   // loaded files (mesh dir), index = family id
+    std::vector<std::shared_ptr<const Mesh>> meshes;   // loaded files, index = mesh index
+    double weight_families = 1.0, weight_random = 0.0, weight_meshes = 0.0;  // kMixed
 };
 
 // Draws objects, materials, support/bin and initial drop poses from scene_seed.

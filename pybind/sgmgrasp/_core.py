@@ -15,19 +15,24 @@ if lib.sgg_version_number() // 10000 != EXPECTED_MAJOR:
     )
 
 FAMILY_COUNT = int(lib.sgg_family_count())
+# Ids 0 .. SHAPE_FAMILY_COUNT - 1 are the shape families that family splits divide;
+# RANDOM_FAMILY is the random objects (unions of random convex pieces), never held out.
+SHAPE_FAMILY_COUNT = int(lib.SGG_SHAPE_FAMILY_COUNT)
+RANDOM_FAMILY = int(lib.SGG_FAMILY_RANDOM_CONVEX)
 # Mask values besides the object instances 1..K (enum sgg_mask_value).
 MASK_SUPPORT = int(lib.SGG_MASK_SUPPORT)
 MASK_BIN = int(lib.SGG_MASK_BIN)
 
 _ENUMS = {
     "sensor": {"rc_visard65": lib.SGG_SENSOR_RC_VISARD65, "rc_visard160": lib.SGG_SENSOR_RC_VISARD160},
-    "object_source": {"procedural": lib.SGG_OBJECTS_PROCEDURAL, "mesh_dir": lib.SGG_OBJECTS_MESH_DIR},
+    "object_source": {"procedural": lib.SGG_OBJECTS_PROCEDURAL, "mesh_dir": lib.SGG_OBJECTS_MESH_DIR,
+                      "mixed": lib.SGG_OBJECTS_MIXED},
     "matcher": {"none": lib.SGG_MATCHER_NONE, "sgm": lib.SGG_MATCHER_SGM, "opencv_sgbm": lib.SGG_MATCHER_OPENCV_SGBM},
     "mode": {"sgbm": lib.SGG_SGBM_MODE_SGBM, "hh": lib.SGG_SGBM_MODE_HH,
              "sgbm_3way": lib.SGG_SGBM_MODE_SGBM_3WAY, "hh4": lib.SGG_SGBM_MODE_HH4},
 }
 _NESTED = ("sgm", "sgbm", "annotation")
-_CATEGORIES = ["thin", "spherical", "cylindrical", "polyhedral", "bulky", "tool"]
+_CATEGORIES = ["thin", "spherical", "cylindrical", "polyhedral", "bulky", "tool", "random"]
 
 GRASP_DTYPE = np.dtype(
     [
@@ -291,7 +296,9 @@ class Sample:
         for k in range(self.info.object_count):
             self._check(lib.sgg_sample_object(self._ptr, k, obj))
             out.append({
-                "instance": obj.instance, "family_id": obj.family_id, "params": list(obj.params),
+                "instance": obj.instance, "family_id": obj.family_id,
+                "source": "mesh_dir" if obj.source == lib.SGG_OBJECTS_MESH_DIR else "procedural",
+                "params": list(obj.params),
                 "pose_world": _pose(obj.pose_world), "pose_camera": _pose(obj.pose_camera),
                 "triangle_count": obj.triangle_count, "dark": bool(obj.material_dark),
                 "shiny": bool(obj.material_shiny), "albedo": obj.albedo, "specular": obj.specular,

@@ -12,6 +12,8 @@
 
 #include "annotate.hpp"
 #include "error.hpp"
+#include "procedural.hpp"
+#include "rng.hpp"
 #include "test_scenes.hpp"
 
 using namespace sgg::detail;
@@ -515,6 +517,31 @@ TEST(Annotate, ThreeObjectsNeverShareAGrasp) {
             }
     }
     EXPECT_GE(grasped.size(), 2u);
+}
+
+// The random objects (unions of overlapping convex pieces, hidden faces inside) get
+// grasps that pass the same checks, resting in random orientations on the support.
+TEST(Annotate, RandomObjectsCarryValidGrasps) {
+    int labelled = 0;
+    const AnnotateParams p;
+    for (uint64_t seed = 0; seed < 32; ++seed) {
+        SCOPED_TRACE("seed " + std::to_string(seed));
+        Rng rng(seed);
+        Mesh mesh = make_procedural_object(kRandomFamily, rng).mesh;
+        const Eigen::Quaterniond q = uniform_rotation(rng);
+        mesh.transform(Eigen::Affine3d(q));
+        const double lowest = mesh.bounds().max().z();  // the side facing the support (+z)
+        mesh.transform(pose({0.0, 0.0, kSupportZ - lowest}));
+        TestScene s;
+        s.add_object(mesh, 1);
+        const AnnotateInput& in = s.build();
+        const auto grasps = annotate_grasps(in, p, seed);
+        expect_valid_grasps(in, grasps, p);
+        labelled += !grasps.empty();
+    }
+    // 46 of 64 seeds were labelled when this was written: the large ones (up to 20 cm)
+    // are often wider than the 10 cm gripper in every direction.
+    EXPECT_GE(labelled, 18) << "random objects without a single grasp in most poses";
 }
 
 TEST(Annotate, DeterministicFromSeed) {

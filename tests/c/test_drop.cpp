@@ -84,7 +84,7 @@ sgg_config drop_config(int lo, int hi, bool bin) {
 
 ObjectSource all_families() {
     ObjectSource s;
-    for (int f = 0; f < kFamilyCount; ++f) s.families.push_back(f);
+    for (int f = 0; f < kShapeFamilyCount; ++f) s.families.push_back(f);
     return s;
 }
 
@@ -95,7 +95,7 @@ ObjectSource multipart_source() {
     for (const auto& [name, mesh] : sgg::drop_meshes::multipart_meshes())
         sgg::drop_meshes::write_obj((dir / (name + ".obj")).string(), mesh);
     ObjectSource s;
-    s.from_meshes = true;
+    s.kind = ObjectSource::Kind::kMeshes;
     for (const auto& file : list_mesh_files(dir.string()))
         s.meshes.push_back(std::make_shared<const Mesh>(load_mesh_file(file, 1.0, 0.0, nullptr)));
     return s;
@@ -237,6 +237,13 @@ TEST(Drop, ABallInTheBinRestsOnTheFloorWhereverItLands) {
 TEST(Drop, ProceduralFamiliesRestOnTheirSupport) {
     expect_supported("plane", drop_config(1, 5, false), all_families(), 25, 1);
     expect_supported("bin", drop_config(1, 5, true), all_families(), 25, 2);
+}
+
+TEST(Drop, RandomObjectsRestOnTheirSupport) {
+    ObjectSource random;
+    random.families = {kRandomFamily};
+    expect_supported("random on plane", drop_config(1, 4, false), random, 25, 1);
+    expect_supported("random in bin", drop_config(1, 4, true), random, 25, 2);
 }
 
 TEST(Drop, MultiPartMeshesRestOnTheirSupport) {

@@ -194,7 +194,7 @@ TEST(Physics, AtRestWithoutInterpenetration) {
             c.max_objects = 3;
             c.use_bin = use_bin;
             ObjectSource source;
-            for (int f = 0; f < kFamilyCount; ++f) source.families.push_back(f);
+            for (int f = 0; f < kShapeFamilyCount; ++f) source.families.push_back(f);
             Scene scene = build_scene(scene_params_of(c), source, seed);
             simulate_drop(scene, physics_params_of(c), device);
             EXPECT_TRUE(scene.settled) << "seed " << seed << " bin " << use_bin;

@@ -191,10 +191,13 @@ TEST(Procedural, CupWallIsTheOuterFrustumMinusItsOffsetInside) {
     }
 }
 
-TEST(Procedural, CategoriesCoverAllSixKinds) {
+TEST(Procedural, CategoriesCoverAllSevenKinds) {
     std::set<ShapeCategory> seen;
     for (int32_t family = 0; family < kFamilyCount; ++family) seen.insert(family_info(family).category);
-    EXPECT_EQ(seen.size(), 6u);
+    EXPECT_EQ(seen.size(), 7u);
+    EXPECT_EQ(family_info(kRandomFamily).category, ShapeCategory::kRandom);
+    for (int32_t family = 0; family < kShapeFamilyCount; ++family)  // the split families
+        EXPECT_NE(family_info(family).category, ShapeCategory::kRandom);
 }
 
 TEST(Procedural, RejectsOutOfRangeFamilyAndDetail) {

@@ -17,9 +17,12 @@ def gen():
 def test_version_and_families():
     assert sgmgrasp.version() == sgmgrasp.__version__
     names = sgmgrasp.family_names()
-    assert len(names) == sgmgrasp.FAMILY_COUNT == 49
-    assert len(set(names)) == 49
-    assert set(sgmgrasp.family_categories()) == {"thin", "spherical", "cylindrical", "polyhedral", "bulky", "tool"}
+    assert len(names) == sgmgrasp.FAMILY_COUNT == 50
+    assert len(set(names)) == 50
+    assert sgmgrasp.SHAPE_FAMILY_COUNT == 49 and sgmgrasp.RANDOM_FAMILY == 49
+    categories = sgmgrasp.family_categories()
+    assert set(categories[:49]) == {"thin", "spherical", "cylindrical", "polyhedral", "bulky", "tool"}
+    assert names[49] == "random_convex" and categories[49] == "random"
 
 
 def test_default_config_round_trips():
@@ -64,7 +67,7 @@ def test_sample_metadata(gen):
     (obj,) = s.objects
     # pose_camera = inverse(camera_pose) @ pose_world
     np.testing.assert_allclose(np.linalg.inv(pose) @ obj["pose_world"], obj["pose_camera"], atol=1e-9)
-    assert 0 <= obj["family_id"] < 49
+    assert 0 <= obj["family_id"] < 49 and obj["source"] == "procedural"
     g = s.grasps
     assert g.dtype.names[:3] == ("center_x", "center_y", "angle")
     if len(g):
@@ -162,3 +165,46 @@ def test_matcher_on_a_user_pair():
     with sgmgrasp.Matcher({"matcher": "opencv_sgbm", "sgbm": {"num_disparities": 32}}) as m:
         d = m.compute(left, right)
     assert (np.abs(d[5:-5, 40:-5] - 12) < 1.0).mean() > 0.9
+
+
+def _write_box(folder, name, half):
+    v = [(x, y, z) for z in (-half[2], half[2]) for y in (-half[1], half[1]) for x in (-half[0], half[0])]
+    faces = [(1, 3, 4, 2), (5, 6, 8, 7), (1, 2, 6, 5), (3, 7, 8, 4), (1, 5, 7, 3), (2, 4, 8, 6)]
+    lines = [f"v {x} {y} {z}" for x, y, z in v] + [f"f {a} {b} {c} {d}" for a, b, c, d in faces]
+    folder.mkdir(exist_ok=True)
+    (folder / name).write_text("\n".join(lines) + "\n")
+
+
+def test_mixed_source_draws_families_random_objects_and_meshes_of_several_folders(tmp_path):
+    _write_box(tmp_path / "a", "box.obj", (0.02, 0.015, 0.01))
+    _write_box(tmp_path / "b", "slab.obj", (0.03, 0.02, 0.005))
+    config = {**SMALL_CONFIG, "min_objects": 3, "max_objects": 3, "object_source": "mixed",
+              "families": [9, 23], "source_weight_families": 1.0, "source_weight_random": 1.0,
+              "source_weight_meshes": 1.0, "mesh_dir": f"{tmp_path / 'a'}:{tmp_path / 'b'}",
+              "matcher": "none", "annotate": 0}
+    seen = set()
+    with sgmgrasp.Generator(config) as g:
+        assert g.mesh_count == 2   # the files of both folders, in that order
+        for seed in range(12):
+            for obj in g.generate(seed).objects:
+                if obj["source"] == "mesh_dir":
+                    assert obj["family_id"] in (0, 1)
+                    seen.add(("mesh", obj["family_id"], obj["triangle_count"]))
+                else:
+                    assert obj["family_id"] in (9, 23, sgmgrasp.RANDOM_FAMILY)
+                    seen.add(("random" if obj["family_id"] == sgmgrasp.RANDOM_FAMILY else "family",))
+        a, b = g.generate(5), g.generate(5)
+        np.testing.assert_array_equal(a.depth_gt, b.depth_gt)
+    assert {("family",), ("random",), ("mesh", 0, 12), ("mesh", 1, 12)} <= seen
+
+
+def test_mixed_source_needs_a_positive_weight_and_a_folder_for_meshes():
+    with pytest.raises(ValueError, match="source_weight_families, source_weight_random and source_weight_meshes"):
+        sgmgrasp.validate_config({"object_source": "mixed", "source_weight_families": 0.0})
+    with pytest.raises(ValueError, match="mesh_dir must name a directory when object_source is SGG_OBJECTS_MIXED"):
+        sgmgrasp.validate_config({"object_source": "mixed", "source_weight_meshes": 1.0})
+    with pytest.raises(ValueError, match="source_weight_random"):
+        sgmgrasp.validate_config({"source_weight_random": -1.0})
+    # Random objects alone, through the family mask.
+    with sgmgrasp.Generator({**SMALL_CONFIG, "families": [sgmgrasp.RANDOM_FAMILY]}) as g:
+        assert g.generate(1).objects[0]["family_id"] == sgmgrasp.RANDOM_FAMILY

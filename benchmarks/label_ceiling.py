@@ -14,32 +14,20 @@ more in rc_visard's 320 x 240 Medium mode than at 640 x 480.
 
 import argparse
 
-import numpy as np
-import scipy.ndimage
 import torch
 from tqdm import tqdm
 
 from torch_data.dataset import RcStreamDataset
-from torch_data.evaluation import batch_iou_success
+from torch_data.evaluation import target_ceiling
 from torch_data.recipes import RECIPES
-from torch_data.targets import TARGET_MAPS
 
 
 
 def ceiling(dataset, count, sigmas, workers):
     """{sigma: successes} over ``count`` samples of ``dataset`` (0 = the sharp maps)."""
     dataset.length = count
-    successes = {sigma: 0 for sigma in sigmas}
     loader = torch.utils.data.DataLoader(dataset, batch_size=None, num_workers=workers)
-    for item in tqdm(loader, total=count, leave=False):
-        for sigma in sigmas:
-            maps = [item[key][0].numpy().astype(np.float64) for key in TARGET_MAPS]
-            if sigma:
-                maps = [scipy.ndimage.gaussian_filter(m, sigma) for m in maps]
-            maps = [torch.from_numpy(m[None, None].astype(np.float32)) for m in maps]
-            successes[sigma] += batch_iou_success(maps, item['grasps'][None],
-                                                  item['num_grasps'][None])[0]
-    return successes
+    return target_ceiling(tqdm(loader, total=count, leave=False), sigmas)
 
 
 def main(argv=None):

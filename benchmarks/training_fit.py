@@ -30,7 +30,8 @@ from torch_data.evaluation import evaluate_held_out
 from torch_data.models import GGCNN
 from torch_data.recipes import RECIPES
 from torch_data.cache import CachedSamples, make_loader
-from torch_data.train import describe_misses, train
+from torch_data.evaluation import describe_misses
+from torch_data.train import train
 
 
 def evenly_spaced(count, limit):

@@ -22,6 +22,17 @@ def make_loader(dataset, batch_size, workers, shuffle=False, seed=0):
                       persistent_workers=workers > 0)
 
 
+def endless_batches(loader):
+    """Endless batches: restarts a finite loader when it runs out."""
+    while True:
+        empty = True
+        for batch in loader:
+            empty = False
+            yield batch
+        if empty:
+            raise ValueError("the training dataset yielded no batch")
+
+
 class CachedSamples(torch.utils.data.Dataset):
     """``count`` items of a dataset, generated once on ``workers`` DataLoader workers and kept
     in memory (each worker's tensors are copied out, so no shared-memory handle stays open).

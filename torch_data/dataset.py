@@ -24,6 +24,7 @@ import torch
 from torch.utils.data import IterableDataset
 
 from .sharding import distributed_rank_world, shard_indices, shard_info, shard_length
+from .sources import mesh_folders, parse_sources, sources_config
 from .splits import SPLIT_TAGS, UINT64_MAX, family_split, hash64, sample_seed
 from .targets import (TARGET_MAPS, crop_window, draw_targets, grasp_to_rectangle, normalise_depth,
                       ranked_quality)
@@ -78,6 +79,9 @@ class RcStreamDataset(IterableDataset):
         quality_floor: the ``pos`` target of each rectangle by its rank in the annotator's
             score (``targets.ranked_quality``): 1 for the best, ``quality_floor`` for the worst.
             1.0 (the paper's recipe) is GG-CNN's map, 1 on every rectangle.
+        sources: None (the split's families only) or weights per object over 'families',
+            'random' (random objects, training only) and 'meshes' (``torch_data.sources``).
+        mesh_dirs: a folder or a list of folders of mesh files, for ``sources['meshes']``.
         config: extra native configuration keys (e.g. width/height).
 
     Each item is a dict of tensors: ``x`` (1, crop, crop) normalised depth; ``pos``, ``cos``,
@@ -89,7 +93,7 @@ class RcStreamDataset(IterableDataset):
     def __init__(self, seed=0, *, sensor='rc_visard65', objects=(1, 1), length=None, crop=300,
                  crop_mode='center', output='ggcnn', split='train', test_families=None,
                  bin=False, views_per_scene=1, max_grasps=64, require_grasps=True,
-                 best_last=False, quality_floor=1.0, config=None):
+                 best_last=False, quality_floor=1.0, sources=None, mesh_dirs=None, config=None):
         super().__init__()
         if not 0 <= int(seed) <= UINT64_MAX:
             raise ValueError(f"seed must lie in [0, 2**64), got {seed}")
@@ -114,13 +118,16 @@ class RcStreamDataset(IterableDataset):
             test_families = family_split(0)[1]
         test_families = sorted({int(f) for f in test_families})
         import sgmgrasp
-        if not test_families or not all(0 <= f < sgmgrasp.FAMILY_COUNT for f in test_families):
-            raise ValueError(f"test_families must be non-empty ids in [0, "
-                             f"{sgmgrasp.FAMILY_COUNT}), got {test_families}")
+        if not test_families or not all(0 <= f < sgmgrasp.SHAPE_FAMILY_COUNT for f in test_families):
+            raise ValueError(f"test_families must be non-empty shape family ids in [0, "
+                             f"{sgmgrasp.SHAPE_FAMILY_COUNT}), got {test_families}")
         families = test_families if split == 'test' else \
-            [f for f in range(sgmgrasp.FAMILY_COUNT) if f not in test_families]
+            [f for f in range(sgmgrasp.SHAPE_FAMILY_COUNT) if f not in test_families]
         if not families:
             raise ValueError("test_families leaves no training family")
+        self.sources = parse_sources(sources, split)
+        self.mesh_dirs = tuple(mesh_folders(mesh_dirs))
+        native_sources = sources_config(self.sources, self.mesh_dirs)
 
         self.seed = int(seed)
         self.sensor = sensor
@@ -142,7 +149,7 @@ class RcStreamDataset(IterableDataset):
         self.native_config.update({
             'sensor': sensor, 'min_objects': min_objects, 'max_objects': max_objects,
             'family_mask': sum(1 << f for f in families), 'use_bin': int(self.bin),
-            'views_per_scene': self.views_per_scene, 'threads': 1,
+            'views_per_scene': self.views_per_scene, 'threads': 1, **native_sources,
         })
         self.epoch = 0
         self._generator = None
@@ -247,9 +254,11 @@ class RcStreamDataset(IterableDataset):
     def _full_extras(self, sample, depth):
         max_objects = self.objects[1]
         families = np.full(max_objects, -1, dtype=np.int64)
+        is_mesh = np.zeros(max_objects, dtype=bool)
         poses = np.zeros((max_objects, 4, 4), dtype=np.float64)
         for k, obj in enumerate(sample.objects[:max_objects]):
-            families[k] = obj['family_id']
+            families[k] = obj['family_id']   # the mesh's index among mesh_dirs' files where is_mesh
+            is_mesh[k] = obj['source'] == 'mesh_dir'
             poses[k] = obj['pose_camera']
         return {
             'left': torch.from_numpy(np.array(sample.left)),
@@ -261,6 +270,7 @@ class RcStreamDataset(IterableDataset):
             'intrinsics': {k: float(v) for k, v in sample.intrinsics.items()},
             'camera_pose': torch.from_numpy(np.array(sample.camera_pose, dtype=np.float64)),
             'object_family': torch.from_numpy(families),
+            'object_is_mesh': torch.from_numpy(is_mesh),
             'object_pose_camera': torch.from_numpy(poses),
             'num_objects': torch.tensor(min(len(sample.objects), max_objects)),
         }
@@ -274,9 +284,12 @@ class RcStreamDataset(IterableDataset):
                  f"max_grasps={self.max_grasps}, best_last={self.best_last}, "
                  f"quality_floor={self.quality_floor},",
                  f"    test_families={list(self.test_families)},"]
+        if self.sources is not None:
+            lines.append(f"    sources={self.sources}, mesh_dirs={list(self.mesh_dirs)},")
         extra = {k: v for k, v in self.native_config.items()
                  if k not in ('sensor', 'min_objects', 'max_objects', 'family_mask', 'use_bin',
-                              'views_per_scene', 'threads')}
+                              'views_per_scene', 'threads', 'object_source', 'mesh_dir')
+                 and not k.startswith('source_weight_')}
         if extra:
             lines.append(f"    config={extra},")
         lines.append(")")

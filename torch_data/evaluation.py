@@ -16,11 +16,12 @@ calls, scikit-image:
 """
 
 import numpy as np
+import scipy.ndimage
 import skimage.feature
 import skimage.filters
 import torch
 
-from .targets import (WIDTH_SCALE, grasp_to_rectangle, polygon, rectangle_angle,
+from .targets import (TARGET_MAPS, WIDTH_SCALE, grasp_to_rectangle, polygon, rectangle_angle,
                       rectangle_length)
 
 Q_SIGMA = 2.0
@@ -192,6 +193,31 @@ def evaluate_held_out(model, loader, device='cpu', precision='fp32', keep=0, max
                for name, values in zip(('centre_error_px', 'angle_error_deg', 'opening_ratio'),
                                        zip(*misses) if misses else ((), (), ()))},
             'samples': kept}
+
+
+def target_ceiling(items, sigmas):
+    """{sigma: successes} of the items' own target maps (pos, cos, sin, width, as drawn for
+    training) under GG-CNN's rule, as they are (sigma 0) and smoothed with a Gaussian of each
+    other sigma in pixels: what a perfect network, or a perfect but blurred one, would score."""
+    successes = {sigma: 0 for sigma in sigmas}
+    for item in items:
+        for sigma in sigmas:
+            maps = [item[key][0].numpy().astype(np.float64) for key in TARGET_MAPS]
+            if sigma:
+                maps = [scipy.ndimage.gaussian_filter(m, sigma) for m in maps]
+            maps = [torch.from_numpy(m[None, None].astype(np.float32)) for m in maps]
+            successes[sigma] += batch_iou_success(maps, item['grasps'][None],
+                                                  item['num_grasps'][None])[0]
+    return successes
+
+
+def describe_misses(entry):
+    """How an evaluation's detections miss their nearest ground truth (median centre, angle and
+    opening errors of ``evaluate_held_out``), or '' when nothing was detected."""
+    if not entry['detected']:
+        return ''
+    return (f"centre {entry['centre_error_px']:.1f} px, angle {entry['angle_error_deg']:.0f} "
+            f"deg, opening x{entry['opening_ratio']:.2f}")
 
 
 def evaluate_iou(model, loader, device='cpu', max_samples=None):

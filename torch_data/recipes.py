@@ -50,6 +50,9 @@ class Recipe:
     # The training maps' quality (pos) by the rectangle's rank in the annotator's score: 1 for
     # the best, this for the worst (RcStreamDataset quality_floor); 1.0 = GG-CNN's binary map.
     quality_floor: float = 1.0
+    # The share of training objects that are random objects (unions of random convex pieces,
+    # RcStreamDataset sources); the rest are the training families. 0 = families only.
+    random_fraction: float = 0.0
     # 0: every training item is a fresh sample of the stream; N > 0: N samples are generated
     # once and the training reshuffles them every pass.
     cache: int = 12000
@@ -67,7 +70,11 @@ class Recipe:
 
     def stream_options(self):
         """The keyword arguments of the training ``RcStreamDataset`` this recipe sets."""
-        return {'best_last': self.best_last, 'quality_floor': self.quality_floor}
+        sources = None
+        if self.random_fraction > 0:
+            sources = {'families': 1.0 - self.random_fraction, 'random': self.random_fraction}
+        return {'best_last': self.best_last, 'quality_floor': self.quality_floor,
+                'sources': sources}
 
     def training_options(self):
         """The keyword arguments of ``torch_data.train.train`` this recipe sets."""

@@ -40,7 +40,10 @@ def sample_seed(seed, split, index, epoch=0, attempt=0, views_per_scene=1):
 
 
 def family_split(run=0):
-    """(train_ids, test_ids) for evaluation run ``run``: 10 held-out of the 49 families.
+    """(train_ids, test_ids) for evaluation run ``run``: 10 held-out of the 49 shape families.
+
+    The random objects (``sgmgrasp.RANDOM_FAMILY``) are in neither list: they are a source of
+    training objects (``RcStreamDataset(sources=...)``), never held out.
 
     Held-out families are picked round-robin over the categories (``sgmgrasp.family_categories``)
     so the test set covers as many categories as possible, like the paper's Table II; within a
@@ -50,7 +53,7 @@ def family_split(run=0):
     import sgmgrasp
     if run < 0:
         raise ValueError(f"run must be >= 0, got {run}")
-    categories = sgmgrasp.family_categories()
+    categories = sgmgrasp.family_categories()[:sgmgrasp.SHAPE_FAMILY_COUNT]
     by_category = {}
     for family, category in enumerate(categories):
         by_category.setdefault(category, []).append(family)

@@ -24,34 +24,15 @@ import torch
 from tqdm import tqdm
 
 from .augment import random_dihedral
-from .cache import CachedSamples, make_loader
-from .evaluation import evaluate_held_out, precision_autocast
+from .cache import CachedSamples, endless_batches, make_loader
+from .evaluation import describe_misses, evaluate_held_out, precision_autocast
 from .models import GGCNN
+from .outside import OUTSIDE_SETS, format_outside, score_outside
 from .plots import save_curves, save_predictions
 from .recipes import RECIPES
 from .targets import TARGET_MAPS
 
 LR_SCHEDULES = ('constant', 'cosine')
-
-
-def _batches(loader):
-    """Endless batches: restarts a finite loader when it runs out."""
-    while True:
-        empty = True
-        for batch in loader:
-            empty = False
-            yield batch
-        if empty:
-            raise ValueError("the training dataset yielded no batch")
-
-
-def describe_misses(entry):
-    """How an evaluation's detections miss their nearest ground truth (median centre, angle and
-    opening errors of ``evaluate_held_out``), or '' when nothing was detected."""
-    if not entry['detected']:
-        return ''
-    return (f"centre {entry['centre_error_px']:.1f} px, angle {entry['angle_error_deg']:.0f} "
-            f"deg, opening x{entry['opening_ratio']:.2f}")
 
 
 def _misses(entry):
@@ -89,7 +70,7 @@ def train(model, train_loader, val_loader, *, epochs=30, batches_per_epoch=1000,
         if lr_schedule == 'cosine' else None
     augmentation = torch.Generator().manual_seed(seed)
     eval_every = eval_every or batches_per_epoch
-    batches = _batches(train_loader)
+    batches = endless_batches(train_loader)
     history, samples, train_seconds, eval_seconds = [], 0, 0.0, 0.0
     if out_dir:
         os.makedirs(out_dir, exist_ok=True)
@@ -169,6 +150,12 @@ def build_parser():
     data.add_argument('--quality-floor', type=float, default=None,
                       help='quality target of the worst-ranked training rectangle, the best '
                            'being 1 (1: GG-CNN\'s binary map)')
+    data.add_argument('--random-fraction', type=float, default=None,
+                      help='share of training objects that are random objects (unions of '
+                           'random convex pieces); the rest are the training families')
+    data.add_argument('--outside-scenes', type=int, default=0,
+                      help='after training, score the model on this many scenes of each '
+                           'outside-shape set (torch_data.outside); 0 = skip')
     data.add_argument('--val-samples', type=int, default=200,
                       help='size of the fixed held-out validation set')
     data.add_argument('--workers', type=int, default=2, help='DataLoader workers')
@@ -207,13 +194,15 @@ def resolve_recipe(args):
     overrides = {name: getattr(args, name) for name in ('crop', 'cache', 'batch_size', 'lr',
                                                        'positive_weight', 'width_weight',
                                                        'balance_crops', 'augment', 'lr_schedule',
-                                                       'quality_floor')
+                                                       'quality_floor', 'random_fraction')
                  if getattr(args, name) is not None}
     recipe = RECIPES[args.recipe].with_changes(**overrides)
     if recipe.cache < 0:
         raise SystemExit("--cache must be >= 0")
     if not 0.0 < recipe.quality_floor <= 1.0:
         raise SystemExit(f"--quality-floor must lie in (0, 1], got {recipe.quality_floor}")
+    if not 0.0 <= recipe.random_fraction <= 1.0:
+        raise SystemExit(f"--random-fraction must lie in [0, 1], got {recipe.random_fraction}")
     return recipe
 
 
@@ -268,8 +257,6 @@ def run(args):
                'generated': {'held_out': len(held_out), 'training': cached_training},
                'generated_per_second': generated / generation if generation else 0.0,
                **result}
-    with open(os.path.join(args.out, 'history.json'), 'w') as handle:
-        json.dump({'args': vars(args), **summary}, handle, indent=2)
     print(f"stages: generation {timings['generation_s']:.1f} s ({len(held_out)} held-out + "
           f"{cached_training} training samples, "
           f"{summary['generated_per_second']:.1f} samples/s), training "
@@ -278,6 +265,13 @@ def run(args):
           f"({result['samples']} samples in {result['train_seconds']:.1f} s)")
     print(f"final held-out IoU success: {final['correct']}/{final['total']} = "
           f"{100 * final['iou_success']:.1f}%")
+    if args.outside_scenes:
+        summary['outside'] = score_outside(model, recipe, OUTSIDE_SETS, args.outside_scenes,
+                                           args.val_seed, os.path.join(args.out, 'outside_meshes'),
+                                           args.workers, device, progress)
+        print("\n".join(format_outside(summary['outside'])))
+    with open(os.path.join(args.out, 'history.json'), 'w') as handle:
+        json.dump({'args': vars(args), **summary}, handle, indent=2)
     print(f"wrote {args.out}/curves.png, {args.out}/predictions.png")
     return summary
 

@@ -53,11 +53,11 @@ def test_sample_seed_is_documented_hash_and_splits_differ():
 
 
 def test_family_split_holds_out_ten_covering_categories():
-    categories = sgmgrasp.family_categories()
+    categories = sgmgrasp.family_categories()[:sgmgrasp.SHAPE_FAMILY_COUNT]
     for run in range(3):
         train, test = family_split(run)
-        assert len(test) == 10 and len(train) == sgmgrasp.FAMILY_COUNT - 10
-        assert sorted(train + test) == list(range(sgmgrasp.FAMILY_COUNT))
+        assert len(test) == 10 and len(train) == sgmgrasp.SHAPE_FAMILY_COUNT - 10
+        assert sorted(train + test) == list(range(sgmgrasp.SHAPE_FAMILY_COUNT))  # never the random family
         assert len({categories[f] for f in test}) == min(10, len(set(categories)))
     assert family_split(0) != family_split(1)
 
@@ -283,3 +283,33 @@ def test_views_per_scene_groups_consecutive_indices_into_one_scene():
     a, b = ds.native_sample(0)[0], ds.native_sample(1)[0]
     np.testing.assert_allclose(a.objects[0]['pose_world'], b.objects[0]['pose_world'])
     assert not np.allclose(a.camera_pose, b.camera_pose)
+
+
+def test_sources_mix_training_families_with_random_objects():
+    ds = small_dataset(length=6, output='full', objects=(2, 2), sources={'families': 1, 'random': 1})
+    families = torch.cat([item['object_family'] for item in ds]).tolist()
+    train, _ = family_split(0)
+    assert sgmgrasp.RANDOM_FAMILY in families
+    assert any(f in train for f in families)
+    assert all(f in train or f == sgmgrasp.RANDOM_FAMILY for f in families)
+    again = small_dataset(length=6, output='full', objects=(2, 2), sources={'families': 1, 'random': 1})
+    for a, b in zip(ds, again):
+        assert torch.equal(a['depth'], b['depth'])
+    plain = small_dataset(length=2, output='full')
+    families_only = small_dataset(length=2, output='full', sources={'families': 1})
+    for a, b in zip(plain, families_only):   # the same objects through the mixed source
+        assert torch.equal(a['object_family'], b['object_family'])
+
+
+@pytest.mark.parametrize("kwargs,match", [
+    ({'sources': {'random': 1}, 'split': 'test'}, "training source"),
+    ({'sources': {'families': 0}}, "positive"),
+    ({'sources': {'shapes': 1}}, "unknown source 'shapes'"),
+    ({'sources': {'random': -1}}, r"sources\['random'\]"),
+    ({'sources': {'meshes': 1}}, "needs mesh_dirs"),
+    ({'mesh_dirs': '/tmp'}, "mesh_dirs needs sources"),
+    ({'sources': {'families': 1}, 'mesh_dirs': '/tmp'}, "sources\\['meshes'\\] is 0"),
+])
+def test_bad_sources_are_rejected(kwargs, match):
+    with pytest.raises(ValueError, match=match):
+        small_dataset(**kwargs)

@@ -311,7 +311,11 @@ def test_train_cli_options_override_the_recipe():
     assert paper.training_options() == {'lr': 1e-3, 'positive_weight': 1.0, 'width_weight': 1.0,
                                         'balance_crops': False, 'augment': False,
                                         'lr_schedule': 'constant'}
-    assert paper.stream_options() == {'best_last': False, 'quality_floor': 1.0}
+    assert paper.stream_options() == {'best_last': False, 'quality_floor': 1.0, 'sources': None}
+    mixed = resolve_recipe(parser.parse_args(['--random-fraction', '0.25']))
+    assert mixed.stream_options()['sources'] == {'families': 0.75, 'random': 0.25}
+    with pytest.raises(SystemExit, match="random-fraction"):
+        resolve_recipe(parser.parse_args(['--random-fraction', '1.5']))
 
 
 def _benchmark_script(name):

@@ -10,6 +10,7 @@
 #include "annotate_fingers.hpp"
 #include "error.hpp"
 #include "rng.hpp"
+#include "sgmgrasp.h"
 
 namespace sgg::detail {
 
@@ -233,8 +234,8 @@ void validate_input(const AnnotateInput& in) {
     if (!in.scene) throw Error(kNullPointer, "annotate: input scene is NULL");
     if (!in.mask) throw Error(kNullPointer, "annotate: input mask is NULL");
     const Intrinsics& k = in.intrinsics;
-    check_range("annotate.intrinsics.width", k.width, 1, 1 << 15);
-    check_range("annotate.intrinsics.height", k.height, 1, 1 << 15);
+    check_range("annotate.intrinsics.width", k.width, 1, SGG_MAX_IMAGE_SIDE);
+    check_range("annotate.intrinsics.height", k.height, 1, SGG_MAX_IMAGE_SIDE);
     check_range("annotate.intrinsics.fx", k.fx, 1e-6, 1e9);
     check_range("annotate.intrinsics.fy", k.fy, 1e-6, 1e9);
     std::vector<int32_t> ids;
@@ -267,23 +268,12 @@ float finger_clearance(float distance, const AnnotateParams& p) {
 }
 
 void validate_annotate_params(const AnnotateParams& p) {
-    check_range("annotate.candidates_per_object", p.candidates_per_object, 2, 4096);
-    check_range("annotate.friction", p.friction, 1e-3f, 10.0f);
-    check_range("annotate.normal_tolerance_deg", p.normal_tolerance_deg, 0.0f, 90.0f);
-    check_range("annotate.line_tolerance_deg", p.line_tolerance_deg, 0.0f, 90.0f);
-    check_range("annotate.gripper_max_opening", p.gripper_max_opening, 1e-3f, 2.0f);
-    check_range("annotate.finger_width", p.finger_width, 1e-4f, 0.5f);
-    check_range("annotate.finger_thickness", p.finger_thickness, 1e-4f, 0.5f);
-    check_range("annotate.opening_margin", p.opening_margin, 0.0f, 4.0f);
-    check_range("annotate.jaw_fraction", p.jaw_fraction, 0.01f, 4.0f);
-    check_range("annotate.tiles_x", p.tiles_x, 1, 4096);
-    check_range("annotate.tiles_y", p.tiles_y, 1, 4096);
-    check_range("annotate.weight_distance", p.weight_distance, 0.0f, 1e3f);
-    check_range("annotate.weight_antipodality", p.weight_antipodality, 0.0f, 1e3f);
-    check_range("annotate.max_grasps", p.max_grasps, 1, 1 << 20);
+#define SGG_CHECK(field, lo, hi) SGG_CHECK_BOUND(p, "annotation.", field, lo, hi)
+    SGG_ANNOTATE_BOUNDS(SGG_CHECK)
+#undef SGG_CHECK
     if (!(p.min_opening >= 0.0f && p.min_opening < p.gripper_max_opening))
-        throw Error(kInvalidArgument, "annotate.min_opening = " + std::to_string(p.min_opening) +
-                                          " is out of range [0, annotate.gripper_max_opening = " +
+        throw Error(kInvalidArgument, "annotation.min_opening = " + std::to_string(p.min_opening) +
+                                          " is out of range [0, annotation.gripper_max_opening = " +
                                           std::to_string(p.gripper_max_opening) + ")");
 }
 

@@ -68,7 +68,20 @@ struct AnnotateParams {
     float min_opening = 0.006f;
 };
 
-// Throws Error(kInvalidArgument, "annotate.<field> = v is out of range [lo, hi]").
+// The inclusive range of each interval field, written once: the stage's validator and the
+// config table under "annotation." (config.cpp: sgg_config_validate, sgg_config_field_*) both expand this list.
+// Rules between fields or on steps stay in the validator.
+#define SGG_ANNOTATE_BOUNDS(X)                                                             \
+    X(candidates_per_object, 2, 4096) X(friction, 1e-3, 10.0)                              \
+    X(normal_tolerance_deg, 0.0, 90.0) X(line_tolerance_deg, 0.0, 90.0)                    \
+    X(gripper_max_opening, 1e-3, 2.0) X(finger_width, 1e-4, 0.5) X(finger_thickness, 1e-4, 0.5) \
+    X(opening_margin, 0.0, 4.0) X(jaw_fraction, 0.01, 4.0) X(tiles_x, 1, 4096)             \
+    X(tiles_y, 1, 4096) X(weight_distance, 0.0, 1e3) X(weight_antipodality, 0.0, 1e3)     \
+    X(max_grasps, 1, 1 << 20)
+
+// Throws Error(kInvalidArgument, "annotation.<field> = v is out of range [lo, hi]"), the
+// field named as in sgg_config: the SGG_ANNOTATE_BOUNDS ranges, then
+// 0 <= min_opening < gripper_max_opening.
 void validate_annotate_params(const AnnotateParams& p);
 
 // The fingers never touch the surface before closing, whatever opening_margin says.

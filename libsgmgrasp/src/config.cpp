@@ -94,7 +94,7 @@ sgg_config default_config() {
     c.max_objects = scene.max_objects;
     c.object_source = SGG_OBJECTS_PROCEDURAL;
     c.family_mask = (uint64_t(1) << kShapeFamilyCount) - 1;
-    c.procedural_detail = 32;
+    c.procedural_detail = ObjectSource{}.detail;
     c.mesh_dir = nullptr;
     c.source_weight_families = 1.0;
     c.source_weight_random = 0.0;
@@ -122,10 +122,11 @@ sgg_config default_config() {
     c.camera_tilt_max_deg = view.camera_tilt_max_deg;
     c.camera_tilt_max_bin_deg = view.camera_tilt_max_bin_deg;
     c.camera_aim_jitter_m = view.camera_aim_jitter_m;
-    c.projector_power = 1.0;
-    c.projector_fill = 0.5;
-    c.projector_dot_px = 2.5;
-    c.projector_pattern_seed = 0x5eed0f5eedull;
+    const ProjectorParams projector;
+    c.projector_power = projector.power;
+    c.projector_fill = projector.fill;
+    c.projector_dot_px = projector.dot_px;
+    c.projector_pattern_seed = projector.pattern_seed;
     const RenderSettings render;
     c.second_light = render.second_light;
     c.second_light_power = render.second_light_power;
@@ -166,7 +167,7 @@ namespace {
     X(min_objects, 1, SGG_MAX_OBJECTS, kAlways)                     \
     X(max_objects, 1, SGG_MAX_OBJECTS, kAlways)                     \
     X(object_source, SGG_OBJECTS_PROCEDURAL, SGG_OBJECTS_MIXED, kAlways) \
-    X(procedural_detail, 8, 128, kAlways)                           \
+    X(procedural_detail, kMinDetail, kMaxDetail, kAlways)           \
     X(source_weight_families, 0.0, 1e6, kAlways)                    \
     X(source_weight_random, 0.0, 1e6, kAlways)                      \
     X(source_weight_meshes, 0.0, 1e6, kAlways)                      \
@@ -208,48 +209,14 @@ namespace {
     X(threads, 1, SGG_MAX_THREADS, kAlways)                         \
     X(matcher, SGG_MATCHER_NONE, SGG_MATCHER_OPENCV_SGBM, kAlways)  \
     X(annotate, 0, 1, kAlways)                                      \
-    X(sgm.min_disparity, 0, 512, kSgm)                              \
-    X(sgm.num_disparities, 16, 256, kSgm)                           \
-    X(sgm.census_width, 5, 9, kSgm)                                 \
-    X(sgm.census_height, 5, 7, kSgm)                                \
-    X(sgm.bt_weight, 0.0, 4.0, kSgm)                                \
-    X(sgm.paths, 3, 16, kSgm)                                       \
-    X(sgm.p1, 1, kSgmMaxP2, kSgm)                                   \
-    X(sgm.p2, 1, kSgmMaxP2, kSgm)                                   \
     X(sgm.p2_adaptive, 0, 1, kSgm)                                  \
-    X(sgm.uniqueness_ratio, 0.0, 0.5, kSgm)                         \
     X(sgm.lr_check, 0, 1, kSgm)                                     \
-    X(sgm.lr_max_diff, 0, 16, kSgm)                                 \
-    X(sgm.segment_min_size, 0, 1000000, kSgm)                       \
-    X(sgm.segment_max_diff, 0.0, 16.0, kSgm)                        \
     X(sgm.median3, 0, 1, kSgm)                                      \
     X(sgm.subpixel, 0, 1, kSgm)                                     \
-    X(sgm.match_left_strip, 0, 1, kSgm)                             \
-    X(sgbm.mode, SGG_SGBM_MODE_SGBM, SGG_SGBM_MODE_HH4, kSgbm)      \
-    X(sgbm.min_disparity, 0, 512, kSgbm)                            \
-    X(sgbm.num_disparities, 16, 256, kSgbm)                         \
-    X(sgbm.block_size, 1, 11, kSgbm)                                \
-    X(sgbm.p1, 1, 16383, kSgbm)                                     \
-    X(sgbm.p2, 2, 16384, kSgbm)                                     \
-    X(sgbm.disp12_max_diff, -1, 16, kSgbm)                          \
-    X(sgbm.pre_filter_cap, 1, 63, kSgbm)                            \
-    X(sgbm.uniqueness_ratio, 0, 50, kSgbm)                          \
-    X(sgbm.speckle_window_size, 0, 1000000, kSgbm)                  \
-    X(sgbm.speckle_range, 1, 16, kSgbm)                             \
-    X(annotation.candidates_per_object, 2, 4096, kAnnotate)         \
-    X(annotation.friction, 1e-3, 10.0, kAnnotate)                   \
-    X(annotation.normal_tolerance_deg, 0.0, 90.0, kAnnotate)        \
-    X(annotation.line_tolerance_deg, 0.0, 90.0, kAnnotate)          \
-    X(annotation.gripper_max_opening, 1e-3, 2.0, kAnnotate)         \
-    X(annotation.finger_width, 1e-4, 0.5, kAnnotate)                \
-    X(annotation.finger_thickness, 1e-4, 0.5, kAnnotate)            \
-    X(annotation.opening_margin, 0.0, 4.0, kAnnotate)               \
-    X(annotation.jaw_fraction, 0.01, 4.0, kAnnotate)                \
-    X(annotation.tiles_x, 1, 4096, kAnnotate)                       \
-    X(annotation.tiles_y, 1, 4096, kAnnotate)                       \
-    X(annotation.weight_distance, 0.0, 1e3, kAnnotate)              \
-    X(annotation.weight_antipodality, 0.0, 1e3, kAnnotate)          \
-    X(annotation.max_grasps, 1, 1 << 20, kAnnotate)
+    X(sgm.match_left_strip, 0, 1, kSgm)
+// ... then the stages' interval fields, from their own bounds lists (SGG_SGM_BOUNDS in
+// sgm.hpp, SGG_SGBM_BOUNDS in sgbm_opencv.hpp, SGG_ANNOTATE_BOUNDS in annotate.hpp), which
+// their validators expand too: each range is written once.
 
 enum FieldGroup { kAlways, kSgm, kSgbm, kAnnotate };
 
@@ -273,6 +240,15 @@ void check_table(const sgg_config& c) {
         check_range<T>(#field, c.field, T(lo), T(hi));                              \
     }
     SGG_CONFIG_FIELDS(SGG_CHECK_FIELD)
+#define SGG_CHECK_SGM(field, lo, hi) SGG_CHECK_FIELD(sgm.field, lo, hi, kSgm)
+#define SGG_CHECK_SGBM(field, lo, hi) SGG_CHECK_FIELD(sgbm.field, lo, hi, kSgbm)
+#define SGG_CHECK_ANNOTATION(field, lo, hi) SGG_CHECK_FIELD(annotation.field, lo, hi, kAnnotate)
+    SGG_SGM_BOUNDS(SGG_CHECK_SGM)
+    SGG_SGBM_BOUNDS(SGG_CHECK_SGBM)
+    SGG_ANNOTATE_BOUNDS(SGG_CHECK_ANNOTATION)
+#undef SGG_CHECK_SGM
+#undef SGG_CHECK_SGBM
+#undef SGG_CHECK_ANNOTATION
 #undef SGG_CHECK_FIELD
 }
 
@@ -286,6 +262,15 @@ std::vector<ConfigField> build_table() {
                                    std::is_integral_v<T>});                         \
     }
     SGG_CONFIG_FIELDS(SGG_ROW_FIELD)
+#define SGG_ROW_SGM(field, lo, hi) SGG_ROW_FIELD(sgm.field, lo, hi, kSgm)
+#define SGG_ROW_SGBM(field, lo, hi) SGG_ROW_FIELD(sgbm.field, lo, hi, kSgbm)
+#define SGG_ROW_ANNOTATION(field, lo, hi) SGG_ROW_FIELD(annotation.field, lo, hi, kAnnotate)
+    SGG_SGM_BOUNDS(SGG_ROW_SGM)
+    SGG_SGBM_BOUNDS(SGG_ROW_SGBM)
+    SGG_ANNOTATE_BOUNDS(SGG_ROW_ANNOTATION)
+#undef SGG_ROW_SGM
+#undef SGG_ROW_SGBM
+#undef SGG_ROW_ANNOTATION
 #undef SGG_ROW_FIELD
     return rows;
 }

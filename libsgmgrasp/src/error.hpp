@@ -57,4 +57,12 @@ inline void check_range(const char* field, T value, T lo, T hi) {
     }
 }
 
+// One check_range per row of a stage's bounds list (SGG_SGM_BOUNDS and the like), for the
+// fields of `params`, each named `prefix` + field: in a validator,
+//   #define SGG_CHECK(field, lo, hi) SGG_CHECK_BOUND(p, "sgm.", field, lo, hi)
+//   SGG_SGM_BOUNDS(SGG_CHECK)
+#define SGG_CHECK_BOUND(params, prefix, field, lo, hi)                                          \
+    check_range<decltype(params.field)>(prefix #field, params.field, decltype(params.field)(lo), \
+                                        decltype(params.field)(hi));
+
 }  // namespace sgg::detail

@@ -37,7 +37,7 @@ constexpr int32_t kShapeFamilyCount = 49;
 constexpr int32_t kRandomFamily = 49;
 constexpr int32_t kFamilyCount = 50;
 constexpr int32_t kMinDetail = 8;
-constexpr int32_t kMaxDetail = 256;
+constexpr int32_t kMaxDetail = 128;  // sgg_config.procedural_detail's range is [kMinDetail, kMaxDetail]
 
 // Throws Error(kInvalidArgument) unless 0 <= family_id < kFamilyCount.
 const FamilyInfo& family_info(int32_t family_id);

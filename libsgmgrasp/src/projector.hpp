@@ -9,6 +9,15 @@
 
 namespace sgg::detail {
 
+// The projector's settings and their defaults (sgg_config's projector_* fields; its position
+// defaults to the stereo pair's midpoint, from the sensor preset).
+struct ProjectorParams {
+    double power = 1.0;                 // irradiance of a lit dot at 0.5 m, relative
+    double fill = 0.5;                  // fraction of the pattern that is lit
+    double dot_px = 2.5;                // dot size in camera pixels at 0.5 m
+    uint64_t pattern_seed = 0x5eed0f5eedull;  // fixed per device, like a real projector
+};
+
 class Projector {
 public:
     // position: projector centre in the left camera frame (same orientation as the cameras).

@@ -8,31 +8,25 @@
 #include <string>
 
 #include "error.hpp"
+#include "sgmgrasp.h"
 
 namespace sgg::detail {
 
 void validate_sgbm_params(const SgbmParams& p, int32_t width, int32_t height) {
-    check_range("sgbm.width", width, 1, 16384);
-    check_range("sgbm.height", height, 1, 16384);
-    check_range("sgbm.mode", p.mode, 0, 3);
-    check_range("sgbm.min_disparity", p.min_disparity, 0, 512);
-    check_range("sgbm.num_disparities", p.num_disparities, 16, 256);
+    check_range("sgbm.width", width, 1, SGG_MAX_IMAGE_SIDE);
+    check_range("sgbm.height", height, 1, SGG_MAX_IMAGE_SIDE);
+#define SGG_CHECK(field, lo, hi) SGG_CHECK_BOUND(p, "sgbm.", field, lo, hi)
+    SGG_SGBM_BOUNDS(SGG_CHECK)
+#undef SGG_CHECK
     if (p.num_disparities % 16 != 0)
         throw Error(kInvalidArgument, "sgbm.num_disparities = " +
                                           std::to_string(p.num_disparities) +
                                           " must be a multiple of 16 in [16, 256]");
-    check_range("sgbm.block_size", p.block_size, 1, 11);
     if (p.block_size % 2 == 0)
         throw Error(kInvalidArgument,
                     "sgbm.block_size = " + std::to_string(p.block_size) + " must be odd");
-    check_range("sgbm.p1", p.p1, 1, 1 << 14);
-    check_range("sgbm.p2", p.p2, p.p1 + 1, 1 << 14);  // OpenCV requires P2 > P1
-    check_range("sgbm.disp12_max_diff", p.disp12_max_diff, -1, 16);  // -1: no left-right check
-    check_range("sgbm.pre_filter_cap", p.pre_filter_cap, 1, 63);
-    check_range("sgbm.uniqueness_ratio", p.uniqueness_ratio, 0, 50);
-    check_range("sgbm.speckle_window_size", p.speckle_window_size, 0, 1000000);
-    check_range("sgbm.speckle_range", p.speckle_range, 1, 16);
-    check_range("sgbm.threads", p.threads, 1, 256);
+    check_range("sgbm.p2", p.p2, p.p1 + 1, 16384);  // OpenCV requires P2 > P1
+    check_range("threads", p.threads, 1, SGG_MAX_THREADS);
     // OpenCV needs a column with the whole disparity range left of it; on a narrower image
     // StereoSGBM::compute reads outside its buffers or throws from a destructor (std::terminate).
     if (int64_t(width) <= int64_t(p.min_disparity) + p.num_disparities)

@@ -22,7 +22,17 @@ struct SgbmParams {
     int32_t threads = 1;               // [1, 256]
 };
 
-// Throws Error(kInvalidArgument, "sgbm.<field> = <v> ...") for a bad value.
+// The inclusive range of each interval field, written once: the stage's validator and the
+// config table (config.cpp: sgg_config_validate, sgg_config_field_*) both expand this list.
+// Rules between fields or on steps stay in the validator.
+#define SGG_SGBM_BOUNDS(X)                                                                 \
+    X(mode, 0, 3) X(min_disparity, 0, 512) X(num_disparities, 16, 256) X(block_size, 1, 11) \
+    X(p1, 1, 16383) X(p2, 2, 16384) X(disp12_max_diff, -1, 16) X(pre_filter_cap, 1, 63)     \
+    X(uniqueness_ratio, 0, 50) X(speckle_window_size, 0, 1000000) X(speckle_range, 1, 16)
+
+// Throws Error(kInvalidArgument, "sgbm.<field> = <v> ...") for a bad value: the
+// SGG_SGBM_BOUNDS ranges, then p2 > p1 (OpenCV's rule), multiples of 16, an odd block size
+// and an image wider than the disparity range.
 void validate_sgbm_params(const SgbmParams& p, int32_t width, int32_t height);
 
 // Runs cv::StereoSGBM on rectified 8-bit grey images (strides in bytes) and writes

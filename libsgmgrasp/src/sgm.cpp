@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "error.hpp"
+#include "sgmgrasp.h"
 #include "isa.hpp"
 #include "parallel.hpp"
 #include "sgm_geometry.hpp"
@@ -44,32 +45,25 @@ const SgmKernels& sgm_kernels(SgmIsa isa) {
 }
 
 void validate_sgm_params(const SgmParams& p, int32_t width, int32_t height) {
-    check_range("sgm.width", width, 1, 16384);
-    check_range("sgm.height", height, 1, 16384);
-    check_range("sgm.min_disparity", p.min_disparity, 0, 512);
-    check_range("sgm.num_disparities", p.num_disparities, 16, 256);
+    check_range("sgm.width", width, 1, SGG_MAX_IMAGE_SIDE);
+    check_range("sgm.height", height, 1, SGG_MAX_IMAGE_SIDE);
+#define SGG_CHECK(field, lo, hi) SGG_CHECK_BOUND(p, "sgm.", field, lo, hi)
+    SGG_SGM_BOUNDS(SGG_CHECK)
+#undef SGG_CHECK
     if (p.num_disparities % 16 != 0)
         throw Error(kInvalidArgument, "sgm.num_disparities = " + std::to_string(p.num_disparities) +
                                           " must be a multiple of 16 in [16, 256]");
-    check_range("sgm.census_width", p.census_width, 5, 9);
-    check_range("sgm.census_height", p.census_height, 5, 7);
     if (p.census_width % 2 == 0)
         throw Error(kInvalidArgument, "sgm.census_width = " + std::to_string(p.census_width) +
                                           " must be odd (5, 7 or 9)");
     if (p.census_height % 2 == 0)
         throw Error(kInvalidArgument, "sgm.census_height = " + std::to_string(p.census_height) +
                                           " must be odd (5 or 7)");
-    check_range("sgm.bt_weight", p.bt_weight, 0.0f, 4.0f);
     if (p.paths != 3 && p.paths != 4 && p.paths != 5 && p.paths != 8 && p.paths != 16)
         throw Error(kInvalidArgument,
                     "sgm.paths = " + std::to_string(p.paths) + " must be 3, 4, 5, 8 or 16");
-    check_range("sgm.p1", p.p1, 1, kSgmMaxP2);
     check_range("sgm.p2", p.p2, p.p1, kSgmMaxP2);  // P2 >= P1
-    check_range("sgm.uniqueness_ratio", p.uniqueness_ratio, 0.0f, 0.5f);
-    check_range("sgm.lr_max_diff", p.lr_max_diff, 0, 16);
-    check_range("sgm.segment_min_size", p.segment_min_size, 0, 1000000);
-    check_range("sgm.segment_max_diff", p.segment_max_diff, 0.0f, 16.0f);
-    check_range("sgm.threads", p.threads, 1, 256);
+    check_range("threads", p.threads, 1, SGG_MAX_THREADS);
 }
 
 size_t sgm_working_bytes(const SgmParams& p, int32_t width, int32_t height) {

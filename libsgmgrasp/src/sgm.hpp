@@ -106,7 +106,17 @@ struct SgmParams {
     int32_t threads = 1;               // [1, 256]
 };
 
-// Throws Error(kInvalidArgument, "sgm.<field> = <v> ...range...") for a bad value.
+// The inclusive range of each interval field, written once: the stage's validator and the
+// config table (config.cpp: sgg_config_validate, sgg_config_field_*) both expand this list.
+// Rules between fields or on steps stay in the validator.
+#define SGG_SGM_BOUNDS(X)                                                                  \
+    X(min_disparity, 0, 512) X(num_disparities, 16, 256) X(census_width, 5, 9)            \
+    X(census_height, 5, 7) X(bt_weight, 0.0, 4.0) X(paths, 3, 16) X(p1, 1, kSgmMaxP2)     \
+    X(p2, 1, kSgmMaxP2) X(uniqueness_ratio, 0.0, 0.5) X(lr_max_diff, 0, 16)               \
+    X(segment_min_size, 0, 1000000) X(segment_max_diff, 0.0, 16.0)
+
+// Throws Error(kInvalidArgument, "sgm.<field> = <v> ...range...") for a bad value: the
+// SGG_SGM_BOUNDS ranges, then p2 >= p1, multiples of 16, odd census sizes, the path counts.
 void validate_sgm_params(const SgmParams& p, int32_t width, int32_t height);
 
 // Peak working memory in bytes of SgmMatcher::match for this image size.

@@ -592,7 +592,7 @@ TEST(Annotate, RejectsBadParametersNamingTheField) {
             ADD_FAILURE() << field << " accepted";
         } catch (const Error& e) {
             EXPECT_EQ(e.status(), kInvalidArgument);
-            EXPECT_NE(std::string(e.what()).find("annotate." + field), std::string::npos) << e.what();
+            EXPECT_NE(std::string(e.what()).find("annotation." + field), std::string::npos) << e.what();
         }
     }
     AnnotateInput no_scene = in;

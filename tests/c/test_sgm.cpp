@@ -884,7 +884,7 @@ TEST(Sgm, BadParametersNameTheField) {
         {"sgm.lr_max_diff", [](SgmParams& p) { p.lr_max_diff = -1; }},
         {"sgm.segment_min_size", [](SgmParams& p) { p.segment_min_size = -3; }},
         {"sgm.segment_max_diff", [](SgmParams& p) { p.segment_max_diff = -1.0f; }},
-        {"sgm.threads", [](SgmParams& p) { p.threads = 0; }},
+        {"threads", [](SgmParams& p) { p.threads = 0; }},
     };
     for (const auto& c : cases) {
         SgmParams p;

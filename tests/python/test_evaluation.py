@@ -4,8 +4,6 @@ import numpy as np
 import pytest
 import torch
 
-import skimage.filters
-
 from torch_data.evaluation import (batch_iou_success, calculate_iou_match, detect_grasps,
                                    detection_errors, max_iou, peak_local_max,
                                    post_process_output, rectangle_iou)
@@ -70,17 +68,23 @@ def test_negative_pixels_are_dropped_from_iou():
     assert rectangle_iou(partly_outside, inside) == 1.0
 
 
-def test_post_process_is_ggcnns_smoothing_of_the_float32_maps():
-    rng = np.random.default_rng(3)
-    pos, cos, sin, width = (torch.from_numpy(rng.random((1, 40, 50), dtype=np.float32))
-                            for _ in range(4))
-    quality, angle, width_px = post_process_output(pos, cos, sin, width)
-    np.testing.assert_array_equal(quality, skimage.filters.gaussian(
-        pos.numpy()[0], 2.0, preserve_range=True))
-    np.testing.assert_array_equal(angle, skimage.filters.gaussian(
-        (torch.atan2(sin, cos) / 2.0).numpy()[0], 2.0, preserve_range=True))
-    np.testing.assert_array_equal(width_px, skimage.filters.gaussian(
-        width.numpy()[0] * 150.0, 1.0, preserve_range=True))
+def test_post_process_smooths_quality_and_angle_by_2_px_and_width_by_1_px():
+    # Constant maps stay constant: quality 0.5, angle atan2(sin, cos) / 2 = pi / 8 for
+    # cos = sin, width 0.2 x 150 = 30 px.
+    full = np.ones((1, 31, 31), dtype=np.float32)
+    quality, angle, width_px = post_process_output(0.5 * full, full, full, 0.2 * full)
+    np.testing.assert_allclose(quality, 0.5, rtol=1e-6)
+    np.testing.assert_allclose(angle, np.pi / 8, rtol=1e-6)
+    np.testing.assert_allclose(width_px, 30.0, rtol=1e-6)
+    # A unit impulse in the middle becomes a normalised Gaussian: its peak is
+    # 1 / (2 pi sigma^2), sigma 2 px for the quality (0.0398) and 1 px for the width
+    # (150 / (2 pi) = 23.9 px for a width of 1).
+    impulse = np.zeros((1, 31, 31), dtype=np.float32)
+    impulse[0, 15, 15] = 1.0
+    quality, _, width_px = post_process_output(impulse, full, 0 * full, impulse)
+    assert quality[15, 15] == pytest.approx(1 / (2 * np.pi * 4), rel=1e-3)
+    assert quality.sum() == pytest.approx(1.0, rel=1e-4)
+    assert width_px[15, 15] == pytest.approx(150 / (2 * np.pi), rel=2e-2)
     # mode='nearest': an edge impulse keeps more than its mass inside the image
     edge = np.zeros((1, 9), dtype=np.float32)
     edge[0, 0] = 1.0

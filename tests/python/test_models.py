@@ -55,30 +55,44 @@ def _random_loss_inputs(seed):
     return model, x, targets
 
 
-def test_positive_weight_scales_the_labelled_pixels_terms():
-    model, x, targets = _random_loss_inputs(2)
-    pos = targets[0]
-    plain = model.compute_loss(x, targets)
-    weighted = model.compute_loss(x, targets, positive_weight=10.0)
-    preds = [plain['pred'][k] for k in ('pos', 'cos', 'sin', 'width')]
-    expected = sum(((1 + 9 * pos) * (p - t) ** 2).mean() for p, t in zip(preds, targets))
-    torch.testing.assert_close(weighted['loss'], expected)
-    torch.testing.assert_close(model.compute_loss(x, targets, positive_weight=1.0)['loss'],
-                               plain['loss'])
+class ZeroPredictions(GGCNN):
+    """Predicts 0 everywhere, so that the loss is a function of the targets alone."""
+    def forward(self, x):
+        return tuple(torch.zeros_like(x) for _ in range(4))
 
 
-def test_graded_quality_targets_keep_the_labelled_pixels_weight():
-    model, x, targets = _random_loss_inputs(6)
-    labelled = targets[0]
-    graded = (labelled * torch.rand_like(labelled).clamp(min=0.1),) + targets[1:]
-    result = model.compute_loss(x, graded, positive_weight=10.0, balance_crops=True)
-    pred = result['pred']
-    count = labelled.sum(dim=(1, 2, 3), keepdim=True)
-    weight = 1 + 9 * labelled * count.mean() / count
-    for name, key, target in zip(('pos', 'cos', 'sin', 'width'),
-                                 ('p_loss', 'cos_loss', 'sin_loss', 'width_loss'), graded):
-        torch.testing.assert_close(result['losses'][key],
-                                   (weight * (pred[name] - target) ** 2).mean())
+def _maps(*rows):
+    return torch.tensor(rows, dtype=torch.float32).view(1, 1, 2, 2)
+
+
+def test_positive_weight_counts_a_labelled_pixel_w_times_by_hand():
+    # 2 x 2 maps, one labelled pixel (top left), predictions 0: each term is the mean of
+    # weight x target^2 with weight 10 on the labelled pixel and 1 elsewhere.
+    targets = (_maps(1, 0, 0, 0), _maps(1, 1, 1, 1), _maps(0, 0, 0, 0), _maps(0.5, 0, 0, 0))
+    x = torch.zeros(1, 1, 2, 2)
+    weighted = ZeroPredictions().compute_loss(x, targets, positive_weight=10.0)['losses']
+    assert {k: float(v) for k, v in weighted.items()} == \
+        {'p_loss': 10 / 4, 'cos_loss': 13 / 4, 'sin_loss': 0.0, 'width_loss': 10 * 0.25 / 4}
+    plain = ZeroPredictions().compute_loss(x, targets)
+    assert float(plain['loss']) == 1 / 4 + 1 + 0 + 0.25 / 4    # GG-CNN's unweighted sum
+
+
+def test_graded_quality_targets_keep_the_labelled_pixels_weight_by_hand():
+    # A graded quality of 0.5 still marks a labelled pixel: weight 10, (0 - 0.5)^2 = 0.25.
+    targets = (_maps(0.5, 0, 0, 0), _maps(1, 1, 1, 1), _maps(0, 0, 0, 0), _maps(0, 0, 0, 0))
+    losses = ZeroPredictions().compute_loss(torch.zeros(1, 1, 2, 2), targets,
+                                            positive_weight=10.0)['losses']
+    assert float(losses['p_loss']) == 10 * 0.25 / 4 and float(losses['cos_loss']) == 13 / 4
+
+
+def test_balance_crops_shares_the_extra_weight_by_hand():
+    # Crop A has 1 labelled pixel, crop B 3; the batch mean is 2, so A's labelled pixel weighs
+    # 1 + 9 x 2 / 1 = 19 and each of B's 1 + 9 x 2 / 3 = 7: p_loss = (19 + 3 x 7) / 8 = 5.
+    pos = torch.tensor([[1, 0, 0, 0], [1, 1, 1, 0]], dtype=torch.float32).view(2, 1, 2, 2)
+    zeros = torch.zeros_like(pos)
+    losses = ZeroPredictions().compute_loss(torch.zeros(2, 1, 2, 2), (pos, zeros, zeros, zeros),
+                                            positive_weight=10.0, balance_crops=True)['losses']
+    assert float(losses['p_loss']) == 5.0
 
 
 def test_width_weight_scales_the_width_term_only():

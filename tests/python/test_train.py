@@ -307,11 +307,15 @@ def test_train_cli_options_override_the_recipe():
         {**default.stream_options(), 'quality_floor': 0.75}
     with pytest.raises(SystemExit, match="quality-floor"):
         resolve_recipe(parser.parse_args(['--quality-floor', '0']))
+    # The paper's recipe changes nothing: its options are the training loop's and the
+    # dataset's own defaults (GG-CNN's loss and Adam 1e-3; GG-CNN's target maps).
+    import inspect
+    from torch_data.dataset import RcStreamDataset
     paper = resolve_recipe(parser.parse_args(['--recipe', 'paper']))
-    assert paper.training_options() == {'lr': 1e-3, 'positive_weight': 1.0, 'width_weight': 1.0,
-                                        'balance_crops': False, 'augment': False,
-                                        'lr_schedule': 'constant'}
-    assert paper.stream_options() == {'best_last': False, 'quality_floor': 1.0, 'sources': None}
+    for options, function in ((paper.training_options(), train),
+                              (paper.stream_options(), RcStreamDataset.__init__)):
+        defaults = inspect.signature(function).parameters
+        assert options == {name: defaults[name].default for name in options}
     mixed = resolve_recipe(parser.parse_args(['--random-fraction', '0.25']))
     assert mixed.stream_options()['sources'] == {'families': 0.75, 'random': 0.25}
     with pytest.raises(SystemExit, match="random-fraction"):

@@ -402,6 +402,24 @@ int sgg_sample_object(const sgg_sample* sample, uint32_t index, sgg_object_info*
 SGG_API
 int sgg_sample_grasps(const sgg_sample* sample, const sgg_grasp** grasps, uint32_t* count);
 
+/* The annotator's finger test (its step 3) for any grasp rectangle in the sample's left image,
+ * a network's prediction for one: the fingers (annotation.finger_width across,
+ * annotation.finger_thickness along the opening axis) have their inner faces at the
+ * rectangle's two ends, centre +- opening / 2 along angle, back-projected at camera depth
+ * depth_m (metres; 0: the ground-truth depth at the centre pixel, the surface under the
+ * gripper's centre), and each descends along the camera's z from above everything to that
+ * depth. Only center_x, center_y, angle and opening are read. *clear = 1 when neither finger
+ * meets anything; else 0, and *blocker (if not NULL) = the mask value of what a finger meets:
+ * an object instance 1..K (the grasped object's own overhang included), SGG_MASK_BIN or
+ * SGG_MASK_SUPPORT (0 when clear). SGG_EINVAL for a centre outside the image, an angle or
+ * opening that is not finite and positive, a negative depth_m, or depth_m = 0 where the
+ * ground truth sees nothing. A labelled grasp tested at its shallower contact's depth meets
+ * no other object, wall or support; a few graze their own object (a rectangle cannot carry
+ * the tilt of the contact line, and a thin object leaves the fingers 1 mm of room). */
+SGG_API
+int sgg_sample_finger_test(const sgg_sample* sample, const sgg_grasp* grasp, float depth_m,
+                           int32_t* clear, int32_t* blocker);
+
 /* ---- the matcher on its own, for any rectified 8-bit pair ---- */
 /* Uses config->matcher (SGM or OpenCV SGBM), config->sgm / config->sgbm and
  * config->threads; other fields are validated too. */

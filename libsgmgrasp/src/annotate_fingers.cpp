@@ -11,7 +11,7 @@ namespace sgg::detail {
 namespace {
 
 // Spacing of the vertical rays sampling each finger volume against the support and the bin
-// (the objects' triangles are tested exactly, see finger_in_object).
+// (the objects' triangles are tested exactly, see object_in_finger).
 constexpr float kFingerRaySpacing = 0.004f;
 // A finger volume may graze an object's surface by this much (metres) at the contact's
 // height: float rounding of surfaces the finger only touches.
@@ -84,10 +84,13 @@ FingerTest::FingerTest(const AnnotateInput& in, const AnnotateParams& p) : in_(i
 // Step 3: the finger volume (finger_thickness along `outward` starting `clearance` outside
 // the contact, finger_width across it), swept from above the scene down to the contact's
 // height, must hit nothing; sampled by a grid of vertical rays.
-bool FingerTest::rays_clear(const Vec3f& contact, const Vec3f& outward, float clearance) const {
+bool FingerTest::rays_blocked(const Vec3f& contact, const Vec3f& outward, float clearance, int32_t* hit) const {
     const Vec3f across(-outward.y(), outward.x(), 0.0f);
     const float depth = contact.z() - ray_start_z_;
-    if (!(depth > 0)) return false;
+    if (!(depth > 0)) {  // the contact is above everything: no room to descend
+        if (hit) *hit = kSupportInstance;
+        return true;
+    }
     const int n_thick = 1 + std::max(1, int(std::ceil(p_.finger_thickness / kFingerRaySpacing)));
     const int n_wide = 1 + std::max(1, int(std::ceil(p_.finger_width / kFingerRaySpacing)));
     const Vec3f down(0.0f, 0.0f, 1.0f);
@@ -97,10 +100,45 @@ bool FingerTest::rays_clear(const Vec3f& contact, const Vec3f& outward, float cl
             const float t = p_.finger_width * (float(j) / float(n_wide - 1) - 0.5f);
             Vec3f origin = contact + s * outward + t * across;
             origin.z() = ray_start_z_;
-            if (in_.scene->occluded(origin, down, 0.0f, depth)) return false;
+            if (!hit) {
+                if (in_.scene->occluded(origin, down, 0.0f, depth)) return true;
+                continue;
+            }
+            EmbreeScene::Hit first;
+            if (in_.scene->intersect(origin, down, 0.0f, depth, first)) {
+                *hit = in_.scene->instance_of(first.geom_id);
+                return true;
+            }
         }
     }
-    return true;
+    return false;
+}
+
+int32_t rectangle_blocker(const AnnotateInput& in, const AnnotateParams& p, float center_x, float center_y,
+                          float angle, float opening, float depth) {
+    const FingerTest fingers(in, p);
+    const Intrinsics& k = in.intrinsics;
+    // GG-CNN's angle: the opening axis is (cos a, -sin a) in image (column, row).
+    const double du = 0.5 * double(opening) * std::cos(double(angle)), dv = -0.5 * double(opening) * std::sin(double(angle));
+    const Vec3d centre((double(center_x) - k.cx) * depth / k.fx, (double(center_y) - k.cy) * depth / k.fy, depth);
+    for (double side : {-1.0, 1.0}) {
+        const Vec3d face((double(center_x) + side * du - k.cx) * depth / k.fx,
+                         (double(center_y) + side * dv - k.cy) * depth / k.fy, depth);
+        Vec3d outward = face - centre;
+        outward.z() = 0;
+        if (!(outward.norm() > 0)) return kSupportInstance;  // no opening: no finger gap
+        const int32_t hit = fingers.blocker(face.cast<float>(), outward.normalized().cast<float>(), 0.0f);
+        if (hit != kNoBlocker) return hit;
+    }
+    return kNoBlocker;
+}
+
+int32_t FingerTest::blocker(const Vec3f& contact, const Vec3f& outward, float clearance) const {
+    const int object = object_in_finger(contact, outward, clearance);
+    if (object >= 0) return in_.objects[size_t(object)].instance_id;
+    int32_t hit = kNoBlocker;
+    rays_blocked(contact, outward, clearance, &hit);
+    return hit;
 }
 
 // Step 3 against the objects, exactly: does any object triangle (the grasped object's
@@ -110,7 +148,7 @@ bool FingerTest::rays_clear(const Vec3f& contact, const Vec3f& outward, float cl
 // triangle is clipped to the footprint's four vertical planes; the finger is blocked if
 // the clipped part rises above the contact (camera z smaller). A finger box between two
 // of the rays of finger_clear is not missed here.
-bool FingerTest::finger_in_object(const Vec3f& contact, const Vec3f& outward, float clearance) const {
+int FingerTest::object_in_finger(const Vec3f& contact, const Vec3f& outward, float clearance) const {
     const Eigen::Vector2f out = outward.head<2>(), across(-out.y(), out.x());
     const Eigen::Vector2f c = contact.head<2>();
     const float half_width = 0.5f * p_.finger_width;
@@ -126,7 +164,8 @@ bool FingerTest::finger_in_object(const Vec3f& contact, const Vec3f& outward, fl
         }
     const float top = contact.z() - kFingerTouchTolerance;  // the finger's lowest point
     std::vector<Vec3f> poly, scratch;
-    for (const TriangleSoup& soup : soups_) {
+    for (size_t object = 0; object < soups_.size(); ++object) {
+        const TriangleSoup& soup = soups_[object];
         if (soup.bounds.isEmpty() || soup.bounds.min().z() >= top || soup.bounds.max().x() < lo.x() ||
             soup.bounds.min().x() > hi.x() || soup.bounds.max().y() < lo.y() || soup.bounds.min().y() > hi.y())
             continue;
@@ -151,11 +190,11 @@ bool FingerTest::finger_in_object(const Vec3f& contact, const Vec3f& outward, fl
                     if (!poly.empty()) clip_polygon(poly, across, mid_across + half_width, scratch);
                     if (!poly.empty()) clip_polygon(poly, -across, -(mid_across - half_width), scratch);
                     for (const Vec3f& q : poly)
-                        if (q.z() < top) return true;
+                        if (q.z() < top) return int(object);
                 }
             }
     }
-    return false;
+    return -1;
 }
 
 }  // namespace sgg::detail

@@ -30,6 +30,8 @@ struct TriangleSoup {
     int cell_y(float y) const { return std::clamp(int(std::floor((y - origin.y()) / cell)), 0, ny - 1); }
 };
 
+constexpr int32_t kNoBlocker = -1;
+
 class FingerTest {
 public:
     FingerTest(const AnnotateInput& in, const AnnotateParams& p);
@@ -37,17 +39,32 @@ public:
     // True if the finger at `contact`, closing against `outward` (unit, horizontal), with its
     // inner face `clearance` outside the contact, meets nothing on its way down.
     bool clear(const Vec3f& contact, const Vec3f& outward, float clearance) const {
-        return !finger_in_object(contact, outward, clearance) && rays_clear(contact, outward, clearance);
+        return object_in_finger(contact, outward, clearance) < 0 && !rays_blocked(contact, outward, clearance);
     }
+    // The same test, naming what is in the way: kNoBlocker when clear() is true, else the
+    // instance of an object reaching into the finger (the exact test) or of the first
+    // surface a ray meets (an object, kBinInstance, kSupportInstance).
+    int32_t blocker(const Vec3f& contact, const Vec3f& outward, float clearance) const;
 
 private:
-    bool rays_clear(const Vec3f& contact, const Vec3f& outward, float clearance) const;
-    bool finger_in_object(const Vec3f& contact, const Vec3f& outward, float clearance) const;
+    // Whether one of the finger's vertical rays meets a surface; with `hit`, the instance of
+    // the first surface one meets (a nearest-hit query instead of the any-hit one).
+    bool rays_blocked(const Vec3f& contact, const Vec3f& outward, float clearance, int32_t* hit = nullptr) const;
+    // The index into in.objects of an object reaching into the finger, or -1.
+    int object_in_finger(const Vec3f& contact, const Vec3f& outward, float clearance) const;
 
     const AnnotateInput& in_;
     const AnnotateParams& p_;
     float ray_start_z_;
     std::vector<TriangleSoup> soups_;
 };
+
+// Step 3 for any rectangle in the left image (a network's prediction, or a label): the fingers'
+// inner faces at the rectangle's two ends (centre +- opening / 2 along `angle`, GG-CNN's
+// convention, pixels), back-projected at camera depth `depth` (metres), each descending from
+// above the scene to that depth. kNoBlocker when both fingers are clear, else what the first
+// one meets (FingerTest::blocker).
+int32_t rectangle_blocker(const AnnotateInput& in, const AnnotateParams& p, float center_x, float center_y,
+                          float angle, float opening, float depth);
 
 }  // namespace sgg::detail

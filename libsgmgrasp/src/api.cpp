@@ -3,10 +3,12 @@
 #define SGG_BUILDING
 #include "sgmgrasp.h"
 
+#include <cmath>
 #include <cstring>
 #include <new>
 #include <string>
 
+#include "annotate_fingers.hpp"
 #include "config.hpp"
 #include "context.hpp"
 #include "embree_scene.hpp"
@@ -297,6 +299,49 @@ SGG_API int sgg_sample_grasps(const sgg_sample* sample, const sgg_grasp** grasps
         const Sample& s = generated(sample);
         *grasps = reinterpret_cast<const sgg_grasp*>(s.grasps.data());
         *count = uint32_t(s.grasps.size());
+    });
+}
+
+SGG_API int sgg_sample_finger_test(const sgg_sample* sample, const sgg_grasp* grasp, float depth_m,
+                                   int32_t* clear, int32_t* blocker) {
+    if (!sample) return SGG_ENULL;
+    return guarded(sample->impl.last_error, [&] {
+        require(grasp, "grasp");
+        require(clear, "clear");
+        const Sample& s = generated(sample);
+        const Intrinsics& k = s.intrinsics;
+        if (!(grasp->center_x >= 0 && grasp->center_x <= float(k.width - 1) && grasp->center_y >= 0 &&
+              grasp->center_y <= float(k.height - 1)))
+            throw Error(kInvalidArgument, "grasp centre (" + format_number(grasp->center_x) + ", " +
+                                              format_number(grasp->center_y) + ") is outside the " +
+                                              std::to_string(k.width) + " x " + std::to_string(k.height) + " image");
+        if (!std::isfinite(grasp->angle))
+            throw Error(kInvalidArgument, "grasp angle = " + format_number(grasp->angle) + " is not finite");
+        if (!(grasp->opening > 0 && grasp->opening <= float(k.width + k.height)))
+            throw Error(kInvalidArgument, "grasp opening = " + format_number(grasp->opening) +
+                                              " px must lie in (0, width + height]");
+        if (!(depth_m >= 0 && depth_m <= 1e3f))
+            throw Error(kInvalidArgument, "depth_m = " + format_number(depth_m) +
+                                              " must lie in [0, 1000] (0: the ground-truth depth at the centre)");
+        validate_annotate_params(s.annotate_params);
+        float depth = depth_m;
+        if (depth == 0) {
+            const size_t centre = size_t(std::lround(grasp->center_y)) * size_t(k.width) + size_t(std::lround(grasp->center_x));
+            depth = s.images.depth_gt[centre];
+            if (!(depth > 0))
+                throw Error(kInvalidArgument, "depth_m = 0 but the ground truth sees nothing at the grasp centre: "
+                                              "give the depth the fingers descend to");
+        }
+        AnnotateInput in;
+        in.intrinsics = k;
+        for (size_t i = 0; i < s.view->object_meshes.size(); ++i)
+            in.objects.push_back(AnnotateObject{&s.view->object_meshes[i], int32_t(i + 1)});
+        in.scene = &s.view->rtc;
+        in.mask = s.images.mask.data();
+        const int32_t hit = rectangle_blocker(in, s.annotate_params, grasp->center_x, grasp->center_y, grasp->angle,
+                                              grasp->opening, depth);
+        *clear = hit == kNoBlocker;
+        if (blocker) *blocker = hit == kNoBlocker ? 0 : hit;
     });
 }
 

@@ -139,6 +139,7 @@ void Context::annotate(uint64_t seed, const ViewScene& view, Sample& out) const 
 void Context::generate(uint64_t seed, Sample& out) {
     StageTimer total(out.times.total);
     out.valid = false;
+    out.view.reset();
     out.seed = seed;
     out.scene_index = seed / uint64_t(views_per_scene_);
     out.view_index = uint32_t(seed % uint64_t(views_per_scene_));
@@ -149,13 +150,13 @@ void Context::generate(uint64_t seed, Sample& out) {
     out.physics_settled = scene.settled;
     out.warnings = cached_scene_warnings_;
 
-    ViewScene view(device_);
+    auto view = std::make_shared<ViewScene>(device_);
     {
         StageTimer timer(out.times.render);  // the view, its scene and the stereo pair
         out.world_from_camera = sample_camera_pose(viewpoint_params_, scene, derive_seed(seed, kStreamView));
-        assemble_view(scene, out.world_from_camera, view);
+        assemble_view(scene, out.world_from_camera, *view);
         out.objects = sample_objects(scene, out.world_from_camera);
-        render_stereo(view.rtc, view.materials, projector_, view_render_settings(seed, scene, out.world_from_camera),
+        render_stereo(view->rtc, view->materials, projector_, view_render_settings(seed, scene, out.world_from_camera),
                       out.images);
     }
     {
@@ -164,8 +165,10 @@ void Context::generate(uint64_t seed, Sample& out) {
     }
     {
         StageTimer timer(out.times.annotate);
-        annotate(seed, view, out);
+        annotate(seed, *view, out);
     }
+    out.view = std::move(view);
+    out.annotate_params = annotate_params_;
     out.valid = true;
 }
 

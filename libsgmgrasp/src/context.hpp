@@ -52,6 +52,10 @@ struct Sample {
     std::vector<float> disparity, depth, confidence;  // empty when not computed
     std::vector<SampleObject> objects;
     std::vector<Grasp> grasps;
+    // The view's geometry and the context's annotation settings, for finger tests of any
+    // rectangle after generation (sgg_sample_finger_test).
+    std::shared_ptr<const ViewScene> view;
+    AnnotateParams annotate_params;
     bool physics_settled = false;
     StageTimes times;
     std::string warnings;            // one per line: physics engine messages

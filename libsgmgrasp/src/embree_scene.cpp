@@ -178,11 +178,17 @@ EmbreeScene::EmbreeScene(const EmbreeDevice& device, bool inside_queries)
     : device_(device.get()), inside_queries_(inside_queries), lower_z_(std::numeric_limits<float>::infinity()) {
     scene_ = rtcNewScene(device_);
     if (!scene_) throw Error(kInternal, "Embree scene creation failed (rtcNewScene)");
+    // A sample keeps its view's scene for later finger tests (sgg_sample_finger_test), perhaps
+    // after its context, and so its EmbreeDevice, is gone: the scene holds its own reference.
+    rtcRetainDevice(device_);
     rtcSetSceneFlags(scene_, RTC_SCENE_FLAG_ROBUST);  // conservative box tests
     rtcSetSceneBuildQuality(scene_, RTC_BUILD_QUALITY_MEDIUM);
 }
 
-EmbreeScene::~EmbreeScene() { rtcReleaseScene(scene_); }
+EmbreeScene::~EmbreeScene() {
+    rtcReleaseScene(scene_);
+    rtcReleaseDevice(device_);
+}
 
 unsigned EmbreeScene::add_mesh(const Mesh& mesh, int32_t instance_id) {
     auto data = std::make_unique<Geometry>();

@@ -318,6 +318,18 @@ class Sample:
         view.__array_interface__["descr"] = GRASP_DTYPE.descr
         return np.asarray(view)
 
+    def finger_test(self, center_x, center_y, angle, opening, depth=0.0):
+        """The annotator's finger test for a rectangle in the left image (sgg_sample_finger_test):
+        (clear, blocker), blocker the mask value of what a finger meets (0 when clear: check
+        ``clear``). ``depth`` is the camera depth the fingers descend to, in metres; 0 = the
+        ground-truth depth at the centre."""
+        grasp = ffi.new("sgg_grasp*")
+        grasp.center_x, grasp.center_y = center_x, center_y
+        grasp.angle, grasp.opening = angle, opening
+        clear, blocker = ffi.new("int32_t*"), ffi.new("int32_t*")
+        self._check(lib.sgg_sample_finger_test(self._ptr, grasp, float(depth), clear, blocker))
+        return bool(clear[0]), int(blocker[0])
+
     @property
     def timings(self):
         i = self.info

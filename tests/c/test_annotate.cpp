@@ -11,6 +11,7 @@
 #include <algorithm>
 
 #include "annotate.hpp"
+#include "annotate_fingers.hpp"
 #include "error.hpp"
 #include "procedural.hpp"
 #include "rng.hpp"
@@ -542,6 +543,90 @@ TEST(Annotate, RandomObjectsCarryValidGrasps) {
     // 46 of 64 seeds were labelled when this was written: the large ones (up to 20 cm)
     // are often wider than the 10 cm gripper in every direction.
     EXPECT_GE(labelled, 18) << "random objects without a single grasp in most poses";
+}
+
+// ---- The finger test of any rectangle (rectangle_blocker, behind sgg_sample_finger_test) ----
+
+// A rectangle across the x axis of the scene, centred at camera-frame (x, y), opening `gap`
+// metres at depth z: in pixels at that depth.
+struct MetricRectangle {
+    float center_x, center_y, angle, opening;
+};
+MetricRectangle rectangle_at(const Intrinsics& k, double x, double y, double gap, double z, double angle = 0.0) {
+    const Eigen::Vector2d c = k.project(Vec3d(x, y, z));
+    return {float(c.x()), float(c.y()), float(angle), float(gap * k.fx / z)};
+}
+
+int32_t blocker_of(const AnnotateInput& in, const AnnotateParams& p, const MetricRectangle& r, double z) {
+    return rectangle_blocker(in, p, r.center_x, r.center_y, r.angle, r.opening, float(z));
+}
+
+TEST(FingerTest, ARectangleAcrossAnIsolatedBoxIsClear) {
+    const Vec3f half(0.02f, 0.03f, 0.015f);
+    TestScene s;
+    s.add_object(box_at(half, pose({0.0, 0.0, kSupportZ - half.z()})), 1);
+    const AnnotateInput& in = s.build();
+    const AnnotateParams p;
+    const double mid = kSupportZ - half.z();  // the fingers descend to the box's mid-height
+    EXPECT_EQ(blocker_of(in, p, rectangle_at(in.intrinsics, 0, 0, 2 * half.x() + 0.01, mid), mid), kNoBlocker);
+    // Across the box's 6 cm side too (the gripper opens 10 cm), at any angle about the centre.
+    EXPECT_EQ(blocker_of(in, p, rectangle_at(in.intrinsics, 0, 0, 2 * half.y() + 0.01, mid, kPi / 2), mid), kNoBlocker);
+    // Narrower than the box: the fingers come down on its top face.
+    EXPECT_EQ(blocker_of(in, p, rectangle_at(in.intrinsics, 0, 0, 2 * half.x() - 0.01, mid), mid), 1);
+    // Deeper than the support: the fingers meet the support plane.
+    EXPECT_EQ(blocker_of(in, p, rectangle_at(in.intrinsics, 0, 0, 2 * half.x() + 0.01, kSupportZ + 0.01),
+                         kSupportZ + 0.01),
+              kSupportInstance);
+}
+
+TEST(FingerTest, AFingerBetweenTwoObjectsMeetsTheNeighbour) {
+    // Two 4 cm boxes 1 cm apart along x: a rectangle across box 1 whose far finger (1 cm thick
+    // by default) lands in the 1 cm gap's far side, on box 2; centred wide enough on box 1
+    // alone, it is clear.
+    const Vec3f half(0.02f, 0.02f, 0.015f);
+    TestScene s;
+    s.add_object(box_at(half, pose({-0.025, 0.0, kSupportZ - half.z()})), 1);
+    s.add_object(box_at(half, pose({0.025, 0.0, kSupportZ - half.z()})), 2);
+    const AnnotateInput& in = s.build();
+    const AnnotateParams p;
+    const double mid = kSupportZ - half.z();
+    EXPECT_EQ(blocker_of(in, p, rectangle_at(in.intrinsics, -0.025, 0, 0.046, mid), mid), 2);
+    // Across y instead, the fingers stand beside box 1 only.
+    EXPECT_EQ(blocker_of(in, p, rectangle_at(in.intrinsics, -0.025, 0, 0.046, mid, kPi / 2), mid), kNoBlocker);
+}
+
+TEST(FingerTest, ARectangleStraddlingAWallMeetsTheWall) {
+    // A bin wall at x in [0, 1 cm], 4 cm high; a box touching it from -x. A rectangle across
+    // the box along x puts a finger into the wall; along y it is clear.
+    const Vec3f half(0.02f, 0.02f, 0.015f);
+    TestScene s;
+    s.add_object(box_at(half, pose({-half.x(), 0.0, kSupportZ - half.z()})), 1);
+    s.add_obstacle(box_at({0.005f, 0.1f, 0.02f}, pose({0.005, 0.0, kSupportZ - 0.02})), kBinInstance);
+    const AnnotateInput& in = s.build();
+    const AnnotateParams p;
+    const double mid = kSupportZ - half.z();
+    EXPECT_EQ(blocker_of(in, p, rectangle_at(in.intrinsics, -half.x(), 0, 2 * half.x() + 0.01, mid), mid), kBinInstance);
+    EXPECT_EQ(blocker_of(in, p, rectangle_at(in.intrinsics, -half.x(), 0, 2 * half.y() + 0.01, mid, kPi / 2), mid),
+              kNoBlocker);
+}
+
+TEST(FingerTest, LabelledGraspsPassAtTheirContactsDepth) {
+    // The annotator's own labels on three objects and in front of a wall, tested as
+    // rectangles at the shallower contact's depth, are clear.
+    TestScene s;
+    s.add_object(box_at({0.02f, 0.03f, 0.015f}, pose({-0.06, 0.0, kSupportZ - 0.015}, 0.4)), 1);
+    s.add_object(cylinder_at(0.02f, 0.04f, 32, pose({0.02, 0.03, kSupportZ - 0.02}, 1.1, kPi / 2)), 2);
+    s.add_object(sphere_at(0.025f, 32, {0.05, -0.05, kSupportZ - 0.025}), 3);
+    s.add_obstacle(box_at({0.005f, 0.2f, 0.04f}, pose({0.12, 0.0, kSupportZ - 0.04})), kBinInstance);
+    const AnnotateInput& in = s.build();
+    const AnnotateParams p;
+    const std::vector<Grasp> grasps = annotate_grasps(in, p, 5);
+    ASSERT_GE(grasps.size(), 5u);
+    for (const Grasp& g : grasps) {
+        const float depth = std::min(g.contact_a[2], g.contact_b[2]);
+        EXPECT_EQ(rectangle_blocker(in, p, g.center_x, g.center_y, g.angle, g.opening, depth), kNoBlocker)
+            << "labelled grasp of object " << g.object << " at (" << g.center_x << ", " << g.center_y << ")";
+    }
 }
 
 TEST(Annotate, DeterministicFromSeed) {

@@ -136,6 +136,74 @@ static void test_generate(void) {
     sgg_ctx_free(ctx);
 }
 
+/* The finger test through the ABI: labelled grasps (at their shallower contact's depth)
+ * never meet another object, a wall or the support in generated scenes of three objects,
+ * on the plane and in the bin, and most are clear (the rest graze their own object: a
+ * rectangle cannot carry the contact line's tilt, and thin objects leave 1 mm); a
+ * rectangle wider than the image, a bad depth, a centre outside the image, NULL and an
+ * ungenerated sample are refused, naming the problem; the context may go first. */
+static void test_finger_test(void) {
+    sgg_config config;
+    sgg_ctx* ctx;
+    sgg_sample* sample = sgg_sample_new();
+    sgg_sample* fresh = sgg_sample_new();
+    const sgg_grasp* grasps = NULL;
+    uint32_t count = 0, i, labelled = 0, clear_count = 0;
+    int32_t clear = -1, blocker = -1;
+    int status = 0, bin;
+    sgg_grasp g;
+    memset(&g, 0, sizeof g);
+    CHECK(sgg_sample_finger_test(fresh, &g, 0.0f, &clear, &blocker) == SGG_ESTATE);
+    CHECK(sgg_sample_finger_test(NULL, &g, 0.0f, &clear, &blocker) == SGG_ENULL);
+    for (bin = 0; bin < 2; ++bin) {
+        uint64_t seed;
+        sgg_config_init(&config);
+        config.width = 320;
+        config.height = 240;
+        config.focal_px = 271.5;
+        config.cx = 159.5;
+        config.cy = 119.5;
+        config.min_objects = config.max_objects = 3;
+        config.use_bin = bin;
+        config.matcher = SGG_MATCHER_NONE;
+        ctx = sgg_ctx_new(&config, &status);
+        CHECK(ctx != NULL);
+        if (!ctx) return;
+        for (seed = 0; seed < 6; ++seed) {
+            CHECK(sgg_ctx_generate(ctx, seed, sample) == SGG_OK);
+            CHECK(sgg_sample_grasps(sample, &grasps, &count) == SGG_OK);
+            for (i = 0; i < count; ++i) {
+                const float depth = grasps[i].contact_a[2] < grasps[i].contact_b[2] ? grasps[i].contact_a[2]
+                                                                                   : grasps[i].contact_b[2];
+                CHECK(sgg_sample_finger_test(sample, &grasps[i], depth, &clear, &blocker) == SGG_OK);
+                CHECK(clear ? blocker == 0 : blocker == grasps[i].object);
+                clear_count += (uint32_t)clear;
+                ++labelled;
+            }
+        }
+        sgg_ctx_free(ctx);  /* the sample keeps its scene */
+    }
+    CHECK(labelled > 20);
+    CHECK(clear_count >= labelled * 9 / 10);  /* 95.6 % of 206 labels in 40 scenes when written */
+    CHECK(count > 0);  /* the last scene has labels to spoil below */
+    if (count == 0) return;
+    g = grasps[0];
+    CHECK(sgg_sample_finger_test(sample, &g, 0.0f, &clear, NULL) == SGG_OK);  /* the depth under the centre */
+    g.opening = 1e4f;
+    CHECK(sgg_sample_finger_test(sample, &g, 0.0f, &clear, &blocker) == SGG_EINVAL);
+    CHECK(strstr(sgg_sample_last_error(sample), "opening") != NULL);
+    g = grasps[0];
+    CHECK(sgg_sample_finger_test(sample, &g, -1.0f, &clear, &blocker) == SGG_EINVAL);
+    CHECK(strstr(sgg_sample_last_error(sample), "depth_m") != NULL);
+    g.center_x = 400.0f;
+    CHECK(sgg_sample_finger_test(sample, &g, 0.0f, &clear, &blocker) == SGG_EINVAL);
+    CHECK(strstr(sgg_sample_last_error(sample), "outside") != NULL);
+    CHECK(sgg_sample_finger_test(sample, NULL, 0.0f, &clear, &blocker) == SGG_ENULL);
+    CHECK(sgg_sample_finger_test(sample, &grasps[0], 0.0f, NULL, &blocker) == SGG_ENULL);
+    sgg_sample_free(sample);
+    sgg_sample_free(fresh);
+}
+
 static void test_matcher(void) {
     enum { W = 96, H = 64, SHIFT = 8 };
     sgg_config config;
@@ -241,6 +309,7 @@ int main(void) {
     test_free_null_and_null_handles();
     test_config_errors();
     test_generate();
+    test_finger_test();
     test_matcher();
     test_hardening();
     printf("test_api: %d passed, %d failed\n", passes, failures);

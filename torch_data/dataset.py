@@ -209,8 +209,12 @@ class RcStreamDataset(IterableDataset):
 
     def get(self, index):
         """Sample ``index`` of this dataset (deterministic; what iteration yields for it)."""
+        return self.get_with_sample(index)[0]
+
+    def get_with_sample(self, index):
+        """(item ``index``, the binding Sample behind it): for measures that need the scene."""
         sample, seed = self.native_sample(index)
-        return self._convert(sample, index, seed)
+        return self._convert(sample, index, seed), sample
 
     def _crop_center(self, sample, rects, seed, shape):
         height, width = shape

@@ -227,10 +227,11 @@ bench: lib pybind $(BENCH_BIN)
 preview: pybind
 	$(Q)$(VPY) -m sgmgrasp.preview --out out/preview.png
 
-## run: the main job: GG-CNN trained on the stream (CPU recipe, ~13 min on 2 cores), held-out IoU, pictures
+## run: the main job: GG-CNN trained on the stream (CPU recipe, ~14 min on 2 cores), held-out IoU on
+## held-out families and on outside shapes (torch_data/outside.py), pictures
 run: preview
 	$(Q)$(VPY) -m torch_data.train --recipe cpu --steps 1500 --eval-every 250 --val-samples 200 \
-	  --workers 2 --out out/train
+	  --workers 2 --out out/train --outside-scenes 500
 
 ## install: install the library, header and pkg-config file under $(DESTDIR)$(PREFIX)
 install: lib

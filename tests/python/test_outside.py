@@ -67,3 +67,20 @@ def test_target_ceiling_scores_a_lone_rectangle_and_misses_without_a_target():
     wrong['grasps'] = lone['grasps']
     assert target_ceiling([lone], (0,)) == {0: 1}
     assert target_ceiling([lone, wrong], (0, 2.0)) == {0: 1, 2.0: 1}
+
+
+def test_random_objects_benchmark_compares_the_fractions_on_the_same_scenes(tmp_path, capsys):
+    import importlib.util
+    spec = importlib.util.spec_from_file_location(
+        'random_objects', os.path.join(os.path.dirname(__file__), '..', '..', 'benchmarks', 'random_objects.py'))
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    rows = module.main(['--fractions', '0', '0.5', '--steps', '2', '--cache', '4', '--val-samples', '2',
+                        '--outside-scenes', '2', '--workers', '0', '--out', str(tmp_path)])
+    printed = capsys.readouterr().out
+    assert 'held-out families' in printed and 'random_urdfs' in printed and '50%' in printed
+    assert [fraction for fraction, _ in rows] == [0.0, 0.5]
+    # The same held-out and outside scenes for both: the labels' own ceilings agree.
+    a, b = (summary['outside'] for _, summary in rows)
+    assert all(a[name]['ceiling_sharp'] == b[name]['ceiling_sharp'] for name in OUTSIDE_SETS)
+    assert json.loads((tmp_path / 'random_objects.json').read_text())[1]['random_fraction'] == 0.5

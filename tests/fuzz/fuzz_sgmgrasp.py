@@ -8,8 +8,9 @@ crash, an abort, a hang or an unexpected exception is a failure reported with it
 Configs: the library's parameter table (sgmgrasp.config_fields) drives the mutations of a
 small base config: 1-3 fields set to a random valid value, a bound, one step or ulp outside
 it, NaN, +-inf, 0, a huge or negative number. Every config is validated and, when valid,
-built into a Generator; the cheap ones also generate a sample. Outcomes allowed: success,
-or SgmGraspError with a code other than SGG_EINTERNAL.
+built into a Generator; the cheap ones also generate a sample and finger-test a few random
+and absurd rectangles on it. Outcomes allowed: success, or SgmGraspError with a code other than
+SGG_EINTERNAL.
 
 Meshes: truncated, NaN/inf coordinates, bad indices, empty, degenerate, lying headers
 (PLY/OFF/STL counts), random bytes and bit flips, huge coordinates, in OBJ, STL, PLY and
@@ -95,6 +96,18 @@ def cheap(cfg):
         return False
 
 
+def finger_rectangles(sample, seed):
+    """A few rectangles for sgg_sample_finger_test: inside and just outside the image, with
+    NaN, infinite, zero, negative and huge angles, openings and depths among them."""
+    rng = random.Random(seed)
+    k = sample.intrinsics
+    odd = [math.nan, math.inf, -1.0, 0.0, 1e30]
+    for _ in range(4):
+        yield (rng.uniform(-5, k["width"] + 5), rng.uniform(-5, k["height"] + 5),
+               rng.choice([rng.uniform(-4, 4), math.nan, math.inf]),
+               rng.choice([rng.uniform(0, k["width"])] + odd), rng.choice([0.0, rng.uniform(0, 2)] + odd))
+
+
 def run_config(cfg, generate):
     try:
         sgmgrasp.validate_config(cfg)
@@ -105,6 +118,12 @@ def run_config(cfg, generate):
             if generate and cheap(cfg):
                 s = g.generate(1)
                 _ = (s.left, s.mask, s.grasps, s.objects)
+                for rectangle in finger_rectangles(s, json.dumps(cfg, sort_keys=True, default=str)):
+                    try:
+                        s.finger_test(*rectangle)
+                    except sgmgrasp.SgmGraspError as e:   # a refusal; an internal error is a bug
+                        if e.code == SGG_EINTERNAL:
+                            raise
                 return "generated", None
         return "built", None
     except sgmgrasp.SgmGraspError as e:

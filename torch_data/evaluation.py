@@ -120,6 +120,14 @@ def batch_iou_success(predictions, grasps, num_grasps, no_grasps=1):
     return results
 
 
+def count_iou_successes(chunk):
+    """Successes of ``batch_iou_success`` on a chunk ``(maps, grasps, num_grasps)`` of numpy
+    arrays: a picklable unit of scoring for worker processes."""
+    maps, grasps, num_grasps = chunk
+    return int(sum(batch_iou_success([torch.from_numpy(m) for m in maps], torch.from_numpy(grasps),
+                                     torch.from_numpy(num_grasps))))
+
+
 def precision_autocast(device, precision):
     """torch.autocast to bfloat16 for ``precision='bf16'``, a no-op context for 'fp32'."""
     return torch.autocast(torch.device(device).type, torch.bfloat16,

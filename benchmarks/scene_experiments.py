@@ -6,9 +6,11 @@
   scenes of one object, split by the object's distance to the nearest inner wall (its closest
   visible point, from the ground-truth depth and mask): "near" within half the gripper's
   opening (5 cm: a fully open gripper centred on the object then reaches past the wall), else
-  "centre". Per group: GG-CNN's IoU success, and how often the predicted rectangle's fingers
-  meet a wall, from the scene geometry (``Sample.finger_test``, the annotator's own finger
-  test; the fingers descend to the ground-truth depth at the rectangle's centre).
+  "centre". Per group: GG-CNN's IoU success, how often the predicted rectangle is centred on
+  a wall (the mask under its centre), and how often its fingers meet a wall, from the scene
+  geometry (``Sample.finger_test``, the annotator's own finger test; the fingers descend to the
+  ground-truth depth at the rectangle's centre, so a rectangle across a wall's rim, fingers
+  beside the wall, does not count as meeting it).
 * ``clutter``: model C trains on single objects, model D on a 50/50 mix of single-object and
   2-3-object scenes. Both are scored on held-out 2-3-object scenes: IoU success, and the
   fraction of predicted grasps whose fingers meet another object than the one under the
@@ -149,12 +151,16 @@ def carrier(args, recipe):
     for name, dataset, count in (('A (plain)', plain, sizes[0]), ('B (bin)', binned, sizes[1])):
         models[name], seconds[name] = train_model(name, [(dataset, count)], recipe, args.steps,
                                                   args.workers, args.seed)
+        torch.save(models[name].state_dict(), os.path.join(args.out, f"carrier_{name[0]}.pt"))
     test = datasets(recipe, args.test_seed, 'test', (1, 1), True, sizes[2])
 
     def measure(sample, detection, success):
         group = 'near' if wall_distance(sample, 1) < NEAR_WALL_M else 'centre'
         blocker = blocker_of(sample, detection)
-        return {'group': group, 'wall_hits': blocker == 255, 'detected': blocker != 'none'}
+        on_wall = detection is not None and \
+            int(np.asarray(sample.mask)[detection[0], detection[1]]) == sgmgrasp.MASK_BIN
+        return {'group': group, 'wall_hits': blocker == sgmgrasp.MASK_BIN, 'on_wall': on_wall,
+                'detected': blocker != 'none'}
 
     results, kept = score(models, test, sizes[2], measure)
     return {'results': results, 'train_seconds': seconds, 'sizes': sizes}, kept
@@ -171,6 +177,8 @@ def clutter(args, recipe):
     models['D (mixed)'], seconds['D (mixed)'] = train_model(
         'D (mixed)', [(single, sizes[1]), (several, sizes[0] - sizes[1])], recipe, args.steps,
         args.workers, args.seed)
+    for name, model in models.items():
+        torch.save(model.state_dict(), os.path.join(args.out, f"clutter_{name[0]}.pt"))
     test = datasets(recipe, args.test_seed, 'test', (2, 3), False, sizes[2])
 
     def measure(sample, detection, success):
@@ -191,8 +199,11 @@ def report(name, outcome):
     lines = [f"== {name}: training sizes {outcome['sizes'][:-1]}, {outcome['sizes'][-1]} held-out scenes"]
     for model, groups in outcome['results'].items():
         for group, r in sorted(groups.items()):
-            extra = ''.join(f", {key} {pct(r[key], r['detected'])} of detections"
-                            for key in ('wall_hits', 'collisions') if key in r)
+            extra = ''.join(f", {label} {pct(r[key], r['total'])}"
+                            for key, label in (('on_wall', 'centred on a wall'),
+                                               ('wall_hits', 'fingers meet a wall'),
+                                               ('collisions', 'fingers meet another object'))
+                            if key in r)
             lines.append(f"{model:<12} {group:<7} IoU success {pct(r['correct'], r['total'])}{extra}")
     lines.append(PAPER[name])
     return lines

@@ -62,7 +62,10 @@ def test_tiny_run_prints_both_tables_and_writes_json(tmp_path, capsys):
     for groups in carrier.values():
         assert sum(r['total'] for r in groups.values()) == 3
         assert set(groups) <= {'near', 'centre'}
-        assert all(0 <= r['wall_hits'] <= r['detected'] <= r['total'] for r in groups.values())
+        assert all(0 <= r['wall_hits'] <= r['detected'] <= r['total'] and 0 <= r['on_wall'] <= r['total']
+                   for r in groups.values())
+    assert 'centred on a wall' in printed and 'fingers meet another object' in printed
+    assert (tmp_path / 'carrier_A.pt').exists() and (tmp_path / 'clutter_D.pt').exists()
     clutter = saved['clutter']['results']
     assert set(clutter) == {'C (single)', 'D (mixed)'}
     assert all(r['all']['total'] == 3 and 0 <= r['all']['collisions'] <= r['all']['detected']

@@ -10,7 +10,7 @@ import torch
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 # sha256 prefixes of the first three training-pool items (x, target maps, grasps), computed on
-# this project's 2-core machine at 26de467; the full run's pool starts with the same scenes, so
+# this project's 2-core machine at ed6d01b; the full run's pool starts with the same scenes, so
 # its JSON's pool_hashes must equal these on any machine. They change only with the output bytes.
 POOL_HASHES = ['56128da471ef9501', '26cecb9323e547f6', 'f21ccee6227393ef']
 

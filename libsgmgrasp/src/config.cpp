@@ -1,6 +1,7 @@
 #include "config.hpp"
 
 #include <cmath>
+#include <cstddef>
 #include <cstring>
 #include <string>
 #include <type_traits>
@@ -259,7 +260,7 @@ std::vector<ConfigField> build_table() {
     {                                                                               \
         using T = FieldType<decltype(d.field)>;                                     \
         rows.push_back(ConfigField{#field, double(T(lo)), double(T(hi)), double(d.field), \
-                                   std::is_integral_v<T>});                         \
+                                   std::is_integral_v<T>, offsetof(sgg_config, field), sizeof(T)}); \
     }
     SGG_CONFIG_FIELDS(SGG_ROW_FIELD)
 #define SGG_ROW_SGM(field, lo, hi) SGG_ROW_FIELD(sgm.field, lo, hi, kSgm)

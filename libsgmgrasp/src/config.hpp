@@ -34,6 +34,7 @@ struct ConfigField {
     double min, max;        // inclusive
     double default_value;   // what sgg_config_init sets
     bool integer;           // an int32_t field (else float or double)
+    size_t offset, size;    // where the field lies in sgg_config: 4 bytes (int32_t, float) or 8 (double)
 };
 int32_t config_field_count();
 const ConfigField* config_field(int32_t index);          // nullptr outside [0, count)

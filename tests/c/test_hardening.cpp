@@ -257,9 +257,8 @@ TEST(Hardening, LongFocalLengthAnnotatesInSeconds) {
 }
 
 TEST(Hardening, EveryTableRowIsFoundByNameAndHoldsItsDefault) {
-    // Every row can be looked up by its name and its default lies within its bounds. One step
-    // past each bound, at both ends, through the C ABI, is
-    // tests/python/test_config_table.py::test_every_field_valid_at_its_bounds_and_refused_just_outside.
+    // Every row can be looked up by its name and its default lies within its bounds (one step
+    // past each bound: the next test).
     ASSERT_GE(config_field_count(), 90);
     for (int32_t i = 0; i < config_field_count(); ++i) {
         const ConfigField* f = config_field(i);
@@ -271,6 +270,39 @@ TEST(Hardening, EveryTableRowIsFoundByNameAndHoldsItsDefault) {
     EXPECT_EQ(config_field(config_field_count()), nullptr);
     EXPECT_EQ(config_field(-1), nullptr);
     EXPECT_EQ(find_config_field("no.such.field"), nullptr);
+}
+
+// Every row of the table, one step past each bound (1 for an int32_t, one ulp for a float or
+// double), written into a default config at the field's own place and checked through the C
+// API: refused with SGG_EINVAL and a message naming the field. (That each bound itself is
+// accepted is tests/python/test_config_table.py, which also moves the fields a bound depends on.)
+TEST(Hardening, OneStepPastEachBoundIsRefusedThroughTheCApiNamingTheField) {
+    int checked = 0;
+    for (int32_t i = 0; i < config_field_count(); ++i) {
+        const ConfigField& f = *config_field(i);
+        for (int side = 0; side < 2; ++side) {
+            sgg_config c = default_config();
+            if (std::strncmp(f.name, "sgbm.", 5) == 0) c.matcher = SGG_MATCHER_OPENCV_SGBM;
+            char* at = reinterpret_cast<char*>(&c) + f.offset;
+            const double bound = side == 0 ? f.min : f.max;
+            if (f.integer) {
+                ASSERT_EQ(f.size, sizeof(int32_t)) << f.name;
+                const int32_t v = int32_t(bound) + (side == 0 ? -1 : 1);
+                std::memcpy(at, &v, sizeof v);
+            } else if (f.size == sizeof(float)) {
+                const float v = std::nextafter(float(bound), side == 0 ? -INFINITY : INFINITY);
+                std::memcpy(at, &v, sizeof v);
+            } else {
+                ASSERT_EQ(f.size, sizeof(double)) << f.name;
+                const double v = std::nextafter(bound, side == 0 ? -INFINITY : INFINITY);
+                std::memcpy(at, &v, sizeof v);
+            }
+            EXPECT_EQ(sgg_config_validate(&c), SGG_EINVAL) << f.name << (side == 0 ? " below " : " above ") << bound;
+            EXPECT_NE(std::strstr(sgg_last_error(), f.name), nullptr) << f.name << ": " << sgg_last_error();
+            ++checked;
+        }
+    }
+    EXPECT_EQ(checked, 2 * config_field_count());
 }
 
 TEST(Hardening, FlagsDocumentedAsZeroOrOneAreChecked) {

@@ -120,12 +120,10 @@ int32_t rectangle_blocker(const AnnotateInput& in, const AnnotateParams& p, floa
     const Intrinsics& k = in.intrinsics;
     // GG-CNN's angle: the opening axis is (cos a, -sin a) in image (column, row).
     const double du = 0.5 * double(opening) * std::cos(double(angle)), dv = -0.5 * double(opening) * std::sin(double(angle));
-    const Vec3d centre((double(center_x) - k.cx) * depth / k.fx, (double(center_y) - k.cy) * depth / k.fy, depth);
+    const Vec3d centre = k.unproject(center_x, center_y, depth);
     for (double side : {-1.0, 1.0}) {
-        const Vec3d face((double(center_x) + side * du - k.cx) * depth / k.fx,
-                         (double(center_y) + side * dv - k.cy) * depth / k.fy, depth);
-        Vec3d outward = face - centre;
-        outward.z() = 0;
+        const Vec3d face = k.unproject(double(center_x) + side * du, double(center_y) + side * dv, depth);
+        const Vec3d outward = face - centre;  // horizontal: both lie at the same depth
         if (!(outward.norm() > 0)) return kSupportInstance;  // no opening: no finger gap
         const int32_t hit = fingers.blocker(face.cast<float>(), outward.normalized().cast<float>(), 0.0f);
         if (hit != kNoBlocker) return hit;

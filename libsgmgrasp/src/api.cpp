@@ -332,13 +332,7 @@ SGG_API int sgg_sample_finger_test(const sgg_sample* sample, const sgg_grasp* gr
                 throw Error(kInvalidArgument, "depth_m = 0 but the ground truth sees nothing at the grasp centre: "
                                               "give the depth the fingers descend to");
         }
-        AnnotateInput in;
-        in.intrinsics = k;
-        for (size_t i = 0; i < s.view->object_meshes.size(); ++i)
-            in.objects.push_back(AnnotateObject{&s.view->object_meshes[i], int32_t(i + 1)});
-        in.scene = &s.view->rtc;
-        in.mask = s.images.mask.data();
-        const int32_t hit = rectangle_blocker(in, s.annotate_params, grasp->center_x, grasp->center_y, grasp->angle,
+        const int32_t hit = rectangle_blocker(annotate_input(*s.view, k, s.images.mask.data()), s.annotate_params, grasp->center_x, grasp->center_y, grasp->angle,
                                               grasp->opening, depth);
         *clear = hit == kNoBlocker;
         if (blocker) *blocker = hit == kNoBlocker ? 0 : hit;

@@ -21,6 +21,8 @@ struct Intrinsics {
     Eigen::Vector2d project(const Vec3d& p) const {
         return {fx * p.x() / p.z() + cx, fy * p.y() / p.z() + cy};
     }
+    // The point at depth z that projects onto pixel (u, v): project's inverse.
+    Vec3d unproject(double u, double v, double z) const { return {(u - cx) * z / fx, (v - cy) * z / fy, z}; }
     // Disparity (pixels) of a point at depth z: d = b·f/z, and z = b·f/d.
     double disparity_at(double z) const { return baseline * fx / z; }
     // The depth image the sensor reports: z = b·f/d in float, 0 where unmatched (d = 0).

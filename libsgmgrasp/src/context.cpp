@@ -127,13 +127,8 @@ void Context::match(Sample& out) {
 void Context::annotate(uint64_t seed, const ViewScene& view, Sample& out) const {
     out.grasps.clear();
     if (!annotate_) return;
-    AnnotateInput in;
-    in.intrinsics = out.intrinsics;
-    for (size_t i = 0; i < view.object_meshes.size(); ++i)
-        in.objects.push_back(AnnotateObject{&view.object_meshes[i], int32_t(i + 1)});
-    in.scene = &view.rtc;
-    in.mask = out.images.mask.data();
-    out.grasps = annotate_grasps(in, annotate_params_, derive_seed(seed, kStreamGrasps));
+    out.grasps = annotate_grasps(annotate_input(view, out.intrinsics, out.images.mask.data()), annotate_params_,
+                                 derive_seed(seed, kStreamGrasps));
 }
 
 void Context::generate(uint64_t seed, Sample& out) {

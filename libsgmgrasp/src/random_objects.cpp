@@ -84,24 +84,22 @@ Mesh convex_hull(const std::vector<Vec3d>& p) {
     for (int i = 0; i < int(p.size()); ++i) {
         if (i == i0 || i == i1 || i == i2 || i == i3) continue;
         const Vec3d& q = p[size_t(i)];
-        std::vector<HullFace> kept;
+        std::vector<HullFace> kept, seen;          // the faces q does not see, and those it sees
         std::set<std::pair<int, int>> seen_edges;  // directed edges of the faces q sees
-        std::vector<const HullFace*> seen;
-        for (const HullFace& f : faces)
-            if (f.normal.dot(q) - f.offset > eps) {
-                seen.push_back(&f);
-                for (int k = 0; k < 3; ++k) seen_edges.insert({f.v[k], f.v[(k + 1) % 3]});
+        for (const HullFace& f : faces) {
+            if (!(f.normal.dot(q) - f.offset > eps)) {
+                kept.push_back(f);
+                continue;
             }
+            seen.push_back(f);
+            for (int k = 0; k < 3; ++k) seen_edges.insert({f.v[k], f.v[(k + 1) % 3]});
+        }
         if (seen.empty()) continue;  // inside the hull so far
-        std::vector<std::pair<int, int>> horizon;
-        for (const HullFace* f : seen)
+        for (const HullFace& f : seen)   // the horizon: edges whose other face q does not see
             for (int k = 0; k < 3; ++k) {
-                const int a = f->v[k], b = f->v[(k + 1) % 3];
-                if (!seen_edges.count({b, a})) horizon.push_back({a, b});
+                const int a = f.v[k], b = f.v[(k + 1) % 3];
+                if (!seen_edges.count({b, a})) kept.push_back(hull_face(p, a, b, i));
             }
-        for (const HullFace& f : faces)
-            if (!(f.normal.dot(q) - f.offset > eps)) kept.push_back(f);
-        for (const auto& [a, b] : horizon) kept.push_back(hull_face(p, a, b, i));
         faces = std::move(kept);
     }
 

@@ -5,6 +5,7 @@
 
 #include <vector>
 
+#include "annotate.hpp"
 #include "camera.hpp"
 #include "embree_scene.hpp"
 #include "render.hpp"
@@ -21,5 +22,9 @@ struct ViewScene {
 
 // Fills `view` (freshly built) with `scene` seen from world_from_camera.
 void assemble_view(const Scene& scene, const Iso3d& world_from_camera, ViewScene& view);
+
+// The annotator's input for this view: object i is instance i + 1; `view` and `mask` must
+// outlive it.
+AnnotateInput annotate_input(const ViewScene& view, const Intrinsics& intrinsics, const uint8_t* mask);
 
 }  // namespace sgg::detail

@@ -76,6 +76,16 @@ static void test_config_errors(void) {
     CHECK(strstr(sgg_last_error(), "/nonexistent/sgmgrasp-meshes") != NULL);
 }
 
+/* The defaults in rc_visard's 320 x 240 Medium mode: fast enough for a test. */
+static void small_config(sgg_config* config) {
+    sgg_config_init(config);
+    config->width = 320;
+    config->height = 240;
+    config->focal_px = 271.5;
+    config->cx = 159.5;
+    config->cy = 119.5;
+}
+
 static void test_generate(void) {
     sgg_config config;
     sgg_ctx* ctx;
@@ -90,12 +100,7 @@ static void test_generate(void) {
     size_t row;
     int same = 1;
 
-    sgg_config_init(&config);
-    config.width = 320;
-    config.height = 240;
-    config.focal_px = 271.5;
-    config.cx = 159.5;
-    config.cy = 119.5;
+    small_config(&config);
     config.sgm.num_disparities = 64;
     ctx = sgg_ctx_new(&config, &status);
     CHECK(ctx != NULL && status == SGG_OK);
@@ -157,12 +162,7 @@ static void test_finger_test(void) {
     CHECK(sgg_sample_finger_test(NULL, &g, 0.0f, &clear, &blocker) == SGG_ENULL);
     for (bin = 0; bin < 2; ++bin) {
         uint64_t seed;
-        sgg_config_init(&config);
-        config.width = 320;
-        config.height = 240;
-        config.focal_px = 271.5;
-        config.cx = 159.5;
-        config.cy = 119.5;
+        small_config(&config);
         config.min_objects = config.max_objects = 3;
         config.use_bin = bin;
         config.matcher = SGG_MATCHER_NONE;

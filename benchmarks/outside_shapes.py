@@ -17,11 +17,9 @@ import os
 
 import torch
 
-from torch_data.cache import CachedSamples, make_loader
 from torch_data.dataset import RcStreamDataset
-from torch_data.evaluation import evaluate_held_out, target_ceiling
 from torch_data.models import GGCNN
-from torch_data.outside import CEILING_BLUR_PX, OUTSIDE_SETS, format_outside, score_outside
+from torch_data.outside import OUTSIDE_SETS, format_outside, score_outside, score_scenes
 from torch_data.recipes import RECIPES
 
 
@@ -29,13 +27,7 @@ def held_out_families(model, recipe, scenes, seed, workers, device):
     """The same scores on held-out families (family_split(0)), one object per scene."""
     dataset = RcStreamDataset(seed, split='test', objects=(1, 1), crop=recipe.crop,
                               config=recipe.native_config(training=False))
-    cached = CachedSamples(dataset, scenes, workers, 'held-out families')
-    scored = evaluate_held_out(model, make_loader(cached, 16, 0), device)
-    ceiling = target_ceiling((cached[i] for i in range(len(cached))), (0, CEILING_BLUR_PX))
-    return {'correct': scored['correct'], 'total': scored['total'],
-            'iou_success': scored['iou_success'], 'ceiling_sharp': ceiling[0] / len(cached),
-            'ceiling_blurred': ceiling[CEILING_BLUR_PX] / len(cached),
-            'generation_s': cached.seconds}
+    return score_scenes(model, dataset, scenes, workers, device, 'held-out families')
 
 
 def main(argv=None):

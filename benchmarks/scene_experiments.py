@@ -36,7 +36,7 @@ import torch
 
 from torch_data.cache import CachedSamples, make_loader
 from torch_data.dataset import RcStreamDataset
-from torch_data.evaluation import matches_ground_truth, peak_local_max, post_process_output
+from torch_data.evaluation import detect_grasp_parameters, matches_ground_truth, post_process_output
 from torch_data.models import GGCNN
 from torch_data.recipes import RECIPES
 from torch_data.targets import grasp_to_rectangle
@@ -77,15 +77,11 @@ def train_model(name, parts, recipe, steps, workers, seed):
 
 
 def predict(model, item):
-    """GG-CNN's one detection on ``item``: (row, col, angle, length) in crop pixels, or None."""
+    """GG-CNN's one detection on ``item``: (row, col, angle, length, jaw) in crop pixels, or None."""
     with torch.no_grad():
         maps = model(item['x'][None].to(memory_format=torch.channels_last))
-    quality, angle, width = post_process_output(*(m[0] for m in maps))
-    peaks = peak_local_max(quality)
-    if len(peaks) == 0:
-        return None
-    row, col = peaks[0]
-    return int(row), int(col), float(angle[row, col]), float(width[row, col])
+    detections = detect_grasp_parameters(*post_process_output(*(m[0] for m in maps)))
+    return detections[0] if detections else None
 
 
 def wall_distance(sample, instance):
@@ -102,8 +98,8 @@ def wall_distance(sample, instance):
 def score(models, dataset, count, measure):
     """Per model: correct, total, and ``measure``'s counts, over ``count`` scenes of ``dataset``.
 
-    ``measure(sample, item, detection_in_image, success)`` returns {key: 0/1} to add up (a group
-    key with 'group:' prefix selects the group the scene counts in)."""
+    ``measure(sample, detection_in_image, success)`` returns {key: 0/1} to add up; its 'group'
+    entry, if any, names the group the scene counts in."""
     results = {name: {} for name in models}
     kept = []
     for index in range(count):
@@ -113,11 +109,10 @@ def score(models, dataset, count, measure):
         entry = {'index': index, 'x': item['x'][0].numpy(), 'grasps': truth}
         for name, model in models.items():
             detection = predict(model, item)
-            detected = [] if detection is None else [grasp_to_rectangle(*detection[:2], detection[2],
-                                                                        detection[3], detection[3] / 2)]
+            detected = [] if detection is None else [grasp_to_rectangle(*detection)]
             success = matches_ground_truth(detected, truth)
             image = None if detection is None else (detection[0] + top, detection[1] + left,
-                                                    detection[2], detection[3])
+                                                    *detection[2:4])
             counts = measure(sample, image, success)
             group = counts.pop('group', 'all')
             bucket = results[name].setdefault(group, {'correct': 0, 'total': 0})

@@ -55,17 +55,22 @@ def peak_local_max(image, min_distance=PEAK_MIN_DISTANCE, threshold_abs=PEAK_THR
                                           threshold_abs=threshold_abs, num_peaks=num_peaks)
 
 
-def detect_grasps(quality, angle, width=None, no_grasps=1):
-    """GG-CNN ``detect_grasps``: a list of predicted rectangles (4x2 row/col float64)."""
-    rectangles = []
+def detect_grasp_parameters(quality, angle, width=None, no_grasps=1):
+    """The grasps of GG-CNN ``detect_grasps`` as (row, col, angle, length, jaw), best first."""
+    grasps = []
     for row, col in peak_local_max(quality, num_peaks=no_grasps):
         if width is None:
             length, jaw = 60.0, 30.0          # GG-CNN's Grasp defaults
         else:
             length = float(width[row, col])
             jaw = length / 2
-        rectangles.append(grasp_to_rectangle(row, col, float(angle[row, col]), length, jaw))
-    return rectangles
+        grasps.append((int(row), int(col), float(angle[row, col]), length, jaw))
+    return grasps
+
+
+def detect_grasps(quality, angle, width=None, no_grasps=1):
+    """GG-CNN ``detect_grasps``: a list of predicted rectangles (4x2 row/col float64)."""
+    return [grasp_to_rectangle(*grasp) for grasp in detect_grasp_parameters(quality, angle, width, no_grasps)]
 
 
 def rectangle_iou(rect, other, angle_threshold=ANGLE_THRESHOLD):

@@ -66,21 +66,23 @@ def outside_dataset(name, recipe, seed, root, crop_mode='center'):
                            sources={'meshes': 1.0}, mesh_dirs=mesh_folder(name, root), config=config)
 
 
+def score_scenes(model, dataset, scenes, workers=2, device='cpu', desc='scenes', progress=True):
+    """{correct, total, iou_success, ceiling_sharp, ceiling_blurred, generation_s} of ``model``
+    on ``scenes`` items of ``dataset``, generated once."""
+    cached = CachedSamples(dataset, scenes, workers, desc, progress)
+    scored = evaluate_held_out(model, make_loader(cached, 16, 0), device)
+    ceiling = target_ceiling((cached[i] for i in range(len(cached))), (0, CEILING_BLUR_PX))
+    return {'correct': scored['correct'], 'total': scored['total'], 'iou_success': scored['iou_success'],
+            'ceiling_sharp': ceiling[0] / len(cached), 'ceiling_blurred': ceiling[CEILING_BLUR_PX] / len(cached),
+            'generation_s': cached.seconds}
+
+
 def score_outside(model, recipe, names, scenes, seed, root, workers=2, device='cpu',
                   progress=True):
-    """{set: {correct, total, iou_success, ceiling_sharp, ceiling_blurred}} of ``model``."""
-    results = {}
-    for name in names:
-        cached = CachedSamples(outside_dataset(name, recipe, seed, root), scenes, workers,
+    """{set: score_scenes(...)} of ``model`` on each outside set."""
+    return {name: score_scenes(model, outside_dataset(name, recipe, seed, root), scenes, workers, device,
                                f'outside set {name}', progress)
-        scored = evaluate_held_out(model, make_loader(cached, 16, 0), device)
-        ceiling = target_ceiling((cached[i] for i in range(len(cached))), (0, CEILING_BLUR_PX))
-        results[name] = {'correct': scored['correct'], 'total': scored['total'],
-                         'iou_success': scored['iou_success'],
-                         'ceiling_sharp': ceiling[0] / len(cached),
-                         'ceiling_blurred': ceiling[CEILING_BLUR_PX] / len(cached),
-                         'generation_s': cached.seconds}
-    return results
+            for name in names}
 
 
 def format_outside(results):

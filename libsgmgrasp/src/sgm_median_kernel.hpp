@@ -24,8 +24,10 @@ constexpr std::pair<int, int> kMedianNetwork[] = {
 
 void median3_rows(const float* src, int width, int height, int y_begin, int y_end, float* dst,
                   size_t dst_stride) {
-    // GCC vector extensions: one zmm, two ymm or four xmm registers per block.
-    constexpr int kBlock = 16;
+    // GCC vector extensions, one native register per block (16 floats in a zmm, 8 in a
+    // ymm, 4 in an xmm): a wider generic vector than the target's registers is lowered to
+    // scalar code here, not split.
+    constexpr int kBlock = V::kLanes / 4;
     using Floats = float __attribute__((vector_size(4 * kBlock)));
     using Ints = int32_t __attribute__((vector_size(4 * kBlock)));
     Floats invalid;
@@ -55,9 +57,17 @@ void median3_rows(const float* src, int width, int height, int y_begin, int y_en
             for (int r = 1; r <= 4; ++r) median = rank == r ? v[r] : median;
             float* out = dst + size_t(y) * dst_stride + x0;
             const float* centre = src + size_t(y + 1) * padded_w + size_t(x0 + 1);
-            const int lanes = std::min(kBlock, width - x0);
-            for (int i = 0; i < lanes; ++i)
-                if (centre[i] != 0.0f || valid[i] >= kMedianFillCount) out[i] = median[i];
+            Floats centre_row, kept;
+            std::memcpy(&centre_row, centre, sizeof centre_row);
+            const Ints take = (centre_row != zero) | (valid >= kMedianFillCount);
+            if (width - x0 >= kBlock) {
+                std::memcpy(&kept, out, sizeof kept);
+                kept = take ? median : kept;
+                std::memcpy(out, &kept, sizeof kept);
+                continue;
+            }
+            for (int i = 0; i < width - x0; ++i)
+                if (take[i]) out[i] = median[i];
         }
     }
 }

@@ -17,12 +17,28 @@ upper bound of what the network has learnt of its training images.
 
 With N = 1500 and 1500 steps this is ``make run``'s training exactly (same scenes, seeds and
 recipe), so its held-out figure is ``make run``'s.
+
+``--variants`` asks what limits the fit (issue 23), on the same scenes, steps and held-out set:
+
+* ``ggcnn``: GG-CNN as the recipes train it (the default);
+* ``uniform32``: 32 channels in every layer (2.5x the parameters, about 1.15x the step time);
+* ``wide``: GG-CNN's shape at twice its channels (64, 32, 16, 16, 32, 64; about 2.3x the step);
+* ``best-label``: GG-CNN trained on each crop's best rectangle alone (the annotator's lowest
+  score; the scenes hold one object, so it is the best rectangle of that object), its target
+  maps redrawn from it with quality 1: labels that cannot disagree with each other.
+
+Own crops are scored against their full training labels for every variant, so the own-crop
+column compares the same thing throughout.
+
+    .venv/bin/python benchmarks/training_fit.py --train-sizes 1500 \
+        --variants ggcnn uniform32 wide best-label
 """
 
 import argparse
 import os
 import time
 
+import numpy as np
 import torch
 
 from torch_data.dataset import RcStreamDataset
@@ -31,7 +47,36 @@ from torch_data.models import GGCNN
 from torch_data.recipes import RECIPES
 from torch_data.cache import CachedSamples, make_loader
 from torch_data.evaluation import describe_misses
+from torch_data.targets import TARGET_MAPS, draw_targets
 from torch_data.train import train
+
+# Variant name -> (GG-CNN filter sizes, training labels).
+VARIANTS = {
+    'ggcnn': ((32, 16, 8, 8, 16, 32), 'all'),
+    'uniform32': ((32,) * 6, 'all'),
+    'wide': ((64, 32, 16, 16, 32, 64), 'all'),
+    'best-label': ((32, 16, 8, 8, 16, 32), 'best'),
+}
+
+
+class BestRectangleTargets(torch.utils.data.Dataset):
+    """A cached set whose target maps are redrawn from each crop's first (best-scored)
+    rectangle alone, with quality 1; depth, grasps and everything else unchanged."""
+
+    def __init__(self, cached):
+        self.cached = cached
+
+    def __len__(self):
+        return len(self.cached)
+
+    def __getitem__(self, index):
+        item = dict(self.cached[index])
+        shape = tuple(item['pos'].shape[-2:])
+        rectangles = item['grasps'][:min(1, int(item['num_grasps']))].numpy().astype(np.float64)
+        maps = draw_targets(rectangles, shape, np.ones(len(rectangles)))
+        for name, values in zip(TARGET_MAPS, maps):
+            item[name] = torch.from_numpy(values).view(item[name].shape)
+        return item
 
 
 def evenly_spaced(count, limit):
@@ -40,16 +85,20 @@ def evenly_spaced(count, limit):
     return list(range(0, count, stride))[:limit]
 
 
-def fit_one(recipe, cached, held_out_loader, size, steps, own_samples, progress):
-    """Train on the first ``size`` cached scenes; GG-CNN's rule on own and held-out crops."""
-    subset = torch.utils.data.Subset(cached, range(size))
+def fit_one(recipe, cached, held_out_loader, size, steps, own_samples, progress,
+            variant='ggcnn'):
+    """Train a variant on the first ``size`` cached scenes; GG-CNN's rule on own (full
+    training labels) and held-out crops."""
+    filter_sizes, labels = VARIANTS[variant]
+    training = BestRectangleTargets(cached) if labels == 'best' else cached
+    subset = torch.utils.data.Subset(training, range(size))
     loader = make_loader(subset, recipe.batch_size, 0, shuffle=True, seed=0)
     torch.manual_seed(0)
-    model = GGCNN()
+    model = GGCNN(filter_sizes=filter_sizes)
     result = train(model, loader, held_out_loader, steps=steps, eval_every=steps,
                    progress=progress, seed=0, **recipe.training_options())
     own = torch.utils.data.Subset(cached, evenly_spaced(size, own_samples))
-    return {'train_size': size, 'steps': steps, 'held_out': result['final'],
+    return {'variant': variant, 'train_size': size, 'steps': steps, 'held_out': result['final'],
             'own': evaluate_held_out(model, make_loader(own, 16, 0)),
             'train_seconds': result['train_seconds']}
 
@@ -60,6 +109,8 @@ def main(argv=None):
     parser.add_argument('--recipe', default='cpu', choices=sorted(RECIPES))
     parser.add_argument('--train-sizes', type=int, nargs='+', default=[64, 256, 1500],
                         help='training scenes of each run (the first N of one cached set)')
+    parser.add_argument('--variants', nargs='+', default=['ggcnn'], choices=sorted(VARIANTS),
+                        help='model / label variants, each trained at every size')
     parser.add_argument('--steps', type=int, default=1500, help='training steps of each run')
     parser.add_argument('--own-samples', type=int, default=200,
                         help='training crops scored per run')
@@ -93,16 +144,18 @@ def main(argv=None):
           f"{recipe.batch_size}; GG-CNN's rule on own training crops (training labels) and on "
           f"{len(held_out)} held-out scenes (seed 1, family_split(0)); generation "
           f"{time.perf_counter() - started:.0f} s")
-    print(f"{'train scenes':>12}  {'own crops':>11}  {'held-out':>11}  detections on own crops")
+    print(f"{'variant':>10}  {'train scenes':>12}  {'own crops':>11}  {'held-out':>11}  "
+          f"{'train s':>7}  detections on own crops")
     results = []
     for size in args.train_sizes:
-        result = fit_one(recipe, cached, held_out_loader, size, args.steps, args.own_samples,
-                         progress)
-        results.append(result)
-        own, held = result['own'], result['held_out']
-        print(f"{size:>12}  {own['correct']:>5}/{own['total']:<5}  "
-              f"{held['correct']:>5}/{held['total']:<5}  "
-              f"{describe_misses(own) or 'no detection'}", flush=True)
+        for variant in args.variants:
+            result = fit_one(recipe, cached, held_out_loader, size, args.steps,
+                             args.own_samples, progress, variant)
+            results.append(result)
+            own, held = result['own'], result['held_out']
+            print(f"{variant:>10}  {size:>12}  {own['correct']:>5}/{own['total']:<5}  "
+                  f"{held['correct']:>5}/{held['total']:<5}  {result['train_seconds']:>7.0f}  "
+                  f"{describe_misses(own) or 'no detection'}", flush=True)
     return results
 
 

@@ -18,11 +18,17 @@ class GGCNN(nn.Module):
 
     62,420 parameters for one input channel. The output has the input's size when H and W are
     multiples of 12 (e.g. 300 -> 100 -> 50 -> 25 -> 50 -> 100 -> 301 -> 300 via the 2x2 heads).
+    ``filter_sizes`` (six channel counts, encoder then decoder) replaces GG-CNN's
+    (32, 16, 8, 8, 16, 32) for capacity experiments (``benchmarks/training_fit.py``); the
+    kernels, strides and heads stay GG-CNN's.
     """
 
-    def __init__(self, input_channels=1):
+    def __init__(self, input_channels=1, filter_sizes=_FILTER_SIZES):
         super().__init__()
-        f, k, s = _FILTER_SIZES, _KERNEL_SIZES, _STRIDES
+        if len(filter_sizes) != len(_FILTER_SIZES) or min(filter_sizes) < 1:
+            raise ValueError(f"filter_sizes must be {len(_FILTER_SIZES)} positive channel "
+                             f"counts, got {filter_sizes!r}")
+        f, k, s = tuple(int(n) for n in filter_sizes), _KERNEL_SIZES, _STRIDES
         self.conv1 = nn.Conv2d(input_channels, f[0], k[0], stride=s[0], padding=3)
         self.conv2 = nn.Conv2d(f[0], f[1], k[1], stride=s[1], padding=2)
         self.conv3 = nn.Conv2d(f[1], f[2], k[2], stride=s[2], padding=1)
@@ -47,7 +53,7 @@ class GGCNN(nn.Module):
         x = F.relu(self.convt1(x))
         x = F.relu(self.convt2(x))
         x = F.relu(self.convt3(x))
-        # The four 2x2 heads read the same 32-channel full-size map: one convolution with their
+        # The four 2x2 heads read the same full-size map (32 channels in GG-CNN): one convolution with their
         # weights stacked computes the same four maps and reads (and back-propagates through)
         # that map once instead of four times, 1.4x faster per training step on CPU. The
         # modules and the state dict stay GG-CNN's.

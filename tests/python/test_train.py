@@ -10,8 +10,8 @@ from PIL import Image
 from torch_data.evaluation import evaluate_held_out, evaluate_iou
 from torch_data.folders import (CornellDataset, JacquardDataset, collate_grasps,
                                 load_cornell_rectangles, open_folder)
-from torch_data.models import GGCNN
-from torch_data.targets import (draw_targets, grasp_to_rectangle, normalise_depth,
+from torch_data.models import GGCNN, count_parameters
+from torch_data.targets import (TARGET_MAPS, draw_targets, grasp_to_rectangle, normalise_depth,
                                 rectangle_angle, rectangle_length)
 from torch_data.cache import make_loader
 from torch_data.train import train
@@ -345,3 +345,37 @@ def test_training_fit_scores_own_crops_of_each_training_size(capsys):
     assert 'own crops' in capsys.readouterr().out
     with pytest.raises(SystemExit, match='--train-sizes'):
         fit.main(['--train-sizes', '0'])
+
+
+def test_training_fit_variants_change_the_model_or_the_labels_alone():
+    """--variants: 'wide' and 'uniform32' are GG-CNN's shape with other channel counts;
+    'best-label' keeps the depth and grasps and redraws the target maps from the first
+    (best-scored) rectangle alone, with quality 1."""
+    fit = _benchmark_script('training_fit')
+    wide = GGCNN(filter_sizes=fit.VARIANTS['wide'][0])
+    assert wide.conv1.out_channels == 64 and wide.convt3.out_channels == 64
+    assert count_parameters(wide) > count_parameters(GGCNN())
+    assert wide(torch.zeros(1, 1, 96, 96))[0].shape == (1, 1, 96, 96)
+    with pytest.raises(ValueError, match='filter_sizes'):
+        GGCNN(filter_sizes=(8, 8))
+
+    # Two rectangles far apart; the best (first) one alone is drawn.
+    best = grasp_to_rectangle(20, 20, 0.0, 12, 6)
+    other = grasp_to_rectangle(70, 70, 0.5, 30, 6)
+    maps = draw_targets([best, other], (96, 96), np.array([1.0, 0.5]))
+    grasps = torch.zeros(4, 4, 2)
+    grasps[0], grasps[1] = torch.from_numpy(best), torch.from_numpy(other)
+    item = {'x': torch.ones(1, 96, 96), 'grasps': grasps, 'num_grasps': torch.tensor(2),
+            'index': torch.tensor(7)}
+    item.update({name: torch.from_numpy(m)[None] for name, m in zip(TARGET_MAPS, maps)})
+    redrawn = fit.BestRectangleTargets([item])[0]
+    assert redrawn['x'] is item['x'] and int(redrawn['index']) == 7
+    assert float(redrawn['pos'][0, 20, 20]) == 1.0 and float(item['pos'][0, 70, 70]) == 0.5
+    assert float(redrawn['pos'][0, 70, 70]) == 0.0  # the second rectangle is gone
+    assert float(redrawn['width'][0, 20, 20]) == pytest.approx(12 / 150)
+    assert int((redrawn['pos'] > 0).sum()) < int((item['pos'] > 0).sum())
+
+    results = fit.main(['--train-sizes', '3', '--steps', '1', '--own-samples', '2',
+                        '--test-samples', '2', '--workers', '0', '--no-progress',
+                        '--variants', 'ggcnn', 'best-label'])
+    assert [r['variant'] for r in results] == ['ggcnn', 'best-label']

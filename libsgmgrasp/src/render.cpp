@@ -19,6 +19,8 @@ constexpr int kBandRows = 8;  // rows per parallel shading task
 // ends this fraction short of the light, as a shadow ray would, to avoid self-hits.
 constexpr double kShadowEpsilon = 1e-4;
 constexpr float kReferenceDistance2 = float(kReferenceDistanceM * kReferenceDistanceM);
+// Materials with a specular coefficient at most this are matte: no highlight is computed.
+constexpr float kMinSpecular = 1e-3f;
 // Shadow maps have about the cameras' angular resolution, and at most this many times
 // their pixel count (a light far to the side sees the stereo pair's frustum small).
 constexpr double kShadowMapMaxPixelRatio = 4.0;
@@ -230,15 +232,21 @@ private:
     void shade_pass(int c, const VisibilityBuffer& vis, double ox, double oy, std::vector<float>* radiance,
                     StereoImages* out) const {
         const auto& K = s_.intrinsics;
+        // A ray's x and y depend only on the column and the row: each is divided out once
+        // (the same quotients RasterView::direction computes).
+        const RasterView& view = views_[c];
+        std::vector<double> ray_x(size_t(K.width));
+        for (int x = 0; x < K.width; ++x) ray_x[size_t(x)] = view.direction(double(x) + ox, 0.0).x();
         const int bands = (K.height + kBandRows - 1) / kBandRows;
         parallel_for(bands, s_.threads, [&](int band) {
             const int y_end = std::min(K.height, (band + 1) * kBandRows);
-            for (int y = band * kBandRows; y < y_end; ++y)
+            for (int y = band * kBandRows; y < y_end; ++y) {
+                const double ray_y = view.direction(0.0, double(y) + oy).y();
                 for (int x = 0; x < K.width; ++x) {
                     const size_t idx = size_t(y) * size_t(K.width) + size_t(x);
                     const uint32_t t = vis.triangle[idx];
                     if (t == kNoTriangle) continue;  // nothing hit: black, depth 0, mask 0
-                    const Vec3d d = views_[c].direction(double(x) + ox, double(y) + oy);
+                    const Vec3d d(ray_x[size_t(x)], ray_y, 1.0);
                     const double z = hit_depth(c, t, d);
                     if (radiance) (*radiance)[idx] += surface_radiance(surface(c, t, d, z), materials_, projector_, s_);
                     if (out) {
@@ -246,6 +254,7 @@ private:
                         out->mask[idx] = uint8_t(scene_.instance_of(triangles_.geometry[t]));
                     }
                 }
+            }
         });
     }
 
@@ -263,8 +272,11 @@ private:
         SurfacePoint s;
         s.point = p.cast<float>();
         s.normal = n.cast<float>();
-        s.view = (-d.normalized()).cast<float>();
         s.geometry = triangles_.geometry[t];
+        // Only the specular highlight reads the view direction (a square root and three
+        // divisions): matte surfaces, most pixels, skip it.
+        s.view = materials_.by_geometry[s.geometry].specular > kMinSpecular ? Vec3f((-d.normalized()).cast<float>())
+                                                                            : Vec3f::Zero();
         s.pattern = projector_.pattern_at(s.point);
         if (s.pattern > 0 && (!(n.dot(projector_.position().cast<double>() - p) > 0) || !projector_map_ ||
                               !projector_map_->lit(p, n, t)))
@@ -311,7 +323,7 @@ float surface_radiance(const SurfacePoint& s, const SurfaceMaterials& materials,
         // projector gets `power`.
         const float irradiance = float(projector.power()) * s.pattern * kReferenceDistance2 / dist2;
         projector_term = irradiance * std::max(0.0f, n.dot(l));
-        if (m.specular > 1e-3f) {
+        if (m.specular > kMinSpecular) {
             const Vec3f h = (l + s.view).normalized();
             specular_term = m.specular * irradiance * std::pow(std::max(0.0f, n.dot(h)), m.specular_exponent);
         }

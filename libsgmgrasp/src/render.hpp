@@ -55,7 +55,7 @@ struct StereoImages {
 
 // One visible point as the shader sees it, in the left camera frame.
 struct SurfacePoint {
-    Vec3f point, normal, view;  // normal faces the camera; view points back to it (unit)
+    Vec3f point, normal, view;  // normal faces the camera; view points back to it (unit; set for specular materials only)
     unsigned geometry;          // EmbreeScene geometry id: the material
     float pattern;              // projector pattern reaching it, 0 in shadow
     float second_cosine;        // cosine to the room light, 0 in shadow or facing away

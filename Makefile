@@ -101,10 +101,14 @@ $(VENV)/.requirements-installed: requirements.txt
 ## lib: build/libsgmgrasp.so (+ the static internal archive for tests, and sgmgrasp.pc)
 lib: deps-system $(SHARED) $(INTERNAL) $(PCFILE)
 
-$(BUILD)/obj/%.o: libsgmgrasp/src/%.cpp $(wildcard libsgmgrasp/src/*.hpp) libsgmgrasp/include/sgmgrasp.h | deps-system
+# Each object depends on the headers it includes (-MMD writes them to a .d file beside it, -MP
+# keeps a deleted header from breaking the build) and on this Makefile (its flags).
+$(BUILD)/obj/%.o: libsgmgrasp/src/%.cpp libsgmgrasp/include/sgmgrasp.h Makefile | deps-system
 	@mkdir -p $(@D)
 	@echo "  CXX $<"
-	$(Q)$(CXX) $(ALL_CXXFLAGS) -c $< -o $@
+	$(Q)$(CXX) $(ALL_CXXFLAGS) -MMD -MP -c $< -o $@
+
+-include $(LIB_OBJ:.o=.d)
 
 $(SHARED): $(LIB_OBJ) libsgmgrasp/exports.map | deps-system
 	@echo "  LD  $@"

@@ -227,6 +227,19 @@ private:
             second_map_ = std::make_unique<ShadowMap>(scene_, triangles_, s_.second_light_position, corners, K, s_.threads);
     }
 
+    // One row's pixels that see a triangle, gathered so that each shading step below runs as
+    // a short loop over them: the divisions and lookups of neighbouring pixels then overlap,
+    // which one long per-pixel body with its branches did not allow.
+    struct RowSurfaces {
+        explicit RowSurfaces(int width)
+            : x(size_t(width)), triangle(size_t(width)), point(size_t(width)), normal(size_t(width)),
+              pattern(size_t(width)), second_cosine(size_t(width)) {}
+        std::vector<int> x;
+        std::vector<uint32_t> triangle;
+        std::vector<Vec3d> point, normal;  // normal: unit, facing the camera
+        std::vector<float> pattern, second_cosine;
+    };
+
     // Adds the radiance of every sample of one rasterised pass of camera c (with
     // `radiance`), and writes the left camera's depth and mask (with `out`).
     void shade_pass(int c, const VisibilityBuffer& vis, double ox, double oy, std::vector<float>* radiance,
@@ -237,22 +250,69 @@ private:
         const RasterView& view = views_[c];
         std::vector<double> ray_x(size_t(K.width));
         for (int x = 0; x < K.width; ++x) ray_x[size_t(x)] = view.direction(double(x) + ox, 0.0).x();
+        const Vec3d projector_position = projector_.position().cast<double>();
         const int bands = (K.height + kBandRows - 1) / kBandRows;
         parallel_for(bands, s_.threads, [&](int band) {
+            RowSurfaces row(K.width);
             const int y_end = std::min(K.height, (band + 1) * kBandRows);
             for (int y = band * kBandRows; y < y_end; ++y) {
                 const double ray_y = view.direction(0.0, double(y) + oy).y();
+                const size_t row_start = size_t(y) * size_t(K.width);
+                // Where each ray meets its triangle (nothing hit: black, depth 0, mask 0).
+                size_t hits = 0;
                 for (int x = 0; x < K.width; ++x) {
-                    const size_t idx = size_t(y) * size_t(K.width) + size_t(x);
-                    const uint32_t t = vis.triangle[idx];
-                    if (t == kNoTriangle) continue;  // nothing hit: black, depth 0, mask 0
+                    const uint32_t t = vis.triangle[row_start + size_t(x)];
+                    if (t == kNoTriangle) continue;
                     const Vec3d d(ray_x[size_t(x)], ray_y, 1.0);
                     const double z = hit_depth(c, t, d);
-                    if (radiance) (*radiance)[idx] += surface_radiance(surface(c, t, d, z), materials_, projector_, s_);
+                    Vec3d n = unit_normals_[t];
+                    if (n.dot(d) > 0) n = -n;  // shade the side that faces the camera
+                    row.x[hits] = x;
+                    row.triangle[hits] = t;
+                    row.point[hits] = view.origin + z * d;
+                    row.normal[hits] = n;
                     if (out) {
-                        out->depth_gt[idx] = float(z);
-                        out->mask[idx] = uint8_t(scene_.instance_of(triangles_.geometry[t]));
+                        out->depth_gt[row_start + size_t(x)] = float(z);
+                        out->mask[row_start + size_t(x)] = uint8_t(scene_.instance_of(triangles_.geometry[t]));
                     }
+                    ++hits;
+                }
+                if (!radiance) continue;
+                // The projector's pattern at each point, then where the point faces away from
+                // the projector or lies in the shadow of something nearer to it.
+                for (size_t i = 0; i < hits; ++i) row.pattern[i] = projector_.pattern_at(row.point[i].cast<float>());
+                for (size_t i = 0; i < hits; ++i) {
+                    const Vec3d& p = row.point[i];
+                    const Vec3d& n = row.normal[i];
+                    if (row.pattern[i] > 0 && (!(n.dot(projector_position - p) > 0) || !projector_map_ ||
+                                               !projector_map_->lit(p, n, row.triangle[i])))
+                        row.pattern[i] = 0.0f;
+                }
+                // The room light's cosine where it reaches the point.
+                for (size_t i = 0; i < hits; ++i) {
+                    row.second_cosine[i] = 0.0f;
+                    if (!s_.second_light) continue;
+                    const Vec3d& p = row.point[i];
+                    const Vec3d& n = row.normal[i];
+                    const Vec3d to_light = s_.second_light_position - p;
+                    const double cosine = n.dot(to_light) / to_light.norm();
+                    if (cosine > 0 && second_map_ && second_map_->lit(p, n, row.triangle[i]))
+                        row.second_cosine[i] = float(cosine);
+                }
+                for (size_t i = 0; i < hits; ++i) {
+                    SurfacePoint s;
+                    s.point = row.point[i].cast<float>();
+                    s.normal = row.normal[i].cast<float>();
+                    s.geometry = triangles_.geometry[row.triangle[i]];
+                    // Only the specular highlight reads the view direction (a square root and
+                    // three divisions): matte surfaces, most pixels, skip it.
+                    const Vec3d d(ray_x[size_t(row.x[i])], ray_y, 1.0);
+                    s.view = materials_.by_geometry[s.geometry].specular > kMinSpecular
+                                 ? Vec3f((-d.normalized()).cast<float>())
+                                 : Vec3f::Zero();
+                    s.pattern = row.pattern[i];
+                    s.second_cosine = row.second_cosine[i];
+                    (*radiance)[row_start + size_t(row.x[i])] += surface_radiance(s, materials_, projector_, s_);
                 }
             }
         });
@@ -262,32 +322,6 @@ private:
     // plane: n.p = offset with p = origin + z d.
     double hit_depth(int c, uint32_t t, const Vec3d& d) const {
         return (plane_offsets_[t] - unit_normals_[t].dot(views_[c].origin)) / unit_normals_[t].dot(d);
-    }
-
-    // The point of triangle t that camera c's ray d meets at depth z, lit or in shadow.
-    SurfacePoint surface(int c, uint32_t t, const Vec3d& d, double z) const {
-        Vec3d n = unit_normals_[t];
-        const Vec3d p = views_[c].origin + z * d;
-        if (n.dot(d) > 0) n = -n;  // shade the side that faces the camera
-        SurfacePoint s;
-        s.point = p.cast<float>();
-        s.normal = n.cast<float>();
-        s.geometry = triangles_.geometry[t];
-        // Only the specular highlight reads the view direction (a square root and three
-        // divisions): matte surfaces, most pixels, skip it.
-        s.view = materials_.by_geometry[s.geometry].specular > kMinSpecular ? Vec3f((-d.normalized()).cast<float>())
-                                                                            : Vec3f::Zero();
-        s.pattern = projector_.pattern_at(s.point);
-        if (s.pattern > 0 && (!(n.dot(projector_.position().cast<double>() - p) > 0) || !projector_map_ ||
-                              !projector_map_->lit(p, n, t)))
-            s.pattern = 0.0f;
-        s.second_cosine = 0.0f;
-        if (s_.second_light) {
-            const Vec3d to_light = s_.second_light_position - p;
-            const double cosine = n.dot(to_light) / to_light.norm();
-            if (cosine > 0 && second_map_ && second_map_->lit(p, n, t)) s.second_cosine = float(cosine);
-        }
-        return s;
     }
 
     const EmbreeScene& scene_;

@@ -18,7 +18,7 @@ import os
 import torch
 
 from torch_data.dataset import RcStreamDataset
-from torch_data.models import GGCNN
+from torch_data.models import load_ggcnn
 from torch_data.outside import OUTSIDE_SETS, format_outside, score_outside, score_scenes
 from torch_data.recipes import RECIPES
 
@@ -46,8 +46,7 @@ def main(argv=None):
     if args.scenes < 1:
         raise SystemExit('--scenes must be >= 1')
     recipe = RECIPES[args.recipe]
-    model = GGCNN()
-    model.load_state_dict(torch.load(args.checkpoint, map_location='cpu'))
+    model = load_ggcnn(torch.load(args.checkpoint, map_location='cpu'))
     results = {'held_out_families': held_out_families(model, recipe, args.scenes, args.seed,
                                                       args.workers, 'cpu')}
     results.update(score_outside(model, recipe, args.sets, args.scenes, args.seed,

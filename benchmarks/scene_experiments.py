@@ -37,7 +37,6 @@ import torch
 from torch_data.cache import CachedSamples, make_loader
 from torch_data.dataset import RcStreamDataset
 from torch_data.evaluation import detect_grasp_parameters, matches_ground_truth, post_process_output
-from torch_data.models import GGCNN
 from torch_data.recipes import RECIPES
 from torch_data.targets import grasp_to_rectangle
 from torch_data.train import train
@@ -69,7 +68,7 @@ def train_model(name, parts, recipe, steps, workers, seed):
         [CachedSamples(dataset, count, workers, f'{name}: training set') for dataset, count in parts])
     loader = make_loader(cached, recipe.batch_size, 0, shuffle=True, seed=seed)
     torch.manual_seed(seed)
-    model = GGCNN()
+    model = recipe.model()
     train(model, loader, [], epochs=1, batches_per_epoch=steps, steps=steps, eval_every=steps + 1,
           seed=seed, **recipe.training_options())
     model.eval()

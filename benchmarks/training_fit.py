@@ -15,12 +15,13 @@ upper bound of what the network has learnt of its training images.
     .venv/bin/python benchmarks/training_fit.py                      # N = 64, 256, 1500; 1500 steps
     .venv/bin/python benchmarks/training_fit.py --train-sizes 1500 --steps 3500
 
-With N = 1500 and 1500 steps this is ``make run``'s training exactly (same scenes, seeds and
-recipe), so its held-out figure is ``make run``'s.
+With N = 1500, 1500 steps and the default variant this is ``make run``'s training exactly (same
+scenes, seeds and recipe), so its held-out figure is ``make run``'s.
 
 ``--variants`` asks what limits the fit (issue 23), on the same scenes, steps and held-out set:
 
-* ``ggcnn``: GG-CNN as the recipes train it (the default);
+* ``recipe``: the recipe's own network (the default; ``cpu``: ``uniform32``);
+* ``ggcnn``: GG-CNN's filter sizes (32, 16, 8, 8, 16, 32), the ``paper`` recipe's network;
 * ``uniform32``: 32 channels in every layer (2.5x the parameters, about 1.15x the step time);
 * ``wide``: GG-CNN's shape at twice its channels (64, 32, 16, 16, 32, 64; about 2.3x the step);
 * ``best-label``: GG-CNN trained on each crop's best rectangle alone (the annotator's lowest
@@ -43,19 +44,20 @@ import torch
 
 from torch_data.dataset import RcStreamDataset
 from torch_data.evaluation import evaluate_held_out
-from torch_data.models import GGCNN
+from torch_data.models import FILTER_SIZES, GGCNN
 from torch_data.recipes import RECIPES
 from torch_data.cache import CachedSamples, make_loader
 from torch_data.evaluation import describe_misses
 from torch_data.targets import TARGET_MAPS, draw_targets
 from torch_data.train import train
 
-# Variant name -> (GG-CNN filter sizes, training labels).
+# Variant name -> (GG-CNN filter sizes, None = the recipe's; training labels).
 VARIANTS = {
-    'ggcnn': ((32, 16, 8, 8, 16, 32), 'all'),
+    'recipe': (None, 'all'),
+    'ggcnn': (FILTER_SIZES, 'all'),
     'uniform32': ((32,) * 6, 'all'),
     'wide': ((64, 32, 16, 16, 32, 64), 'all'),
-    'best-label': ((32, 16, 8, 8, 16, 32), 'best'),
+    'best-label': (FILTER_SIZES, 'best'),
 }
 
 
@@ -86,7 +88,7 @@ def evenly_spaced(count, limit):
 
 
 def fit_one(recipe, cached, held_out_loader, size, steps, own_samples, progress,
-            variant='ggcnn'):
+            variant='recipe'):
     """Train a variant on the first ``size`` cached scenes; GG-CNN's rule on own (full
     training labels) and held-out crops."""
     filter_sizes, labels = VARIANTS[variant]
@@ -94,7 +96,7 @@ def fit_one(recipe, cached, held_out_loader, size, steps, own_samples, progress,
     subset = torch.utils.data.Subset(training, range(size))
     loader = make_loader(subset, recipe.batch_size, 0, shuffle=True, seed=0)
     torch.manual_seed(0)
-    model = GGCNN(filter_sizes=filter_sizes)
+    model = GGCNN(filter_sizes=filter_sizes or recipe.filter_sizes)
     result = train(model, loader, held_out_loader, steps=steps, eval_every=steps,
                    progress=progress, seed=0, **recipe.training_options())
     own = torch.utils.data.Subset(cached, evenly_spaced(size, own_samples))
@@ -109,7 +111,7 @@ def main(argv=None):
     parser.add_argument('--recipe', default='cpu', choices=sorted(RECIPES))
     parser.add_argument('--train-sizes', type=int, nargs='+', default=[64, 256, 1500],
                         help='training scenes of each run (the first N of one cached set)')
-    parser.add_argument('--variants', nargs='+', default=['ggcnn'], choices=sorted(VARIANTS),
+    parser.add_argument('--variants', nargs='+', default=['recipe'], choices=sorted(VARIANTS),
                         help='model / label variants, each trained at every size')
     parser.add_argument('--steps', type=int, default=1500, help='training steps of each run')
     parser.add_argument('--own-samples', type=int, default=200,

@@ -38,7 +38,7 @@ from .dataset import RcStreamDataset
 from .splits import family_split
 from .evaluation import evaluate_held_out
 from .folders import open_folder
-from .models import GGCNN
+from .models import load_ggcnn
 from .recipes import RECIPES
 from .cache import CachedSamples, make_loader
 from .train import train
@@ -128,13 +128,13 @@ def run_once(args, run, recipe):
         test_set = open_folder(args.test_dir, args.format, recipe.crop, args.test_limit)
     test_loader = make_loader(test_set, 16, 0)
     torch.manual_seed(run)
-    model = GGCNN()
     history, seconds = [], 0.0
     if args.load:
-        model.load_state_dict(torch.load(args.load, map_location='cpu'))
+        model = load_ggcnn(torch.load(args.load, map_location='cpu'))
         model.to(args.device, memory_format=torch.channels_last)
         final = evaluate_held_out(model, test_loader, args.device, args.precision)
     else:
+        model = recipe.model()
         if args.train_dir:
             train_set = open_folder(args.train_dir, args.format, recipe.crop)
             loader = make_loader(train_set, recipe.batch_size, args.workers, shuffle=True)

@@ -8,7 +8,7 @@ from .targets import TARGET_MAPS
 
 # (out channels, kernel, stride, padding) of the three encoder convolutions; the decoder mirrors
 # them with transposed convolutions (output_padding 1), as in the reference implementation.
-_FILTER_SIZES = (32, 16, 8, 8, 16, 32)
+FILTER_SIZES = (32, 16, 8, 8, 16, 32)
 _KERNEL_SIZES = (9, 5, 3, 3, 5, 9)
 _STRIDES = (3, 2, 2, 2, 2, 3)
 
@@ -23,10 +23,10 @@ class GGCNN(nn.Module):
     kernels, strides and heads stay GG-CNN's.
     """
 
-    def __init__(self, input_channels=1, filter_sizes=_FILTER_SIZES):
+    def __init__(self, input_channels=1, filter_sizes=FILTER_SIZES):
         super().__init__()
-        if len(filter_sizes) != len(_FILTER_SIZES) or min(filter_sizes) < 1:
-            raise ValueError(f"filter_sizes must be {len(_FILTER_SIZES)} positive channel "
+        if len(filter_sizes) != len(FILTER_SIZES) or min(filter_sizes) < 1:
+            raise ValueError(f"filter_sizes must be {len(FILTER_SIZES)} positive channel "
                              f"counts, got {filter_sizes!r}")
         f, k, s = tuple(int(n) for n in filter_sizes), _KERNEL_SIZES, _STRIDES
         self.conv1 = nn.Conv2d(input_channels, f[0], k[0], stride=s[0], padding=3)
@@ -100,6 +100,18 @@ class GGCNN(nn.Module):
         if width_weight != 1.0:
             losses['width_loss'] = width_weight * losses['width_loss']
         return {'loss': sum(losses.values()), 'losses': losses, 'pred': predictions}
+
+
+def load_ggcnn(state_dict):
+    """A GG-CNN with the input channels and filter sizes of ``state_dict`` (any recipe's
+    checkpoint), its weights loaded."""
+    encoder = [state_dict[f'{name}.weight'].shape[0] for name in ('conv1', 'conv2', 'conv3')]
+    # A transposed convolution's weight is (in, out, kh, kw).
+    decoder = [state_dict[f'{name}.weight'].shape[1] for name in ('convt1', 'convt2', 'convt3')]
+    model = GGCNN(input_channels=state_dict['conv1.weight'].shape[1],
+                  filter_sizes=tuple(encoder + decoder))
+    model.load_state_dict(state_dict)
+    return model
 
 
 def count_parameters(model):

@@ -18,6 +18,8 @@ with GG-CNN's IoU rule (``torch_data.evaluation``), whatever the recipe.
 
 from dataclasses import dataclass, field, replace
 
+from .models import FILTER_SIZES, GGCNN
+
 # rc_visard's "Medium" depth mode: 320 x 240, half the focal length of the 640 x 480 mode.
 MEDIUM_MODE = {'width': 320, 'height': 240, 'focal_px': 271.5, 'cx': 159.5, 'cy': 119.5,
                'sgm': {'num_disparities': 64}}
@@ -56,6 +58,8 @@ class Recipe:
     # 0: every training item is a fresh sample of the stream; N > 0: N samples are generated
     # once and the training reshuffles them every pass.
     cache: int = 12000
+    # The network's six channel counts (encoder, then decoder); GG-CNN's by default.
+    filter_sizes: tuple = FILTER_SIZES
     changes: tuple = ()
 
     def native_config(self, training=True):
@@ -83,6 +87,10 @@ class Recipe:
                 'augment': self.augment,
                 'lr_schedule': self.lr_schedule}
 
+    def model(self):
+        """A freshly initialised GG-CNN of this recipe's filter sizes."""
+        return GGCNN(filter_sizes=self.filter_sizes)
+
     def with_changes(self, **overrides):
         """This recipe with some fields replaced (e.g. from command-line options)."""
         return replace(self, **overrides)
@@ -96,7 +104,7 @@ RECIPES = {
     'cpu': Recipe(
         'cpu', lr=3e-3, positive_weight=10.0, width_weight=4.0, balance_crops=True, augment=True,
         lr_schedule='cosine', crop=192, sensor_mode=MEDIUM_MODE, tiles=(32, 24),
-        best_last=True, quality_floor=0.5, cache=1500,
+        best_last=True, quality_floor=0.5, cache=1500, filter_sizes=(32,) * 6,
         changes=(
             "sensor in rc_visard's 320 x 240 Medium depth mode with a 192 px crop (the same "
             "crop rule): a training step costs 0.35x and a sample about 0.5x of 640 x 480 / 300",
@@ -116,5 +124,8 @@ RECIPES = {
             "down to 0.5 for the worst (GG-CNN: 1 on every rectangle): GG-CNN's evaluation "
             "scores the one highest peak, and the annotator's best grasp is always in the "
             "held-out ground truth",
+            "32 channels in every layer (GG-CNN: 32, 16, 8, 8, 16, 32; the same kernels, "
+            "strides and heads): 2.5x the parameters at about 1.15x the step time; GG-CNN "
+            "underfits these images (benchmarks/training_fit.py --variants, docs/training.md)",
         )),
 }

@@ -26,7 +26,6 @@ from tqdm import tqdm
 from .augment import random_dihedral
 from .cache import CachedSamples, endless_batches, make_loader
 from .evaluation import describe_misses, evaluate_held_out, precision_autocast
-from .models import GGCNN
 from .outside import OUTSIDE_SETS, format_outside, score_outside
 from .plots import save_curves, save_predictions
 from .recipes import RECIPES
@@ -240,7 +239,7 @@ def run(args):
     val_loader = make_loader(held_out, 16, 0)
 
     torch.manual_seed(args.torch_seed)
-    model = GGCNN()
+    model = recipe.model()
     result = train(model, train_loader, val_loader, epochs=args.epochs,
                    batches_per_epoch=args.batches_per_epoch, steps=args.steps,
                    device=device, out_dir=args.out, progress=progress,

@@ -129,3 +129,23 @@ def test_balance_crops_gives_every_crops_labels_the_same_weight():
     targets = (even,) + targets[1:]
     torch.testing.assert_close(model.compute_loss(x, targets, 10.0, balance_crops=True)['loss'],
                                model.compute_loss(x, targets, 10.0)['loss'])
+
+
+def test_load_ggcnn_rebuilds_any_recipes_filter_sizes_from_the_state_dict():
+    """A checkpoint carries its shape: load_ggcnn gives back the same network, GG-CNN's or a
+    wider recipe's, and the recipe's model() is GG-CNN's unless the recipe says otherwise."""
+    from torch_data.models import FILTER_SIZES, load_ggcnn
+    from torch_data.recipes import RECIPES
+    assert RECIPES['paper'].filter_sizes == FILTER_SIZES == (32, 16, 8, 8, 16, 32)
+    assert count_parameters(RECIPES['paper'].model()) == 62420
+    wider = RECIPES['paper'].with_changes(filter_sizes=(32,) * 6).model()
+    assert [m.out_channels for m in (wider.conv1, wider.conv2, wider.conv3, wider.convt1,
+                                     wider.convt2, wider.convt3)] == [32] * 6
+    x = torch.randn(1, 1, 48, 48)
+    for sizes in (FILTER_SIZES, (32,) * 6, (64, 32, 16, 16, 32, 64)):
+        torch.manual_seed(0)
+        original = GGCNN(filter_sizes=sizes)
+        loaded = load_ggcnn(original.state_dict())
+        assert loaded.conv1.out_channels == sizes[0] and loaded.convt3.out_channels == sizes[5]
+        for a, b in zip(original(x), loaded(x)):
+            assert torch.equal(a, b)

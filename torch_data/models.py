@@ -53,10 +53,10 @@ class GGCNN(nn.Module):
         x = F.relu(self.convt1(x))
         x = F.relu(self.convt2(x))
         x = F.relu(self.convt3(x))
-        # The four 2x2 heads read the same full-size map (32 channels in GG-CNN): one convolution with their
-        # weights stacked computes the same four maps and reads (and back-propagates through)
-        # that map once instead of four times, 1.4x faster per training step on CPU. The
-        # modules and the state dict stay GG-CNN's.
+        # The four 2x2 heads read the same full-size map (32 channels in GG-CNN): one
+        # convolution with their weights stacked computes the same four maps and reads (and
+        # back-propagates through) that map once instead of four times, 1.4x faster per
+        # training step on CPU. The modules and the state dict stay GG-CNN's.
         heads = (self.pos_output, self.cos_output, self.sin_output, self.width_output)
         maps = F.conv2d(x, torch.cat([head.weight for head in heads]),
                         torch.cat([head.bias for head in heads]))

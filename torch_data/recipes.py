@@ -110,7 +110,8 @@ RECIPES = {
         best_last=True, quality_floor=0.5, cache=1500, filter_sizes=(32,) * 6,
         changes=(
             "sensor in rc_visard's 320 x 240 Medium depth mode with a 192 px crop (the same "
-            "crop rule): a training step costs 0.35x and a sample about 0.5x of 640 x 480 / 300",
+            "crop rule): a training step costs 0.35x and a sample about 0.5x of 640 x 480 / 300; "
+            "its SGM runs 8 paths (the library's default: 5), which trains better (MEDIUM_MODE)",
             "1500 training images generated once and reused (the paper: 12,000)",
             "each training crop under a random one of the square's eight symmetries (GG-CNN's "
             "Cornell loader rotates by k x 90 degrees; the paper trains without augmentation)",

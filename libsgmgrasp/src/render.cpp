@@ -289,16 +289,16 @@ private:
                         row.pattern[i] = 0.0f;
                 }
                 // The room light's cosine where it reaches the point.
-                for (size_t i = 0; i < hits; ++i) {
-                    row.second_cosine[i] = 0.0f;
-                    if (!s_.second_light) continue;
-                    const Vec3d& p = row.point[i];
-                    const Vec3d& n = row.normal[i];
-                    const Vec3d to_light = s_.second_light_position - p;
-                    const double cosine = n.dot(to_light) / to_light.norm();
-                    if (cosine > 0 && second_map_ && second_map_->lit(p, n, row.triangle[i]))
-                        row.second_cosine[i] = float(cosine);
-                }
+                std::fill_n(row.second_cosine.begin(), hits, 0.0f);
+                if (s_.second_light)
+                    for (size_t i = 0; i < hits; ++i) {
+                        const Vec3d& p = row.point[i];
+                        const Vec3d& n = row.normal[i];
+                        const Vec3d to_light = s_.second_light_position - p;
+                        const double cosine = n.dot(to_light) / to_light.norm();
+                        if (cosine > 0 && second_map_ && second_map_->lit(p, n, row.triangle[i]))
+                            row.second_cosine[i] = float(cosine);
+                    }
                 for (size_t i = 0; i < hits; ++i) {
                     SurfacePoint s;
                     s.point = row.point[i].cast<float>();

@@ -10,6 +10,7 @@
 #include "error.hpp"
 #include "mesh_io.hpp"
 #include "procedural.hpp"
+#include "shade_rows.hpp"
 
 namespace sgg::detail {
 
@@ -421,6 +422,7 @@ RenderSettings render_settings_of(const sgg_config& c) {
     s.read_noise = c.read_noise;
     s.supersampling = c.supersampling;
     s.threads = c.threads;
+    s.shade_isa = shade_isa_for(isa_choice().embree);
     return s;
 }
 

@@ -1,12 +1,12 @@
-// Which instruction set the library's two CPU-dispatched parts run: Embree's kernels
-// (chosen by rtcNewDevice's "isa=" option) and the SGM kernel table (sgm_kernels.hpp).
-// By default both take the best this CPU has. The environment variable SGMGRASP_ISA
-// (sse4.2, avx, avx2, avx512 or native) caps both at one level, so that tests, and users
-// who want to see what another machine runs, can force the kernels of a CPU without
-// AVX-512; SGMGRASP_SGM_ISA (portable, avx2, avx512 or native) overrides the SGM table
-// alone. Outputs do not depend on the choice (the library computes every geometric
-// result in its own scalar code, and the SGM tables are bit-identical; both tested),
-// only speed does. A level this CPU lacks, or an unknown name, is an Error naming the
+// Which instruction set the library's CPU-dispatched parts run: Embree's kernels (chosen
+// by rtcNewDevice's "isa=" option), the SGM kernel table (sgm_kernels.hpp) and the
+// renderer's row kernels (shade_rows.hpp). By default all take the best this CPU has. The
+// environment variable SGMGRASP_ISA (sse4.2, avx, avx2, avx512 or native) caps them at one
+// level, so that tests, and users who want to see what another machine runs, can force the
+// kernels of a CPU without AVX-512 or AVX2; SGMGRASP_SGM_ISA (portable, avx2, avx512 or
+// native) overrides the SGM table alone. Outputs do not depend on the choice (the library
+// computes every geometric result in its own code, and the SGM tables and the row kernels
+// are bit-identical to their portable code; all tested), only speed does. A level this CPU lacks, or an unknown name, is an Error naming the
 // variable, the value and what is missing.
 #pragma once
 

@@ -15,9 +15,10 @@ Projector::Projector(uint64_t pattern_seed, double fill, double dot_px, const Ve
     height_ = int(std::ceil(1.3 * camera_height / dot_px)) + 2;
     cx_ = 0.5f * float(width_ - 1);
     cy_ = 0.5f * float(height_ - 1);
-    dots_.resize(size_t(width_) * size_t(height_));
+    const size_t count = size_t(width_) * size_t(height_);
+    dots_.assign(count + kDotsPadding, 0);
     Rng rng(pattern_seed);
-    for (auto& d : dots_) d = rng.bernoulli(fill) ? 1 : 0;
+    for (size_t i = 0; i < count; ++i) dots_[i] = rng.bernoulli(fill) ? 1 : 0;
 }
 
 float Projector::pattern_at(const Vec3f& p) const {
@@ -36,9 +37,10 @@ float Projector::pattern_at(const Vec3f& p) const {
 }
 
 float Projector::lit_fraction() const {
+    const size_t count = size_t(width_) * size_t(height_);
     size_t lit = 0;
-    for (auto d : dots_) lit += d;
-    return float(lit) / float(dots_.size());
+    for (size_t i = 0; i < count; ++i) lit += dots_[i];
+    return float(lit) / float(count);
 }
 
 }  // namespace sgg::detail

@@ -2,6 +2,7 @@
 // rc_randomdot) projected from a point between the two cameras.
 #pragma once
 
+#include <cstddef>
 #include <cstdint>
 #include <vector>
 
@@ -33,13 +34,21 @@ public:
     int pattern_width() const { return width_; }
     int pattern_height() const { return height_; }
     float lit_fraction() const;
+    // What the vectorised pattern row (shade_rows.cpp) reads: the pattern's focal length and
+    // centre in its own pixels, and its dots, row-major and followed by kDotsPadding zero
+    // bytes, so that a 4-byte load at any dot stays inside the buffer.
+    static constexpr size_t kDotsPadding = 4;
+    float focal() const { return focal_; }
+    float cx() const { return cx_; }
+    float cy() const { return cy_; }
+    const uint8_t* dots() const { return dots_.data(); }
 
 private:
     Vec3f position_;
     float focal_, cx_, cy_;
     int width_, height_;
     double power_;
-    std::vector<uint8_t> dots_;  // 1 = lit
+    std::vector<uint8_t> dots_;  // 1 = lit; kDotsPadding more at the end
 };
 
 }  // namespace sgg::detail

@@ -9,6 +9,7 @@
 #include "raster.hpp"
 #include "ray_triangle.hpp"
 #include "rng.hpp"
+#include "shade_rows.hpp"
 
 namespace sgg::detail {
 
@@ -27,17 +28,6 @@ constexpr double kShadowMapMaxPixelRatio = 4.0;
 // The depth range the shadow maps cover: the centre samples' hits, widened by this
 // fraction on each side for the hits that only supersampling sees.
 constexpr double kSlabMargin = 0.1;
-
-// Approximately standard normal noise from one counter-based hash: the sum of
-// four 16-bit uniforms (Irwin-Hall), rescaled to unit variance. Sensor noise
-// needs the right variance, not exact tails, and this is 5x cheaper than
-// Box-Muller's log and cos.
-inline float hash_normal(uint64_t seed, uint64_t index) {
-    const uint64_t h = mix64(seed ^ mix64(index));
-    const float sum = float(h & 0xFFFF) + float((h >> 16) & 0xFFFF) + float((h >> 32) & 0xFFFF) + float(h >> 48);
-    constexpr float kScale = 1.7320508f / 32768.0f;  // sqrt(12 / 4) per 65536 units
-    return (sum - 4 * 32767.5f) * kScale;
-}
 
 // What a light at `position` sees of the scene: a rasterised view (a shadow map of
 // triangle ids), oriented like the cameras, over the part of space the stereo pair sees.
@@ -192,9 +182,9 @@ public:
             const int c = task / bands;
             uint8_t* image = c == 0 ? out.left.data() : out.right.data();
             const uint64_t base = uint64_t(c) * uint64_t(n);
-            const size_t end = std::min(n, size_t(task % bands + 1) * band_pixels);
-            for (size_t i = size_t(task % bands) * band_pixels; i < end; ++i)
-                image[i] = sensor_response(radiance[c][i], base + i, s_);
+            const size_t begin = size_t(task % bands) * band_pixels;
+            const size_t end = std::min(n, begin + band_pixels);
+            sensor_response_row(radiance[c].data() + begin, base + begin, end - begin, s_, image + begin, s_.shade_isa);
         });
     }
 
@@ -233,11 +223,17 @@ private:
     struct RowSurfaces {
         explicit RowSurfaces(int width)
             : x(size_t(width)), triangle(size_t(width)), point(size_t(width)), normal(size_t(width)),
-              pattern(size_t(width)), second_cosine(size_t(width)) {}
+              point_x(size_t(width)), point_y(size_t(width)), point_z(size_t(width)), pattern(size_t(width)),
+              second_cosine(size_t(width)), albedo(size_t(width)), texture_x(size_t(width)),
+              texture_y(size_t(width)), texture_albedo(size_t(width)), texture_hit(size_t(width)) {}
         std::vector<int> x;
         std::vector<uint32_t> triangle;
         std::vector<Vec3d> point, normal;  // normal: unit, facing the camera
-        std::vector<float> pattern, second_cosine;
+        std::vector<float> point_x, point_y, point_z;  // point in float, as the shading takes it
+        std::vector<float> pattern, second_cosine, albedo;
+        // The hits on the textured support: their world x, y and texture albedo.
+        std::vector<float> texture_x, texture_y, texture_albedo;
+        std::vector<size_t> texture_hit;
     };
 
     // Adds the radiance of every sample of one rasterised pass of camera c (with
@@ -278,9 +274,16 @@ private:
                     ++hits;
                 }
                 if (!radiance) continue;
+                for (size_t i = 0; i < hits; ++i) {
+                    const Vec3f p = row.point[i].cast<float>();
+                    row.point_x[i] = p.x();
+                    row.point_y[i] = p.y();
+                    row.point_z[i] = p.z();
+                }
                 // The projector's pattern at each point, then where the point faces away from
                 // the projector or lies in the shadow of something nearer to it.
-                for (size_t i = 0; i < hits; ++i) row.pattern[i] = projector_.pattern_at(row.point[i].cast<float>());
+                pattern_row(projector_, row.point_x.data(), row.point_y.data(), row.point_z.data(), hits,
+                            row.pattern.data(), s_.shade_isa);
                 for (size_t i = 0; i < hits; ++i) {
                     const Vec3d& p = row.point[i];
                     const Vec3d& n = row.normal[i];
@@ -299,9 +302,26 @@ private:
                         if (cosine > 0 && second_map_ && second_map_->lit(p, n, row.triangle[i]))
                             row.second_cosine[i] = float(cosine);
                     }
+                // The albedo: the material's, or the support's texture at the point's world x, y.
+                size_t textured = 0;
+                for (size_t i = 0; i < hits; ++i) {
+                    const unsigned g = triangles_.geometry[row.triangle[i]];
+                    if (!materials_.textured_support[g]) {
+                        row.albedo[i] = materials_.by_geometry[g].albedo;
+                        continue;
+                    }
+                    const Vec3f w = materials_.world_from_camera * Vec3f(row.point_x[i], row.point_y[i], row.point_z[i]);
+                    row.texture_x[textured] = w.x();
+                    row.texture_y[textured] = w.y();
+                    row.texture_hit[textured++] = i;
+                }
+                if (textured)
+                    support_albedo_row(*materials_.support, row.texture_x.data(), row.texture_y.data(), textured,
+                                       row.texture_albedo.data(), s_.shade_isa);
+                for (size_t k = 0; k < textured; ++k) row.albedo[row.texture_hit[k]] = row.texture_albedo[k];
                 for (size_t i = 0; i < hits; ++i) {
                     SurfacePoint s;
-                    s.point = row.point[i].cast<float>();
+                    s.point = Vec3f(row.point_x[i], row.point_y[i], row.point_z[i]);
                     s.normal = row.normal[i].cast<float>();
                     s.geometry = triangles_.geometry[row.triangle[i]];
                     // Only the specular highlight reads the view direction (a square root and
@@ -312,7 +332,8 @@ private:
                                  : Vec3f::Zero();
                     s.pattern = row.pattern[i];
                     s.second_cosine = row.second_cosine[i];
-                    (*radiance)[row_start + size_t(row.x[i])] += surface_radiance(s, materials_, projector_, s_);
+                    (*radiance)[row_start + size_t(row.x[i])] +=
+                        surface_radiance(s, row.albedo[i], materials_, projector_, s_);
                 }
             }
         });
@@ -337,15 +358,21 @@ private:
 
 }  // namespace
 
+float surface_albedo(const SurfacePoint& s, const SurfaceMaterials& materials) {
+    const unsigned g = s.geometry;
+    if (!materials.textured_support[g]) return materials.by_geometry[g].albedo;
+    const Vec3f w = materials.world_from_camera * s.point;
+    return materials.support->at(w.x(), w.y());
+}
+
 float surface_radiance(const SurfacePoint& s, const SurfaceMaterials& materials, const Projector& projector,
                        const RenderSettings& settings) {
-    const unsigned g = s.geometry;
-    const Material& m = materials.by_geometry[g];
-    float albedo = m.albedo;
-    if (materials.textured_support[g]) {
-        const Vec3f w = materials.world_from_camera * s.point;
-        albedo = materials.support->at(w.x(), w.y());
-    }
+    return surface_radiance(s, surface_albedo(s, materials), materials, projector, settings);
+}
+
+float surface_radiance(const SurfacePoint& s, float albedo, const SurfaceMaterials& materials,
+                       const Projector& projector, const RenderSettings& settings) {
+    const Material& m = materials.by_geometry[s.geometry];
     const Vec3f& p = s.point;
     const Vec3f& n = s.normal;
     float projector_term = 0.0f, specular_term = 0.0f;

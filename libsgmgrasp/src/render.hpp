@@ -24,6 +24,9 @@ namespace sgg::detail {
 // camera height (the sensor's auto exposure scales it with the squared height).
 constexpr double kReferenceDistanceM = 0.5;
 
+// Which code shades rows of pixels (shade_rows.hpp): plain C++ or AVX2, bit-identical.
+enum class ShadeIsa { kScalar, kAvx2 };
+
 struct RenderSettings {
     Intrinsics intrinsics;
     double ambient = 0.08;
@@ -37,6 +40,7 @@ struct RenderSettings {
     int supersampling = 1;     // rays per pixel side
     int threads = 1;
     uint64_t noise_seed = 0;
+    ShadeIsa shade_isa = ShadeIsa::kScalar;
 };
 
 // What the shader needs per Embree geometry id.
@@ -66,6 +70,11 @@ struct SurfacePoint {
 // specular highlight.
 float surface_radiance(const SurfacePoint& s, const SurfaceMaterials& materials, const Projector& projector,
                        const RenderSettings& settings);
+// The same, in two steps: the albedo (the material's, or the support's texture at the
+// point), and the radiance given it (the renderer computes the albedo a row at a time).
+float surface_albedo(const SurfacePoint& s, const SurfaceMaterials& materials);
+float surface_radiance(const SurfacePoint& s, float albedo, const SurfaceMaterials& materials,
+                       const Projector& projector, const RenderSettings& settings);
 
 // The 8-bit value the sensor reads for a pixel's radiance: exposure, shot and read noise
 // from a counter-based hash of (settings.noise_seed, noise_index), gain, rounding.

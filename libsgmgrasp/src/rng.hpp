@@ -27,6 +27,18 @@ inline float hash_uniform(uint64_t seed, uint64_t index) {
     return float(mix64(seed ^ mix64(index)) >> 40) * (1.0f / 16777216.0f);
 }
 
+// Approximately standard normal noise from one counter-based hash: the sum of
+// four 16-bit uniforms (Irwin-Hall), rescaled to unit variance. Sensor noise
+// needs the right variance, not exact tails, and this is 5x cheaper than
+// Box-Muller's log and cos. (The render's vector rows, shade_rows.cpp, repeat these steps.)
+constexpr float kHashNormalMean = 4 * 32767.5f;
+constexpr float kHashNormalScale = 1.7320508f / 32768.0f;  // sqrt(12 / 4) per 65536 units
+inline float hash_normal(uint64_t seed, uint64_t index) {
+    const uint64_t h = mix64(seed ^ mix64(index));
+    const float sum = float(h & 0xFFFF) + float((h >> 16) & 0xFFFF) + float((h >> 32) & 0xFFFF) + float(h >> 48);
+    return (sum - kHashNormalMean) * kHashNormalScale;
+}
+
 // Small sequential generator (xoshiro256**), seeded through SplitMix64.
 class Rng {
 public:

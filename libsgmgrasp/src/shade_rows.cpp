@@ -1,0 +1,224 @@
+#include "shade_rows.hpp"
+
+#include <immintrin.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+
+#include "rng.hpp"
+
+namespace sgg::detail {
+
+namespace {
+
+void support_albedo_scalar(const SupportTexture& texture, const float* x, const float* y, size_t n, float* out) {
+    for (size_t i = 0; i < n; ++i) out[i] = texture.at(x[i], y[i]);
+}
+
+void pattern_scalar(const Projector& projector, const float* x, const float* y, const float* z, size_t n,
+                    float* out) {
+    for (size_t i = 0; i < n; ++i) out[i] = projector.pattern_at(Vec3f(x[i], y[i], z[i]));
+}
+
+void sensor_response_scalar(const float* radiance, uint64_t first_index, size_t n, const RenderSettings& settings,
+                            uint8_t* out) {
+    for (size_t i = 0; i < n; ++i) out[i] = sensor_response(radiance[i], first_index + i, settings);
+}
+
+}  // namespace
+
+// The AVX2 rows. Each step mirrors one operation of the scalar function it replaces, in its
+// order; where the scalar code branches (a bounds test, std::clamp) the vector code computes
+// both sides and selects with the same comparison.
+#pragma GCC push_options
+#pragma GCC target("avx2")
+namespace avx2 {
+namespace {
+
+// (v < lo) ? lo : (hi < v) ? hi : v, as std::clamp.
+inline __m256 clamp(__m256 v, __m256 lo, __m256 hi) {
+    const __m256 upper = _mm256_blendv_ps(v, hi, _mm256_cmp_ps(hi, v, _CMP_LT_OQ));
+    return _mm256_blendv_ps(upper, lo, _mm256_cmp_ps(v, lo, _CMP_LT_OQ));
+}
+
+// One octave of SupportTexture::at's value noise at (px, py), in lattice cells.
+inline __m256 octave(const float* lattice, __m256 px, __m256 py) {
+    const __m256 fx = _mm256_floor_ps(px), fy = _mm256_floor_ps(py);
+    const __m256i wrap = _mm256_set1_epi32(SupportTexture::kLattice - 1), one = _mm256_set1_epi32(1);
+    const __m256i ix = _mm256_and_si256(_mm256_cvttps_epi32(fx), wrap);
+    const __m256i iy = _mm256_and_si256(_mm256_cvttps_epi32(fy), wrap);
+    const __m256i jx = _mm256_and_si256(_mm256_add_epi32(ix, one), wrap);
+    const __m256i jy = _mm256_and_si256(_mm256_add_epi32(iy, one), wrap);
+    static_assert(SupportTexture::kLattice == 256, "the row offset is a shift by 8");
+    const __m256i row0 = _mm256_slli_epi32(iy, 8), row1 = _mm256_slli_epi32(jy, 8);
+    const __m256 v00 = _mm256_i32gather_ps(lattice, _mm256_add_epi32(row0, ix), 4);
+    const __m256 v01 = _mm256_i32gather_ps(lattice, _mm256_add_epi32(row0, jx), 4);
+    const __m256 v10 = _mm256_i32gather_ps(lattice, _mm256_add_epi32(row1, ix), 4);
+    const __m256 v11 = _mm256_i32gather_ps(lattice, _mm256_add_epi32(row1, jx), 4);
+    const __m256 ones = _mm256_set1_ps(1.0f);
+    const __m256 tx = _mm256_sub_ps(px, fx), ty = _mm256_sub_ps(py, fy);
+    const __m256 sx = _mm256_sub_ps(ones, tx), sy = _mm256_sub_ps(ones, ty);
+    const __m256 top = _mm256_add_ps(_mm256_mul_ps(v00, sx), _mm256_mul_ps(v01, tx));
+    const __m256 bottom = _mm256_add_ps(_mm256_mul_ps(v10, sx), _mm256_mul_ps(v11, tx));
+    return _mm256_add_ps(_mm256_mul_ps(top, sy), _mm256_mul_ps(bottom, ty));
+}
+
+void support_albedo(const SupportTexture& texture, const float* x, const float* y, size_t n, float* out) {
+    const float* lattice = texture.lattice.data();
+    const __m256 cell = _mm256_set1_ps(texture.cell_m);
+    const __m256 scale2 = _mm256_set1_ps(3.1f), offset_x = _mm256_set1_ps(17.3f), offset_y = _mm256_set1_ps(41.9f);
+    const __m256 w1 = _mm256_set1_ps(0.65f), w2 = _mm256_set1_ps(0.35f), half = _mm256_set1_ps(0.5f);
+    const __m256 albedo = _mm256_set1_ps(texture.albedo), contrast2 = _mm256_set1_ps(texture.contrast * 2.0f);
+    const __m256 zero = _mm256_setzero_ps(), ones = _mm256_set1_ps(1.0f);
+    size_t i = 0;
+    for (; i + 8 <= n; i += 8) {
+        const __m256 u = _mm256_div_ps(_mm256_loadu_ps(x + i), cell);
+        const __m256 v = _mm256_div_ps(_mm256_loadu_ps(y + i), cell);
+        const __m256 first = octave(lattice, u, v);
+        const __m256 second = octave(lattice, _mm256_add_ps(_mm256_mul_ps(u, scale2), offset_x),
+                                     _mm256_add_ps(_mm256_mul_ps(v, scale2), offset_y));
+        const __m256 noise = _mm256_add_ps(_mm256_mul_ps(w1, first), _mm256_mul_ps(w2, second));
+        const __m256 relative = _mm256_add_ps(ones, _mm256_mul_ps(contrast2, _mm256_sub_ps(noise, half)));
+        _mm256_storeu_ps(out + i, clamp(_mm256_mul_ps(albedo, relative), zero, ones));
+    }
+    support_albedo_scalar(texture, x + i, y + i, n - i, out + i);
+}
+
+void pattern(const Projector& projector, const float* x, const float* y, const float* z, size_t n, float* out) {
+    const Vec3f& position = projector.position();
+    const __m256 px = _mm256_set1_ps(position.x()), py = _mm256_set1_ps(position.y()), pz = _mm256_set1_ps(position.z());
+    const __m256 focal = _mm256_set1_ps(projector.focal()), cx = _mm256_set1_ps(projector.cx()),
+                 cy = _mm256_set1_ps(projector.cy());
+    const __m256 u_end = _mm256_set1_ps(float(projector.pattern_width() - 1)),
+                 v_end = _mm256_set1_ps(float(projector.pattern_height() - 1));
+    const __m256 near = _mm256_set1_ps(1e-6f), zero = _mm256_setzero_ps(), ones = _mm256_set1_ps(1.0f);
+    const __m256i width = _mm256_set1_epi32(projector.pattern_width()), byte = _mm256_set1_epi32(0xFF);
+    const int* dots = reinterpret_cast<const int*>(projector.dots());  // read as bytes through 4-byte loads
+    size_t i = 0;
+    for (; i + 8 <= n; i += 8) {
+        const __m256 qx = _mm256_sub_ps(_mm256_loadu_ps(x + i), px);
+        const __m256 qy = _mm256_sub_ps(_mm256_loadu_ps(y + i), py);
+        const __m256 qz = _mm256_sub_ps(_mm256_loadu_ps(z + i), pz);
+        const __m256 u = _mm256_add_ps(_mm256_div_ps(_mm256_mul_ps(focal, qx), qz), cx);
+        const __m256 v = _mm256_add_ps(_mm256_div_ps(_mm256_mul_ps(focal, qy), qz), cy);
+        // pattern_at's tests: in front of the projector, inside the pattern (false for NaN).
+        __m256 inside = _mm256_cmp_ps(qz, near, _CMP_GT_OQ);
+        inside = _mm256_and_ps(inside, _mm256_cmp_ps(u, zero, _CMP_GE_OQ));
+        inside = _mm256_and_ps(inside, _mm256_cmp_ps(v, zero, _CMP_GE_OQ));
+        inside = _mm256_and_ps(inside, _mm256_cmp_ps(u, u_end, _CMP_LT_OQ));
+        inside = _mm256_and_ps(inside, _mm256_cmp_ps(v, v_end, _CMP_LT_OQ));
+        if (_mm256_movemask_ps(inside) == 0) {
+            _mm256_storeu_ps(out + i, zero);
+            continue;
+        }
+        // Outside lanes look up dot 0 and are zeroed at the end.
+        const __m256 us = _mm256_and_ps(u, inside), vs = _mm256_and_ps(v, inside);
+        const __m256i iu = _mm256_cvttps_epi32(us), iv = _mm256_cvttps_epi32(vs);
+        const __m256 tu = _mm256_sub_ps(us, _mm256_cvtepi32_ps(iu)), tv = _mm256_sub_ps(vs, _mm256_cvtepi32_ps(iv));
+        const __m256i at0 = _mm256_add_epi32(_mm256_mullo_epi32(iv, width), iu);
+        const __m256i row0 = _mm256_i32gather_epi32(dots, at0, 1);
+        const __m256i row1 = _mm256_i32gather_epi32(dots, _mm256_add_epi32(at0, width), 1);
+        const __m256 d00 = _mm256_cvtepi32_ps(_mm256_and_si256(row0, byte));
+        const __m256 d01 = _mm256_cvtepi32_ps(_mm256_and_si256(_mm256_srli_epi32(row0, 8), byte));
+        const __m256 d10 = _mm256_cvtepi32_ps(_mm256_and_si256(row1, byte));
+        const __m256 d11 = _mm256_cvtepi32_ps(_mm256_and_si256(_mm256_srli_epi32(row1, 8), byte));
+        const __m256 su = _mm256_sub_ps(ones, tu), sv = _mm256_sub_ps(ones, tv);
+        const __m256 top = _mm256_add_ps(_mm256_mul_ps(d00, su), _mm256_mul_ps(d01, tu));
+        const __m256 bottom = _mm256_add_ps(_mm256_mul_ps(d10, su), _mm256_mul_ps(d11, tu));
+        const __m256 value = _mm256_add_ps(_mm256_mul_ps(top, sv), _mm256_mul_ps(bottom, tv));
+        _mm256_storeu_ps(out + i, _mm256_and_ps(value, inside));
+    }
+    pattern_scalar(projector, x + i, y + i, z + i, n - i, out + i);
+}
+
+// The low 64 bits of a * b in each lane, b given as its low and high 32-bit halves.
+inline __m256i mul64(__m256i a, __m256i b_low, __m256i b_high) {
+    const __m256i cross = _mm256_add_epi64(_mm256_mul_epu32(_mm256_srli_epi64(a, 32), b_low), _mm256_mul_epu32(a, b_high));
+    return _mm256_add_epi64(_mm256_mul_epu32(a, b_low), _mm256_slli_epi64(cross, 32));
+}
+
+// mix64 (rng.hpp) in four lanes.
+inline __m256i mix64(__m256i x) {
+    constexpr uint64_t kC1 = 0xBF58476D1CE4E5B9ull, kC2 = 0x94D049BB133111EBull;
+    const __m256i c1_low = _mm256_set1_epi64x(int64_t(kC1 & 0xFFFFFFFFu)), c1_high = _mm256_set1_epi64x(int64_t(kC1 >> 32));
+    const __m256i c2_low = _mm256_set1_epi64x(int64_t(kC2 & 0xFFFFFFFFu)), c2_high = _mm256_set1_epi64x(int64_t(kC2 >> 32));
+    x = _mm256_add_epi64(x, _mm256_set1_epi64x(int64_t(0x9E3779B97F4A7C15ull)));
+    x = mul64(_mm256_xor_si256(x, _mm256_srli_epi64(x, 30)), c1_low, c1_high);
+    x = mul64(_mm256_xor_si256(x, _mm256_srli_epi64(x, 27)), c2_low, c2_high);
+    return _mm256_xor_si256(x, _mm256_srli_epi64(x, 31));
+}
+
+// The sums of the four 16-bit fields of mix64(seed ^ mix64(index)) for four indices, in the
+// low 128 bits as four 32-bit integers (hash_normal's sum, exact in float).
+inline __m128i hash_sums(__m256i seed, __m256i index) {
+    const __m256i h = mix64(_mm256_xor_si256(seed, mix64(index)));
+    const __m256i fields = _mm256_set1_epi64x(0x0000FFFF0000FFFFll);
+    const __m256i pairs = _mm256_add_epi64(_mm256_and_si256(h, fields), _mm256_and_si256(_mm256_srli_epi64(h, 16), fields));
+    const __m256i sums = _mm256_add_epi64(pairs, _mm256_srli_epi64(pairs, 32));
+    return _mm256_castsi256_si128(_mm256_permutevar8x32_epi32(sums, _mm256_setr_epi32(0, 2, 4, 6, 1, 3, 5, 7)));
+}
+
+// hash_normal(seed, index + 2 k) for the eight lanes k (index: the first pixel's).
+inline __m256 hash_normals(__m256i seed, uint64_t index) {
+    const __m256i steps = _mm256_setr_epi64x(0, 2, 4, 6);
+    const __m256i first = _mm256_add_epi64(_mm256_set1_epi64x(int64_t(index)), steps);
+    const __m256i second = _mm256_add_epi64(first, _mm256_set1_epi64x(8));
+    const __m256i sums = _mm256_set_m128i(hash_sums(seed, second), hash_sums(seed, first));
+    return _mm256_mul_ps(_mm256_sub_ps(_mm256_cvtepi32_ps(sums), _mm256_set1_ps(kHashNormalMean)),
+                         _mm256_set1_ps(kHashNormalScale));
+}
+
+void sensor_response(const float* radiance, uint64_t first_index, size_t n, const RenderSettings& settings,
+                     uint8_t* out) {
+    const __m256 exposure = _mm256_set1_ps(float(settings.exposure) * 255.0f);
+    const __m256 shot = _mm256_set1_ps(float(settings.shot_noise)), gain = _mm256_set1_ps(float(settings.gain));
+    const __m256 read = _mm256_set1_ps(float(settings.read_noise));
+    const __m256 zero = _mm256_setzero_ps(), half = _mm256_set1_ps(0.5f), full = _mm256_set1_ps(255.0f);
+    const __m256i seed = _mm256_set1_epi64x(int64_t(settings.noise_seed));
+    size_t i = 0;
+    for (; i + 8 <= n; i += 8) {
+        const uint64_t index = 2 * (first_index + i);  // shot noise at 2 j, read noise at 2 j + 1
+        const __m256 signal = _mm256_mul_ps(exposure, _mm256_loadu_ps(radiance + i));
+        __m256 dn = signal;
+        if (settings.shot_noise > 0)
+            dn = _mm256_add_ps(dn, _mm256_mul_ps(_mm256_mul_ps(shot, _mm256_sqrt_ps(_mm256_max_ps(signal, zero))),
+                                                 hash_normals(seed, index)));
+        dn = _mm256_mul_ps(dn, gain);
+        if (settings.read_noise > 0) dn = _mm256_add_ps(dn, _mm256_mul_ps(read, hash_normals(seed, index + 1)));
+        const __m256i value = _mm256_cvttps_epi32(clamp(_mm256_add_ps(dn, half), zero, full));
+        const __m256i words = _mm256_packus_epi32(value, value);  // per 128-bit half: 4 values twice
+        const __m256i bytes = _mm256_packus_epi16(words, words);
+        const uint32_t low = uint32_t(_mm_cvtsi128_si32(_mm256_castsi256_si128(bytes)));
+        const uint32_t high = uint32_t(_mm_cvtsi128_si32(_mm256_extracti128_si256(bytes, 1)));
+        std::memcpy(out + i, &low, 4);
+        std::memcpy(out + i + 4, &high, 4);
+    }
+    sensor_response_scalar(radiance + i, first_index + i, n - i, settings, out + i);
+}
+
+}  // namespace
+}  // namespace avx2
+#pragma GCC pop_options
+
+ShadeIsa shade_isa_for(CpuIsa isa) { return isa >= CpuIsa::kAvx2 ? ShadeIsa::kAvx2 : ShadeIsa::kScalar; }
+
+void support_albedo_row(const SupportTexture& texture, const float* x, const float* y, size_t n, float* out,
+                        ShadeIsa isa) {
+    if (isa == ShadeIsa::kAvx2) avx2::support_albedo(texture, x, y, n, out);
+    else support_albedo_scalar(texture, x, y, n, out);
+}
+
+void pattern_row(const Projector& projector, const float* x, const float* y, const float* z, size_t n, float* out,
+                 ShadeIsa isa) {
+    if (isa == ShadeIsa::kAvx2) avx2::pattern(projector, x, y, z, n, out);
+    else pattern_scalar(projector, x, y, z, n, out);
+}
+
+void sensor_response_row(const float* radiance, uint64_t first_index, size_t n, const RenderSettings& settings,
+                         uint8_t* out, ShadeIsa isa) {
+    if (isa == ShadeIsa::kAvx2) avx2::sensor_response(radiance, first_index, n, settings, out);
+    else sensor_response_scalar(radiance, first_index, n, settings, out);
+}
+
+}  // namespace sgg::detail

@@ -1,0 +1,34 @@
+// The renderer's per-pixel arithmetic a row of pixels at a time: the support's texture, the
+// projector's pattern and the sensor's response. Each exists as a plain loop over the scalar
+// function (SupportTexture::at, Projector::pattern_at, sensor_response) and in AVX2, eight
+// pixels a step with gathers. The AVX2 code performs the same IEEE operations in the same
+// order (no fused multiply-add: the library builds with -ffp-contract=off), so both give
+// bit-identical results (tested) and the images do not depend on the CPU; only speed does.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+
+#include "isa.hpp"
+#include "projector.hpp"
+#include "render.hpp"
+#include "scene.hpp"
+
+namespace sgg::detail {
+
+// The row kernels a CPU of this level runs (AVX2 from kAvx2 up).
+ShadeIsa shade_isa_for(CpuIsa isa);
+
+// out[i] = texture.at(x[i], y[i]) for i < n (world coordinates in metres).
+void support_albedo_row(const SupportTexture& texture, const float* x, const float* y, size_t n, float* out,
+                        ShadeIsa isa);
+
+// out[i] = projector.pattern_at((x[i], y[i], z[i])) for i < n (left camera frame).
+void pattern_row(const Projector& projector, const float* x, const float* y, const float* z, size_t n, float* out,
+                 ShadeIsa isa);
+
+// out[i] = sensor_response(radiance[i], first_index + i, settings) for i < n.
+void sensor_response_row(const float* radiance, uint64_t first_index, size_t n, const RenderSettings& settings,
+                         uint8_t* out, ShadeIsa isa);
+
+}  // namespace sgg::detail

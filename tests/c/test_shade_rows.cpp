@@ -1,0 +1,162 @@
+// The renderer's row kernels (shade_rows.hpp): the AVX2 rows must give exactly the bits of
+// the scalar functions they vectorise, on inputs that reach every branch (outside the
+// projector's field, behind it, clamped albedo and sensor values, negative coordinates,
+// lengths that leave a scalar tail), and whole renders must not depend on which rows ran.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstring>
+#include <limits>
+#include <vector>
+
+#include "config.hpp"
+#include "isa.hpp"
+#include "physics.hpp"
+#include "procedural.hpp"
+#include "render.hpp"
+#include "rng.hpp"
+#include "scene.hpp"
+#include "shade_rows.hpp"
+#include "view_scene.hpp"
+#include "viewpoint.hpp"
+
+using namespace sgg::detail;
+
+namespace {
+
+bool bits_equal(const std::vector<float>& a, const std::vector<float>& b) {
+    return a.size() == b.size() && std::memcmp(a.data(), b.data(), a.size() * sizeof(float)) == 0;
+}
+
+#define REQUIRE_AVX2() \
+    if (!cpu_supports(CpuIsa::kAvx2)) GTEST_SKIP() << "CPU without AVX2: the AVX2 rows were not compared"
+
+}  // namespace
+
+TEST(ShadeRows, SupportAlbedoRowMatchesTheTextureBitForBit) {
+    REQUIRE_AVX2();
+    Rng rng(11);
+    for (int t = 0; t < 6; ++t) {
+        SupportTexture texture;
+        texture.albedo = float(rng.uniform(0.05, 0.95));
+        texture.contrast = t == 0 ? 2.5f : float(rng.uniform(0.0, 0.5));  // 2.5: the clamp at 0 and 1 is reached
+        texture.cell_m = float(rng.uniform(0.005, 0.05));
+        texture.set_seed(rng.next_u64());
+        const size_t n = 1000 + size_t(t);  // a tail of 0..5 after the 8-wide steps
+        std::vector<float> x(n), y(n);
+        for (size_t i = 0; i < n; ++i) {
+            const double reach = i % 3 == 0 ? 40.0 : 1.0;  // far from the origin: the lattice wraps
+            x[i] = float(rng.uniform(-reach, reach));
+            y[i] = float(rng.uniform(-reach, reach));
+        }
+        x[0] = y[0] = 0.0f;
+        x[1] = -0.0f;
+        std::vector<float> scalar(n), vector(n);
+        support_albedo_row(texture, x.data(), y.data(), n, scalar.data(), ShadeIsa::kScalar);
+        support_albedo_row(texture, x.data(), y.data(), n, vector.data(), ShadeIsa::kAvx2);
+        EXPECT_EQ(scalar[5], texture.at(x[5], y[5]));
+        EXPECT_TRUE(bits_equal(scalar, vector)) << "texture " << t;
+        if (t == 0) {
+            size_t clamped = 0;
+            for (float a : scalar) clamped += a == 0.0f || a == 1.0f;
+            EXPECT_GT(clamped, 0u) << "the clamp was not reached";
+        }
+    }
+}
+
+TEST(ShadeRows, PatternRowMatchesThePatternBitForBit) {
+    REQUIRE_AVX2();
+    const Projector projector(0x5eed, 0.5, 2.5, Vec3d(0.03, 0, 0), 540.0, 640, 480, 1.0);
+    Rng rng(12);
+    const size_t n = 4003;
+    std::vector<float> x(n), y(n), z(n);
+    for (size_t i = 0; i < n; ++i) {
+        z[i] = float(rng.uniform(-0.2, 2.0));  // some behind the projector
+        x[i] = float(rng.uniform(-1.0, 1.0)) * std::abs(z[i]);  // some outside its field
+        y[i] = float(rng.uniform(-0.8, 0.8)) * std::abs(z[i]);
+    }
+    // The edges of the tests: on the projector's plane, exactly at its centre, NaN.
+    z[7] = projector.position().z() + 1e-6f;
+    x[8] = projector.position().x();
+    y[8] = projector.position().y();
+    z[9] = std::numeric_limits<float>::quiet_NaN();
+    x[10] = std::numeric_limits<float>::infinity();
+    std::vector<float> scalar(n), vector(n);
+    pattern_row(projector, x.data(), y.data(), z.data(), n, scalar.data(), ShadeIsa::kScalar);
+    pattern_row(projector, x.data(), y.data(), z.data(), n, vector.data(), ShadeIsa::kAvx2);
+    EXPECT_TRUE(bits_equal(scalar, vector));
+    size_t lit = 0, dark = 0, between = 0;
+    for (float p : scalar) (p == 0 ? dark : p == 1 ? lit : between)++;
+    EXPECT_GT(lit, 0u);
+    EXPECT_GT(dark, n / 10) << "outside and behind must be reached";
+    EXPECT_GT(between, n / 10) << "the bilinear blend must be reached";
+}
+
+TEST(ShadeRows, SensorRowMatchesTheSensorResponseBitForBit) {
+    REQUIRE_AVX2();
+    Rng rng(13);
+    const size_t n = 2051;
+    std::vector<float> radiance(n);
+    for (size_t i = 0; i < n; ++i) radiance[i] = float(rng.uniform(-0.1, 1.6));  // below 0 and above white
+    radiance[3] = 0.0f;
+    radiance[4] = -0.0f;
+    for (int variant = 0; variant < 4; ++variant) {
+        RenderSettings settings;
+        settings.exposure = 0.8 + 0.3 * variant;
+        settings.gain = variant == 2 ? 2.0 : 1.0;
+        settings.shot_noise = variant == 1 ? 0.0 : 0.3;
+        settings.read_noise = variant == 3 ? 0.0 : 1.5;
+        settings.noise_seed = rng.next_u64();
+        // A first index near the top of the range: the hashes' 64-bit index arithmetic wraps.
+        const uint64_t first = variant == 0 ? 0 : variant == 1 ? 12345 : (uint64_t(1) << 63) - 7;
+        std::vector<uint8_t> scalar(n), vector(n);
+        sensor_response_row(radiance.data(), first, n, settings, scalar.data(), ShadeIsa::kScalar);
+        sensor_response_row(radiance.data(), first, n, settings, vector.data(), ShadeIsa::kAvx2);
+        EXPECT_EQ(scalar[100], sensor_response(radiance[100], first + 100, settings));
+        EXPECT_EQ(scalar, vector) << "variant " << variant;
+        size_t black = 0, white = 0;
+        for (uint8_t v : scalar) {
+            black += v == 0;
+            white += v == 255;
+        }
+        EXPECT_GT(black, 0u);
+        EXPECT_GT(white, 0u);
+    }
+}
+
+TEST(ShadeRows, RendersAreIdenticalWithScalarAndAvx2Rows) {
+    REQUIRE_AVX2();
+    EmbreeDevice device(2);
+    for (uint64_t seed = 0; seed < 4; ++seed) {
+        sgg_config c = default_config();
+        c.width = 320;
+        c.height = 240;
+        c.focal_px = 271.5;
+        c.cx = 159.5;
+        c.cy = 119.5;
+        c.use_bin = seed % 2;
+        c.max_objects = 3;
+        c.second_light = seed < 2;
+        c.threads = 2;
+        ObjectSource source;
+        for (int32_t f = 0; f < kShapeFamilyCount; ++f) source.families.push_back(f);
+        Scene scene = build_scene(scene_params_of(c), source, 3000 + seed);
+        simulate_drop(scene, physics_params_of(c), device);
+        const Iso3d pose = sample_camera_pose(viewpoint_params_of(c), scene, 4000 + seed);
+        ViewScene view(device);
+        assemble_view(scene, pose, view);
+        RenderSettings settings = render_settings_of(c);
+        settings.noise_seed = 77 + seed;
+        settings.supersampling = seed == 3 ? 2 : 1;
+        const Projector projector = projector_of(c);
+        StereoImages scalar, vector;
+        settings.shade_isa = ShadeIsa::kScalar;
+        render_stereo(view.rtc, view.materials, projector, settings, scalar);
+        settings.shade_isa = ShadeIsa::kAvx2;
+        render_stereo(view.rtc, view.materials, projector, settings, vector);
+        EXPECT_EQ(scalar.left, vector.left) << "seed " << seed;
+        EXPECT_EQ(scalar.right, vector.right) << "seed " << seed;
+        EXPECT_TRUE(bits_equal(scalar.depth_gt, vector.depth_gt)) << "seed " << seed;
+        EXPECT_EQ(scalar.mask, vector.mask) << "seed " << seed;
+    }
+}

@@ -19,7 +19,6 @@ constexpr int kBandRows = 8;  // rows per parallel shading task
 // A shadow test starts this far off the surface (along its normal, towards the light) and
 // ends this fraction short of the light, as a shadow ray would, to avoid self-hits.
 constexpr double kShadowEpsilon = 1e-4;
-constexpr float kReferenceDistance2 = float(kReferenceDistanceM * kReferenceDistanceM);
 // Materials with a specular coefficient at most this are matte: no highlight is computed.
 constexpr float kMinSpecular = 1e-3f;
 // Shadow maps have about the cameras' angular resolution, and at most this many times
@@ -225,7 +224,8 @@ private:
             : x(size_t(width)), triangle(size_t(width)), point(size_t(width)), normal(size_t(width)),
               point_x(size_t(width)), point_y(size_t(width)), point_z(size_t(width)), pattern(size_t(width)),
               second_cosine(size_t(width)), albedo(size_t(width)), texture_x(size_t(width)),
-              texture_y(size_t(width)), texture_albedo(size_t(width)), texture_hit(size_t(width)) {}
+              texture_y(size_t(width)), texture_albedo(size_t(width)), texture_hit(size_t(width)),
+              normal_x(size_t(width)), normal_y(size_t(width)), normal_z(size_t(width)), radiance(size_t(width)) {}
         std::vector<int> x;
         std::vector<uint32_t> triangle;
         std::vector<Vec3d> point, normal;  // normal: unit, facing the camera
@@ -234,6 +234,7 @@ private:
         // The hits on the textured support: their world x, y and texture albedo.
         std::vector<float> texture_x, texture_y, texture_albedo;
         std::vector<size_t> texture_hit;
+        std::vector<float> normal_x, normal_y, normal_z, radiance;  // the normal in float; the radiance
     };
 
     // Adds the radiance of every sample of one rasterised pass of camera c (with
@@ -320,20 +321,28 @@ private:
                                        row.texture_albedo.data(), s_.shade_isa);
                 for (size_t k = 0; k < textured; ++k) row.albedo[row.texture_hit[k]] = row.texture_albedo[k];
                 for (size_t i = 0; i < hits; ++i) {
-                    SurfacePoint s;
-                    s.point = Vec3f(row.point_x[i], row.point_y[i], row.point_z[i]);
-                    s.normal = row.normal[i].cast<float>();
-                    s.geometry = triangles_.geometry[row.triangle[i]];
-                    // Only the specular highlight reads the view direction (a square root and
-                    // three divisions): matte surfaces, most pixels, skip it.
-                    const Vec3d d(ray_x[size_t(row.x[i])], ray_y, 1.0);
-                    s.view = materials_.by_geometry[s.geometry].specular > kMinSpecular
-                                 ? Vec3f((-d.normalized()).cast<float>())
-                                 : Vec3f::Zero();
-                    s.pattern = row.pattern[i];
-                    s.second_cosine = row.second_cosine[i];
-                    (*radiance)[row_start + size_t(row.x[i])] +=
-                        surface_radiance(s, row.albedo[i], materials_, projector_, s_);
+                    const Vec3f n = row.normal[i].cast<float>();
+                    row.normal_x[i] = n.x();
+                    row.normal_y[i] = n.y();
+                    row.normal_z[i] = n.z();
+                }
+                const SurfaceRow surfaces{row.point_x.data(), row.point_y.data(), row.point_z.data(),
+                                          row.normal_x.data(), row.normal_y.data(), row.normal_z.data(),
+                                          row.pattern.data(), row.second_cosine.data(), row.albedo.data(), hits};
+                diffuse_radiance_row(surfaces, projector_, s_, row.radiance.data(), s_.shade_isa);
+                for (size_t i = 0; i < hits; ++i) {
+                    // Only specular materials have a highlight, and only it reads the view
+                    // direction (a square root and three divisions).
+                    const Material& m = materials_.by_geometry[triangles_.geometry[row.triangle[i]]];
+                    if (m.specular > kMinSpecular && row.pattern[i] > 0) {
+                        SurfacePoint s;
+                        s.point = Vec3f(row.point_x[i], row.point_y[i], row.point_z[i]);
+                        s.normal = Vec3f(row.normal_x[i], row.normal_y[i], row.normal_z[i]);
+                        s.view = (-Vec3d(ray_x[size_t(row.x[i])], ray_y, 1.0).normalized()).cast<float>();
+                        s.pattern = row.pattern[i];
+                        row.radiance[i] += specular_highlight(s, m, projector_);
+                    }
+                    (*radiance)[row_start + size_t(row.x[i])] += row.radiance[i];
                 }
             }
         });
@@ -365,36 +374,49 @@ float surface_albedo(const SurfacePoint& s, const SurfaceMaterials& materials) {
     return materials.support->at(w.x(), w.y());
 }
 
-float surface_radiance(const SurfacePoint& s, const SurfaceMaterials& materials, const Projector& projector,
-                       const RenderSettings& settings) {
-    return surface_radiance(s, surface_albedo(s, materials), materials, projector, settings);
+namespace {
+
+// The projector's light at p: its direction (unit) and irradiance, normalised so that a lit
+// dot at kReferenceDistanceM facing the projector gets `power`.
+struct ProjectorLight {
+    Vec3f direction;
+    float irradiance;
+};
+
+ProjectorLight projector_light(const Vec3f& p, float pattern, const Projector& projector) {
+    const Vec3f to_proj = projector.position() - p;
+    const float dist2 = to_proj.squaredNorm();
+    return {to_proj / std::sqrt(dist2), float(projector.power()) * pattern * kReferenceDistance2 / dist2};
 }
 
-float surface_radiance(const SurfacePoint& s, float albedo, const SurfaceMaterials& materials,
-                       const Projector& projector, const RenderSettings& settings) {
-    const Material& m = materials.by_geometry[s.geometry];
-    const Vec3f& p = s.point;
-    const Vec3f& n = s.normal;
-    float projector_term = 0.0f, specular_term = 0.0f;
+}  // namespace
+
+float diffuse_radiance(const SurfacePoint& s, float albedo, const Projector& projector,
+                       const RenderSettings& settings) {
+    float projector_term = 0.0f;
     if (s.pattern > 0) {
-        const Vec3f to_proj = projector.position() - p;
-        const float dist2 = to_proj.squaredNorm();
-        const Vec3f l = to_proj / std::sqrt(dist2);
-        // Irradiance normalised so that a lit dot at kReferenceDistanceM facing the
-        // projector gets `power`.
-        const float irradiance = float(projector.power()) * s.pattern * kReferenceDistance2 / dist2;
-        projector_term = irradiance * std::max(0.0f, n.dot(l));
-        if (m.specular > kMinSpecular) {
-            const Vec3f h = (l + s.view).normalized();
-            specular_term = m.specular * irradiance * std::pow(std::max(0.0f, n.dot(h)), m.specular_exponent);
-        }
+        const ProjectorLight light = projector_light(s.point, s.pattern, projector);
+        projector_term = light.irradiance * std::max(0.0f, s.normal.dot(light.direction));
     }
     float second = 0.0f;
     if (s.second_cosine > 0) {
-        const float dist2 = (settings.second_light_position.cast<float>() - p).squaredNorm();
+        const float dist2 = (settings.second_light_position.cast<float>() - s.point).squaredNorm();
         second = float(settings.second_light_power) * s.second_cosine * kReferenceDistance2 / dist2;
     }
-    return albedo * (float(settings.ambient) + projector_term + second) + specular_term;
+    return albedo * (float(settings.ambient) + projector_term + second);
+}
+
+float specular_highlight(const SurfacePoint& s, const Material& m, const Projector& projector) {
+    if (!(s.pattern > 0) || !(m.specular > kMinSpecular)) return 0.0f;
+    const ProjectorLight light = projector_light(s.point, s.pattern, projector);
+    const Vec3f h = (light.direction + s.view).normalized();
+    return m.specular * light.irradiance * std::pow(std::max(0.0f, s.normal.dot(h)), m.specular_exponent);
+}
+
+float surface_radiance(const SurfacePoint& s, const SurfaceMaterials& materials, const Projector& projector,
+                       const RenderSettings& settings) {
+    return diffuse_radiance(s, surface_albedo(s, materials), projector, settings) +
+           specular_highlight(s, materials.by_geometry[s.geometry], projector);
 }
 
 uint8_t sensor_response(float radiance, uint64_t noise_index, const RenderSettings& settings) {

@@ -23,6 +23,7 @@ namespace sgg::detail {
 // from the projector, facing it, gets `projector_power`; `exposure` applies at this
 // camera height (the sensor's auto exposure scales it with the squared height).
 constexpr double kReferenceDistanceM = 0.5;
+constexpr float kReferenceDistance2 = float(kReferenceDistanceM * kReferenceDistanceM);
 
 // Which code shades rows of pixels (shade_rows.hpp): plain C++ or AVX2, bit-identical.
 enum class ShadeIsa { kScalar, kAvx2 };
@@ -67,14 +68,17 @@ struct SurfacePoint {
 
 // The radiance the point sends to the camera: its albedo (or the support's texture) under
 // the ambient light, the projector's dots and the room light, plus the projector's
-// specular highlight.
+// specular highlight. It is the sum of the two parts below, which the renderer computes
+// separately (the first a row at a time, shade_rows.hpp; the second for specular
+// materials only).
 float surface_radiance(const SurfacePoint& s, const SurfaceMaterials& materials, const Projector& projector,
                        const RenderSettings& settings);
-// The same, in two steps: the albedo (the material's, or the support's texture at the
-// point), and the radiance given it (the renderer computes the albedo a row at a time).
+// The albedo: the material's, or the support's texture at the point.
 float surface_albedo(const SurfacePoint& s, const SurfaceMaterials& materials);
-float surface_radiance(const SurfacePoint& s, float albedo, const SurfaceMaterials& materials,
-                       const Projector& projector, const RenderSettings& settings);
+// The diffuse radiance for that albedo, and the highlight of material m (0 for matte ones).
+float diffuse_radiance(const SurfacePoint& s, float albedo, const Projector& projector,
+                       const RenderSettings& settings);
+float specular_highlight(const SurfacePoint& s, const Material& m, const Projector& projector);
 
 // The 8-bit value the sensor reads for a pixel's radiance: exposure, shot and read noise
 // from a counter-based hash of (settings.noise_seed, noise_index), gain, rounding.

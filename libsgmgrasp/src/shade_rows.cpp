@@ -21,6 +21,18 @@ void pattern_scalar(const Projector& projector, const float* x, const float* y, 
     for (size_t i = 0; i < n; ++i) out[i] = projector.pattern_at(Vec3f(x[i], y[i], z[i]));
 }
 
+void diffuse_radiance_scalar(const SurfaceRow& row, size_t begin, const Projector& projector,
+                             const RenderSettings& settings, float* out) {
+    for (size_t i = begin; i < row.n; ++i) {
+        SurfacePoint s;
+        s.point = Vec3f(row.x[i], row.y[i], row.z[i]);
+        s.normal = Vec3f(row.nx[i], row.ny[i], row.nz[i]);
+        s.pattern = row.pattern[i];
+        s.second_cosine = row.second_cosine[i];
+        out[i] = diffuse_radiance(s, row.albedo[i], projector, settings);
+    }
+}
+
 void sensor_response_scalar(const float* radiance, uint64_t first_index, size_t n, const RenderSettings& settings,
                             uint8_t* out) {
     for (size_t i = 0; i < n; ++i) out[i] = sensor_response(radiance[i], first_index + i, settings);
@@ -132,6 +144,49 @@ void pattern(const Projector& projector, const float* x, const float* y, const f
     pattern_scalar(projector, x + i, y + i, z + i, n - i, out + i);
 }
 
+// x0 * y0 + (x1 * y1 + x2 * y2): the order in which Eigen sums the dot product and the
+// squared norm of 3-vectors (its reduction pairs the last two terms).
+inline __m256 dot3(__m256 x0, __m256 x1, __m256 x2, __m256 y0, __m256 y1, __m256 y2) {
+    return _mm256_add_ps(_mm256_mul_ps(x0, y0), _mm256_add_ps(_mm256_mul_ps(x1, y1), _mm256_mul_ps(x2, y2)));
+}
+
+void diffuse_radiance(const SurfaceRow& row, const Projector& projector, const RenderSettings& settings, float* out) {
+    const Vec3f& projector_position = projector.position();
+    const Vec3f room_light = settings.second_light_position.cast<float>();
+    const __m256 ox = _mm256_set1_ps(projector_position.x()), oy = _mm256_set1_ps(projector_position.y()),
+                 oz = _mm256_set1_ps(projector_position.z());
+    const __m256 rx = _mm256_set1_ps(room_light.x()), ry = _mm256_set1_ps(room_light.y()),
+                 rz = _mm256_set1_ps(room_light.z());
+    const __m256 power = _mm256_set1_ps(float(projector.power()));
+    const __m256 room_power = _mm256_set1_ps(float(settings.second_light_power));
+    const __m256 reference2 = _mm256_set1_ps(kReferenceDistance2), ambient = _mm256_set1_ps(float(settings.ambient));
+    const __m256 zero = _mm256_setzero_ps();
+    size_t i = 0;
+    for (; i + 8 <= row.n; i += 8) {
+        const __m256 px = _mm256_loadu_ps(row.x + i), py = _mm256_loadu_ps(row.y + i), pz = _mm256_loadu_ps(row.z + i);
+        const __m256 nx = _mm256_loadu_ps(row.nx + i), ny = _mm256_loadu_ps(row.ny + i), nz = _mm256_loadu_ps(row.nz + i);
+        const __m256 pattern = _mm256_loadu_ps(row.pattern + i), cosine = _mm256_loadu_ps(row.second_cosine + i);
+        // projector_light and the projector term (lanes without the pattern: 0).
+        const __m256 tx = _mm256_sub_ps(ox, px), ty = _mm256_sub_ps(oy, py), tz = _mm256_sub_ps(oz, pz);
+        const __m256 dist2 = dot3(tx, ty, tz, tx, ty, tz);
+        const __m256 root = _mm256_sqrt_ps(dist2);
+        const __m256 lx = _mm256_div_ps(tx, root), ly = _mm256_div_ps(ty, root), lz = _mm256_div_ps(tz, root);
+        const __m256 irradiance = _mm256_div_ps(_mm256_mul_ps(_mm256_mul_ps(power, pattern), reference2), dist2);
+        const __m256 facing = _mm256_max_ps(dot3(nx, ny, nz, lx, ly, lz), zero);
+        const __m256 projector_term =
+            _mm256_and_ps(_mm256_mul_ps(irradiance, facing), _mm256_cmp_ps(pattern, zero, _CMP_GT_OQ));
+        // The room light (lanes it does not reach: 0).
+        const __m256 sx = _mm256_sub_ps(rx, px), sy = _mm256_sub_ps(ry, py), sz = _mm256_sub_ps(rz, pz);
+        const __m256 room2 = dot3(sx, sy, sz, sx, sy, sz);
+        const __m256 second = _mm256_and_ps(
+            _mm256_div_ps(_mm256_mul_ps(_mm256_mul_ps(room_power, cosine), reference2), room2),
+            _mm256_cmp_ps(cosine, zero, _CMP_GT_OQ));
+        const __m256 light = _mm256_add_ps(_mm256_add_ps(ambient, projector_term), second);
+        _mm256_storeu_ps(out + i, _mm256_mul_ps(_mm256_loadu_ps(row.albedo + i), light));
+    }
+    diffuse_radiance_scalar(row, i, projector, settings, out);
+}
+
 // The low 64 bits of a * b in each lane, b given as its low and high 32-bit halves.
 inline __m256i mul64(__m256i a, __m256i b_low, __m256i b_high) {
     const __m256i cross = _mm256_add_epi64(_mm256_mul_epu32(_mm256_srli_epi64(a, 32), b_low), _mm256_mul_epu32(a, b_high));
@@ -213,6 +268,12 @@ void pattern_row(const Projector& projector, const float* x, const float* y, con
                  ShadeIsa isa) {
     if (isa == ShadeIsa::kAvx2) avx2::pattern(projector, x, y, z, n, out);
     else pattern_scalar(projector, x, y, z, n, out);
+}
+
+void diffuse_radiance_row(const SurfaceRow& row, const Projector& projector, const RenderSettings& settings,
+                          float* out, ShadeIsa isa) {
+    if (isa == ShadeIsa::kAvx2) avx2::diffuse_radiance(row, projector, settings, out);
+    else diffuse_radiance_scalar(row, 0, projector, settings, out);
 }
 
 void sensor_response_row(const float* radiance, uint64_t first_index, size_t n, const RenderSettings& settings,

@@ -1,7 +1,7 @@
 // The renderer's per-pixel arithmetic a row of pixels at a time: the support's texture, the
-// projector's pattern and the sensor's response. Each exists as a plain loop over the scalar
-// function (SupportTexture::at, Projector::pattern_at, sensor_response) and in AVX2, eight
-// pixels a step with gathers. The AVX2 code performs the same IEEE operations in the same
+// projector's pattern, the diffuse radiance and the sensor's response. Each exists as a plain
+// loop over the scalar function (SupportTexture::at, Projector::pattern_at,
+// diffuse_radiance, sensor_response) and in AVX2, eight pixels a step (with gathers). The AVX2 code performs the same IEEE operations in the same
 // order (no fused multiply-add: the library builds with -ffp-contract=off), so both give
 // bit-identical results (tested) and the images do not depend on the CPU; only speed does.
 #pragma once
@@ -26,6 +26,18 @@ void support_albedo_row(const SupportTexture& texture, const float* x, const flo
 // out[i] = projector.pattern_at((x[i], y[i], z[i])) for i < n (left camera frame).
 void pattern_row(const Projector& projector, const float* x, const float* y, const float* z, size_t n, float* out,
                  ShadeIsa isa);
+
+// n visible points, as arrays (the renderer's row of hits).
+struct SurfaceRow {
+    const float *x, *y, *z;        // the point, left camera frame
+    const float *nx, *ny, *nz;     // its unit normal, facing the camera
+    const float *pattern, *second_cosine, *albedo;  // as in SurfacePoint; the albedo to shade with
+    size_t n;
+};
+
+// out[i] = diffuse_radiance(point i, albedo[i], projector, settings) for i < row.n.
+void diffuse_radiance_row(const SurfaceRow& row, const Projector& projector, const RenderSettings& settings,
+                          float* out, ShadeIsa isa);
 
 // out[i] = sensor_response(radiance[i], first_index + i, settings) for i < n.
 void sensor_response_row(const float* radiance, uint64_t first_index, size_t n, const RenderSettings& settings,

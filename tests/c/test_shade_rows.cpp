@@ -92,6 +92,42 @@ TEST(ShadeRows, PatternRowMatchesThePatternBitForBit) {
     EXPECT_GT(between, n / 10) << "the bilinear blend must be reached";
 }
 
+TEST(ShadeRows, DiffuseRadianceRowMatchesTheScalarShadingBitForBit) {
+    REQUIRE_AVX2();
+    const Projector projector(0x5eed, 0.5, 2.5, Vec3d(0.03, 0, 0), 540.0, 640, 480, 1.3);
+    RenderSettings settings;
+    settings.second_light_position = Vec3d(0.4, -0.3, -0.6);
+    settings.second_light_power = 0.7;
+    Rng rng(14);
+    const size_t n = 3005;
+    std::vector<float> x(n), y(n), z(n), nx(n), ny(n), nz(n), pattern(n), cosine(n), albedo(n);
+    for (size_t i = 0; i < n; ++i) {
+        z[i] = float(rng.uniform(0.2, 1.5));
+        x[i] = float(rng.uniform(-0.5, 0.5)) * z[i];
+        y[i] = float(rng.uniform(-0.4, 0.4)) * z[i];
+        const Vec3d normal = Vec3d(rng.normal(), rng.normal(), -std::abs(rng.normal()) - 0.1).normalized();
+        nx[i] = float(normal.x());
+        ny[i] = float(normal.y());
+        nz[i] = float(normal.z());
+        pattern[i] = i % 4 == 0 ? 0.0f : float(rng.uniform(0.0, 1.0));  // 0: dark or in shadow
+        cosine[i] = i % 3 == 0 ? 0.0f : float(rng.uniform(0.0, 1.0));   // 0: the room light does not reach
+        albedo[i] = float(rng.uniform(0.0, 0.9));
+    }
+    const SurfaceRow row{x.data(), y.data(), z.data(), nx.data(), ny.data(), nz.data(),
+                         pattern.data(), cosine.data(), albedo.data(), n};
+    std::vector<float> scalar(n), vector(n);
+    diffuse_radiance_row(row, projector, settings, scalar.data(), ShadeIsa::kScalar);
+    diffuse_radiance_row(row, projector, settings, vector.data(), ShadeIsa::kAvx2);
+    SurfacePoint s;
+    s.point = Vec3f(x[1], y[1], z[1]);
+    s.normal = Vec3f(nx[1], ny[1], nz[1]);
+    s.pattern = pattern[1];
+    s.second_cosine = cosine[1];
+    EXPECT_EQ(scalar[1], diffuse_radiance(s, albedo[1], projector, settings));
+    EXPECT_GT(scalar[1], float(settings.ambient) * albedo[1]) << "point 1 must be lit";
+    EXPECT_TRUE(bits_equal(scalar, vector));
+}
+
 TEST(ShadeRows, SensorRowMatchesTheSensorResponseBitForBit) {
     REQUIRE_AVX2();
     Rng rng(13);

@@ -1,6 +1,8 @@
 // Per-stage speed of sample generation for 640x480 rc_visard65 scenes with 1
 // and 3 objects, on 1 and 2 threads: median milliseconds per stage and
-// samples/s over N seeds.  Usage: bench_pipeline [samples=20] [--bin]
+// samples/s over N seeds, one sample at a time (generate: the stages share the
+// threads) and as one batch of the N seeds (generate_batch: one sample per
+// thread).  Usage: bench_pipeline [samples=20] [--bin]
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
@@ -33,8 +35,8 @@ int main(int argc, char** argv) {
     }
     std::printf("sample generation, 640x480 rc_visard65, %s, %d seeds each (median ms per stage)\n",
                 bin ? "bin" : "plane", samples);
-    std::printf("%8s %8s %8s %8s %8s %8s %8s %10s %9s\n", "objects", "threads", "scene", "physics", "render",
-                "match", "annotate", "total", "samples/s");
+    std::printf("%8s %8s %8s %8s %8s %8s %8s %10s %9s %9s\n", "objects", "threads", "scene", "physics", "render",
+                "match", "annotate", "total", "samples/s", "batch/s");
     for (int objects : {1, 3})
         for (int threads : {1, 2}) {
             sgg_config c = default_config();
@@ -56,9 +58,24 @@ int main(int argc, char** argv) {
                 total.push_back(s.times.total);
             }
             const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-            std::printf("%8d %8d %8.2f %8.2f %8.2f %8.2f %8.2f %10.2f %9.2f\n", objects, threads, median(scene),
+            // The same seeds as one batch, after a warm-up batch of other seeds into the same
+            // samples (it builds the lanes and pages in the samples' buffers, as a stream that
+            // reuses its samples has them).
+            std::vector<Sample> batch(static_cast<size_t>(samples));
+            std::vector<Sample*> out;
+            std::vector<uint64_t> seeds, warm_up;
+            for (int k = 0; k < samples; ++k) {
+                out.push_back(&batch[size_t(k)]);
+                seeds.push_back(uint64_t(k));
+                warm_up.push_back(uint64_t(1000 + k));
+            }
+            ctx.generate_batch(warm_up.data(), warm_up.size(), out.data());
+            const auto t1 = std::chrono::steady_clock::now();
+            ctx.generate_batch(seeds.data(), seeds.size(), out.data());
+            const double batch_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t1).count();
+            std::printf("%8d %8d %8.2f %8.2f %8.2f %8.2f %8.2f %10.2f %9.2f %9.2f\n", objects, threads, median(scene),
                         median(physics), median(render), median(match), median(annotate), median(total),
-                        samples / seconds);
+                        samples / seconds, samples / batch_seconds);
         }
     return 0;
 }

@@ -378,6 +378,16 @@ int32_t sgg_ctx_mesh_count(const sgg_ctx* ctx);
  * physics. The result depends only on (config, seed). */
 SGG_API
 int sgg_ctx_generate(sgg_ctx* ctx, uint64_t seed, sgg_sample* sample);
+/* Generates the sample of seeds[i] into samples[i] for i < count, each byte for byte
+ * as sgg_ctx_generate(ctx, seeds[i], samples[i]) would, up to config.threads samples at
+ * once (each on one thread). Throughput: one sample's stages use a second thread poorly
+ * (the drop and the annotation are serial), separate samples use every core. The first
+ * call with config.threads > 1 builds the lanes (a matcher and Embree device each, the
+ * meshes shared), which live until sgg_ctx_free. count 0 does nothing. SGG_ENULL for NULL
+ * seeds or samples (count > 0) or a NULL entry, SGG_EINVAL for a sample given twice; on
+ * any failure every sample of the batch is left ungenerated. */
+SGG_API
+int sgg_ctx_generate_batch(sgg_ctx* ctx, const uint64_t* seeds, uint32_t count, sgg_sample* const* samples);
 
 /* ---- samples ---- */
 SGG_API

@@ -3,10 +3,12 @@
 #define SGG_BUILDING
 #include "sgmgrasp.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <new>
 #include <string>
+#include <vector>
 
 #include "annotate_fingers.hpp"
 #include "config.hpp"
@@ -192,6 +194,29 @@ SGG_API int sgg_ctx_generate(sgg_ctx* ctx, uint64_t seed, sgg_sample* sample) {
         ctx->impl.generate(seed, sample->impl);
     });
     if (sample) sample->impl.last_error = ctx->impl.last_error;
+    return rc;
+}
+
+SGG_API int sgg_ctx_generate_batch(sgg_ctx* ctx, const uint64_t* seeds, uint32_t count, sgg_sample* const* samples) {
+    if (!ctx) return SGG_ENULL;
+    std::vector<Sample*> out;
+    const int rc = guarded(ctx->impl.last_error, [&] {
+        if (count == 0) return;
+        require(seeds, "seeds");
+        require(samples, "samples");
+        for (uint32_t i = 0; i < count; ++i)  // first every sample there is, to mark them all on failure
+            if (samples[i]) out.push_back(&samples[i]->impl);
+        for (uint32_t i = 0; i < count; ++i) require(samples[i], ("samples[" + std::to_string(i) + "]").c_str());
+        std::vector<Sample*> sorted = out;
+        std::sort(sorted.begin(), sorted.end());
+        if (std::adjacent_find(sorted.begin(), sorted.end()) != sorted.end())
+            throw Error(kInvalidArgument, "samples: the same sample is given twice; each seed needs its own");
+        ctx->impl.generate_batch(seeds, count, out.data());
+    });
+    for (Sample* sample : out) {
+        sample->last_error = ctx->impl.last_error;
+        if (rc != SGG_OK) sample->valid = false;
+    }
     return rc;
 }
 

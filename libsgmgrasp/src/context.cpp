@@ -1,9 +1,12 @@
 #include "context.hpp"
 
+#include <algorithm>
+#include <atomic>
 #include <chrono>
 
 #include "config.hpp"
 #include "error.hpp"
+#include "parallel.hpp"
 #include "rng.hpp"
 
 namespace sgg::detail {
@@ -54,8 +57,10 @@ std::vector<SampleObject> sample_objects(const Scene& scene, const Iso3d& world_
 
 }  // namespace
 
-Context::Context(const sgg_config& config)
-    : views_per_scene_(uint32_t(validated(config).views_per_scene)),
+Context::Context(const sgg_config& config) : Context(validated(config), nullptr) {}
+
+Context::Context(const sgg_config& config, const ObjectSource* shared_source)
+    : views_per_scene_(uint32_t(config.views_per_scene)),
       intrinsics_(intrinsics_of(config)),
       scene_params_(scene_params_of(config)),
       physics_params_(physics_params_of(config)),
@@ -63,10 +68,14 @@ Context::Context(const sgg_config& config)
       render_settings_(render_settings_of(config)),
       annotate_(config.annotate != 0),
       annotate_params_(annotate_params_of(config)),
-      source_(object_source_of(config, warnings)),
+      source_(shared_source ? *shared_source : object_source_of(config, warnings)),
       device_(config.threads),
-      projector_(projector_of(config)) {
+      projector_(projector_of(config)),
+      threads_(config.threads),
+      lane_config_(config) {
     if (config.matcher != SGG_MATCHER_NONE) matcher_ = std::make_unique<StereoMatcher>(matcher_params_of(config));
+    lane_config_.threads = 1;
+    lane_config_.mesh_dir = nullptr;
 }
 
 Context::~Context() = default;
@@ -165,6 +174,29 @@ void Context::generate(uint64_t seed, Sample& out) {
     out.view = std::move(view);
     out.annotate_params = annotate_params_;
     out.valid = true;
+}
+
+void Context::generate_batch(const uint64_t* seeds, size_t count, Sample* const* out) {
+    for (size_t i = 0; i < count; ++i) out[i]->valid = false;  // a failed batch leaves none half-valid
+    // Runs of consecutive seeds that share a scene: the units the lanes take, in order.
+    std::vector<size_t> run_starts;
+    for (size_t i = 0; i < count; ++i)
+        if (i == 0 || seeds[i] / views_per_scene_ != seeds[i - 1] / views_per_scene_) run_starts.push_back(i);
+    run_starts.push_back(count);
+    const size_t runs = run_starts.size() - 1;
+    const int lanes = int(std::min(size_t(threads_), runs));
+    if (lanes <= 1) {
+        for (size_t i = 0; i < count; ++i) generate(seeds[i], *out[i]);
+        return;
+    }
+    while (lanes_.size() < size_t(lanes)) lanes_.push_back(std::unique_ptr<Context>(new Context(lane_config_, &source_)));
+    // Each lane takes the next run when it is free; every sample depends only on its seed,
+    // so which lane makes it does not change its bytes.
+    std::atomic<size_t> next_run{0};
+    parallel_for(lanes, lanes, [&](int lane) {
+        for (size_t run = next_run++; run < runs; run = next_run++)
+            for (size_t i = run_starts[run]; i < run_starts[run + 1]; ++i) lanes_[size_t(lane)]->generate(seeds[i], *out[i]);
+    });
 }
 
 }  // namespace sgg::detail

@@ -21,8 +21,7 @@
 #include "stereo_matcher.hpp"
 #include "view_scene.hpp"
 #include "viewpoint.hpp"
-
-struct sgg_config;  // sgmgrasp.h: only the constructor reads it
+#include "sgmgrasp.h"
 
 namespace sgg::detail {
 
@@ -67,11 +66,19 @@ public:
     explicit Context(const sgg_config& config);  // validates; loads meshes
     ~Context();
     void generate(uint64_t seed, Sample& out);
+    // Generates the sample of seeds[i] into *out[i] for i < count (distinct samples), each
+    // byte for byte as generate would, up to `threads` samples at once: one lane per thread,
+    // each a copy of the stages on one thread (built on first use, sharing the loaded
+    // meshes). The stages of one sample scale poorly past one thread (the drop and the
+    // annotation are serial), separate samples scale with the cores. Consecutive seeds of
+    // one scene stay on one lane, which reuses the scene's drop.
+    void generate_batch(const uint64_t* seeds, size_t count, Sample* const* out);
     int32_t mesh_count() const { return int32_t(source_.meshes.size()); }
     std::string last_error;
     std::string warnings;  // one per line, from loading the meshes
 
 private:
+    Context(const sgg_config& config, const ObjectSource* shared_source);  // no validation
     // The stages of generate, in order (assemble_view and render_stereo between view
     // and match are stages of their own files).
     const Scene& scene_for(uint64_t scene_index, double& physics_ms, double& scene_ms);  // scene, drop
@@ -95,6 +102,9 @@ private:
     std::optional<uint64_t> cached_scene_index_;
     Scene cached_scene_;
     std::string cached_scene_warnings_;  // physics messages of the cached scene's drop
+    int threads_;
+    sgg_config lane_config_;  // the config of a batch lane: 1 thread, no mesh_dir (source_ is shared)
+    std::vector<std::unique_ptr<Context>> lanes_;
 };
 
 }  // namespace sgg::detail

@@ -397,6 +397,13 @@ class _ConfiguredHandle:
         self.close()
 
 
+def _seed(seed):
+    seed = int(seed)
+    if not 0 <= seed < 2**64:
+        raise _InvalidArgument(lib.SGG_EINVAL, f"seed = {seed} is out of range [0, 2**64)")
+    return seed
+
+
 class Generator(_ConfiguredHandle):
     """A native generation context. Not for use by two threads at once."""
 
@@ -406,13 +413,28 @@ class Generator(_ConfiguredHandle):
             warnings.warn(line, SgmGraspWarning, stacklevel=2)
 
     def generate(self, seed):
-        seed = int(seed)
-        if not 0 <= seed < 2**64:
-            raise _InvalidArgument(lib.SGG_EINVAL, f"seed = {seed} is out of range [0, 2**64)")
+        seed = _seed(seed)
         sample = Sample()
         with self._using() as ptr:
             _check(lib.sgg_ctx_generate(ptr, seed, sample._ptr), lambda: lib.sgg_ctx_last_error(ptr))
         return sample
+
+    def generate_batch(self, seeds):
+        """[generate(seed) for seed in seeds], byte for byte, made up to the config's
+        'threads' samples at once, one per thread (sgg_ctx_generate_batch): separate samples
+        use the cores better than one sample's stages do."""
+        seeds = [_seed(seed) for seed in seeds]
+        if len(seeds) >= 2**32:
+            raise _InvalidArgument(lib.SGG_EINVAL, f"{len(seeds)} seeds: a batch holds fewer than 2**32")
+        samples = [Sample() for _ in seeds]
+        if not seeds:
+            return samples
+        seed_array = ffi.new("uint64_t[]", seeds)
+        sample_array = ffi.new("sgg_sample*[]", [sample._ptr for sample in samples])
+        with self._using() as ptr:
+            _check(lib.sgg_ctx_generate_batch(ptr, seed_array, len(seeds), sample_array),
+                   lambda: lib.sgg_ctx_last_error(ptr))
+        return samples
 
     @property
     def mesh_count(self):

@@ -141,6 +141,70 @@ static void test_generate(void) {
     sgg_ctx_free(ctx);
 }
 
+static int same_left_image(const sgg_sample* a, const sgg_sample* b) {
+    sgg_image ia, ib;
+    int32_t row;
+    if (sgg_sample_image(a, SGG_IMAGE_LEFT, &ia) != SGG_OK || sgg_sample_image(b, SGG_IMAGE_LEFT, &ib) != SGG_OK)
+        return 0;
+    for (row = 0; row < ia.height; ++row)
+        if (memcmp((const uint8_t*)ia.data + row * ia.stride_bytes, (const uint8_t*)ib.data + row * ib.stride_bytes,
+                   (size_t)ia.width) != 0)
+            return 0;
+    return ia.width == ib.width && ia.height == ib.height;
+}
+
+/* A batch on 2 threads gives each seed the bytes sgg_ctx_generate gives on 1 (a seed may
+ * repeat); NULL arguments and a sample given twice are refused, naming the problem, and
+ * leave every sample of the batch ungenerated; an empty batch needs no arrays. */
+static void test_generate_batch(void) {
+    sgg_config config;
+    sgg_ctx *one, *two;
+    sgg_sample* samples[3];
+    sgg_sample* alone = sgg_sample_new();
+    sgg_sample* twice[2];
+    sgg_sample* with_null[2];
+    sgg_image image;
+    const uint64_t seeds[3] = {11, 4, 11};
+    int status = -1, i;
+
+    small_config(&config);
+    config.sgm.num_disparities = 64;
+    config.max_objects = 2;
+    one = sgg_ctx_new(&config, &status);
+    config.threads = 2;
+    two = sgg_ctx_new(&config, &status);
+    CHECK(one != NULL && two != NULL);
+    if (!one || !two) return;
+    for (i = 0; i < 3; ++i) samples[i] = sgg_sample_new();
+    CHECK(sgg_ctx_generate_batch(two, seeds, 3, samples) == SGG_OK);
+    for (i = 0; i < 3; ++i) {
+        CHECK(sgg_ctx_generate(one, seeds[i], alone) == SGG_OK);
+        CHECK(same_left_image(samples[i], alone));
+    }
+    CHECK(!same_left_image(samples[0], samples[1]));
+    CHECK(sgg_ctx_generate_batch(two, NULL, 0, NULL) == SGG_OK);
+    CHECK(sgg_ctx_generate_batch(NULL, seeds, 1, samples) == SGG_ENULL);
+    CHECK(sgg_ctx_generate_batch(two, NULL, 1, samples) == SGG_ENULL);
+    CHECK(strstr(sgg_ctx_last_error(two), "seeds") != NULL);
+    CHECK(sgg_ctx_generate_batch(two, seeds, 1, NULL) == SGG_ENULL);
+    with_null[0] = samples[0];
+    with_null[1] = NULL;
+    CHECK(sgg_ctx_generate_batch(two, seeds, 2, with_null) == SGG_ENULL);
+    CHECK(strstr(sgg_ctx_last_error(two), "samples[1]") != NULL);
+    CHECK(sgg_sample_image(samples[0], SGG_IMAGE_LEFT, &image) == SGG_ESTATE);
+    twice[0] = twice[1] = samples[1];
+    CHECK(sgg_ctx_generate_batch(two, seeds, 2, twice) == SGG_EINVAL);
+    CHECK(strstr(sgg_ctx_last_error(two), "twice") != NULL);
+    CHECK(strstr(sgg_sample_last_error(samples[1]), "twice") != NULL);
+    CHECK(sgg_sample_image(samples[1], SGG_IMAGE_LEFT, &image) == SGG_ESTATE);
+    CHECK(sgg_ctx_generate_batch(two, seeds, 3, samples) == SGG_OK);  /* usable again after refusals */
+    CHECK(sgg_ctx_generate(one, seeds[2], alone) == SGG_OK && same_left_image(samples[2], alone));
+    for (i = 0; i < 3; ++i) sgg_sample_free(samples[i]);
+    sgg_sample_free(alone);
+    sgg_ctx_free(one);
+    sgg_ctx_free(two);
+}
+
 /* The finger test through the ABI: labelled grasps (at their shallower contact's depth)
  * never meet another object, a wall or the support in generated scenes of three objects,
  * on the plane and in the bin, and most are clear (the rest graze their own object: a
@@ -309,6 +373,7 @@ int main(void) {
     test_free_null_and_null_handles();
     test_config_errors();
     test_generate();
+    test_generate_batch();
     test_finger_test();
     test_matcher();
     test_hardening();

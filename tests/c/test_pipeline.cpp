@@ -360,6 +360,51 @@ TEST(MeshIo, MeshDirectoryDrivesTheScene) {
     EXPECT_GT(object_pixels, 50u);
 }
 
+// A batch on 3 threads gives every seed the bytes of a one-sample call on 1 thread: seeds
+// out of order, repeated, and consecutive views of one scene (views_per_scene 2), with meshes
+// from a folder mixed in (the lanes share the loaded meshes).
+TEST(Pipeline, BatchGivesEachSeedTheBytesOfOneSampleAtATime) {
+    const auto dir = scratch_dir("batch_meshes");
+    write_obj(dir / "box.obj", make_box_mesh({0.03, 0.02, 0.015}));
+    const std::string d = dir.string();
+    sgg_config c = small_config();
+    c.max_objects = 3;
+    c.views_per_scene = 2;
+    c.object_source = SGG_OBJECTS_MIXED;
+    c.source_weight_meshes = 1.0;
+    c.mesh_dir = d.c_str();
+    Context reference(c);
+    c.threads = 3;
+    Context batched(c);
+    const std::vector<uint64_t> seeds = {7, 6, 40, 41, 3, 3, 1234567, 12, 13, 2};
+    std::vector<Sample> samples(seeds.size());
+    std::vector<Sample*> out;
+    for (Sample& s : samples) out.push_back(&s);
+    for (int round = 0; round < 2; ++round) {  // the second round reuses the lanes and the samples
+        batched.generate_batch(seeds.data(), seeds.size(), out.data());
+        for (size_t i = 0; i < seeds.size(); ++i) {
+            Sample one;
+            reference.generate(seeds[i], one);
+            ASSERT_TRUE(samples[i].valid);
+            EXPECT_EQ(samples[i].seed, seeds[i]);
+            EXPECT_TRUE(same_images(samples[i], one)) << "round " << round << ", seed " << seeds[i];
+        }
+    }
+    size_t from_mesh = 0, procedural = 0;  // the batch drew from both sources
+    for (const Sample& sample : samples)
+        for (const SampleObject& o : sample.objects) (o.from_mesh ? from_mesh : procedural)++;
+    EXPECT_GT(from_mesh, 0u);
+    EXPECT_GT(procedural, 0u);
+    // An empty batch does nothing; a one-seed batch runs on the context itself.
+    batched.generate_batch(seeds.data(), 0, nullptr);
+    Sample single;
+    Sample* single_out[] = {&single};
+    batched.generate_batch(seeds.data(), 1, single_out);
+    Sample one;
+    reference.generate(seeds[0], one);
+    EXPECT_TRUE(same_images(single, one));
+}
+
 TEST(Config, EveryRangeErrorNamesItsField) {
     struct Case {
         const char* field;

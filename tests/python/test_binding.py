@@ -102,6 +102,20 @@ def test_same_seed_same_bytes_different_seed_differs(gen):
     assert not np.array_equal(a.left, c.left)
 
 
+def test_batch_gives_each_seed_the_bytes_of_generate(gen):
+    with sgmgrasp.Generator(dict(SMALL_CONFIG, threads=2)) as two:
+        batch = two.generate_batch([9, 4, 9])
+        assert two.generate_batch([]) == []
+        with pytest.raises(ValueError, match="seed"):
+            two.generate_batch([1, -2])
+    for seed, sample in zip([9, 4, 9], batch):
+        one = gen.generate(seed)
+        for name in ("left", "right", "depth", "depth_gt", "mask"):
+            np.testing.assert_array_equal(getattr(sample, name), getattr(one, name))
+        assert sample.info.seed == seed
+    assert not np.array_equal(batch[0].left, batch[1].left)
+
+
 def test_bad_config_raises_value_error_naming_the_field():
     with pytest.raises(ValueError, match="width") as e:
         sgmgrasp.Generator({"width": 100000})

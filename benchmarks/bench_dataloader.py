@@ -10,7 +10,8 @@ when the loader's samples/s exceeds the training samples/s printed on the last l
 
 The native rate is sgmgrasp.Generator on the dataset's own config and seeds with threads = the
 largest worker count (the library's own parallelism on the same cores, no torch, no crop, no
-targets); each loader row prints its share of it.
+targets), one sample at a time and as one batch of the same first-attempt seeds
+(Generator.generate_batch: one sample per thread); each loader row prints its share of both.
 """
 
 import argparse
@@ -23,8 +24,10 @@ import time
 import torch
 from torch.utils.data import DataLoader
 
+import sgmgrasp
 from torch_data.dataset import RcStreamDataset
 from torch_data.models import GGCNN
+from torch_data.splits import sample_seed
 
 
 def peak_rss_mib(pid):
@@ -80,6 +83,19 @@ def native_rate(dataset, threads, samples):
     return samples / (time.perf_counter() - started)
 
 
+def native_batch_rate(dataset, threads, samples):
+    """Samples/s of the same config as one generate_batch call of the first-attempt seeds of
+    items 1..samples (after a warm-up batch of other items), `threads` samples at once."""
+    def seeds(first):
+        return [sample_seed(dataset.seed, dataset.split, index, 0, 0, dataset.views_per_scene)
+                for index in range(first, first + samples)]
+    with sgmgrasp.Generator(dict(dataset.native_config, threads=threads)) as generator:
+        generator.generate_batch(seeds(samples + 1))
+        started = time.perf_counter()
+        generator.generate_batch(seeds(1))
+        return samples / (time.perf_counter() - started)
+
+
 def training_rate(crop, batch_size, steps, device):
     model = GGCNN().to(device)
     optimiser = torch.optim.Adam(model.parameters(), lr=1e-3)
@@ -121,16 +137,18 @@ def main(argv=None):
                torch.get_num_threads()}
     native_threads = max(1, max(args.workers))
     native = native_rate(dataset, native_threads, args.batch_size * args.batches)
-    results['native'] = {'threads': native_threads, 'samples_per_s': native}
-    print(f"native library, same config, {native_threads} threads: {native:.2f} samples/s")
-    print(f"{'workers':>7} {'samples/s':>10} {'of native':>10} {'peak RSS per process [MiB]':>28} "
+    batch = native_batch_rate(dataset, native_threads, args.batch_size * args.batches)
+    results['native'] = {'threads': native_threads, 'samples_per_s': native, 'batch_samples_per_s': batch}
+    print(f"native library, same config, {native_threads} threads: {native:.2f} samples/s one at a time, "
+          f"{batch:.2f} as one batch")
+    print(f"{'workers':>7} {'samples/s':>10} {'of native':>10} {'of batch':>9} {'peak RSS per process [MiB]':>28} "
           f"{'private (USS) [MiB]':>20}")
     for workers in args.workers:
         rate, rss, uss = loader_rate(dataset, workers, args.batch_size, args.batches)
         results['loaders'].append({'workers': workers, 'samples_per_s': rate,
-                                   'share_of_native': rate / native,
+                                   'share_of_native': rate / native, 'share_of_batch': rate / batch,
                                    'peak_rss_mib': rss, 'private_mib': uss})
-        print(f"{workers:>7} {rate:>10.2f} {100 * rate / native:>9.0f}% "
+        print(f"{workers:>7} {rate:>10.2f} {100 * rate / native:>9.0f}% {100 * rate / batch:>8.0f}% "
               f"{', '.join(f'{r:.0f}' for r in rss):>28} {', '.join(f'{u:.0f}' for u in uss):>20}")
     steps_per_s, samples_per_s = training_rate(args.crop, args.batch_size, args.train_steps,
                                                args.device)

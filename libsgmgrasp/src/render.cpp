@@ -222,19 +222,18 @@ private:
     struct RowSurfaces {
         explicit RowSurfaces(int width)
             : x(size_t(width)), triangle(size_t(width)), point(size_t(width)), normal(size_t(width)),
-              point_x(size_t(width)), point_y(size_t(width)), point_z(size_t(width)), pattern(size_t(width)),
-              second_cosine(size_t(width)), albedo(size_t(width)), texture_x(size_t(width)),
-              texture_y(size_t(width)), texture_albedo(size_t(width)), texture_hit(size_t(width)),
-              normal_x(size_t(width)), normal_y(size_t(width)), normal_z(size_t(width)), radiance(size_t(width)) {}
+              point_x(size_t(width)), point_y(size_t(width)), point_z(size_t(width)), normal_x(size_t(width)),
+              normal_y(size_t(width)), normal_z(size_t(width)), pattern(size_t(width)), second_cosine(size_t(width)),
+              albedo(size_t(width)), radiance(size_t(width)), texture_x(size_t(width)), texture_y(size_t(width)),
+              texture_albedo(size_t(width)), texture_hit(size_t(width)) {}
         std::vector<int> x;
         std::vector<uint32_t> triangle;
         std::vector<Vec3d> point, normal;  // normal: unit, facing the camera
-        std::vector<float> point_x, point_y, point_z;  // point in float, as the shading takes it
-        std::vector<float> pattern, second_cosine, albedo;
+        std::vector<float> point_x, point_y, point_z, normal_x, normal_y, normal_z;  // in float, for the shading
+        std::vector<float> pattern, second_cosine, albedo, radiance;
         // The hits on the textured support: their world x, y and texture albedo.
         std::vector<float> texture_x, texture_y, texture_albedo;
         std::vector<size_t> texture_hit;
-        std::vector<float> normal_x, normal_y, normal_z, radiance;  // the normal in float; the radiance
     };
 
     // Adds the radiance of every sample of one rasterised pass of camera c (with
@@ -275,11 +274,14 @@ private:
                     ++hits;
                 }
                 if (!radiance) continue;
-                for (size_t i = 0; i < hits; ++i) {
-                    const Vec3f p = row.point[i].cast<float>();
+                for (size_t i = 0; i < hits; ++i) {  // the float rows the shading takes
+                    const Vec3f p = row.point[i].cast<float>(), n = row.normal[i].cast<float>();
                     row.point_x[i] = p.x();
                     row.point_y[i] = p.y();
                     row.point_z[i] = p.z();
+                    row.normal_x[i] = n.x();
+                    row.normal_y[i] = n.y();
+                    row.normal_z[i] = n.z();
                 }
                 // The projector's pattern at each point, then where the point faces away from
                 // the projector or lies in the shadow of something nearer to it.
@@ -320,12 +322,6 @@ private:
                     support_albedo_row(*materials_.support, row.texture_x.data(), row.texture_y.data(), textured,
                                        row.texture_albedo.data(), s_.shade_isa);
                 for (size_t k = 0; k < textured; ++k) row.albedo[row.texture_hit[k]] = row.texture_albedo[k];
-                for (size_t i = 0; i < hits; ++i) {
-                    const Vec3f n = row.normal[i].cast<float>();
-                    row.normal_x[i] = n.x();
-                    row.normal_y[i] = n.y();
-                    row.normal_z[i] = n.z();
-                }
                 const SurfaceRow surfaces{row.point_x.data(), row.point_y.data(), row.point_z.data(),
                                           row.normal_x.data(), row.normal_y.data(), row.normal_z.data(),
                                           row.pattern.data(), row.second_cosine.data(), row.albedo.data(), hits};

@@ -1,11 +1,19 @@
 // Small fixtures for renderer-level tests: a pinhole camera with a centred
-// principal point, a plane facing the camera, plain grey materials and a
-// noiseless sensor.
+// principal point, a plane facing the camera, plain grey materials, a
+// noiseless sensor, and generated views of dropped shape-family scenes.
 #pragma once
 
+#include <memory>
+
 #include "camera.hpp"
+#include "config.hpp"
 #include "mesh.hpp"
+#include "physics.hpp"
+#include "procedural.hpp"
 #include "render.hpp"
+#include "scene.hpp"
+#include "view_scene.hpp"
+#include "viewpoint.hpp"
 
 namespace sgg::render_fixtures {
 
@@ -44,6 +52,38 @@ inline RenderSettings noiseless(const Intrinsics& K) {
     s.shot_noise = 0;
     s.read_noise = 0;
     return s;
+}
+
+// The default config in rc_visard's 320 x 240 Medium mode, on 2 threads.
+inline sgg_config medium_mode_config() {
+    sgg_config c = default_config();
+    c.width = 320;
+    c.height = 240;
+    c.focal_px = 271.5;
+    c.cx = 159.5;
+    c.cy = 119.5;
+    c.threads = 2;
+    return c;
+}
+
+// Scene `scene_seed` of config c's object counts drawn from the shape families, dropped and
+// seen from the camera pose of `pose_seed`. The view's materials point into the scene (its
+// support texture), so the two live together.
+struct FamilyView {
+    explicit FamilyView(const EmbreeDevice& device) : view(device) {}
+    Scene scene;
+    ViewScene view;
+};
+
+inline std::unique_ptr<FamilyView> dropped_family_view(const sgg_config& c, EmbreeDevice& device, uint64_t scene_seed,
+                                                       uint64_t pose_seed) {
+    ObjectSource source;
+    for (int32_t f = 0; f < kShapeFamilyCount; ++f) source.families.push_back(f);
+    auto out = std::make_unique<FamilyView>(device);
+    out->scene = build_scene(scene_params_of(c), source, scene_seed);
+    simulate_drop(out->scene, physics_params_of(c), device);
+    assemble_view(out->scene, sample_camera_pose(viewpoint_params_of(c), out->scene, pose_seed), out->view);
+    return out;
 }
 
 }  // namespace sgg::render_fixtures

@@ -64,27 +64,15 @@ TEST(Render, RasterisedViewsAgreeWithTheRayTracedRenderer) {
     int views = 0;
     for (int bin = 0; bin < 2; ++bin)
         for (uint64_t seed = 0; seed < 12; ++seed) {
-            sgg_config c = default_config();
-            c.width = 320;
-            c.height = 240;
-            c.focal_px = 271.5;
-            c.cx = 159.5;
-            c.cy = 119.5;
+            sgg_config c = medium_mode_config();
             c.use_bin = bin;
             c.min_objects = 1;
             c.max_objects = 3;
-            c.threads = 2;
             // The shape families. On random objects (concave unions that shadow themselves)
             // the shadow recall is lower, 0.983 when this was written: a same-mesh texel is
             // taken as clear after one exact triangle test (render.cpp, ShadowMap::lit).
-            ObjectSource source;
-            for (int32_t f = 0; f < kShapeFamilyCount; ++f) source.families.push_back(f);
-            Scene scene = build_scene(scene_params_of(c), source, 1000 + seed);
-            simulate_drop(scene, physics_params_of(c), device);
-            const Iso3d pose = sample_camera_pose(viewpoint_params_of(c), scene, 2000 + seed);
-            ViewScene view(device);
-            assemble_view(scene, pose, view);
-            compare_view(view, c, a);
+            const auto family = dropped_family_view(c, device, 1000 + seed, 2000 + seed);
+            compare_view(family->view, c, a);
             ++views;
         }
     const double depth = double(a.depth_close) / double(a.pixels), mask = double(a.mask_same) / double(a.pixels);

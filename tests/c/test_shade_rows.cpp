@@ -9,18 +9,13 @@
 #include <limits>
 #include <vector>
 
-#include "config.hpp"
 #include "isa.hpp"
-#include "physics.hpp"
-#include "procedural.hpp"
-#include "render.hpp"
+#include "render_fixtures.hpp"
 #include "rng.hpp"
-#include "scene.hpp"
 #include "shade_rows.hpp"
-#include "view_scene.hpp"
-#include "viewpoint.hpp"
 
 using namespace sgg::detail;
+using namespace sgg::render_fixtures;
 
 namespace {
 
@@ -164,23 +159,12 @@ TEST(ShadeRows, RendersAreIdenticalWithScalarAndAvx2Rows) {
     REQUIRE_AVX2();
     EmbreeDevice device(2);
     for (uint64_t seed = 0; seed < 4; ++seed) {
-        sgg_config c = default_config();
-        c.width = 320;
-        c.height = 240;
-        c.focal_px = 271.5;
-        c.cx = 159.5;
-        c.cy = 119.5;
+        sgg_config c = medium_mode_config();
         c.use_bin = seed % 2;
         c.max_objects = 3;
         c.second_light = seed < 2;
-        c.threads = 2;
-        ObjectSource source;
-        for (int32_t f = 0; f < kShapeFamilyCount; ++f) source.families.push_back(f);
-        Scene scene = build_scene(scene_params_of(c), source, 3000 + seed);
-        simulate_drop(scene, physics_params_of(c), device);
-        const Iso3d pose = sample_camera_pose(viewpoint_params_of(c), scene, 4000 + seed);
-        ViewScene view(device);
-        assemble_view(scene, pose, view);
+        const auto family = dropped_family_view(c, device, 3000 + seed, 4000 + seed);
+        const ViewScene& view = family->view;
         RenderSettings settings = render_settings_of(c);
         settings.noise_seed = 77 + seed;
         settings.supersampling = seed == 3 ? 2 : 1;

@@ -8,9 +8,9 @@ crash, an abort, a hang or an unexpected exception is a failure reported with it
 Configs: the library's parameter table (sgmgrasp.config_fields) drives the mutations of a
 small base config: 1-3 fields set to a random valid value, a bound, one step or ulp outside
 it, NaN, +-inf, 0, a huge or negative number. Every config is validated and, when valid,
-built into a Generator; the cheap ones also generate a sample and finger-test a few random
-and absurd rectangles on it. Outcomes allowed: success, or SgmGraspError with a code other than
-SGG_EINTERNAL.
+built into a Generator; the cheap ones also generate a sample, generate it again in a batch
+(which must give the same bytes) and finger-test a few random and absurd rectangles on it.
+Outcomes allowed: success, or SgmGraspError with a code other than SGG_EINTERNAL.
 
 Meshes: truncated, NaN/inf coordinates, bad indices, empty, degenerate, lying headers
 (PLY/OFF/STL counts), random bytes and bit flips, huge coordinates, in OBJ, STL, PLY and
@@ -118,6 +118,10 @@ def run_config(cfg, generate):
             if generate and cheap(cfg):
                 s = g.generate(1)
                 _ = (s.left, s.mask, s.grasps, s.objects)
+                # A batch (one sample per thread of the config) must give seed 1 the same bytes.
+                batch = g.generate_batch([2, 1])
+                if batch[1].left.tobytes() != s.left.tobytes() or batch[1].mask.tobytes() != s.mask.tobytes():
+                    raise AssertionError("generate_batch gave seed 1 other bytes than generate")
                 for rectangle in finger_rectangles(s, json.dumps(cfg, sort_keys=True, default=str)):
                     try:
                         s.finger_test(*rectangle)

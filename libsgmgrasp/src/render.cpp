@@ -69,14 +69,11 @@ public:
     // p on triangle `own`, with unit normal n facing the light.
     bool lit(const Vec3d& p, const Vec3d& n, uint32_t own) const {
         const Vec3d origin = p + kShadowEpsilon * n, to_light = view_.origin - p;
-        const Vec3d q = p - view_.origin;
-        const double u = view_.fx * q.x() / q.z() + view_.cx, v = view_.fy * q.y() / q.z() + view_.cy;
-        if (!valid_ || !(q.z() > kRasterNear) ||
-            !(u >= 0 && v >= 0 && u < double(view_.width - 1) && v < double(view_.height - 1)))
-            return !ray_blocked(origin, to_light);
+        size_t x0, y0;
+        if (!valid_ || !texel_of(view_, p, x0, y0)) return !ray_blocked(origin, to_light);
         // The four texels around the projection: each shows a triangle that is clear of the
         // segment to the light, or one of another mesh whose plane the segment crosses.
-        const size_t x0 = size_t(u), y0 = size_t(v), w = size_t(view_.width);
+        const size_t w = size_t(view_.width);
         const uint32_t around[4] = {map_.triangle[y0 * w + x0], map_.triangle[y0 * w + x0 + 1],
                                     map_.triangle[(y0 + 1) * w + x0], map_.triangle[(y0 + 1) * w + x0 + 1]};
         const uint32_t own_geometry = triangles_.geometry[own];
@@ -105,6 +102,13 @@ public:
         if (clear == 4) return true;
         if (in_front == 4) return false;
         return !ray_blocked(origin, to_light);
+    }
+
+    // clear[i] = 1 where lit(points[i], ., own[i]) is true for its first reason (the four
+    // texels all show own[i] or nothing), found a row at a time; 0: lit must decide.
+    void clear_row(const Vec3d* points, const uint32_t* own, size_t n, uint8_t* clear, ShadeIsa isa) const {
+        if (valid_) clear_texels_row(view_, map_.triangle.data(), points, own, n, clear, isa);
+        else std::fill_n(clear, n, uint8_t(0));
     }
 
 private:
@@ -225,7 +229,7 @@ private:
               point_x(size_t(width)), point_y(size_t(width)), point_z(size_t(width)), normal_x(size_t(width)),
               normal_y(size_t(width)), normal_z(size_t(width)), pattern(size_t(width)), second_cosine(size_t(width)),
               albedo(size_t(width)), radiance(size_t(width)), texture_x(size_t(width)), texture_y(size_t(width)),
-              texture_albedo(size_t(width)), texture_hit(size_t(width)) {}
+              texture_albedo(size_t(width)), texture_hit(size_t(width)), clear(size_t(width)) {}
         std::vector<int> x;
         std::vector<uint32_t> triangle;
         std::vector<Vec3d> point, normal;  // normal: unit, facing the camera
@@ -234,6 +238,7 @@ private:
         // The hits on the textured support: their world x, y and texture albedo.
         std::vector<float> texture_x, texture_y, texture_albedo;
         std::vector<size_t> texture_hit;
+        std::vector<uint8_t> clear;  // a light's shadow map shows the hit clear (ShadowMap::clear_row)
     };
 
     // Adds the radiance of every sample of one rasterised pass of camera c (with
@@ -287,24 +292,31 @@ private:
                 // the projector or lies in the shadow of something nearer to it.
                 pattern_row(projector_, row.point_x.data(), row.point_y.data(), row.point_z.data(), hits,
                             row.pattern.data(), s_.shade_isa);
+                if (projector_map_)
+                    projector_map_->clear_row(row.point.data(), row.triangle.data(), hits, row.clear.data(),
+                                              s_.shade_isa);
                 for (size_t i = 0; i < hits; ++i) {
                     const Vec3d& p = row.point[i];
                     const Vec3d& n = row.normal[i];
                     if (row.pattern[i] > 0 && (!(n.dot(projector_position - p) > 0) || !projector_map_ ||
-                                               !projector_map_->lit(p, n, row.triangle[i])))
+                                               !(row.clear[i] || projector_map_->lit(p, n, row.triangle[i]))))
                         row.pattern[i] = 0.0f;
                 }
                 // The room light's cosine where it reaches the point.
                 std::fill_n(row.second_cosine.begin(), hits, 0.0f);
-                if (s_.second_light)
+                if (s_.second_light) {
+                    if (second_map_)
+                        second_map_->clear_row(row.point.data(), row.triangle.data(), hits, row.clear.data(),
+                                               s_.shade_isa);
                     for (size_t i = 0; i < hits; ++i) {
                         const Vec3d& p = row.point[i];
                         const Vec3d& n = row.normal[i];
                         const Vec3d to_light = s_.second_light_position - p;
                         const double cosine = n.dot(to_light) / to_light.norm();
-                        if (cosine > 0 && second_map_ && second_map_->lit(p, n, row.triangle[i]))
+                        if (cosine > 0 && second_map_ && (row.clear[i] || second_map_->lit(p, n, row.triangle[i])))
                             row.second_cosine[i] = float(cosine);
                     }
+                }
                 // The albedo: the material's, or the support's texture at the point's world x, y.
                 size_t textured = 0;
                 for (size_t i = 0; i < hits; ++i) {

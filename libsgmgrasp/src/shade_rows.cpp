@@ -33,6 +33,20 @@ void diffuse_radiance_scalar(const SurfaceRow& row, size_t begin, const Projecto
     }
 }
 
+void clear_texels_scalar(const RasterView& view, const uint32_t* map, const Vec3d* points, const uint32_t* own,
+                         size_t begin, size_t n, uint8_t* clear) {
+    const size_t w = size_t(view.width);
+    for (size_t i = begin; i < n; ++i) {
+        size_t x0, y0;
+        clear[i] = 0;
+        if (!texel_of(view, points[i], x0, y0)) continue;
+        const size_t at = y0 * w + x0;
+        bool all = true;
+        for (size_t texel : {at, at + 1, at + w, at + w + 1}) all = all && (map[texel] == own[i] || map[texel] == kNoTriangle);
+        clear[i] = all;
+    }
+}
+
 void sensor_response_scalar(const float* radiance, uint64_t first_index, size_t n, const RenderSettings& settings,
                             uint8_t* out) {
     for (size_t i = 0; i < n; ++i) out[i] = sensor_response(radiance[i], first_index + i, settings);
@@ -187,6 +201,53 @@ void diffuse_radiance(const SurfaceRow& row, const Projector& projector, const R
     diffuse_radiance_scalar(row, i, projector, settings, out);
 }
 
+void clear_texels(const RasterView& view, const uint32_t* map, const Vec3d* points, const uint32_t* own, size_t n,
+                  uint8_t* clear) {
+    static_assert(sizeof(Vec3d) == 3 * sizeof(double), "points are read as packed x, y, z triples");
+    const double* xyz = points->data();
+    const __m256d ox = _mm256_set1_pd(view.origin.x()), oy = _mm256_set1_pd(view.origin.y()),
+                  oz = _mm256_set1_pd(view.origin.z());
+    const __m256d fx = _mm256_set1_pd(view.fx), fy = _mm256_set1_pd(view.fy), cx = _mm256_set1_pd(view.cx),
+                  cy = _mm256_set1_pd(view.cy);
+    const __m256d u_end = _mm256_set1_pd(double(view.width - 1)), v_end = _mm256_set1_pd(double(view.height - 1));
+    const __m256d near = _mm256_set1_pd(kRasterNear), zero = _mm256_setzero_pd();
+    const __m128i width = _mm_set1_epi32(view.width), none = _mm_set1_epi32(int(kNoTriangle));
+    const __m128i one = _mm_set1_epi32(1), triple = _mm_setr_epi32(0, 3, 6, 9);
+    const int* texels = reinterpret_cast<const int*>(map);
+    size_t i = 0;
+    for (; i + 4 <= n; i += 4) {
+        const __m128i at = _mm_add_epi32(_mm_set1_epi32(int(3 * i)), triple);
+        // (The masked gathers with a zero source: GCC 12 warns about the plain one's undefined source.)
+        const __m256d every_lane = _mm256_castsi256_pd(_mm256_set1_epi64x(-1));
+        const __m256d qx = _mm256_sub_pd(_mm256_mask_i32gather_pd(zero, xyz, at, every_lane, 8), ox);
+        const __m256d qy = _mm256_sub_pd(_mm256_mask_i32gather_pd(zero, xyz + 1, at, every_lane, 8), oy);
+        const __m256d qz = _mm256_sub_pd(_mm256_mask_i32gather_pd(zero, xyz + 2, at, every_lane, 8), oz);
+        const __m256d u = _mm256_add_pd(_mm256_div_pd(_mm256_mul_pd(fx, qx), qz), cx);
+        const __m256d v = _mm256_add_pd(_mm256_div_pd(_mm256_mul_pd(fy, qy), qz), cy);
+        __m256d inside = _mm256_cmp_pd(qz, near, _CMP_GT_OQ);  // texel_of's tests (false for NaN)
+        inside = _mm256_and_pd(inside, _mm256_cmp_pd(u, zero, _CMP_GE_OQ));
+        inside = _mm256_and_pd(inside, _mm256_cmp_pd(v, zero, _CMP_GE_OQ));
+        inside = _mm256_and_pd(inside, _mm256_cmp_pd(u, u_end, _CMP_LT_OQ));
+        inside = _mm256_and_pd(inside, _mm256_cmp_pd(v, v_end, _CMP_LT_OQ));
+        int mask = _mm256_movemask_pd(inside);
+        if (mask != 0) {
+            // Outside lanes read texel 0 and are dropped by the mask.
+            const __m128i x0 = _mm256_cvttpd_epi32(_mm256_and_pd(u, inside));
+            const __m128i y0 = _mm256_cvttpd_epi32(_mm256_and_pd(v, inside));
+            const __m128i top = _mm_add_epi32(_mm_mullo_epi32(y0, width), x0), bottom = _mm_add_epi32(top, width);
+            const __m128i mine = _mm_loadu_si128(reinterpret_cast<const __m128i*>(own + i));
+            __m128i all = _mm_set1_epi32(-1);
+            for (const __m128i texel : {top, _mm_add_epi32(top, one), bottom, _mm_add_epi32(bottom, one)}) {
+                const __m128i t = _mm_i32gather_epi32(texels, texel, 4);
+                all = _mm_and_si128(all, _mm_or_si128(_mm_cmpeq_epi32(t, mine), _mm_cmpeq_epi32(t, none)));
+            }
+            mask &= _mm_movemask_ps(_mm_castsi128_ps(all));
+        }
+        for (int k = 0; k < 4; ++k) clear[i + size_t(k)] = uint8_t((mask >> k) & 1);
+    }
+    clear_texels_scalar(view, map, points, own, i, n, clear);
+}
+
 // The low 64 bits of a * b in each lane, b given as its low and high 32-bit halves.
 inline __m256i mul64(__m256i a, __m256i b_low, __m256i b_high) {
     const __m256i cross = _mm256_add_epi64(_mm256_mul_epu32(_mm256_srli_epi64(a, 32), b_low), _mm256_mul_epu32(a, b_high));
@@ -274,6 +335,12 @@ void diffuse_radiance_row(const SurfaceRow& row, const Projector& projector, con
                           float* out, ShadeIsa isa) {
     if (isa == ShadeIsa::kAvx2) avx2::diffuse_radiance(row, projector, settings, out);
     else diffuse_radiance_scalar(row, 0, projector, settings, out);
+}
+
+void clear_texels_row(const RasterView& view, const uint32_t* map, const Vec3d* points, const uint32_t* own,
+                      size_t n, uint8_t* clear, ShadeIsa isa) {
+    if (isa == ShadeIsa::kAvx2) avx2::clear_texels(view, map, points, own, n, clear);
+    else clear_texels_scalar(view, map, points, own, 0, n, clear);
 }
 
 void sensor_response_row(const float* radiance, uint64_t first_index, size_t n, const RenderSettings& settings,

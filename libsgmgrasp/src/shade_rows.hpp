@@ -11,6 +11,7 @@
 
 #include "isa.hpp"
 #include "projector.hpp"
+#include "raster.hpp"
 #include "render.hpp"
 #include "scene.hpp"
 
@@ -38,6 +39,26 @@ struct SurfaceRow {
 // out[i] = diffuse_radiance(point i, albedo[i], projector, settings) for i < row.n.
 void diffuse_radiance_row(const SurfaceRow& row, const Projector& projector, const RenderSettings& settings,
                           float* out, ShadeIsa isa);
+
+// Where p (left camera frame) projects into `view`'s texels: false behind the view or where
+// the four texels around the projection are not all inside; else (x0, y0), the top left of
+// the four. The shadow map's test (render.cpp) and clear_texels_row share it.
+inline bool texel_of(const RasterView& view, const Vec3d& p, size_t& x0, size_t& y0) {
+    const Vec3d q = p - view.origin;
+    const double u = view.fx * q.x() / q.z() + view.cx, v = view.fy * q.y() / q.z() + view.cy;
+    if (!(q.z() > kRasterNear) ||
+        !(u >= 0 && v >= 0 && u < double(view.width - 1) && v < double(view.height - 1)))
+        return false;
+    x0 = size_t(u);
+    y0 = size_t(v);
+    return true;
+}
+
+// The shadow map's clear case for points[i] on triangles own[i], i < n: clear[i] = 1 where
+// texel_of(view, points[i]) holds and the four texels of `map` (view-sized triangle ids)
+// around it all show own[i] or no triangle, else 0.
+void clear_texels_row(const RasterView& view, const uint32_t* map, const Vec3d* points, const uint32_t* own,
+                      size_t n, uint8_t* clear, ShadeIsa isa);
 
 // out[i] = sensor_response(radiance[i], first_index + i, settings) for i < n.
 void sensor_response_row(const float* radiance, uint64_t first_index, size_t n, const RenderSettings& settings,

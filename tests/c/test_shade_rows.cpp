@@ -123,6 +123,54 @@ TEST(ShadeRows, DiffuseRadianceRowMatchesTheScalarShadingBitForBit) {
     EXPECT_TRUE(bits_equal(scalar, vector));
 }
 
+TEST(ShadeRows, ClearTexelsRowMatchesTheScalarTestBitForBit) {
+    REQUIRE_AVX2();
+    RasterView view;  // a light's map, offset and smaller than the points' spread
+    view.origin = Vec3d(0.1, -0.05, -0.3);
+    view.fx = view.fy = 150.0;
+    view.cx = 60.5;
+    view.cy = 40.5;
+    view.width = 121;
+    view.height = 81;
+    Rng rng(15);
+    // Patches of a few triangle ids and holes, so that all four texels agree often.
+    std::vector<uint32_t> map(size_t(view.width) * size_t(view.height));
+    for (size_t i = 0; i < map.size(); ++i) {
+        const size_t patch = (i % size_t(view.width)) / 9 + 20 * ((i / size_t(view.width)) / 7);
+        map[i] = patch % 5 == 0 ? kNoTriangle : uint32_t(patch % 4);
+    }
+    const size_t n = 2003;
+    std::vector<Vec3d> points(n);
+    std::vector<uint32_t> own(n);
+    for (size_t i = 0; i < n; ++i) {
+        const double z = rng.uniform(-0.5, 1.5);  // some behind the map's origin
+        points[i] = Vec3d(rng.uniform(-0.6, 0.7) * std::abs(z), rng.uniform(-0.5, 0.4) * std::abs(z), z);
+        own[i] = uint32_t(rng.uniform_int(0, 3));
+    }
+    points[3] = Vec3d(std::numeric_limits<double>::quiet_NaN(), 0, 1);
+    std::vector<uint8_t> scalar(n), vector(n);
+    clear_texels_row(view, map.data(), points.data(), own.data(), n, scalar.data(), ShadeIsa::kScalar);
+    clear_texels_row(view, map.data(), points.data(), own.data(), n, vector.data(), ShadeIsa::kAvx2);
+    EXPECT_EQ(scalar, vector);
+    size_t clear = 0, inside = 0;
+    for (size_t i = 0; i < n; ++i) {
+        size_t x0, y0;
+        if (!texel_of(view, points[i], x0, y0)) {
+            EXPECT_EQ(scalar[i], 0) << i;
+            continue;
+        }
+        ++inside;
+        const uint32_t t = map[y0 * size_t(view.width) + x0];
+        if (t != own[i] && t != kNoTriangle) {
+            EXPECT_EQ(scalar[i], 0) << i;
+        }
+        clear += scalar[i];
+    }
+    EXPECT_GT(clear, n / 20) << "the clear case must be reached";
+    EXPECT_GT(inside - clear, n / 20) << "texels of other triangles must be reached";
+    EXPECT_LT(inside, n - n / 20) << "points outside the map must be reached";
+}
+
 TEST(ShadeRows, SensorRowMatchesTheSensorResponseBitForBit) {
     REQUIRE_AVX2();
     Rng rng(13);

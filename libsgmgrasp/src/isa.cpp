@@ -65,6 +65,8 @@ SgmIsa native_sgm_isa() {
     return sgm_avx512_supported() ? SgmIsa::kAvx512 : sgm_avx2_supported() ? SgmIsa::kAvx2 : SgmIsa::kPortable;
 }
 
+ShadeIsa shade_isa_for(CpuIsa isa) { return isa >= CpuIsa::kAvx2 ? ShadeIsa::kAvx2 : ShadeIsa::kScalar; }
+
 IsaChoice isa_choice() {
     IsaChoice choice;
     choice.embree = native_cpu_isa();

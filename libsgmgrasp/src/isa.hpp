@@ -18,6 +18,13 @@ namespace sgg::detail {
 
 enum class CpuIsa { kSse42, kAvx, kAvx2, kAvx512 };
 
+// Which code the renderer's per-pixel rows and the rasteriser's spans run (shade_rows.hpp,
+// raster.cpp): plain C++ or AVX2, bit-identical.
+enum class ShadeIsa { kScalar, kAvx2 };
+
+// The row kernels a CPU of this level runs (AVX2 from kAvx2 up).
+ShadeIsa shade_isa_for(CpuIsa isa);
+
 struct IsaChoice {
     CpuIsa embree;            // the Embree kernel set
     SgmIsa sgm;               // the SGM kernel table

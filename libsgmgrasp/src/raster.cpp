@@ -1,5 +1,7 @@
 #include "raster.hpp"
 
+#include <immintrin.h>
+
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -111,8 +113,55 @@ void setup(const SceneTriangles& tris, const RasterView& view, double offset_x, 
     }
 }
 
+#pragma GCC push_options
+#pragma GCC target("avx2")
+// draw's pixel loop over x = x, x + 1, ... four at a time while four fit before x_last, with
+// e the edge functions at x (advanced to where it stops; returns that x): the same integer
+// edge tests, the same w = (A (x + offset_x) + B v) + C and the same depth test per pixel.
+int32_t draw_span_avx2(const ScreenTriangle& t, int32_t x, int32_t x_last, int64_t (&e)[3], const int64_t (&dx_step)[3],
+                       double b_v, double offset_x, double* inv_depth, uint32_t* triangle) {
+    if (x + 3 > x_last) return x;
+    __m256i edge[3], advance[3];
+    for (int m = 0; m < 3; ++m) {
+        edge[m] = _mm256_sub_epi64(_mm256_set1_epi64x(e[m]),
+                                   _mm256_setr_epi64x(0, dx_step[m], 2 * dx_step[m], 3 * dx_step[m]));
+        advance[m] = _mm256_set1_epi64x(4 * dx_step[m]);
+    }
+    const __m256d a = _mm256_set1_pd(t.A), bv = _mm256_set1_pd(b_v), c = _mm256_set1_pd(t.C),
+                  ox = _mm256_set1_pd(offset_x);
+    const __m128i sign = _mm_set1_epi32(int(0x80000000u)), index = _mm_xor_si128(_mm_set1_epi32(int(t.index)), sign);
+    const __m128i lanes = _mm_setr_epi32(0, 1, 2, 3);
+    const __m256i zero = _mm256_setzero_si256(), low_halves = _mm256_setr_epi32(0, 2, 4, 6, 1, 3, 5, 7);
+    const int32_t begin = x;
+    for (; x + 3 <= x_last; x += 4) {
+        const __m256i any = _mm256_or_si256(_mm256_or_si256(edge[0], edge[1]), edge[2]);
+        const __m256i inside = _mm256_xor_si256(_mm256_cmpgt_epi64(zero, any), _mm256_set1_epi64x(-1));  // E >= 0
+        if (!_mm256_testz_si256(inside, inside)) {
+            const __m256d xs = _mm256_add_pd(_mm256_cvtepi32_pd(_mm_add_epi32(_mm_set1_epi32(x), lanes)), ox);
+            const __m256d w = _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(a, xs), bv), c);
+            const __m256d old = _mm256_loadu_pd(inv_depth + x);
+            const __m128i old_triangle = _mm_loadu_si128(reinterpret_cast<const __m128i*>(triangle + x));
+            // t.index < old triangle, unsigned: compare with the sign bits flipped.
+            const __m128i lower = _mm_cmpgt_epi32(_mm_xor_si128(old_triangle, sign), index);
+            const __m256i lower64 = _mm256_cvtepi32_epi64(lower);
+            const __m256d nearer = _mm256_or_pd(
+                _mm256_cmp_pd(w, old, _CMP_GT_OQ),
+                _mm256_and_pd(_mm256_cmp_pd(w, old, _CMP_EQ_OQ), _mm256_castsi256_pd(lower64)));
+            const __m256i win = _mm256_and_si256(inside, _mm256_castpd_si256(nearer));
+            _mm256_storeu_pd(inv_depth + x, _mm256_blendv_pd(old, w, _mm256_castsi256_pd(win)));
+            const __m128i win32 = _mm256_castsi256_si128(_mm256_permutevar8x32_epi32(win, low_halves));
+            _mm_storeu_si128(reinterpret_cast<__m128i*>(triangle + x),
+                             _mm_blendv_epi8(old_triangle, _mm_set1_epi32(int(t.index)), win32));
+        }
+        for (int m = 0; m < 3; ++m) edge[m] = _mm256_sub_epi64(edge[m], advance[m]);
+    }
+    for (int m = 0; m < 3; ++m) e[m] -= int64_t(x - begin) * dx_step[m];
+    return x;
+}
+#pragma GCC pop_options
+
 void draw(const ScreenTriangle& t, int32_t row_begin, int32_t row_end, double offset_x, double offset_y,
-          VisibilityBuffer& out) {
+          VisibilityBuffer& out, ShadeIsa isa) {
     const int32_t y0 = std::max(t.y0, row_begin), y1 = std::min(t.y1, row_end - 1);
     if (y0 > y1) return;
     // Edge m runs from vertex m to vertex m + 1; E_m(s) >= 0 inside (positive orientation).
@@ -124,6 +173,7 @@ void draw(const ScreenTriangle& t, int32_t row_begin, int32_t row_end, double of
         bias[m] = owns_edge(dx[m], dy[m]) ? 0 : -1;  // E > 0, or E == 0 on an owned edge
     }
     const int64_t step = int64_t(1) << kSubpixelBits;
+    const int64_t dx_step[3] = {dy[0] * step, dy[1] * step, dy[2] * step};  // E's change per pixel in x
     for (int32_t y = y0; y <= y1; ++y) {
         const int64_t sy = int64_t(y) * step;
         const int64_t sx0 = int64_t(t.x0) * step;
@@ -131,7 +181,11 @@ void draw(const ScreenTriangle& t, int32_t row_begin, int32_t row_end, double of
         for (int m = 0; m < 3; ++m) e[m] = dx[m] * (sy - t.y[m]) - dy[m] * (sx0 - t.x[m]) + bias[m];
         const double v = double(y) + offset_y;
         const size_t row = size_t(y) * size_t(out.width);
-        for (int32_t x = t.x0; x <= t.x1; ++x) {
+        int32_t x = t.x0;
+        if (isa == ShadeIsa::kAvx2)
+            x = draw_span_avx2(t, x, t.x1, e, dx_step, t.B * v, offset_x, out.inv_depth.data() + row,
+                               out.triangle.data() + row);
+        for (; x <= t.x1; ++x) {
             if ((e[0] | e[1] | e[2]) >= 0) {
                 const double w = t.A * (double(x) + offset_x) + t.B * v + t.C;
                 const size_t idx = row + size_t(x);
@@ -140,7 +194,7 @@ void draw(const ScreenTriangle& t, int32_t row_begin, int32_t row_end, double of
                     out.triangle[idx] = t.index;
                 }
             }
-            for (int m = 0; m < 3; ++m) e[m] -= dy[m] * step;
+            for (int m = 0; m < 3; ++m) e[m] -= dx_step[m];
         }
     }
 }
@@ -158,7 +212,7 @@ void SceneTriangles::add_mesh(const Mesh& mesh, uint32_t geometry_id) {
 }
 
 void rasterize(const SceneTriangles& triangles, const RasterView& view, double offset_x, double offset_y,
-               int threads, VisibilityBuffer& out) {
+               int threads, VisibilityBuffer& out, ShadeIsa isa) {
     out.width = view.width;
     out.height = view.height;
     const size_t n = size_t(view.width) * size_t(view.height);
@@ -169,7 +223,7 @@ void rasterize(const SceneTriangles& triangles, const RasterView& view, double o
     const int bands = (view.height + kBandRows - 1) / kBandRows;
     parallel_for(bands, threads, [&](int band) {
         const int32_t begin = band * kBandRows, end = std::min(view.height, begin + kBandRows);
-        for (const ScreenTriangle& t : screen) draw(t, begin, end, offset_x, offset_y, out);
+        for (const ScreenTriangle& t : screen) draw(t, begin, end, offset_x, offset_y, out, isa);
     });
 }
 

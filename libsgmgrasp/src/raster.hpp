@@ -16,6 +16,7 @@
 #include <cstdint>
 #include <vector>
 
+#include "isa.hpp"
 #include "mesh.hpp"
 
 namespace sgg::detail {
@@ -51,7 +52,9 @@ struct VisibilityBuffer {
 };
 
 // Draws every triangle into `out` (resized to the view), with samples at the given offset.
+// Each row of a triangle is drawn in AVX2 spans of four pixels with `isa` kAvx2: the same
+// integer edge functions and inverse-depth plane, so the same buffer.
 void rasterize(const SceneTriangles& triangles, const RasterView& view, double offset_x, double offset_y,
-               int threads, VisibilityBuffer& out);
+               int threads, VisibilityBuffer& out, ShadeIsa isa = ShadeIsa::kScalar);
 
 }  // namespace sgg::detail

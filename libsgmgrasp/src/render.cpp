@@ -41,7 +41,7 @@ constexpr double kSlabMargin = 0.1;
 class ShadowMap {
 public:
     ShadowMap(const EmbreeScene& scene, const SceneTriangles& triangles, const Vec3d& position,
-              const Vec3d (&corners)[16], const Intrinsics& K, int threads)
+              const Vec3d (&corners)[16], const Intrinsics& K, int threads, ShadeIsa isa)
         : scene_(scene), triangles_(triangles) {
         view_.origin = position;
         double u_lo = std::numeric_limits<double>::infinity(), u_hi = -u_lo, v_lo = u_lo, v_hi = -u_lo;
@@ -62,7 +62,7 @@ public:
         view_.height = int32_t(std::ceil((v_hi - v_lo) * focal)) + 3;
         view_.cx = 1.0 - u_lo * focal;
         view_.cy = 1.0 - v_lo * focal;
-        rasterize(triangles_, view_, 0.0, 0.0, threads, map_);
+        rasterize(triangles_, view_, 0.0, 0.0, threads, map_, isa);
         valid_ = true;
     }
 
@@ -156,7 +156,7 @@ public:
         out.depth_gt.assign(n, 0.0f);
         out.mask.assign(n, 0);
         VisibilityBuffer centre[2];
-        for (int c = 0; c < 2; ++c) rasterize(triangles_, views_[c], 0.0, 0.0, s_.threads, centre[c]);
+        for (int c = 0; c < 2; ++c) rasterize(triangles_, views_[c], 0.0, 0.0, s_.threads, centre[c], s_.shade_isa);
         build_shadow_maps(centre);
 
         std::vector<float> radiance[2];
@@ -174,7 +174,7 @@ public:
             for (int sy = 0; sy < ss; ++sy)
                 for (int sx = 0; sx < ss; ++sx) {
                     const double ox = (double(sx) + 0.5) / double(ss) - 0.5, oy = (double(sy) + 0.5) / double(ss) - 0.5;
-                    rasterize(triangles_, views_[c], ox, oy, s_.threads, pass);
+                    rasterize(triangles_, views_[c], ox, oy, s_.threads, pass, s_.shade_isa);
                     shade_pass(c, pass, ox, oy, &radiance[c], nullptr);
                 }
             for (float& r : radiance[c]) r /= float(ss * ss);
@@ -215,9 +215,10 @@ private:
                 for (double u : {-1.0, double(K.width)})
                     for (double v : {-1.0, double(K.height)}) corners[k++] = views_[c].origin + z * views_[c].direction(u, v);
         projector_map_ = std::make_unique<ShadowMap>(scene_, triangles_, projector_.position().cast<double>(), corners, K,
-                                                     s_.threads);
+                                                     s_.threads, s_.shade_isa);
         if (s_.second_light)
-            second_map_ = std::make_unique<ShadowMap>(scene_, triangles_, s_.second_light_position, corners, K, s_.threads);
+            second_map_ = std::make_unique<ShadowMap>(scene_, triangles_, s_.second_light_position, corners, K, s_.threads,
+                                                      s_.shade_isa);
     }
 
     // One row's pixels that see a triangle, gathered so that each shading step below runs as

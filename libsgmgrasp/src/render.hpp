@@ -14,6 +14,7 @@
 
 #include "camera.hpp"
 #include "embree_scene.hpp"
+#include "isa.hpp"
 #include "projector.hpp"
 #include "scene.hpp"
 
@@ -24,9 +25,6 @@ namespace sgg::detail {
 // camera height (the sensor's auto exposure scales it with the squared height).
 constexpr double kReferenceDistanceM = 0.5;
 constexpr float kReferenceDistance2 = float(kReferenceDistanceM * kReferenceDistanceM);
-
-// Which code shades rows of pixels (shade_rows.hpp): plain C++ or AVX2, bit-identical.
-enum class ShadeIsa { kScalar, kAvx2 };
 
 struct RenderSettings {
     Intrinsics intrinsics;

@@ -317,8 +317,6 @@ void sensor_response(const float* radiance, uint64_t first_index, size_t n, cons
 }  // namespace avx2
 #pragma GCC pop_options
 
-ShadeIsa shade_isa_for(CpuIsa isa) { return isa >= CpuIsa::kAvx2 ? ShadeIsa::kAvx2 : ShadeIsa::kScalar; }
-
 void support_albedo_row(const SupportTexture& texture, const float* x, const float* y, size_t n, float* out,
                         ShadeIsa isa) {
     if (isa == ShadeIsa::kAvx2) avx2::support_albedo(texture, x, y, n, out);

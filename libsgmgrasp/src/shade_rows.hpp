@@ -17,9 +17,6 @@
 
 namespace sgg::detail {
 
-// The row kernels a CPU of this level runs (AVX2 from kAvx2 up).
-ShadeIsa shade_isa_for(CpuIsa isa);
-
 // out[i] = texture.at(x[i], y[i]) for i < n (world coordinates in metres).
 void support_albedo_row(const SupportTexture& texture, const float* x, const float* y, size_t n, float* out,
                         ShadeIsa isa);

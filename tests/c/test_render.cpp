@@ -5,10 +5,12 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstring>
 #include <limits>
 
 #include "config.hpp"
 #include "error.hpp"
+#include "isa.hpp"
 #include "physics.hpp"
 #include "procedural.hpp"
 #include "raster.hpp"
@@ -120,6 +122,35 @@ TEST(Render, FillRuleGivesEverySampleOfATiledQuadToExactlyOneTriangle) {
     VisibilityBuffer two;
     rasterize(tris, view, 0.0, 0.0, 2, two);
     EXPECT_EQ(vis.triangle, two.triangle);
+    // The AVX2 spans give the same buffer, bit for bit: here, at a sample offset, and where two
+    // coincident planes tie in depth everywhere (the lower triangle index wins) behind a
+    // smaller fan.
+    if (!cpu_supports(CpuIsa::kAvx2)) GTEST_SKIP() << "CPU without AVX2: the AVX2 spans were not compared";
+    SceneTriangles ties;
+    ties.add_mesh(facing_plane(2.0), 0);
+    ties.add_mesh(facing_plane(2.0), 1);
+    Mesh small_fan = fan;
+    for (Vec3f& vertex : small_fan.vertices) vertex = Vec3f(0.13f + 0.1f * vertex.x(), 0.1f * vertex.y(), 1.5f);
+    ties.add_mesh(small_fan, 2);
+    for (const SceneTriangles* scene : {&tris, &ties})
+        for (const double offset : {0.0, 0.3}) {
+            VisibilityBuffer scalar, vector;
+            rasterize(*scene, view, offset, -offset, 2, scalar, ShadeIsa::kScalar);
+            rasterize(*scene, view, offset, -offset, 2, vector, ShadeIsa::kAvx2);
+            EXPECT_EQ(scalar.triangle, vector.triangle) << "offset " << offset;
+            EXPECT_EQ(std::memcmp(scalar.inv_depth.data(), vector.inv_depth.data(), scalar.inv_depth.size() * sizeof(double)), 0)
+                << "offset " << offset;
+        }
+    VisibilityBuffer tied;
+    rasterize(ties, view, 0.0, 0.0, 1, tied, ShadeIsa::kAvx2);
+    size_t fan_pixels = 0, second_plane = 0;  // triangles 0, 1: the first plane; 2, 3: the second
+    for (uint32_t t : tied.triangle) {
+        fan_pixels += t >= 4;
+        second_plane += t == 2 || t == 3;
+    }
+    EXPECT_EQ(second_plane, 0u) << "of two coincident planes the lower index wins";
+    EXPECT_GT(fan_pixels, 20u);
+    EXPECT_LT(fan_pixels, tied.triangle.size() / 2);
 }
 
 TEST(EmbreeScene, CoincidentHitsGoToTheLowerGeometryAndInvalidRaysAreRefused) {

@@ -129,13 +129,6 @@ public:
                    const Projector& projector, const RenderSettings& settings)
         : scene_(scene), materials_(materials), projector_(projector), s_(settings) {
         for (unsigned g = 0; g < scene.geometry_count(); ++g) triangles_.add_mesh(scene.geometry(g).mesh, g);
-        unit_normals_.resize(triangles_.size());
-        plane_offsets_.resize(triangles_.size());
-        for (size_t t = 0; t < triangles_.size(); ++t) {
-            const Vec3d& n = triangles_.normal[t];
-            unit_normals_[t] = n / n.norm();  // the rasteriser drew no degenerate triangle
-            plane_offsets_[t] = unit_normals_[t].dot(triangles_.a[t]);
-        }
         const auto& K = s_.intrinsics;
         for (int c = 0; c < 2; ++c) {
             views_[c].origin = Vec3d(c == 0 ? 0.0 : K.baseline, 0, 0);
@@ -145,6 +138,14 @@ public:
             views_[c].cy = K.cy;
             views_[c].width = K.width;
             views_[c].height = K.height;
+        }
+        unit_normals_.resize(triangles_.size());
+        for (auto& numerators : plane_numerators_) numerators.resize(triangles_.size());
+        for (size_t t = 0; t < triangles_.size(); ++t) {
+            const Vec3d& n = triangles_.normal[t];
+            unit_normals_[t] = n / n.norm();  // the rasteriser drew no degenerate triangle
+            const double plane_offset = unit_normals_[t].dot(triangles_.a[t]);
+            for (int c = 0; c < 2; ++c) plane_numerators_[c][t] = plane_offset - unit_normals_[t].dot(views_[c].origin);
         }
     }
 
@@ -164,18 +165,18 @@ public:
         for (int c = 0; c < 2; ++c) {
             radiance[c].assign(n, 0.0f);
             if (ss == 1) {
-                shade_pass(c, centre[c], 0.0, 0.0, &radiance[c], c == 0 ? &out : nullptr);
+                shade_pass(c, centre[c], 0.0, 0.0, radiance[c].data(), true, c == 0 ? &out : nullptr);
                 continue;
             }
             // The centre samples give depth and mask; the radiance is the mean over a
             // stratified ss x ss grid inside the pixel.
-            if (c == 0) shade_pass(c, centre[c], 0.0, 0.0, nullptr, &out);
+            if (c == 0) shade_pass(c, centre[c], 0.0, 0.0, nullptr, false, &out);
             VisibilityBuffer pass;
             for (int sy = 0; sy < ss; ++sy)
                 for (int sx = 0; sx < ss; ++sx) {
                     const double ox = (double(sx) + 0.5) / double(ss) - 0.5, oy = (double(sy) + 0.5) / double(ss) - 0.5;
                     rasterize(triangles_, views_[c], ox, oy, s_.threads, pass, s_.shade_isa);
-                    shade_pass(c, pass, ox, oy, &radiance[c], nullptr);
+                    shade_pass(c, pass, ox, oy, radiance[c].data(), sx == 0 && sy == 0, nullptr);
                 }
             for (float& r : radiance[c]) r /= float(ss * ss);
         }
@@ -242,9 +243,11 @@ private:
         std::vector<uint8_t> clear;  // a light's shadow map shows the hit clear (ShadowMap::clear_row)
     };
 
-    // Adds the radiance of every sample of one rasterised pass of camera c (with
-    // `radiance`), and writes the left camera's depth and mask (with `out`).
-    void shade_pass(int c, const VisibilityBuffer& vis, double ox, double oy, std::vector<float>* radiance,
+    // Adds the radiance of every sample of one rasterised pass of camera c to `radiance`
+    // (where given), and writes the left camera's depth and mask (with `out`). The first
+    // pass into the zeroed buffer stores instead of adding (0 + r is r for these
+    // non-negative radiances): a store does not wait for the pixel's old value to load.
+    void shade_pass(int c, const VisibilityBuffer& vis, double ox, double oy, float* radiance, bool first_pass,
                     StereoImages* out) const {
         const auto& K = s_.intrinsics;
         // A ray's x and y depend only on the column and the row: each is divided out once
@@ -265,10 +268,14 @@ private:
                 for (int x = 0; x < K.width; ++x) {
                     const uint32_t t = vis.triangle[row_start + size_t(x)];
                     if (t == kNoTriangle) continue;
+                    // The depth along the optical axis where the ray d (z = 1) meets the
+                    // triangle's plane n.p = offset, p = origin + z d; n.d also tells which
+                    // side faces the camera (that side is shaded).
                     const Vec3d d(ray_x[size_t(x)], ray_y, 1.0);
-                    const double z = hit_depth(c, t, d);
-                    Vec3d n = unit_normals_[t];
-                    if (n.dot(d) > 0) n = -n;  // shade the side that faces the camera
+                    const Vec3d& unit_normal = unit_normals_[t];
+                    const double facing = unit_normal.dot(d);
+                    const double z = plane_numerators_[c][t] / facing;
+                    const Vec3d n = facing > 0 ? Vec3d(-unit_normal) : unit_normal;
                     row.x[hits] = x;
                     row.triangle[hits] = t;
                     row.point[hits] = view.origin + z * d;
@@ -351,16 +358,11 @@ private:
                         s.pattern = row.pattern[i];
                         row.radiance[i] += specular_highlight(s, m, projector_);
                     }
-                    (*radiance)[row_start + size_t(row.x[i])] += row.radiance[i];
+                    float& pixel = radiance[row_start + size_t(row.x[i])];
+                    pixel = first_pass ? row.radiance[i] : pixel + row.radiance[i];
                 }
             }
         });
-    }
-
-    // The depth along the optical axis where camera c's ray d (z = 1) meets triangle t's
-    // plane: n.p = offset with p = origin + z d.
-    double hit_depth(int c, uint32_t t, const Vec3d& d) const {
-        return (plane_offsets_[t] - unit_normals_[t].dot(views_[c].origin)) / unit_normals_[t].dot(d);
     }
 
     const EmbreeScene& scene_;
@@ -368,8 +370,8 @@ private:
     const Projector& projector_;
     const RenderSettings& s_;
     SceneTriangles triangles_;
-    std::vector<Vec3d> unit_normals_;   // per triangle
-    std::vector<double> plane_offsets_; // unit normal . any point of the triangle
+    std::vector<Vec3d> unit_normals_;             // per triangle
+    std::vector<double> plane_numerators_[2];     // per camera and triangle: n.a - n.origin, a a vertex
     RasterView views_[2];
     std::unique_ptr<ShadowMap> projector_map_, second_map_;
 };

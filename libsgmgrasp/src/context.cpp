@@ -161,7 +161,7 @@ void Context::generate(uint64_t seed, Sample& out) {
         assemble_view(scene, out.world_from_camera, *view);
         out.objects = sample_objects(scene, out.world_from_camera);
         render_stereo(view->rtc, view->materials, projector_, view_render_settings(seed, scene, out.world_from_camera),
-                      out.images);
+                      render_buffers_, out.images);
     }
     {
         StageTimer timer(out.times.match);

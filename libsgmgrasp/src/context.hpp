@@ -99,6 +99,7 @@ private:
     EmbreeDevice device_;
     Projector projector_;
     std::unique_ptr<StereoMatcher> matcher_;  // none without a matcher
+    RenderBuffers render_buffers_;            // kept from sample to sample
     std::optional<uint64_t> cached_scene_index_;
     Scene cached_scene_;
     std::string cached_scene_warnings_;  // physics messages of the cached scene's drop

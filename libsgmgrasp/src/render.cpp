@@ -40,9 +40,11 @@ constexpr double kSlabMargin = 0.1;
 // renderer) except for occluders thinner than a texel.
 class ShadowMap {
 public:
+    // The map is drawn into `map` (the caller's, kept between renders); it is read only
+    // while this object lives, and only where the map is valid.
     ShadowMap(const EmbreeScene& scene, const SceneTriangles& triangles, const Vec3d& position,
-              const Vec3d (&corners)[16], const Intrinsics& K, int threads, ShadeIsa isa)
-        : scene_(scene), triangles_(triangles) {
+              const Vec3d (&corners)[16], const Intrinsics& K, int threads, ShadeIsa isa, VisibilityBuffer& map)
+        : scene_(scene), triangles_(triangles), map_(map) {
         view_.origin = position;
         double u_lo = std::numeric_limits<double>::infinity(), u_hi = -u_lo, v_lo = u_lo, v_hi = -u_lo;
         for (const Vec3d& corner : corners) {
@@ -119,15 +121,15 @@ private:
     const EmbreeScene& scene_;
     const SceneTriangles& triangles_;
     RasterView view_;
-    VisibilityBuffer map_;
+    VisibilityBuffer& map_;
     bool valid_ = false;
 };
 
 class StereoRenderer {
 public:
     StereoRenderer(const EmbreeScene& scene, const SurfaceMaterials& materials,
-                   const Projector& projector, const RenderSettings& settings)
-        : scene_(scene), materials_(materials), projector_(projector), s_(settings) {
+                   const Projector& projector, const RenderSettings& settings, RenderBuffers& buffers)
+        : scene_(scene), materials_(materials), projector_(projector), s_(settings), buffers_(buffers) {
         for (unsigned g = 0; g < scene.geometry_count(); ++g) triangles_.add_mesh(scene.geometry(g).mesh, g);
         const auto& K = s_.intrinsics;
         for (int c = 0; c < 2; ++c) {
@@ -156,11 +158,11 @@ public:
         out.right.assign(n, 0);
         out.depth_gt.assign(n, 0.0f);
         out.mask.assign(n, 0);
-        VisibilityBuffer centre[2];
+        VisibilityBuffer (&centre)[2] = buffers_.centre;
         for (int c = 0; c < 2; ++c) rasterize(triangles_, views_[c], 0.0, 0.0, s_.threads, centre[c], s_.shade_isa);
         build_shadow_maps(centre);
 
-        std::vector<float> radiance[2];
+        std::vector<float> (&radiance)[2] = buffers_.radiance;
         const int ss = s_.supersampling;
         for (int c = 0; c < 2; ++c) {
             radiance[c].assign(n, 0.0f);
@@ -171,7 +173,7 @@ public:
             // The centre samples give depth and mask; the radiance is the mean over a
             // stratified ss x ss grid inside the pixel.
             if (c == 0) shade_pass(c, centre[c], 0.0, 0.0, nullptr, false, &out);
-            VisibilityBuffer pass;
+            VisibilityBuffer& pass = buffers_.supersample;
             for (int sy = 0; sy < ss; ++sy)
                 for (int sx = 0; sx < ss; ++sx) {
                     const double ox = (double(sx) + 0.5) / double(ss) - 0.5, oy = (double(sy) + 0.5) / double(ss) - 0.5;
@@ -216,10 +218,10 @@ private:
                 for (double u : {-1.0, double(K.width)})
                     for (double v : {-1.0, double(K.height)}) corners[k++] = views_[c].origin + z * views_[c].direction(u, v);
         projector_map_ = std::make_unique<ShadowMap>(scene_, triangles_, projector_.position().cast<double>(), corners, K,
-                                                     s_.threads, s_.shade_isa);
+                                                     s_.threads, s_.shade_isa, buffers_.projector_map);
         if (s_.second_light)
             second_map_ = std::make_unique<ShadowMap>(scene_, triangles_, s_.second_light_position, corners, K, s_.threads,
-                                                      s_.shade_isa);
+                                                      s_.shade_isa, buffers_.second_map);
     }
 
     // One row's pixels that see a triangle, gathered so that each shading step below runs as
@@ -373,6 +375,7 @@ private:
     std::vector<Vec3d> unit_normals_;             // per triangle
     std::vector<double> plane_numerators_[2];     // per camera and triangle: n.a - n.origin, a a vertex
     RasterView views_[2];
+    RenderBuffers& buffers_;
     std::unique_ptr<ShadowMap> projector_map_, second_map_;
 };
 
@@ -441,9 +444,15 @@ uint8_t sensor_response(float radiance, uint64_t noise_index, const RenderSettin
     return uint8_t(std::clamp(dn + 0.5f, 0.0f, 255.0f));  // round to nearest, 8-bit quantisation
 }
 
+void render_stereo(const EmbreeScene& scene, const SurfaceMaterials& materials, const Projector& projector,
+                   const RenderSettings& settings, RenderBuffers& buffers, StereoImages& out) {
+    StereoRenderer(scene, materials, projector, settings, buffers).render(out);
+}
+
 void render_stereo(const EmbreeScene& scene, const SurfaceMaterials& materials,
                    const Projector& projector, const RenderSettings& settings, StereoImages& out) {
-    StereoRenderer(scene, materials, projector, settings).render(out);
+    RenderBuffers buffers;
+    render_stereo(scene, materials, projector, settings, buffers, out);
 }
 
 }  // namespace sgg::detail

@@ -16,6 +16,7 @@
 #include "embree_scene.hpp"
 #include "isa.hpp"
 #include "projector.hpp"
+#include "raster.hpp"
 #include "scene.hpp"
 
 namespace sgg::detail {
@@ -82,6 +83,19 @@ float specular_highlight(const SurfacePoint& s, const Material& m, const Project
 // from a counter-based hash of (settings.noise_seed, noise_index), gain, rounding.
 uint8_t sensor_response(float radiance, uint64_t noise_index, const RenderSettings& settings);
 
+// The per-pixel buffers of a render (visibility of both cameras and of the supersamples,
+// the shadow maps, the radiance). A caller that renders many samples keeps one and passes
+// it to every render: allocated afresh each time, these few megabytes went back to the
+// kernel on every free and came back as page faults on every sample. Their contents
+// between renders mean nothing; every render overwrites what it reads.
+struct RenderBuffers {
+    VisibilityBuffer centre[2], supersample, projector_map, second_map;
+    std::vector<float> radiance[2];
+};
+
+void render_stereo(const EmbreeScene& scene, const SurfaceMaterials& materials, const Projector& projector,
+                   const RenderSettings& settings, RenderBuffers& buffers, StereoImages& out);
+// The same with buffers of its own, for a single render.
 void render_stereo(const EmbreeScene& scene, const SurfaceMaterials& materials,
                    const Projector& projector, const RenderSettings& settings, StereoImages& out);
 

@@ -90,6 +90,32 @@ TEST(Render, RasterisedViewsAgreeWithTheRayTracedRenderer) {
     EXPECT_GE(precision, 0.99);
 }
 
+TEST(Render, BuffersKeptBetweenRendersGiveTheImagesOfFreshOnes) {
+    // The context keeps one RenderBuffers for all its samples. Whatever the renders before
+    // left in it (other scenes, other image sizes, the room light's map, supersamples, or
+    // none of them), a render must give the bytes of one with buffers of its own.
+    EmbreeDevice device(2);
+    sgg_config medium = medium_mode_config(), full = default_config(), lit = medium_mode_config();
+    full.threads = 2;
+    lit.second_light = 1;
+    lit.supersampling = 2;
+    lit.max_objects = 3;
+    RenderBuffers kept;
+    int compared = 0;
+    for (const sgg_config* c : {&lit, &medium, &full, &lit, &medium}) {
+        const auto family = dropped_family_view(*c, device, 3000 + compared, 4000 + compared);
+        const RenderSettings settings = render_settings_of(*c);
+        StereoImages fresh, reused;
+        render_stereo(family->view.rtc, family->view.materials, projector_of(*c), settings, fresh);
+        render_stereo(family->view.rtc, family->view.materials, projector_of(*c), settings, kept, reused);
+        EXPECT_EQ(fresh.left, reused.left) << "render " << compared;
+        EXPECT_EQ(fresh.right, reused.right) << "render " << compared;
+        EXPECT_EQ(fresh.depth_gt, reused.depth_gt) << "render " << compared;
+        EXPECT_EQ(fresh.mask, reused.mask) << "render " << compared;
+        ++compared;
+    }
+}
+
 TEST(Render, FillRuleGivesEverySampleOfATiledQuadToExactlyOneTriangle) {
     // A plane cut into a fan of thin triangles around an off-centre vertex: samples on the
     // shared edges (many, with the vertex on a pixel centre) go to exactly one triangle, so

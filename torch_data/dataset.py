@@ -70,7 +70,8 @@ class RcStreamDataset(IterableDataset):
         max_grasps: ground-truth rectangles kept in ``grasps`` (the first ones in the binding's
             order); the target maps are always drawn from all of them.
         require_grasps: regenerate (next ``attempt`` seed) a scene without grasps, up to
-            MAX_ATTEMPTS times.
+            MAX_ATTEMPTS times. The views it discards are not matched (the library's
+            ``match_only_with_grasps``); the items are the same bytes either way.
         best_last: draw the target maps from the worst-scoring rectangle to the best. GG-CNN
             draws in file order and later rectangles overwrite earlier ones; the binding lists
             the best first, so by default (False, the paper's recipe) where compact regions
@@ -151,6 +152,8 @@ class RcStreamDataset(IterableDataset):
             'family_mask': sum(1 << f for f in families), 'use_bin': int(self.bin),
             'views_per_scene': self.views_per_scene, 'threads': 1, **native_sources,
         })
+        if self.require_grasps and self.native_config.get('annotate', 1):
+            self.native_config['match_only_with_grasps'] = 1
         self.epoch = 0
         self._generator = None
         self._inherited_rank_world = None
@@ -195,6 +198,14 @@ class RcStreamDataset(IterableDataset):
             self._generator = sgmgrasp.Generator(self.native_config)
         return self._generator
 
+    def _matched(self, seed):
+        """The sample of ``seed`` matched whatever its grasps: for the last attempt of an item
+        that found none (rare), which the item still needs the depth of."""
+        import sgmgrasp
+        config = dict(self.native_config, match_only_with_grasps=0)
+        with sgmgrasp.Generator(config) as generator:
+            return generator.generate(seed)
+
     def native_sample(self, index):
         """(binding Sample, its seed) behind item ``index``, before cropping/targets."""
         if index < 0 or (self.length is not None and index >= self.length):
@@ -205,6 +216,9 @@ class RcStreamDataset(IterableDataset):
             sample = self._native().generate(seed)
             if len(sample.grasps) > 0 or not self.require_grasps:
                 break
+        else:
+            if self.native_config.get('match_only_with_grasps'):
+                sample = self._matched(seed)
         return sample, seed
 
     def get(self, index):

@@ -272,6 +272,9 @@ SGG_API int sgg_sample_image(const sgg_sample* sample, int32_t kind, sgg_image* 
         const Sample& s = generated(sample);
         const Intrinsics& K = s.intrinsics;
         auto need = [&](const std::vector<float>& v, const char* what) {
+            if (v.empty() && s.match_skipped)
+                throw Error(kBadState, std::string(what) +
+                                           " was not computed: the view has no grasp and config.match_only_with_grasps is 1");
             if (v.empty())
                 throw Error(kBadState, std::string(what) + " was not computed (config.matcher is " +
                                            (std::string(what) == "confidence" ? "not SGG_MATCHER_SGM)" : "SGG_MATCHER_NONE)"));

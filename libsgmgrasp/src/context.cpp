@@ -67,6 +67,7 @@ Context::Context(const sgg_config& config, const ObjectSource* shared_source)
       viewpoint_params_(viewpoint_params_of(config)),
       render_settings_(render_settings_of(config)),
       annotate_(config.annotate != 0),
+      match_only_with_grasps_(config.match_only_with_grasps != 0),
       annotate_params_(annotate_params_of(config)),
       source_(shared_source ? *shared_source : object_source_of(config, warnings)),
       device_(config.threads),
@@ -116,14 +117,16 @@ RenderSettings Context::view_render_settings(uint64_t seed, const Scene& scene,
     return settings;
 }
 
-// The disparity the sensor's matcher finds, and the depth it reports from it.
-void Context::match(Sample& out) {
+// The disparity the sensor's matcher finds, and the depth it reports from it (none where
+// the view is not to be matched).
+void Context::match(Sample& out, bool wanted) {
     const Intrinsics& K = out.intrinsics;
     const size_t n = size_t(K.width) * size_t(K.height);
     out.disparity.clear();
     out.depth.clear();
     out.confidence.clear();
-    if (!matcher_) return;
+    out.match_skipped = matcher_ && !wanted;
+    if (out.match_skipped || !matcher_) return;
     out.disparity.assign(n, 0.0f);
     if (matcher_->has_confidence()) out.confidence.assign(n, 0.0f);
     matcher_->match(out.images.left.data(), size_t(K.width), out.images.right.data(), size_t(K.width),
@@ -164,12 +167,12 @@ void Context::generate(uint64_t seed, Sample& out) {
                       render_buffers_, out.images);
     }
     {
-        StageTimer timer(out.times.match);
-        match(out);
+        StageTimer timer(out.times.annotate);  // reads the view and the mask, not the matching
+        annotate(seed, *view, out);
     }
     {
-        StageTimer timer(out.times.annotate);
-        annotate(seed, *view, out);
+        StageTimer timer(out.times.match);
+        match(out, !(match_only_with_grasps_ && out.grasps.empty()));
     }
     out.view = std::move(view);
     out.annotate_params = annotate_params_;

@@ -1,9 +1,9 @@
 // The generation pipeline behind sgg_ctx: scene -> drop -> view -> assemble ->
-// render -> match -> depth -> annotate, filling one Sample. The context owns what
+// render -> annotate -> match -> depth, filling one Sample. The context owns what
 // lives across samples: each stage's parameters (translated from the validated
 // sgg_config once, by config.cpp), the loaded meshes, the Embree device, the
-// projector pattern, the matcher and its buffers and the last dropped scene (reused
-// by the other views of the same scene).
+// projector pattern, the matcher and its buffers, the render's buffers and the last
+// dropped scene (reused by the other views of the same scene).
 #pragma once
 
 #include <memory>
@@ -49,6 +49,7 @@ struct Sample {
     Iso3d world_from_camera = Iso3d::Identity();
     StereoImages images;
     std::vector<float> disparity, depth, confidence;  // empty when not computed
+    bool match_skipped = false;  // no grasps and config.match_only_with_grasps: not matched
     std::vector<SampleObject> objects;
     std::vector<Grasp> grasps;
     // The view's geometry and the context's annotation settings, for finger tests of any
@@ -80,12 +81,13 @@ public:
 private:
     Context(const sgg_config& config, const ObjectSource* shared_source);  // no validation
     // The stages of generate, in order (assemble_view and render_stereo between view
-    // and match are stages of their own files).
+    // and annotate are stages of their own files; the matching comes last, as it is
+    // skipped for views without grasps where the config asks).
     const Scene& scene_for(uint64_t scene_index, double& physics_ms, double& scene_ms);  // scene, drop
     RenderSettings view_render_settings(uint64_t seed, const Scene& scene,
                                         const Iso3d& world_from_camera) const;
-    void match(Sample& out);
     void annotate(uint64_t seed, const ViewScene& view, Sample& out) const;
+    void match(Sample& out, bool wanted);
 
     uint32_t views_per_scene_;
     Intrinsics intrinsics_;
@@ -94,6 +96,7 @@ private:
     ViewpointParams viewpoint_params_;
     RenderSettings render_settings_;  // what every view shares
     bool annotate_;
+    bool match_only_with_grasps_;  // views without grasps are not matched
     AnnotateParams annotate_params_;
     ObjectSource source_;
     EmbreeDevice device_;

@@ -86,6 +86,65 @@ static void small_config(sgg_config* config) {
     config->cy = 119.5;
 }
 
+/* Same bytes of images a and b (kind), both present. */
+static int same_image(const sgg_sample* a, const sgg_sample* b, int32_t kind) {
+    sgg_image x, y;
+    size_t row, bytes;
+    if (sgg_sample_image(a, kind, &x) != SGG_OK || sgg_sample_image(b, kind, &y) != SGG_OK) return 0;
+    if (x.width != y.width || x.height != y.height || x.format != y.format) return 0;
+    bytes = (size_t)x.width * (x.format == SGG_FORMAT_U8 ? 1u : 4u);
+    for (row = 0; row < (size_t)x.height; ++row)
+        if (memcmp((const uint8_t*)x.data + row * (size_t)x.stride_bytes,
+                   (const uint8_t*)y.data + row * (size_t)y.stride_bytes, bytes) != 0)
+            return 0;
+    return 1;
+}
+
+/* match_only_with_grasps: views with grasps keep every byte, views without are not matched
+ * and say why; the flag needs the annotation. */
+static void test_match_only_with_grasps(void) {
+    sgg_config config;
+    sgg_ctx* plain;
+    sgg_ctx* skipping;
+    sgg_sample* a = sgg_sample_new();
+    sgg_sample* b = sgg_sample_new();
+    sgg_image image;
+    sgg_sample_info info;
+    int status = -1, with = 0, without = 0;
+    uint64_t seed;
+
+    small_config(&config);
+    config.sgm.num_disparities = 64;
+    plain = sgg_ctx_new(&config, &status);
+    config.match_only_with_grasps = 1;
+    skipping = sgg_ctx_new(&config, &status);
+    CHECK(plain != NULL && skipping != NULL);
+    if (!plain || !skipping) return;
+    for (seed = 0; seed < 24 && (with < 3 || without < 2); ++seed) {
+        CHECK(sgg_ctx_generate(plain, seed, a) == SGG_OK && sgg_ctx_generate(skipping, seed, b) == SGG_OK);
+        CHECK(sgg_sample_info_get(b, &info) == SGG_OK);
+        CHECK(same_image(a, b, SGG_IMAGE_LEFT) && same_image(a, b, SGG_IMAGE_MASK));
+        if (info.grasp_count > 0) {
+            CHECK(same_image(a, b, SGG_IMAGE_DISPARITY) && same_image(a, b, SGG_IMAGE_DEPTH) &&
+                  same_image(a, b, SGG_IMAGE_CONFIDENCE));
+            ++with;
+        } else {
+            CHECK(sgg_sample_image(b, SGG_IMAGE_DEPTH, &image) == SGG_ESTATE);
+            CHECK(strstr(sgg_sample_last_error(b), "match_only_with_grasps") != NULL);
+            CHECK(sgg_sample_image(a, SGG_IMAGE_DEPTH, &image) == SGG_OK);
+            ++without;
+        }
+    }
+    CHECK(with >= 3 && without >= 2);  /* both kinds of view were compared */
+    config.annotate = 0;
+    CHECK(sgg_config_validate(&config) == SGG_EINVAL);
+    CHECK(strstr(sgg_last_error(), "match_only_with_grasps") != NULL);
+    sgg_ctx_free(plain);
+    sgg_ctx_free(skipping);
+    sgg_sample_free(a);
+    sgg_sample_free(b);
+}
+
 static void test_generate(void) {
     sgg_config config;
     sgg_ctx* ctx;
@@ -373,6 +432,7 @@ int main(void) {
     test_free_null_and_null_handles();
     test_config_errors();
     test_generate();
+    test_match_only_with_grasps();
     test_generate_batch();
     test_finger_test();
     test_matcher();

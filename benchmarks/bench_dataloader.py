@@ -28,9 +28,8 @@ import torch
 from torch.utils.data import DataLoader
 
 import sgmgrasp
-from torch_data.dataset import MAX_ATTEMPTS, RcStreamDataset
+from torch_data.dataset import RcStreamDataset
 from torch_data.models import GGCNN
-from torch_data.splits import sample_seed
 
 
 def peak_rss_mib(pid):
@@ -87,18 +86,26 @@ def native_rate(dataset, threads, first, samples):
     return samples / (time.perf_counter() - started)
 
 
+class _RecordingGenerator:
+    """A Generator that remembers the seeds it is asked for."""
+
+    def __init__(self, generator):
+        self.generator, self.seeds = generator, []
+
+    def generate(self, seed):
+        self.seeds.append(seed)
+        return self.generator.generate(seed)
+
+
 def attempt_seeds(dataset, generator, first, count):
     """Every seed the dataset generates for items first..first+count-1: each item's first
-    attempt and, where its scene has no grasp, the regenerations (as native_sample makes them)."""
-    epoch = dataset.epoch if dataset.length is None else 0
-    seeds = []
+    attempt and, where its scene has no grasp, the regenerations. They are the seeds the
+    dataset's own native_sample asks `generator` for."""
+    recording = copy.copy(dataset)
+    recording._generator = _RecordingGenerator(generator)
     for index in range(first, first + count):
-        for attempt in range(MAX_ATTEMPTS):
-            seed = sample_seed(dataset.seed, dataset.split, index, epoch, attempt, dataset.views_per_scene)
-            seeds.append(seed)
-            if not dataset.require_grasps or len(generator.generate(seed).grasps) > 0:
-                break
-    return seeds
+        recording.native_sample(index)
+    return recording._generator.seeds
 
 
 def native_batch_rate(dataset, threads, first, samples):

@@ -24,6 +24,14 @@ import torch  # noqa: E402
 
 torch.set_num_threads(1)
 
+def load_benchmark(name):
+    """benchmarks/<name>.py as a module (the benchmark scripts are not a package)."""
+    spec = importlib.util.spec_from_file_location(name, os.path.join(ROOT, "benchmarks", f"{name}.py"))
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
 SMALL_CONFIG = {
     "width": 320, "height": 240, "focal_px": 271.5, "cx": 159.5, "cy": 119.5, "sgm": {"num_disparities": 64},
 }

@@ -1,25 +1,14 @@
 """benchmarks/bench_dataloader.py's native batch holds the same work as the loader: every attempt
 the dataset makes for an item, its regenerations of scenes without grasps included."""
-import importlib.util
-import os
-
 import sgmgrasp
+from conftest import load_benchmark
 from torch_data.dataset import RcStreamDataset
 
-HERE = os.path.dirname(os.path.abspath(__file__))
 SMALL = {'width': 160, 'height': 120, 'focal_px': 136.0, 'cx': 79.5, 'cy': 59.5}
 
 
-def _script():
-    spec = importlib.util.spec_from_file_location(
-        'bench_dataloader', os.path.join(HERE, '..', '..', 'benchmarks', 'bench_dataloader.py'))
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
-
-
 def test_attempt_seeds_are_the_datasets_own_attempts():
-    script = _script()
+    script = load_benchmark('bench_dataloader')
     dataset = RcStreamDataset(0, crop=96, config=SMALL)
     regenerated = 0
     with sgmgrasp.Generator(dataset.native_config) as generator:

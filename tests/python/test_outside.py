@@ -8,6 +8,7 @@ import pytest
 import torch
 
 import sgmgrasp
+from conftest import load_benchmark
 from torch_data.evaluation import target_ceiling
 from torch_data.models import GGCNN
 from torch_data.outside import OUTSIDE_SETS, mesh_folder, outside_dataset, pybullet_data_path, score_outside
@@ -70,12 +71,7 @@ def test_target_ceiling_scores_a_lone_rectangle_and_misses_without_a_target():
 
 
 def test_random_objects_benchmark_compares_the_fractions_on_the_same_scenes(tmp_path, capsys):
-    import importlib.util
-    spec = importlib.util.spec_from_file_location(
-        'random_objects', os.path.join(os.path.dirname(__file__), '..', '..', 'benchmarks', 'random_objects.py'))
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    rows = module.main(['--fractions', '0', '0.5', '--steps', '2', '--cache', '4', '--val-samples', '2',
+    rows = load_benchmark('random_objects').main(['--fractions', '0', '0.5', '--steps', '2', '--cache', '4', '--val-samples', '2',
                         '--outside-scenes', '2', '--workers', '0', '--out', str(tmp_path)])
     printed = capsys.readouterr().out
     assert 'held-out families' in printed and 'random_urdfs' in printed and '50%' in printed

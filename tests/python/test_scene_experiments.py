@@ -1,30 +1,20 @@
 """benchmarks/scene_experiments.py end to end at a tiny size, and its geometry measures
 (wall distance, what a predicted rectangle's fingers meet) on generated bin scenes."""
-import importlib.util
 import json
-import os
 
 import numpy as np
 import pytest
 import torch
 
 import sgmgrasp
+from conftest import load_benchmark
 
 torch.set_num_threads(1)
-HERE = os.path.dirname(os.path.abspath(__file__))
 SMALL = {'width': 160, 'height': 120, 'focal_px': 136.0, 'cx': 79.5, 'cy': 59.5, 'matcher': 'none'}
 
 
-def _script():
-    spec = importlib.util.spec_from_file_location(
-        'scene_experiments', os.path.join(HERE, '..', '..', 'benchmarks', 'scene_experiments.py'))
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
-
-
 def test_wall_distance_and_finger_blockers_in_the_bin():
-    script = _script()
+    script = load_benchmark('scene_experiments')
     with sgmgrasp.Generator({**SMALL, 'use_bin': 1, 'camera_tilt_max_bin_deg': 0.0}) as g:
         checked = 0
         for seed in range(6):
@@ -52,7 +42,7 @@ def test_wall_distance_and_finger_blockers_in_the_bin():
 
 
 def test_tiny_run_prints_both_tables_and_writes_json(tmp_path, capsys):
-    summary = _script().main(['--steps', '2', '--train-samples', '4', '--test-scenes', '3',
+    summary = load_benchmark('scene_experiments').main(['--steps', '2', '--train-samples', '4', '--test-scenes', '3',
                               '--workers', '0', '--out', str(tmp_path)])
     printed = capsys.readouterr().out
     assert '== carrier' in printed and '== clutter' in printed and 'paper:' in printed
@@ -73,4 +63,4 @@ def test_tiny_run_prints_both_tables_and_writes_json(tmp_path, capsys):
     assert (tmp_path / 'carrier.png').stat().st_size > 0 and (tmp_path / 'clutter.png').stat().st_size > 0
     assert tuple(summary['clutter']['sizes']) == (4, 2, 3)   # D: half of its 4 images single
     with pytest.raises(SystemExit, match="steps"):
-        _script().main(['--steps', '0'])
+        load_benchmark('scene_experiments').main(['--steps', '0'])

@@ -1,22 +1,17 @@
-import importlib.util
 import pathlib
 import subprocess
 import sys
 
 import numpy as np
 
+from conftest import load_benchmark
+
 SCRIPT = pathlib.Path(__file__).resolve().parents[2] / "benchmarks" / "sgm_real_pair.py"
 
 
-def load_script():
-    spec = importlib.util.spec_from_file_location("sgm_real_pair", SCRIPT)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
-
 
 def test_scores_follow_evaldisp_on_constructed_estimates():
-    bench = load_script()
+    bench = load_benchmark('sgm_real_pair')
     gt = np.full((10, 100), 20.0, np.float32)
     gt[0, :] = np.inf  # no ground truth: not evaluated
     estimate = gt.copy()
@@ -37,7 +32,7 @@ def test_the_benchmark_prints_every_matcher_on_the_real_pair():
     out = subprocess.run([sys.executable, str(SCRIPT), "--rounds", "1"], capture_output=True, text=True,
                          check=True, timeout=300).stdout
     rows = [line for line in out.splitlines() if line.startswith("| ours") or line.startswith("| OpenCV")]
-    assert len(rows) == len(load_script().MATCHERS)
+    assert len(rows) == len(load_benchmark('sgm_real_pair').MATCHERS)
     for row in rows:
         density = float(row.split("|")[3].strip().rstrip(" %"))
         assert 90 < density < 100, row  # every matcher matches most of the real pair

@@ -1,30 +1,22 @@
 """benchmarks/table2.py --tiny --device cpu: the GPU run's code path end to end (pools, five
 models side by side, scoring, Table II, JSON), its pool's first scenes byte for byte as
 generated here, and --device cuda refused at once without CUDA."""
-import importlib.util
 import json
-import os
 
 import pytest
 import torch
 
-HERE = os.path.dirname(os.path.abspath(__file__))
+from conftest import load_benchmark
+
 # sha256 prefixes of the first three training-pool items (x, target maps, grasps), computed on
 # this project's 2-core machine at ed6d01b; the full run's pool starts with the same scenes, so
 # its JSON's pool_hashes must equal these on any machine. They change only with the output bytes.
 POOL_HASHES = ['56128da471ef9501', '26cecb9323e547f6', 'f21ccee6227393ef']
 
 
-def _script():
-    spec = importlib.util.spec_from_file_location('table2', os.path.join(HERE, '..', '..', 'benchmarks', 'table2.py'))
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
-
-
 def test_tiny_run_prints_table_ii_and_writes_its_json(tmp_path, capsys):
     path = tmp_path / 'table2.json'
-    result = _script().main(['--tiny', '--device', 'cpu', '--workers', '2', '--json', str(path)])
+    result = load_benchmark('table2').main(['--tiny', '--device', 'cpu', '--workers', '2', '--json', str(path)])
     printed = capsys.readouterr().out
     assert 'average' in printed and 'paper 81.8%' in printed and '2636/3080' in printed
     saved = json.loads(path.read_text())
@@ -43,12 +35,12 @@ def test_tiny_run_prints_table_ii_and_writes_its_json(tmp_path, capsys):
 @pytest.mark.skipif(torch.cuda.is_available(), reason="this machine has CUDA")
 def test_cuda_without_cuda_fails_at_once():
     with pytest.raises(SystemExit, match="no CUDA device is available"):
-        _script().main(['--device', 'cuda'])
+        load_benchmark('table2').main(['--device', 'cuda'])
 
 
 def test_five_models_train_as_five_ggcnns():
     # One batched step equals five separate GG-CNN steps (the same loss, Adam elementwise).
-    script = _script()
+    script = load_benchmark('table2')
     five = script.FiveModels('cpu', seeds=range(5))
     x = torch.randn(5, 2, 1, 96, 96)
     targets = [torch.rand(5, 2, 1, 96, 96) for _ in range(4)]

@@ -7,6 +7,7 @@ import pytest
 import torch
 from PIL import Image
 
+from conftest import load_benchmark
 from torch_data.evaluation import evaluate_held_out, evaluate_iou
 from torch_data.folders import (CornellDataset, JacquardDataset, collate_grasps,
                                 load_cornell_rectangles, open_folder)
@@ -322,19 +323,10 @@ def test_train_cli_options_override_the_recipe():
         resolve_recipe(parser.parse_args(['--random-fraction', '1.5']))
 
 
-def _benchmark_script(name):
-    import importlib.util
-    path = os.path.join(os.path.dirname(__file__), '..', '..', 'benchmarks', f'{name}.py')
-    spec = importlib.util.spec_from_file_location(name, path)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
-
-
 def test_training_fit_scores_own_crops_of_each_training_size(capsys):
     """benchmarks/training_fit.py trains once per size on the first N cached scenes and scores
     up to --own-samples of exactly those crops, evenly spaced, beside the held-out set."""
-    fit = _benchmark_script('training_fit')
+    fit = load_benchmark('training_fit')
     assert fit.evenly_spaced(10, 4) == [0, 2, 4, 6]
     assert fit.evenly_spaced(3, 200) == [0, 1, 2]
     results = fit.main(['--train-sizes', '2', '5', '--steps', '2', '--own-samples', '3',
@@ -351,7 +343,7 @@ def test_training_fit_variants_change_the_model_or_the_labels_alone():
     """--variants: 'wide' and 'uniform32' are GG-CNN's shape with other channel counts;
     'best-label' keeps the depth and grasps and redraws the target maps from the first
     (best-scored) rectangle alone, with quality 1."""
-    fit = _benchmark_script('training_fit')
+    fit = load_benchmark('training_fit')
     wide = GGCNN(filter_sizes=fit.VARIANTS['wide'][0])
     assert wide.conv1.out_channels == 64 and wide.convt3.out_channels == 64
     assert count_parameters(wide) > count_parameters(GGCNN())

@@ -156,8 +156,6 @@ static void test_generate(void) {
     const sgg_grasp* grasps = NULL;
     uint32_t count = 0;
     int status = -1;
-    size_t row;
-    int same = 1;
 
     small_config(&config);
     config.sgm.num_disparities = 64;
@@ -176,11 +174,7 @@ static void test_generate(void) {
     CHECK(sgg_sample_image(b, SGG_IMAGE_LEFT, &left_b) == SGG_OK);
     CHECK(left_a.width == 320 && left_a.height == 240 && left_a.format == SGG_FORMAT_U8);
     CHECK(left_a.stride_bytes >= 320);
-    for (row = 0; row < 240; ++row)
-        if (memcmp((const uint8_t*)left_a.data + row * left_a.stride_bytes,
-                   (const uint8_t*)left_b.data + row * left_b.stride_bytes, 320) != 0)
-            same = 0;
-    CHECK(same);
+    CHECK(same_image(a, b, SGG_IMAGE_LEFT));
     CHECK(sgg_sample_image(a, SGG_IMAGE_DEPTH, &depth) == SGG_OK && depth.format == SGG_FORMAT_F32);
     CHECK(sgg_sample_image(a, SGG_IMAGE_MASK, &mask) == SGG_OK);
     CHECK(sgg_sample_image(a, 99, &mask) == SGG_EINVAL);
@@ -198,18 +192,6 @@ static void test_generate(void) {
     sgg_sample_free(a);
     sgg_sample_free(b);
     sgg_ctx_free(ctx);
-}
-
-static int same_left_image(const sgg_sample* a, const sgg_sample* b) {
-    sgg_image ia, ib;
-    int32_t row;
-    if (sgg_sample_image(a, SGG_IMAGE_LEFT, &ia) != SGG_OK || sgg_sample_image(b, SGG_IMAGE_LEFT, &ib) != SGG_OK)
-        return 0;
-    for (row = 0; row < ia.height; ++row)
-        if (memcmp((const uint8_t*)ia.data + row * ia.stride_bytes, (const uint8_t*)ib.data + row * ib.stride_bytes,
-                   (size_t)ia.width) != 0)
-            return 0;
-    return ia.width == ib.width && ia.height == ib.height;
 }
 
 /* A batch on 2 threads gives each seed the bytes sgg_ctx_generate gives on 1 (a seed may
@@ -238,9 +220,9 @@ static void test_generate_batch(void) {
     CHECK(sgg_ctx_generate_batch(two, seeds, 3, samples) == SGG_OK);
     for (i = 0; i < 3; ++i) {
         CHECK(sgg_ctx_generate(one, seeds[i], alone) == SGG_OK);
-        CHECK(same_left_image(samples[i], alone));
+        CHECK(same_image(samples[i], alone, SGG_IMAGE_LEFT));
     }
-    CHECK(!same_left_image(samples[0], samples[1]));
+    CHECK(!same_image(samples[0], samples[1], SGG_IMAGE_LEFT));
     CHECK(sgg_ctx_generate_batch(two, NULL, 0, NULL) == SGG_OK);
     CHECK(sgg_ctx_generate_batch(NULL, seeds, 1, samples) == SGG_ENULL);
     CHECK(sgg_ctx_generate_batch(two, NULL, 1, samples) == SGG_ENULL);
@@ -257,7 +239,7 @@ static void test_generate_batch(void) {
     CHECK(strstr(sgg_sample_last_error(samples[1]), "twice") != NULL);
     CHECK(sgg_sample_image(samples[1], SGG_IMAGE_LEFT, &image) == SGG_ESTATE);
     CHECK(sgg_ctx_generate_batch(two, seeds, 3, samples) == SGG_OK);  /* usable again after refusals */
-    CHECK(sgg_ctx_generate(one, seeds[2], alone) == SGG_OK && same_left_image(samples[2], alone));
+    CHECK(sgg_ctx_generate(one, seeds[2], alone) == SGG_OK && same_image(samples[2], alone, SGG_IMAGE_LEFT));
     for (i = 0; i < 3; ++i) sgg_sample_free(samples[i]);
     sgg_sample_free(alone);
     sgg_ctx_free(one);

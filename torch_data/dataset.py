@@ -70,8 +70,8 @@ class RcStreamDataset(IterableDataset):
         max_grasps: ground-truth rectangles kept in ``grasps`` (the first ones in the binding's
             order); the target maps are always drawn from all of them.
         require_grasps: regenerate (next ``attempt`` seed) a scene without grasps, up to
-            MAX_ATTEMPTS times. The views it discards are not matched (the library's
-            ``match_only_with_grasps``); the items are the same bytes either way.
+            MAX_ATTEMPTS times. The views it discards are neither shaded nor matched (the
+            library's ``skip_views_without_grasps``); the items are the same bytes either way.
         best_last: draw the target maps from the worst-scoring rectangle to the best. GG-CNN
             draws in file order and later rectangles overwrite earlier ones; the binding lists
             the best first, so by default (False, the paper's recipe) where compact regions
@@ -153,7 +153,7 @@ class RcStreamDataset(IterableDataset):
             'views_per_scene': self.views_per_scene, 'threads': 1, **native_sources,
         })
         if self.require_grasps and self.native_config.get('annotate', 1):
-            self.native_config['match_only_with_grasps'] = 1
+            self.native_config['skip_views_without_grasps'] = 1
         self.epoch = 0
         self._generator = None
         self._inherited_rank_world = None
@@ -199,10 +199,10 @@ class RcStreamDataset(IterableDataset):
         return self._generator
 
     def _matched(self, seed):
-        """The sample of ``seed`` matched whatever its grasps: for the last attempt of an item
-        that found none (rare), which the item still needs the depth of."""
+        """The sample of ``seed`` shaded and matched whatever its grasps: for the last attempt
+        of an item that found none (rare), which the item still needs the depth of."""
         import sgmgrasp
-        config = dict(self.native_config, match_only_with_grasps=0)
+        config = dict(self.native_config, skip_views_without_grasps=0)
         with sgmgrasp.Generator(config) as generator:
             return generator.generate(seed)
 
@@ -217,7 +217,7 @@ class RcStreamDataset(IterableDataset):
             if len(sample.grasps) > 0 or not self.require_grasps:
                 break
         else:
-            if self.native_config.get('match_only_with_grasps'):
+            if self.native_config.get('skip_views_without_grasps'):
                 sample = self._matched(seed)
         return sample, seed
 

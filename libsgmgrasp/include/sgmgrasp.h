@@ -246,9 +246,11 @@ typedef struct sgg_config {
     sgg_sgbm_params sgbm;
     int32_t annotate;              /* 0/1 */
     sgg_annotate_params annotation;
-    int32_t match_only_with_grasps; /* 0/1: with annotate = 1, a view whose annotation finds no grasp is not
-                                      matched (no disparity, depth or confidence; ms_match about 0), for streams that
-                                      discard such views; every other view keeps its bytes. Default 0 */
+    int32_t skip_views_without_grasps; /* 0/1: with annotate = 1, a view whose annotation finds no grasp gets
+                                      only what the annotation reads (depth_gt, mask, objects): its stereo pair is
+                                      neither shaded nor matched (left, right, disparity, depth and confidence are
+                                      SGG_ESTATE), for streams that discard such views; every other view keeps its
+                                      bytes. Default 0 */
 } sgg_config;
 
 /* A borrowed view of one sample image. */

@@ -271,18 +271,18 @@ SGG_API int sgg_sample_image(const sgg_sample* sample, int32_t kind, sgg_image* 
         require(image, "image");
         const Sample& s = generated(sample);
         const Intrinsics& K = s.intrinsics;
-        auto need = [&](const std::vector<float>& v, const char* what) {
-            if (v.empty() && s.match_skipped)
+        auto need = [&](const auto& v, const char* what) {
+            if (v.empty() && s.view_skipped)
                 throw Error(kBadState, std::string(what) +
-                                           " was not computed: the view has no grasp and config.match_only_with_grasps is 1");
+                                           " was not computed: the view has no grasp and config.skip_views_without_grasps is 1");
             if (v.empty())
                 throw Error(kBadState, std::string(what) + " was not computed (config.matcher is " +
                                            (std::string(what) == "confidence" ? "not SGG_MATCHER_SGM)" : "SGG_MATCHER_NONE)"));
             return static_cast<const void*>(v.data());
         };
         switch (kind) {
-            case SGG_IMAGE_LEFT: set_image(image, s.images.left.data(), K, SGG_FORMAT_U8); break;
-            case SGG_IMAGE_RIGHT: set_image(image, s.images.right.data(), K, SGG_FORMAT_U8); break;
+            case SGG_IMAGE_LEFT: set_image(image, need(s.images.left, "left"), K, SGG_FORMAT_U8); break;
+            case SGG_IMAGE_RIGHT: set_image(image, need(s.images.right, "right"), K, SGG_FORMAT_U8); break;
             case SGG_IMAGE_DEPTH_GT: set_image(image, s.images.depth_gt.data(), K, SGG_FORMAT_F32); break;
             case SGG_IMAGE_MASK: set_image(image, s.images.mask.data(), K, SGG_FORMAT_U8); break;
             case SGG_IMAGE_DISPARITY: set_image(image, need(s.disparity, "disparity"), K, SGG_FORMAT_F32); break;

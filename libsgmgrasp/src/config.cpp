@@ -146,7 +146,7 @@ sgg_config default_config() {
     c.sgbm = to_c(SgbmParams{});
     c.annotate = 1;
     c.annotation = to_c(AnnotateParams{});
-    c.match_only_with_grasps = 0;
+    c.skip_views_without_grasps = 0;
     return c;
 }
 
@@ -212,7 +212,7 @@ namespace {
     X(threads, 1, SGG_MAX_THREADS, kAlways)                         \
     X(matcher, SGG_MATCHER_NONE, SGG_MATCHER_OPENCV_SGBM, kAlways)  \
     X(annotate, 0, 1, kAlways)                                      \
-    X(match_only_with_grasps, 0, 1, kAlways)                        \
+    X(skip_views_without_grasps, 0, 1, kAlways)                     \
     X(sgm.p2_adaptive, 0, 1, kSgm)                                  \
     X(sgm.lr_check, 0, 1, kSgm)                                     \
     X(sgm.median3, 0, 1, kSgm)                                      \
@@ -329,8 +329,8 @@ void validate_config(const sgg_config& c) {
     if (c.matcher == SGG_MATCHER_SGM) validate_sgm_params(sgm_params_of(c), c.width, c.height);
     if (c.matcher == SGG_MATCHER_OPENCV_SGBM) validate_sgbm_params(sgbm_params_of(c), c.width, c.height);
     if (c.annotate) validate_annotate_params(annotate_params_of(c));
-    if (c.match_only_with_grasps && !c.annotate)
-        throw Error(kInvalidArgument, "match_only_with_grasps = 1 needs annotate = 1 (the grasps decide the matching)");
+    if (c.skip_views_without_grasps && !c.annotate)
+        throw Error(kInvalidArgument, "skip_views_without_grasps = 1 needs annotate = 1 (the grasps decide which views are skipped)");
 }
 
 Intrinsics intrinsics_of(const sgg_config& c) {

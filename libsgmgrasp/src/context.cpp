@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <atomic>
 #include <chrono>
+#include <optional>
 
 #include "config.hpp"
 #include "error.hpp"
@@ -67,7 +68,7 @@ Context::Context(const sgg_config& config, const ObjectSource* shared_source)
       viewpoint_params_(viewpoint_params_of(config)),
       render_settings_(render_settings_of(config)),
       annotate_(config.annotate != 0),
-      match_only_with_grasps_(config.match_only_with_grasps != 0),
+      skip_views_without_grasps_(config.skip_views_without_grasps != 0),
       annotate_params_(annotate_params_of(config)),
       source_(shared_source ? *shared_source : object_source_of(config, warnings)),
       device_(config.threads),
@@ -117,16 +118,15 @@ RenderSettings Context::view_render_settings(uint64_t seed, const Scene& scene,
     return settings;
 }
 
-// The disparity the sensor's matcher finds, and the depth it reports from it (none where
-// the view is not to be matched).
-void Context::match(Sample& out, bool wanted) {
+// The disparity the sensor's matcher finds, and the depth it reports from it (none for a
+// skipped view).
+void Context::match(Sample& out) {
     const Intrinsics& K = out.intrinsics;
     const size_t n = size_t(K.width) * size_t(K.height);
     out.disparity.clear();
     out.depth.clear();
     out.confidence.clear();
-    out.match_skipped = matcher_ && !wanted;
-    if (out.match_skipped || !matcher_) return;
+    if (out.view_skipped || !matcher_) return;
     out.disparity.assign(n, 0.0f);
     if (matcher_->has_confidence()) out.confidence.assign(n, 0.0f);
     matcher_->match(out.images.left.data(), size_t(K.width), out.images.right.data(), size_t(K.width),
@@ -158,21 +158,40 @@ void Context::generate(uint64_t seed, Sample& out) {
     out.warnings = cached_scene_warnings_;
 
     auto view = std::make_shared<ViewScene>(device_);
+    RenderSettings settings;              // read by `render` until the images are shaded
+    std::optional<StereoRender> render;   // the images' step, where they may be skipped
     {
         StageTimer timer(out.times.render);  // the view, its scene and the stereo pair
         out.world_from_camera = sample_camera_pose(viewpoint_params_, scene, derive_seed(seed, kStreamView));
         assemble_view(scene, out.world_from_camera, *view);
         out.objects = sample_objects(scene, out.world_from_camera);
-        render_stereo(view->rtc, view->materials, projector_, view_render_settings(seed, scene, out.world_from_camera),
-                      render_buffers_, out.images);
+        settings = view_render_settings(seed, scene, out.world_from_camera);
+        if (skip_views_without_grasps_) {
+            render.emplace(view->rtc, view->materials, projector_, settings, render_buffers_);
+            render->geometry(out.images);
+        } else {
+            render_stereo(view->rtc, view->materials, projector_, settings, render_buffers_, out.images);
+        }
     }
     {
-        StageTimer timer(out.times.annotate);  // reads the view and the mask, not the matching
+        StageTimer timer(out.times.annotate);  // reads the view and the mask, not the images
         annotate(seed, *view, out);
+    }
+    out.view_skipped = skip_views_without_grasps_ && out.grasps.empty();
+    if (out.view_skipped) {
+        out.images.left.clear();
+        out.images.right.clear();
+    } else if (render) {
+        double images_ms = 0;
+        {
+            StageTimer timer(images_ms);
+            render->images(out.images);
+        }
+        out.times.render += images_ms;
     }
     {
         StageTimer timer(out.times.match);
-        match(out, !(match_only_with_grasps_ && out.grasps.empty()));
+        match(out);
     }
     out.view = std::move(view);
     out.annotate_params = annotate_params_;

@@ -49,7 +49,9 @@ struct Sample {
     Iso3d world_from_camera = Iso3d::Identity();
     StereoImages images;
     std::vector<float> disparity, depth, confidence;  // empty when not computed
-    bool match_skipped = false;  // no grasps and config.match_only_with_grasps: not matched
+    // No grasps and config.skip_views_without_grasps: the stereo pair was neither shaded
+    // nor matched (left, right, disparity, depth and confidence are empty).
+    bool view_skipped = false;
     std::vector<SampleObject> objects;
     std::vector<Grasp> grasps;
     // The view's geometry and the context's annotation settings, for finger tests of any
@@ -80,14 +82,15 @@ public:
 
 private:
     Context(const sgg_config& config, const ObjectSource* shared_source);  // no validation
-    // The stages of generate, in order (assemble_view and render_stereo between view
-    // and annotate are stages of their own files; the matching comes last, as it is
-    // skipped for views without grasps where the config asks).
+    // The stages of generate, in order (assemble_view and the render between view and
+    // annotate are stages of their own files). The annotation needs only the view's
+    // geometry, so it runs before the stereo pair is shaded and matched, which a view
+    // without grasps skips where the config asks.
     const Scene& scene_for(uint64_t scene_index, double& physics_ms, double& scene_ms);  // scene, drop
     RenderSettings view_render_settings(uint64_t seed, const Scene& scene,
                                         const Iso3d& world_from_camera) const;
     void annotate(uint64_t seed, const ViewScene& view, Sample& out) const;
-    void match(Sample& out, bool wanted);
+    void match(Sample& out);
 
     uint32_t views_per_scene_;
     Intrinsics intrinsics_;
@@ -96,7 +99,7 @@ private:
     ViewpointParams viewpoint_params_;
     RenderSettings render_settings_;  // what every view shares
     bool annotate_;
-    bool match_only_with_grasps_;  // views without grasps are not matched
+    bool skip_views_without_grasps_;  // views without grasps are neither shaded nor matched
     AnnotateParams annotate_params_;
     ObjectSource source_;
     EmbreeDevice device_;

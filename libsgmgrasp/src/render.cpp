@@ -125,6 +125,9 @@ private:
     bool valid_ = false;
 };
 
+}  // namespace
+
+// The render of one view (StereoRender, render_stereo).
 class StereoRenderer {
 public:
     StereoRenderer(const EmbreeScene& scene, const SurfaceMaterials& materials,
@@ -151,28 +154,52 @@ public:
         }
     }
 
+    // Both steps below, with the left camera's depth and mask written during its first
+    // shading pass, which finds the same hits.
     void render(StereoImages& out) {
+        rasterize_views(out);
+        shade_images(out, true);
+    }
+
+    // The first step: both cameras' centre visibility, and the ground-truth depth and mask
+    // sized but not yet written.
+    void rasterize_views(StereoImages& out) {
+        const auto& K = s_.intrinsics;
+        const size_t n = size_t(K.width) * size_t(K.height);
+        out.depth_gt.assign(n, 0.0f);
+        out.mask.assign(n, 0);
+        for (int c = 0; c < 2; ++c)
+            rasterize(triangles_, views_[c], 0.0, 0.0, s_.threads, buffers_.centre[c], s_.shade_isa);
+    }
+
+    // The left camera's depth and mask from its centre visibility (the view's geometry),
+    // for a caller that decides from them whether it wants the images.
+    void write_geometry(StereoImages& out) const {
+        shade_pass(0, buffers_.centre[0], 0.0, 0.0, nullptr, false, &out);
+    }
+
+    // The second step: the lights' shadow maps, the stereo pair's radiance and the sensor's
+    // response to it; with `with_geometry` also the left depth and mask.
+    void shade_images(StereoImages& out, bool with_geometry) {
         const auto& K = s_.intrinsics;
         const size_t n = size_t(K.width) * size_t(K.height);
         out.left.assign(n, 0);
         out.right.assign(n, 0);
-        out.depth_gt.assign(n, 0.0f);
-        out.mask.assign(n, 0);
         VisibilityBuffer (&centre)[2] = buffers_.centre;
-        for (int c = 0; c < 2; ++c) rasterize(triangles_, views_[c], 0.0, 0.0, s_.threads, centre[c], s_.shade_isa);
         build_shadow_maps(centre);
 
         std::vector<float> (&radiance)[2] = buffers_.radiance;
         const int ss = s_.supersampling;
         for (int c = 0; c < 2; ++c) {
+            StereoImages* geometry = with_geometry && c == 0 ? &out : nullptr;
             radiance[c].assign(n, 0.0f);
             if (ss == 1) {
-                shade_pass(c, centre[c], 0.0, 0.0, radiance[c].data(), true, c == 0 ? &out : nullptr);
+                shade_pass(c, centre[c], 0.0, 0.0, radiance[c].data(), true, geometry);
                 continue;
             }
             // The centre samples give depth and mask; the radiance is the mean over a
             // stratified ss x ss grid inside the pixel.
-            if (c == 0) shade_pass(c, centre[c], 0.0, 0.0, nullptr, false, &out);
+            if (geometry) shade_pass(c, centre[c], 0.0, 0.0, nullptr, false, geometry);
             VisibilityBuffer& pass = buffers_.supersample;
             for (int sy = 0; sy < ss; ++sy)
                 for (int sx = 0; sx < ss; ++sx) {
@@ -379,8 +406,6 @@ private:
     std::unique_ptr<ShadowMap> projector_map_, second_map_;
 };
 
-}  // namespace
-
 float surface_albedo(const SurfacePoint& s, const SurfaceMaterials& materials) {
     const unsigned g = s.geometry;
     if (!materials.textured_support[g]) return materials.by_geometry[g].albedo;
@@ -448,6 +473,19 @@ void render_stereo(const EmbreeScene& scene, const SurfaceMaterials& materials, 
                    const RenderSettings& settings, RenderBuffers& buffers, StereoImages& out) {
     StereoRenderer(scene, materials, projector, settings, buffers).render(out);
 }
+
+StereoRender::StereoRender(const EmbreeScene& scene, const SurfaceMaterials& materials, const Projector& projector,
+                           const RenderSettings& settings, RenderBuffers& buffers)
+    : renderer_(std::make_unique<StereoRenderer>(scene, materials, projector, settings, buffers)) {}
+
+StereoRender::~StereoRender() = default;
+
+void StereoRender::geometry(StereoImages& out) {
+    renderer_->rasterize_views(out);
+    renderer_->write_geometry(out);
+}
+
+void StereoRender::images(StereoImages& out) { renderer_->shade_images(out, false); }
 
 void render_stereo(const EmbreeScene& scene, const SurfaceMaterials& materials,
                    const Projector& projector, const RenderSettings& settings, StereoImages& out) {

@@ -10,6 +10,7 @@
 #pragma once
 
 #include <cstdint>
+#include <memory>
 #include <vector>
 
 #include "camera.hpp"
@@ -95,6 +96,26 @@ struct RenderBuffers {
 
 void render_stereo(const EmbreeScene& scene, const SurfaceMaterials& materials, const Projector& projector,
                    const RenderSettings& settings, RenderBuffers& buffers, StereoImages& out);
+
+class StereoRenderer;
+
+// render_stereo in two steps, for a caller that may not want a view's images once it has
+// seen its geometry: geometry() rasterises both cameras and writes depth_gt and mask;
+// images(), if called, then writes left and right. Together they write what render_stereo
+// writes, byte for byte. The arguments must outlive this object.
+class StereoRender {
+public:
+    StereoRender(const EmbreeScene& scene, const SurfaceMaterials& materials, const Projector& projector,
+                 const RenderSettings& settings, RenderBuffers& buffers);
+    ~StereoRender();
+    StereoRender(const StereoRender&) = delete;
+    StereoRender& operator=(const StereoRender&) = delete;
+    void geometry(StereoImages& out);
+    void images(StereoImages& out);  // after geometry(out)
+
+private:
+    std::unique_ptr<StereoRenderer> renderer_;
+};
 // The same with buffers of its own, for a single render.
 void render_stereo(const EmbreeScene& scene, const SurfaceMaterials& materials,
                    const Projector& projector, const RenderSettings& settings, StereoImages& out);

@@ -100,9 +100,12 @@ static int same_image(const sgg_sample* a, const sgg_sample* b, int32_t kind) {
     return 1;
 }
 
-/* match_only_with_grasps: views with grasps keep every byte, views without are not matched
- * and say why; the flag needs the annotation. */
-static void test_match_only_with_grasps(void) {
+/* skip_views_without_grasps: views with grasps keep every byte, views without keep their
+ * geometry and say why their images are missing; the flag needs the annotation. Seeds with
+ * and without grasps alternate through one context, with and without supersampling. */
+static void test_skip_views_without_grasps(void) {
+    static const int32_t kept[] = {SGG_IMAGE_LEFT, SGG_IMAGE_RIGHT, SGG_IMAGE_DISPARITY, SGG_IMAGE_DEPTH,
+                                   SGG_IMAGE_CONFIDENCE};
     sgg_config config;
     sgg_ctx* plain;
     sgg_ctx* skipping;
@@ -110,37 +113,43 @@ static void test_match_only_with_grasps(void) {
     sgg_sample* b = sgg_sample_new();
     sgg_image image;
     sgg_sample_info info;
-    int status = -1, with = 0, without = 0;
+    int status = -1, with, without, supersampling;
+    size_t k;
     uint64_t seed;
 
-    small_config(&config);
-    config.sgm.num_disparities = 64;
-    plain = sgg_ctx_new(&config, &status);
-    config.match_only_with_grasps = 1;
-    skipping = sgg_ctx_new(&config, &status);
-    CHECK(plain != NULL && skipping != NULL);
-    if (!plain || !skipping) return;
-    for (seed = 0; seed < 24 && (with < 3 || without < 2); ++seed) {
-        CHECK(sgg_ctx_generate(plain, seed, a) == SGG_OK && sgg_ctx_generate(skipping, seed, b) == SGG_OK);
-        CHECK(sgg_sample_info_get(b, &info) == SGG_OK);
-        CHECK(same_image(a, b, SGG_IMAGE_LEFT) && same_image(a, b, SGG_IMAGE_MASK));
-        if (info.grasp_count > 0) {
-            CHECK(same_image(a, b, SGG_IMAGE_DISPARITY) && same_image(a, b, SGG_IMAGE_DEPTH) &&
-                  same_image(a, b, SGG_IMAGE_CONFIDENCE));
-            ++with;
-        } else {
-            CHECK(sgg_sample_image(b, SGG_IMAGE_DEPTH, &image) == SGG_ESTATE);
-            CHECK(strstr(sgg_sample_last_error(b), "match_only_with_grasps") != NULL);
-            CHECK(sgg_sample_image(a, SGG_IMAGE_DEPTH, &image) == SGG_OK);
-            ++without;
+    for (supersampling = 1; supersampling <= 2; ++supersampling) {
+        small_config(&config);
+        config.sgm.num_disparities = 64;
+        config.supersampling = supersampling;
+        plain = sgg_ctx_new(&config, &status);
+        config.skip_views_without_grasps = 1;
+        skipping = sgg_ctx_new(&config, &status);
+        CHECK(plain != NULL && skipping != NULL);
+        if (!plain || !skipping) return;
+        with = without = 0;
+        for (seed = 0; seed < 24 && (with < 3 || without < 2); ++seed) {
+            CHECK(sgg_ctx_generate(plain, seed, a) == SGG_OK && sgg_ctx_generate(skipping, seed, b) == SGG_OK);
+            CHECK(sgg_sample_info_get(b, &info) == SGG_OK);
+            CHECK(same_image(a, b, SGG_IMAGE_DEPTH_GT) && same_image(a, b, SGG_IMAGE_MASK));
+            for (k = 0; k < sizeof kept / sizeof kept[0]; ++k) {
+                if (info.grasp_count > 0) {
+                    CHECK(same_image(a, b, kept[k]));
+                } else {
+                    CHECK(sgg_sample_image(b, kept[k], &image) == SGG_ESTATE);
+                    CHECK(strstr(sgg_sample_last_error(b), "skip_views_without_grasps") != NULL);
+                    CHECK(sgg_sample_image(a, kept[k], &image) == SGG_OK);
+                }
+            }
+            with += info.grasp_count > 0;
+            without += info.grasp_count == 0;
         }
+        CHECK(with >= 3 && without >= 2);  /* both kinds of view were compared */
+        sgg_ctx_free(plain);
+        sgg_ctx_free(skipping);
     }
-    CHECK(with >= 3 && without >= 2);  /* both kinds of view were compared */
     config.annotate = 0;
     CHECK(sgg_config_validate(&config) == SGG_EINVAL);
-    CHECK(strstr(sgg_last_error(), "match_only_with_grasps") != NULL);
-    sgg_ctx_free(plain);
-    sgg_ctx_free(skipping);
+    CHECK(strstr(sgg_last_error(), "skip_views_without_grasps") != NULL);
     sgg_sample_free(a);
     sgg_sample_free(b);
 }
@@ -414,7 +423,7 @@ int main(void) {
     test_free_null_and_null_handles();
     test_config_errors();
     test_generate();
-    test_match_only_with_grasps();
+    test_skip_views_without_grasps();
     test_generate_batch();
     test_finger_test();
     test_matcher();

@@ -116,6 +116,36 @@ TEST(Render, BuffersKeptBetweenRendersGiveTheImagesOfFreshOnes) {
     }
 }
 
+TEST(Render, TwoStepsGiveTheBytesOfOneRender) {
+    // StereoRender's geometry() then images() must write what render_stereo writes, and
+    // geometry() alone the same depth and mask, through buffers kept from render to render.
+    EmbreeDevice device(2);
+    sgg_config medium = medium_mode_config(), lit = medium_mode_config();
+    lit.second_light = 1;
+    lit.supersampling = 2;
+    lit.max_objects = 3;
+    RenderBuffers kept;
+    int compared = 0;
+    for (const sgg_config* c : {&lit, &medium, &lit}) {
+        const auto family = dropped_family_view(*c, device, 5000 + compared, 6000 + compared);
+        const RenderSettings settings = render_settings_of(*c);
+        const Projector projector = projector_of(*c);  // outlives the renders, as StereoRender needs
+        StereoImages one, geometry_only, two;
+        render_stereo(family->view.rtc, family->view.materials, projector, settings, one);
+        StereoRender(family->view.rtc, family->view.materials, projector, settings, kept).geometry(geometry_only);
+        EXPECT_EQ(one.depth_gt, geometry_only.depth_gt) << "render " << compared;
+        EXPECT_EQ(one.mask, geometry_only.mask) << "render " << compared;
+        StereoRender render(family->view.rtc, family->view.materials, projector, settings, kept);
+        render.geometry(two);
+        render.images(two);
+        EXPECT_EQ(one.left, two.left) << "render " << compared;
+        EXPECT_EQ(one.right, two.right) << "render " << compared;
+        EXPECT_EQ(one.depth_gt, two.depth_gt) << "render " << compared;
+        EXPECT_EQ(one.mask, two.mask) << "render " << compared;
+        ++compared;
+    }
+}
+
 TEST(Render, FillRuleGivesEverySampleOfATiledQuadToExactlyOneTriangle) {
     // A plane cut into a fan of thin triangles around an off-centre vertex: samples on the
     // shared edges (many, with the vertex on a pixel centre) go to exactly one triangle, so

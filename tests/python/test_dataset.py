@@ -319,24 +319,25 @@ def first_attempt(dataset, index):
     return sample_seed(dataset.seed, dataset.split, index, 0, 0, dataset.views_per_scene)
 
 
-def test_discarded_views_are_not_matched_and_items_keep_their_bytes(monkeypatch):
-    """With require_grasps the library skips the matching of views without grasps; the items
-    are those of a dataset that matches every view, and an item whose every attempt lacks
-    grasps still gets its depth."""
+def test_discarded_views_are_skipped_and_items_keep_their_bytes(monkeypatch):
+    """With require_grasps the library neither shades nor matches views without grasps; the
+    items are those of a dataset that renders and matches every view, and an item whose every
+    attempt lacks grasps still gets its depth."""
     import torch_data.dataset as dataset_module
     dataset = small_dataset(length=12, output='full')
-    assert dataset.native_config['match_only_with_grasps'] == 1
+    assert dataset.native_config['skip_views_without_grasps'] == 1
     matching_all = small_dataset(length=12, output='full')
-    matching_all.native_config = dict(dataset.native_config, match_only_with_grasps=0)
+    matching_all.native_config = dict(dataset.native_config, skip_views_without_grasps=0)
     regenerated = 0
     for index in range(12):
         item, other = dataset.get(index), matching_all.get(index)
-        for key in ('x', 'pos', 'cos', 'sin', 'width', 'grasps', 'depth', 'disparity'):
+        for key in ('x', 'pos', 'cos', 'sin', 'width', 'grasps', 'depth', 'disparity', 'left', 'right'):
             assert torch.equal(torch.as_tensor(item[key]), torch.as_tensor(other[key])), (index, key)
         regenerated += dataset.native_sample(index)[1] != first_attempt(dataset, index)
     assert regenerated > 0, "no item here was regenerated: the check needs one"
-    assert 'match_only_with_grasps' not in small_dataset(require_grasps=False).native_config
-    # One attempt only: the first item whose first attempt has no grasps keeps it, matched.
+    assert 'skip_views_without_grasps' not in small_dataset(require_grasps=False).native_config
+    # One attempt only: the first item whose first attempt has no grasps keeps it, shaded and
+    # matched.
     monkeypatch.setattr(dataset_module, 'MAX_ATTEMPTS', 1)
     with sgmgrasp.Generator(dataset.native_config) as generator:
         index = next(i for i in range(40)
@@ -344,5 +345,5 @@ def test_discarded_views_are_not_matched_and_items_keep_their_bytes(monkeypatch)
     dataset = small_dataset(length=40)
     sample, seed = dataset.native_sample(index)
     assert len(sample.grasps) == 0 and seed == first_attempt(dataset, index)
-    assert sample.depth.shape == (120, 160)
+    assert sample.depth.shape == (120, 160) and sample.left.shape == (120, 160)
     assert torch.isfinite(dataset.get(index)['x']).all()

@@ -47,10 +47,10 @@ extern "C" {
 #endif
 
 #define SGG_VERSION_MAJOR 0
-#define SGG_VERSION_MINOR 1
+#define SGG_VERSION_MINOR 2
 #define SGG_VERSION_PATCH 0
 #define SGG_VERSION_NUMBER (SGG_VERSION_MAJOR * 10000 + SGG_VERSION_MINOR * 100 + SGG_VERSION_PATCH)
-#define SGG_VERSION_STRING "0.1.0"
+#define SGG_VERSION_STRING "0.2.0"
 
 /* Largest accepted image side and pixel count (documented limits). */
 #define SGG_MAX_IMAGE_SIDE 4096
@@ -325,8 +325,15 @@ SGG_API
 const char* sgg_last_error(void);
 
 /* ---- configuration ---- */
+/* Fills *config with every default, struct_size included. `struct_size` is sizeof(sgg_config)
+ * as the caller was compiled: where it is not the library's own (a caller built against another
+ * version's header, whose struct is smaller or larger) nothing is written and the result is
+ * SGG_EINVAL, so no call writes past the caller's struct. C and C++ call it through the
+ * sgg_config_init macro below; bindings that cannot expand macros (cffi, cgo, bindgen) pass
+ * their own sizeof. */
 SGG_API
-int sgg_config_init(sgg_config* config);
+int sgg_config_init_sized(sgg_config* config, size_t struct_size);
+#define sgg_config_init(config) sgg_config_init_sized((config), sizeof(sgg_config))
 /* Applies a sensor preset (image size, focal length, principal point, baseline). */
 SGG_API
 int sgg_config_set_sensor(sgg_config* config, int32_t sensor);

@@ -116,9 +116,14 @@ SGG_API const char* sgg_status_str(int status) {
 
 SGG_API const char* sgg_last_error(void) { return g_thread_error.c_str(); }
 
-SGG_API int sgg_config_init(sgg_config* config) {
+SGG_API int sgg_config_init_sized(sgg_config* config, size_t struct_size) {
     return guarded(g_thread_error, [&] {
         require(config, "config");
+        if (struct_size != sizeof(sgg_config))
+            throw Error(kInvalidArgument, "struct_size = " + std::to_string(struct_size) +
+                                              " but this library's sizeof(sgg_config) = " +
+                                              std::to_string(sizeof(sgg_config)) +
+                                              ": the caller was built against another version's sgmgrasp.h (rebuild it)");
         *config = default_config();
     });
 }

@@ -140,7 +140,7 @@ def validate_config(config):
 def default_config():
     """The library's defaults as a nested dict (keys are sgg_config fields)."""
     cfg = ffi.new("sgg_config*")
-    _check(lib.sgg_config_init(cfg), lib.sgg_last_error)
+    _check(lib.sgg_config_init_sized(cfg, ffi.sizeof("sgg_config")), lib.sgg_last_error)
     d = _struct_to_dict(cfg[0], "sgg_config")
     del d["struct_size"]
     return d
@@ -180,7 +180,7 @@ def _make_config(config):
     'families' (list of ids) for family_mask."""
     cfg = ffi.new("sgg_config*")
     keepalive = []
-    _check(lib.sgg_config_init(cfg), lib.sgg_last_error)
+    _check(lib.sgg_config_init_sized(cfg, ffi.sizeof("sgg_config")), lib.sgg_last_error)
     config = dict(config or {})
     sensor = config.pop("sensor", None)
     if sensor is not None:

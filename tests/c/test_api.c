@@ -40,6 +40,27 @@ static void test_free_null_and_null_handles(void) {
     CHECK(strstr(sgg_last_error(), "NULL") != NULL);
 }
 
+/* A caller built against another version's header passes another sizeof: nothing is written
+ * (not one byte past its struct, nor inside it) and the message says why. */
+static void test_config_init_of_another_size(void) {
+    union {
+        sgg_config config;
+        unsigned char bytes[sizeof(sgg_config) + 64];
+    } buffer;
+    size_t i, untouched = 0;
+    size_t sizes[2];
+    int k;
+    sizes[0] = sizeof(sgg_config) - sizeof(int32_t);
+    sizes[1] = sizeof(sgg_config) + 64;
+    for (k = 0; k < 2; ++k) {
+        memset(buffer.bytes, 0xA5, sizeof buffer.bytes);
+        CHECK(sgg_config_init_sized(&buffer.config, sizes[k]) == SGG_EINVAL);
+        CHECK(strstr(sgg_last_error(), "struct_size") != NULL && strstr(sgg_last_error(), "rebuild") != NULL);
+        for (i = 0, untouched = 0; i < sizeof buffer.bytes; ++i) untouched += buffer.bytes[i] == 0xA5;
+        CHECK(untouched == sizeof buffer.bytes);
+    }
+}
+
 static void test_config_errors(void) {
     sgg_config config;
     int status = 0;
@@ -47,6 +68,7 @@ static void test_config_errors(void) {
     CHECK(sgg_config_init(&config) == SGG_OK);
     CHECK(config.struct_size == sizeof(sgg_config));
     CHECK(config.width == 640 && config.height == 480);
+    test_config_init_of_another_size();
     CHECK(fabs(config.baseline_m - 0.065) < 1e-12);
     CHECK(sgg_config_set_sensor(&config, SGG_SENSOR_RC_VISARD160) == SGG_OK);
     CHECK(fabs(config.baseline_m - 0.16) < 1e-12);

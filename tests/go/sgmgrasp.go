@@ -55,7 +55,7 @@ func NewConfig() (*Config, error) {
 	runtime.LockOSThread()
 	defer runtime.UnlockOSThread()
 	cfg := &Config{}
-	if rc := int(C.sgg_config_init(&cfg.c)); rc != StatusOK {
+	if rc := int(C.sgg_config_init_sized(&cfg.c, C.sizeof_sgg_config)); rc != StatusOK {
 		return nil, &Error{rc, C.GoString(C.sgg_last_error())}
 	}
 	return cfg, nil

@@ -31,6 +31,14 @@ struct Agreement {
     size_t shadow_reference = 0, shadow_both = 0, shadow_raster = 0;
 };
 
+// The four images of two renders of one view, byte for byte (render: its index, for the message).
+void expect_same_images(const StereoImages& a, const StereoImages& b, int render) {
+    EXPECT_EQ(a.left, b.left) << "render " << render;
+    EXPECT_EQ(a.right, b.right) << "render " << render;
+    EXPECT_EQ(a.depth_gt, b.depth_gt) << "render " << render;
+    EXPECT_EQ(a.mask, b.mask) << "render " << render;
+}
+
 // Counts per pixel of one view: depth within 1 mm (both hit, or both miss), the same mask,
 // and the projector's shadows, seen in a render with only the projector's light (ambient 0,
 // every dot lit, no noise), where a hit pixel is black exactly where the projector does not
@@ -108,10 +116,7 @@ TEST(Render, BuffersKeptBetweenRendersGiveTheImagesOfFreshOnes) {
         StereoImages fresh, reused;
         render_stereo(family->view.rtc, family->view.materials, projector_of(*c), settings, fresh);
         render_stereo(family->view.rtc, family->view.materials, projector_of(*c), settings, kept, reused);
-        EXPECT_EQ(fresh.left, reused.left) << "render " << compared;
-        EXPECT_EQ(fresh.right, reused.right) << "render " << compared;
-        EXPECT_EQ(fresh.depth_gt, reused.depth_gt) << "render " << compared;
-        EXPECT_EQ(fresh.mask, reused.mask) << "render " << compared;
+        expect_same_images(fresh, reused, compared);
         ++compared;
     }
 }
@@ -138,10 +143,7 @@ TEST(Render, TwoStepsGiveTheBytesOfOneRender) {
         StereoRender render(family->view.rtc, family->view.materials, projector, settings, kept);
         render.geometry(two);
         render.images(two);
-        EXPECT_EQ(one.left, two.left) << "render " << compared;
-        EXPECT_EQ(one.right, two.right) << "render " << compared;
-        EXPECT_EQ(one.depth_gt, two.depth_gt) << "render " << compared;
-        EXPECT_EQ(one.mask, two.mask) << "render " << compared;
+        expect_same_images(one, two, compared);
         ++compared;
     }
 }

@@ -6,11 +6,13 @@
 #include <cmath>
 #include <cstdarg>
 #include <cstdio>
+#include <deque>
 #include <string>
 #include <mutex>
 #include <vector>
 
 #include "error.hpp"
+#include "trimesh_plane.hpp"
 
 namespace sgg::detail {
 
@@ -72,8 +74,8 @@ struct World {
     dSpaceID space = nullptr;
     dJointGroupID contacts = nullptr;
     std::vector<dTriMeshDataID> mesh_data;
-    std::vector<std::vector<dReal>> vertex_store;
-    std::vector<std::vector<dTriIndex>> index_store;
+    std::deque<CollisionMesh> meshes;  // a deque: geoms point at its elements
+    PlaneContactScratch plane_scratch;
     ~World() {
         if (contacts) dJointGroupDestroy(contacts);
         if (space) dSpaceDestroy(space);  // destroys the geoms it contains
@@ -87,7 +89,18 @@ void near_callback(void* data, dGeomID a, dGeomID b) {
     dBodyID ba = dGeomGetBody(a), bb = dGeomGetBody(b);
     if (!ba && !bb) return;  // static against static
     dContact contact[kMaxContacts];
-    const int n = dCollide(a, b, kMaxContacts, &contact[0].geom, sizeof(dContact));
+    // Trimesh-plane pairs: ODE's contacts, computed faster (trimesh_plane.hpp). Every
+    // trimesh geom's data is its CollisionMesh.
+    const auto mesh_of = [](dGeomID g) -> const CollisionMesh& {
+        return *static_cast<const CollisionMesh*>(dGeomGetData(g));
+    };
+    const int class_a = dGeomGetClass(a), class_b = dGeomGetClass(b);
+    const int n =
+        class_a == dTriMeshClass && class_b == dPlaneClass
+            ? trimesh_plane_contacts(mesh_of(a), a, b, true, kMaxContacts, contact, w->plane_scratch)
+        : class_a == dPlaneClass && class_b == dTriMeshClass
+            ? trimesh_plane_contacts(mesh_of(b), b, a, false, kMaxContacts, contact, w->plane_scratch)
+            : dCollide(a, b, kMaxContacts, &contact[0].geom, sizeof(dContact));
     for (int i = 0; i < n; ++i) {
         // Rolling friction: without it a ball or can keeps rolling (and
         // bouncing between bin walls) long after a real one would stop.
@@ -106,8 +119,9 @@ void near_callback(void* data, dGeomID a, dGeomID b) {
 }
 
 dGeomID add_trimesh(World& w, const Mesh& mesh) {
-    auto& verts = w.vertex_store.emplace_back();
-    auto& idx = w.index_store.emplace_back();
+    CollisionMesh& collision = w.meshes.emplace_back();
+    auto& verts = collision.vertices;
+    auto& idx = collision.indices;
     verts.reserve(mesh.vertices.size() * 3);
     for (const auto& v : mesh.vertices)
         for (int k = 0; k < 3; ++k) verts.push_back(dReal(v[k]));
@@ -118,7 +132,9 @@ dGeomID add_trimesh(World& w, const Mesh& mesh) {
     w.mesh_data.push_back(data);
     dGeomTriMeshDataBuildDouble(data, verts.data(), 3 * sizeof(dReal), int(mesh.vertices.size()),
                                 idx.data(), int(idx.size()), 3 * sizeof(dTriIndex));
-    return dCreateTriMesh(w.space, data, nullptr, nullptr, nullptr);
+    dGeomID geom = dCreateTriMesh(w.space, data, nullptr, nullptr, nullptr);
+    dGeomSetData(geom, &collision);
+    return geom;
 }
 
 void set_mass(dBodyID body, dGeomID geom, const Mesh& mesh) {

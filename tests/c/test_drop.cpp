@@ -18,6 +18,7 @@
 #include "procedural.hpp"
 #include "rng.hpp"
 #include "scene.hpp"
+#include "trimesh_plane.hpp"
 
 using namespace sgg::detail;
 using sgg::drop_meshes::box_from;
@@ -251,6 +252,73 @@ TEST(Drop, MultiPartMeshesRestOnTheirSupport) {
     ASSERT_EQ(parts.meshes.size(), sgg::drop_meshes::multipart_meshes().size());
     expect_supported("parts on plane", drop_config(1, 4, false), parts, 25, 1);
     expect_supported("parts in bin", drop_config(1, 4, true), parts, 25, 2);
+}
+
+// The drop's own trimesh-plane contacts against ODE's collider (dCollide) on the same
+// geoms: procedural meshes of every family at random poses across the plane, both pair
+// orders, a horizontal and a tilted plane, with and without the contact cap biting. Every
+// field the contact joint reads, and the geoms and sides, must be identical.
+TEST(TrimeshPlane, ContactsAreODEsBitForBit) {
+    dInitODE2(0);
+    dAllocateODEDataForThread(dAllocateMaskAll);
+    dSpaceID space = dSimpleSpaceCreate(nullptr);
+    const Vec3d tilted = Vec3d(0.3, -0.2, 1.0).normalized();
+    const dGeomID planes[] = {dCreatePlane(space, 0, 0, 1, 0), dCreatePlane(space, tilted.x(), tilted.y(), tilted.z(), 0.01)};
+    Rng rng(7);
+    PlaneContactScratch scratch;
+    int compared = 0, capped = 0, none = 0;
+    for (int32_t family = 0; family < kShapeFamilyCount; ++family) {
+        const Mesh mesh = make_procedural_object(family, rng).mesh;
+        CollisionMesh collision;
+        for (const auto& v : mesh.vertices)
+            for (int k = 0; k < 3; ++k) collision.vertices.push_back(dReal(v[k]));
+        for (const auto& t : mesh.triangles)
+            for (int k = 0; k < 3; ++k) collision.indices.push_back(dTriIndex(t[k]));
+        dTriMeshDataID data = dGeomTriMeshDataCreate();
+        dGeomTriMeshDataBuildDouble(data, collision.vertices.data(), 3 * sizeof(dReal), int(mesh.vertices.size()),
+                                    collision.indices.data(), int(collision.indices.size()), 3 * sizeof(dTriIndex));
+        dGeomID trimesh = dCreateTriMesh(space, data, nullptr, nullptr, nullptr);
+        const double radius = mesh.bounds().sizes().norm() / 2;
+        for (int pose = 0; pose < 6; ++pose) {
+            const Eigen::Quaterniond q = uniform_rotation(rng);
+            const dQuaternion dq = {q.w(), q.x(), q.y(), q.z()};
+            dGeomSetQuaternion(trimesh, dq);
+            // From clear of the plane (pose 0) to sunk a little past the centre.
+            dGeomSetPosition(trimesh, rng.uniform(-0.3, 0.3), rng.uniform(-0.3, 0.3),
+                             pose == 0 ? 2 * radius : radius * rng.uniform(-0.2, 0.9));
+            for (const dGeomID plane : planes)
+                for (const int max_contacts : {48, 5})
+                    for (const bool mesh_first : {true, false}) {
+                        dContact expected[48], got[48];
+                        const int n = mesh_first ? dCollide(trimesh, plane, max_contacts, &expected[0].geom, sizeof(dContact))
+                                                 : dCollide(plane, trimesh, max_contacts, &expected[0].geom, sizeof(dContact));
+                        const int m = trimesh_plane_contacts(collision, trimesh, plane, mesh_first, max_contacts, got, scratch);
+                        ASSERT_EQ(m, n) << "family " << family << " pose " << pose;
+                        for (int i = 0; i < n; ++i) {
+                            const dContactGeom &e = expected[i].geom, &g = got[i].geom;
+                            for (int k = 0; k < 3; ++k) {
+                                EXPECT_EQ(g.pos[k], e.pos[k]) << "family " << family << " contact " << i;
+                                EXPECT_EQ(g.normal[k], e.normal[k]) << "family " << family << " contact " << i;
+                            }
+                            EXPECT_EQ(g.depth, e.depth) << "family " << family << " contact " << i;
+                            EXPECT_EQ(g.g1, e.g1);
+                            EXPECT_EQ(g.g2, e.g2);
+                            EXPECT_EQ(g.side1, e.side1);
+                            EXPECT_EQ(g.side2, e.side2);
+                        }
+                        ++compared;
+                        capped += n == max_contacts;
+                        none += n == 0;
+                    }
+        }
+        dGeomDestroy(trimesh);
+        dGeomTriMeshDataDestroy(data);
+    }
+    dSpaceDestroy(space);
+    // The poses must cover all three cases: no contact, some, and the cap reached.
+    EXPECT_GT(none, 0);
+    EXPECT_GT(capped, compared / 10);
+    EXPECT_LT(none + capped, compared);
 }
 
 // A drop cut short by the time limit is not at rest, and says so.

@@ -83,18 +83,62 @@ bool sample_faces(const Mesh& mesh, bool down, double spacing, F&& f) {
     return true;
 }
 
+constexpr float kGroundHalf = 50.0f;  // the ground quad's half size, metres
+
 Mesh ground_quad() {
-    constexpr float h = 50.0f;
+    constexpr float h = kGroundHalf;
     Mesh m;
     m.vertices = {Vec3f(-h, -h, 0), Vec3f(h, -h, 0), Vec3f(h, h, 0), Vec3f(-h, h, 0)};
     m.triangles = {{0, 1, 2}, {0, 2, 3}};
     return m;
 }
 
+// How far above the floor the lowest corner of the object's down-facing triangles lies
+// (the corners sample_faces samples, on the same posed mesh), among those the floor lies
+// beneath: the ground quad, or in a bin the floor box's top; infinity if none. The down ray
+// from such a corner, which starts above the floor, meets the floor or something nearer.
+double down_corner_above_floor(const Mesh& mesh, const Bin& bin) {
+    constexpr double kInside = 1e-6;  // metres inside the floor's edges
+    // The floor's extent in x and y: the ground quad's, or the bin floor box's.
+    Eigen::Vector2d centre(0, 0), half(kGroundHalf, kGroundHalf);
+    if (bin.present) {
+        const Bin::Box floor_box = bin.boxes()[Bin::kFloorIndex];
+        centre = floor_box.centre.head<2>();
+        half = floor_box.half.head<2>();
+    }
+    const double floor = bin.floor_top();
+    double lowest = std::numeric_limits<double>::infinity();
+    for (const auto& t : mesh.triangles) {
+        const Vec3d a = mesh.vertices[t[0]].cast<double>(), b = mesh.vertices[t[1]].cast<double>(),
+                    c = mesh.vertices[t[2]].cast<double>();
+        const Vec3d n = (b - a).cross(c - a);
+        const double length = n.norm();
+        if (!(length > 0) || n.z() / length > kFacingSlack) continue;  // sample_faces' test
+        for (const Vec3d& p : {a, b, c}) {
+            const bool over_floor = ((p.head<2>() - centre).cwiseAbs().array() < half.array() - kInside).all();
+            // Above the floor by more than -kRayOffset / 2: the ray starts above the floor's top.
+            const double height = p.z() - floor;
+            if (over_floor && height > -0.5 * kRayOffset) lowest = std::min(lowest, height);
+        }
+    }
+    return lowest;
+}
+
 // The smallest vertical distance from object i to what is below it, or the first one found
 // that is at most `enough` (the rays stop there).
-double object_gap(const std::vector<Mesh>& world, size_t i, const std::vector<Mesh>& bin_parts,
+double object_gap(const std::vector<Mesh>& world, size_t i, const Bin& bin, const std::vector<Mesh>& bin_parts,
                   const EmbreeDevice& device, double spacing, double enough) {
+    if (enough > 0) {
+        // Some ray is certain to find a distance of at most `enough` when a sampled corner is
+        // that close to the floor beneath it: that corner's own ray, which may meet something
+        // nearer. So the answer needs no scene: the corner's height plus a margin for the
+        // rays' float rounding (about 1e-9 m), which is at least the smallest gap and at most
+        // `enough`. That is most objects the drop measures: those the separation lifted only
+        // out of the floor.
+        constexpr double kRounding = 1e-6;
+        const double above_floor = down_corner_above_floor(world[i], bin);
+        if (above_floor <= enough - kRounding) return above_floor + kRounding;
+    }
     double gap = std::numeric_limits<double>::infinity();
     auto record = [&](double distance) {
         gap = std::min(gap, distance);
@@ -150,7 +194,7 @@ std::vector<double> support_gaps(const Scene& scene, const EmbreeDevice& device,
             gaps[i] = 0;
             continue;
         }
-        gaps[i] = std::max(0.0, object_gap(world, i, bin_parts, device, spacing, enough));
+        gaps[i] = std::max(0.0, object_gap(world, i, scene.bin, bin_parts, device, spacing, enough));
     }
     return gaps;
 }

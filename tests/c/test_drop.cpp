@@ -227,6 +227,37 @@ TEST(SupportGap, MeasuresTheHeightAboveThePlaneAndOtherObjects) {
     EXPECT_EQ(support_gaps(scene, device, 0.002, &none)[0], 0.0);
 }
 
+// The drop asks support_gaps only whether each object is within kMaxSupportGap (`enough`),
+// which settles objects near the floor without rays. On dropped scenes, plane and bin, with
+// each object in turn also raised by amounts on both sides of the bound (over the floor, on
+// other objects, against walls), that verdict must be the full measure's.
+TEST(SupportGap, TheQuickVerdictIsTheFullMeasuresOnDroppedScenes) {
+    EmbreeDevice device(1);
+    int near_floor = 0, beyond = 0;
+    for (const bool bin : {false, true}) {
+        const sgg_config c = drop_config(3, 4, bin);
+        for (int seed = 0; seed < 3; ++seed) {
+            Scene scene = build_scene(scene_params_of(c), all_families(), uint64_t(seed));
+            simulate_drop(scene, physics_params_of(c), device);
+            for (size_t i = 0; i < scene.objects.size(); ++i)
+                for (const double raise : {0.0, 0.00099, 0.00101, 0.003}) {
+                    Scene raised = scene;
+                    raised.objects[i].pose_world.translation().z() += raise;
+                    const double full = support_gaps(raised, device)[i];
+                    const double quick = support_gaps(raised, device, 0.002, nullptr, kMaxSupportGap)[i];
+                    EXPECT_EQ(quick <= kMaxSupportGap, full <= kMaxSupportGap)
+                        << (bin ? "bin" : "plane") << " seed " << seed << " object " << i << " raised " << raise
+                        << ": quick " << quick << ", full " << full;
+                    EXPECT_GE(quick, full);
+                    near_floor += full <= kMaxSupportGap;
+                    beyond += full > kMaxSupportGap;
+                }
+        }
+    }
+    EXPECT_GT(near_floor, 15);
+    EXPECT_GT(beyond, 15);
+}
+
 TEST(Drop, ABallInTheBinRestsOnTheFloorWhereverItLands) {
     expect_supported("ball in bin", drop_config(1, 1, true), [] {
         ObjectSource s;

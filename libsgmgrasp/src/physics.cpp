@@ -124,13 +124,13 @@ dGeomID add_trimesh(World& w, const Mesh& mesh) {
     auto& idx = collision.indices;
     verts.reserve(mesh.vertices.size() * 3);
     for (const auto& v : mesh.vertices)
-        for (int k = 0; k < 3; ++k) verts.push_back(dReal(v[k]));
+        for (int k = 0; k < 3; ++k) verts.push_back(v[k]);
     idx.reserve(mesh.triangles.size() * 3);
     for (const auto& t : mesh.triangles)
         for (int k = 0; k < 3; ++k) idx.push_back(dTriIndex(t[k]));
     dTriMeshDataID data = dGeomTriMeshDataCreate();
     w.mesh_data.push_back(data);
-    dGeomTriMeshDataBuildDouble(data, verts.data(), 3 * sizeof(dReal), int(mesh.vertices.size()),
+    dGeomTriMeshDataBuildSingle(data, verts.data(), 3 * sizeof(float), int(mesh.vertices.size()),
                                 idx.data(), int(idx.size()), 3 * sizeof(dTriIndex));
     dGeomID geom = dCreateTriMesh(w.space, data, nullptr, nullptr, nullptr);
     dGeomSetData(geom, &collision);

@@ -15,8 +15,8 @@ int trimesh_plane_contacts(const CollisionMesh& mesh, dGeomID trimesh, dGeomID p
     for (size_t i = 0; i < count; ++i) {
         // ODE's expressions in its order (dMultiply0_331, then the translation, then
         // p[3] - dot(p, v)); the library is built without FMA contraction, as ODE is.
-        const dReal* v = &mesh.vertices[3 * i];
-        const dReal x = dReal(float(v[0])), y = dReal(float(v[1])), z = dReal(float(v[2]));
+        const float* v = &mesh.vertices[3 * i];
+        const dReal x = v[0], y = v[1], z = v[2];
         dReal* w = &scratch.world[3 * i];
         for (int r = 0; r < 3; ++r) w[r] = R[4 * r] * x + R[4 * r + 1] * y + R[4 * r + 2] * z + pos[r];
         scratch.depths[i] = p[3] - (p[0] * w[0] + p[1] * w[1] + p[2] * w[2]);

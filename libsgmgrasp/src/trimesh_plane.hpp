@@ -17,7 +17,7 @@ namespace sgg::detail {
 // One object's collision mesh as its ODE trimesh data was built from it (ODE keeps
 // pointers into these arrays, so they live as long as the geom).
 struct CollisionMesh {
-    std::vector<dReal> vertices;  // x, y, z per vertex
+    std::vector<float> vertices;  // x, y, z per vertex
     std::vector<dTriIndex> indices;
 };
 

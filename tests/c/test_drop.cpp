@@ -302,11 +302,11 @@ TEST(TrimeshPlane, ContactsAreODEsBitForBit) {
         const Mesh mesh = make_procedural_object(family, rng).mesh;
         CollisionMesh collision;
         for (const auto& v : mesh.vertices)
-            for (int k = 0; k < 3; ++k) collision.vertices.push_back(dReal(v[k]));
+            for (int k = 0; k < 3; ++k) collision.vertices.push_back(v[k]);
         for (const auto& t : mesh.triangles)
             for (int k = 0; k < 3; ++k) collision.indices.push_back(dTriIndex(t[k]));
         dTriMeshDataID data = dGeomTriMeshDataCreate();
-        dGeomTriMeshDataBuildDouble(data, collision.vertices.data(), 3 * sizeof(dReal), int(mesh.vertices.size()),
+        dGeomTriMeshDataBuildSingle(data, collision.vertices.data(), 3 * sizeof(float), int(mesh.vertices.size()),
                                     collision.indices.data(), int(collision.indices.size()), 3 * sizeof(dTriIndex));
         dGeomID trimesh = dCreateTriMesh(space, data, nullptr, nullptr, nullptr);
         const double radius = mesh.bounds().sizes().norm() / 2;

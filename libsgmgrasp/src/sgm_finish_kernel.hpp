@@ -12,7 +12,10 @@
 // operations in the same order as the scalar definition (reference_sgm in the tests),
 // so every instruction set gives the same bits.
 void finish_row(const FinishRow& a) {
-    constexpr int kBlock = 16;
+    // One native register of floats per block (16 in a zmm, 8 in a ymm, 4 in an xmm), as in
+    // median3_rows: with 16 lanes on AVX2, GCC split every operation and spilled the halves
+    // lane by lane (2114 instructions against 265; 5.5 % of a sample's time against 0.6 %).
+    constexpr int kBlock = V::kLanes / 4;
     using Floats = float __attribute__((vector_size(4 * kBlock)));
     using Ints = int32_t __attribute__((vector_size(4 * kBlock)));
     using Shorts = int16_t __attribute__((vector_size(2 * kBlock)));

@@ -2,10 +2,10 @@
 // (collision_trimesh_plane.cpp) returns for a trimesh resting on a plane, bit for bit and
 // in its order, at a fraction of its cost. ODE fetches and transforms the three vertices
 // of every triangle, so each vertex about six times, on every step of every object that
-// touches the plane; that was a quarter of a plane drop's time. This transforms each
-// vertex once and returns at once when none lies behind the plane. physics.cpp calls it
-// from the near callback in place of dCollide for trimesh-plane pairs; test_drop checks it
-// against dCollide itself.
+// touches the plane (a quarter of a plane drop's profile; this is a tenth of the faster
+// drop's). This transforms each vertex once and returns at once when none lies behind the
+// plane. physics.cpp calls it from the near callback in place of dCollide for trimesh-plane
+// pairs; test_drop checks it against dCollide itself.
 #pragma once
 
 #include <ode/ode.h>

@@ -300,13 +300,14 @@ const std::vector<std::string>& physics_messages() {
     return t_ode_lines;
 }
 
-void simulate_drop(Scene& scene, const PhysicsParams& params, const EmbreeDevice& device) {
-    t_ode_messages.clear();
-    t_ode_counts.clear();
-    ensure_ode_ready();
-    // ODE's quick-step solver shuffles constraints with a process-global random
-    // generator. Reseeding it per drop makes the result depend on the scene
-    // alone; the lock keeps concurrent contexts in one process from sharing it.
+namespace {
+
+// The ODE part of the drop: the world, the steps until rest or the time limit, the rest
+// poses, scene.settled and settle_time_s. ODE's quick-step solver shuffles constraints with
+// a process-global random generator. Reseeding it per drop makes the result depend on the
+// scene alone; the lock keeps concurrent contexts in one process from sharing it, and
+// covers every ODE call of the drop (the world is destroyed inside it) and nothing else.
+void run_ode(Scene& scene, const PhysicsParams& params) {
     static std::mutex ode_random_lock;
     std::lock_guard<std::mutex> lock(ode_random_lock);
     dRandSetSeed(0x0DE5EED);
@@ -384,6 +385,17 @@ void simulate_drop(Scene& scene, const PhysicsParams& params, const EmbreeDevice
         pose.translation() = Vec3d(pos[0], pos[1], pos[2]);
         scene.objects[i].pose_world = pose;
     }
+}
+
+}  // namespace
+
+void simulate_drop(Scene& scene, const PhysicsParams& params, const EmbreeDevice& device) {
+    t_ode_messages.clear();
+    t_ode_counts.clear();
+    ensure_ode_ready();
+    run_ode(scene, params);
+    // The separation and the support check use Embree only: they run outside the ODE lock,
+    // so a batch lane's check does not hold up another lane's drop.
     const std::vector<bool> moved = separate_objects(scene, device);
     // An object the separation moved may have been lifted off what it rested on; ODE's own
     // rest poses are supported. Only those are measured, and only as far as needed to tell

@@ -97,6 +97,10 @@ struct RenderBuffers {
 void render_stereo(const EmbreeScene& scene, const SurfaceMaterials& materials, const Projector& projector,
                    const RenderSettings& settings, RenderBuffers& buffers, StereoImages& out);
 
+// The same with buffers of its own, for a single render.
+void render_stereo(const EmbreeScene& scene, const SurfaceMaterials& materials,
+                   const Projector& projector, const RenderSettings& settings, StereoImages& out);
+
 class StereoRenderer;
 
 // render_stereo in two steps, for a caller that may not want a view's images once it has
@@ -116,8 +120,5 @@ public:
 private:
     std::unique_ptr<StereoRenderer> renderer_;
 };
-// The same with buffers of its own, for a single render.
-void render_stereo(const EmbreeScene& scene, const SurfaceMaterials& materials,
-                   const Projector& projector, const RenderSettings& settings, StereoImages& out);
 
 }  // namespace sgg::detail

@@ -119,19 +119,10 @@ void near_callback(void* data, dGeomID a, dGeomID b) {
 }
 
 dGeomID add_trimesh(World& w, const Mesh& mesh) {
-    CollisionMesh& collision = w.meshes.emplace_back();
-    auto& verts = collision.vertices;
-    auto& idx = collision.indices;
-    verts.reserve(mesh.vertices.size() * 3);
-    for (const auto& v : mesh.vertices)
-        for (int k = 0; k < 3; ++k) verts.push_back(v[k]);
-    idx.reserve(mesh.triangles.size() * 3);
-    for (const auto& t : mesh.triangles)
-        for (int k = 0; k < 3; ++k) idx.push_back(dTriIndex(t[k]));
+    CollisionMesh& collision = w.meshes.emplace_back(mesh);
     dTriMeshDataID data = dGeomTriMeshDataCreate();
     w.mesh_data.push_back(data);
-    dGeomTriMeshDataBuildSingle(data, verts.data(), 3 * sizeof(float), int(mesh.vertices.size()),
-                                idx.data(), int(idx.size()), 3 * sizeof(dTriIndex));
+    collision.build(data);
     dGeomID geom = dCreateTriMesh(w.space, data, nullptr, nullptr, nullptr);
     dGeomSetData(geom, &collision);
     return geom;

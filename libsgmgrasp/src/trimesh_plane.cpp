@@ -2,6 +2,20 @@
 
 namespace sgg::detail {
 
+CollisionMesh::CollisionMesh(const Mesh& mesh) {
+    vertices.reserve(mesh.vertices.size() * 3);
+    for (const auto& v : mesh.vertices)
+        for (int k = 0; k < 3; ++k) vertices.push_back(v[k]);
+    indices.reserve(mesh.triangles.size() * 3);
+    for (const auto& t : mesh.triangles)
+        for (int k = 0; k < 3; ++k) indices.push_back(dTriIndex(t[k]));
+}
+
+void CollisionMesh::build(dTriMeshDataID data) const {
+    dGeomTriMeshDataBuildSingle(data, vertices.data(), 3 * sizeof(float), int(vertices.size() / 3), indices.data(),
+                                int(indices.size()), 3 * sizeof(dTriIndex));
+}
+
 int trimesh_plane_contacts(const CollisionMesh& mesh, dGeomID trimesh, dGeomID plane, bool mesh_first,
                            int max_contacts, dContact* contacts, PlaneContactScratch& scratch) {
     const dReal* pos = dGeomGetPosition(trimesh);

@@ -12,11 +12,17 @@
 
 #include <vector>
 
+#include "mesh.hpp"
+
 namespace sgg::detail {
 
 // One object's collision mesh as its ODE trimesh data was built from it (ODE keeps
 // pointers into these arrays, so they live as long as the geom).
 struct CollisionMesh {
+    explicit CollisionMesh(const Mesh& mesh);  // the mesh's vertices and triangles, flattened
+    // Builds `data` from these arrays (single precision: OPCODE reads floats).
+    void build(dTriMeshDataID data) const;
+
     std::vector<float> vertices;  // x, y, z per vertex
     std::vector<dTriIndex> indices;
 };

@@ -300,14 +300,9 @@ TEST(TrimeshPlane, ContactsAreODEsBitForBit) {
     int compared = 0, capped = 0, none = 0;
     for (int32_t family = 0; family < kShapeFamilyCount; ++family) {
         const Mesh mesh = make_procedural_object(family, rng).mesh;
-        CollisionMesh collision;
-        for (const auto& v : mesh.vertices)
-            for (int k = 0; k < 3; ++k) collision.vertices.push_back(v[k]);
-        for (const auto& t : mesh.triangles)
-            for (int k = 0; k < 3; ++k) collision.indices.push_back(dTriIndex(t[k]));
+        const CollisionMesh collision(mesh);
         dTriMeshDataID data = dGeomTriMeshDataCreate();
-        dGeomTriMeshDataBuildSingle(data, collision.vertices.data(), 3 * sizeof(float), int(mesh.vertices.size()),
-                                    collision.indices.data(), int(collision.indices.size()), 3 * sizeof(dTriIndex));
+        collision.build(data);
         dGeomID trimesh = dCreateTriMesh(space, data, nullptr, nullptr, nullptr);
         const double radius = mesh.bounds().sizes().norm() / 2;
         for (int pose = 0; pose < 6; ++pose) {

@@ -53,6 +53,19 @@ bool sample_triangle(const Vec3d& a, const Vec3d& b, const Vec3d& c, double spac
     return true;
 }
 
+// Whether triangle t of `mesh` faces down (down = true) or up, as the rays sample it: a
+// non-degenerate one whose unit normal's z is at most kFacingSlack (down) or at least
+// -kFacingSlack (up).
+bool faces(const Mesh& mesh, const Eigen::Vector3i& t, bool down) {
+    const Vec3d a = mesh.vertices[t[0]].cast<double>(), b = mesh.vertices[t[1]].cast<double>(),
+                c = mesh.vertices[t[2]].cast<double>();
+    const Vec3d n = (b - a).cross(c - a);
+    const double length = n.norm();
+    if (!(length > 0)) return false;
+    const double nz = n.z() / length;
+    return down ? !(nz > kFacingSlack) : !(nz < -kFacingSlack);
+}
+
 // Calls f(point) on the triangles of `mesh` that face down (down = true) or up, until f
 // returns false; returns false if it did. The triangles nearest the other side come first
 // (lowest first going down, highest first going up): those are where a resting object
@@ -62,13 +75,7 @@ bool sample_faces(const Mesh& mesh, bool down, double spacing, F&& f) {
     std::vector<std::pair<float, size_t>> facing;  // (height key, triangle)
     for (size_t i = 0; i < mesh.triangles.size(); ++i) {
         const auto& t = mesh.triangles[i];
-        const Vec3d a = mesh.vertices[t[0]].cast<double>(), b = mesh.vertices[t[1]].cast<double>(),
-                    c = mesh.vertices[t[2]].cast<double>();
-        const Vec3d n = (b - a).cross(c - a);
-        const double length = n.norm();
-        if (!(length > 0)) continue;
-        const double nz = n.z() / length;
-        if (down ? nz > kFacingSlack : nz < -kFacingSlack) continue;
+        if (!faces(mesh, t, down)) continue;
         const float low = std::min({mesh.vertices[t[0]].z(), mesh.vertices[t[1]].z(), mesh.vertices[t[2]].z()});
         const float high = std::max({mesh.vertices[t[0]].z(), mesh.vertices[t[1]].z(), mesh.vertices[t[2]].z()});
         facing.emplace_back(down ? low : -high, i);
@@ -109,12 +116,9 @@ double down_corner_above_floor(const Mesh& mesh, const Bin& bin) {
     const double floor = bin.floor_top();
     double lowest = std::numeric_limits<double>::infinity();
     for (const auto& t : mesh.triangles) {
-        const Vec3d a = mesh.vertices[t[0]].cast<double>(), b = mesh.vertices[t[1]].cast<double>(),
-                    c = mesh.vertices[t[2]].cast<double>();
-        const Vec3d n = (b - a).cross(c - a);
-        const double length = n.norm();
-        if (!(length > 0) || n.z() / length > kFacingSlack) continue;  // sample_faces' test
-        for (const Vec3d& p : {a, b, c}) {
+        if (!faces(mesh, t, true)) continue;
+        for (int k = 0; k < 3; ++k) {
+            const Vec3d p = mesh.vertices[t[k]].cast<double>();
             const bool over_floor = ((p.head<2>() - centre).cwiseAbs().array() < half.array() - kInside).all();
             // Above the floor by more than -kRayOffset / 2: the ray starts above the floor's top.
             const double height = p.z() - floor;

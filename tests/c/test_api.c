@@ -68,7 +68,6 @@ static void test_config_errors(void) {
     CHECK(sgg_config_init(&config) == SGG_OK);
     CHECK(config.struct_size == sizeof(sgg_config));
     CHECK(config.width == 640 && config.height == 480);
-    test_config_init_of_another_size();
     CHECK(fabs(config.baseline_m - 0.065) < 1e-12);
     CHECK(sgg_config_set_sensor(&config, SGG_SENSOR_RC_VISARD160) == SGG_OK);
     CHECK(fabs(config.baseline_m - 0.16) < 1e-12);
@@ -126,7 +125,7 @@ static int same_image(const sgg_sample* a, const sgg_sample* b, int32_t kind) {
  * geometry and say why their images are missing; the flag needs the annotation. Seeds with
  * and without grasps alternate through one context, with and without supersampling. */
 static void test_skip_views_without_grasps(void) {
-    static const int32_t kept[] = {SGG_IMAGE_LEFT, SGG_IMAGE_RIGHT, SGG_IMAGE_DISPARITY, SGG_IMAGE_DEPTH,
+    static const int32_t skippable[] = {SGG_IMAGE_LEFT, SGG_IMAGE_RIGHT, SGG_IMAGE_DISPARITY, SGG_IMAGE_DEPTH,
                                    SGG_IMAGE_CONFIDENCE};
     sgg_config config;
     sgg_ctx* plain;
@@ -153,13 +152,13 @@ static void test_skip_views_without_grasps(void) {
             CHECK(sgg_ctx_generate(plain, seed, a) == SGG_OK && sgg_ctx_generate(skipping, seed, b) == SGG_OK);
             CHECK(sgg_sample_info_get(b, &info) == SGG_OK);
             CHECK(same_image(a, b, SGG_IMAGE_DEPTH_GT) && same_image(a, b, SGG_IMAGE_MASK));
-            for (k = 0; k < sizeof kept / sizeof kept[0]; ++k) {
+            for (k = 0; k < sizeof skippable / sizeof skippable[0]; ++k) {
                 if (info.grasp_count > 0) {
-                    CHECK(same_image(a, b, kept[k]));
+                    CHECK(same_image(a, b, skippable[k]));
                 } else {
-                    CHECK(sgg_sample_image(b, kept[k], &image) == SGG_ESTATE);
+                    CHECK(sgg_sample_image(b, skippable[k], &image) == SGG_ESTATE);
                     CHECK(strstr(sgg_sample_last_error(b), "skip_views_without_grasps") != NULL);
-                    CHECK(sgg_sample_image(a, kept[k], &image) == SGG_OK);
+                    CHECK(sgg_sample_image(a, skippable[k], &image) == SGG_OK);
                 }
             }
             with += info.grasp_count > 0;
@@ -444,6 +443,7 @@ int main(void) {
     test_version_and_status();
     test_free_null_and_null_handles();
     test_config_errors();
+    test_config_init_of_another_size();
     test_generate();
     test_skip_views_without_grasps();
     test_generate_batch();

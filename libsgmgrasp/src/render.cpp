@@ -106,10 +106,11 @@ public:
         return !ray_blocked(origin, to_light);
     }
 
-    // clear[i] = 1 where lit(points[i], ., own[i]) is true for its first reason (the four
+    // clear[i] = 1 where lit(point i, ., own[i]) is true for its first reason (the four
     // texels all show own[i] or nothing), found a row at a time; 0: lit must decide.
-    void clear_row(const Vec3d* points, const uint32_t* own, size_t n, uint8_t* clear, ShadeIsa isa) const {
-        if (valid_) clear_texels_row(view_, map_.triangle.data(), points, own, n, clear, isa);
+    void clear_row(const double* x, const double* y, const double* z, const uint32_t* own, size_t n, uint8_t* clear,
+                   ShadeIsa isa) const {
+        if (valid_) clear_texels_row(view_, map_.triangle.data(), x, y, z, own, n, clear, isa);
         else std::fill_n(clear, n, uint8_t(0));
     }
 
@@ -145,8 +146,10 @@ public:
             views_[c].height = K.height;
         }
         unit_normals_.resize(triangles_.size());
+        instances_.resize(triangles_.size());
         for (auto& numerators : plane_numerators_) numerators.resize(triangles_.size());
         for (size_t t = 0; t < triangles_.size(); ++t) {
+            instances_[t] = uint8_t(scene_.instance_of(triangles_.geometry[t]));
             const Vec3d& n = triangles_.normal[t];
             unit_normals_[t] = n / n.norm();  // the rasteriser drew no degenerate triangle
             const double plane_offset = unit_normals_[t].dot(triangles_.a[t]);
@@ -255,21 +258,37 @@ private:
     // a short loop over them: the divisions and lookups of neighbouring pixels then overlap,
     // which one long per-pixel body with its branches did not allow.
     struct RowSurfaces {
-        explicit RowSurfaces(int width)
-            : x(size_t(width)), triangle(size_t(width)), point(size_t(width)), normal(size_t(width)),
-              point_x(size_t(width)), point_y(size_t(width)), point_z(size_t(width)), normal_x(size_t(width)),
-              normal_y(size_t(width)), normal_z(size_t(width)), pattern(size_t(width)), second_cosine(size_t(width)),
-              albedo(size_t(width)), radiance(size_t(width)), texture_x(size_t(width)), texture_y(size_t(width)),
-              texture_albedo(size_t(width)), texture_hit(size_t(width)), clear(size_t(width)) {}
+        explicit RowSurfaces(int width) {
+            const size_t w = size_t(width);
+            x.resize(w);
+            triangle.resize(w);
+            for (auto* v : {&point_xd, &point_yd, &point_zd, &normal_xd, &normal_yd, &normal_zd}) v->resize(w);
+            for (auto* v : {&point_x, &point_y, &point_z, &normal_x, &normal_y, &normal_z, &depth, &pattern,
+                            &second_cosine, &albedo, &radiance, &texture_x, &texture_y, &texture_albedo})
+                v->resize(w);
+            for (auto* v : {&faces_projector, &clear}) v->resize(w);
+            texture_hit.resize(w);
+        }
         std::vector<int> x;
         std::vector<uint32_t> triangle;
-        std::vector<Vec3d> point, normal;  // normal: unit, facing the camera
-        std::vector<float> point_x, point_y, point_z, normal_x, normal_y, normal_z;  // in float, for the shading
+        // The point and its unit normal facing the camera, in double for the shadow tests...
+        std::vector<double> point_xd, point_yd, point_zd, normal_xd, normal_yd, normal_zd;
+        // ... and in float for the shading; the depth.
+        std::vector<float> point_x, point_y, point_z, normal_x, normal_y, normal_z, depth;
         std::vector<float> pattern, second_cosine, albedo, radiance;
         // The hits on the textured support: their world x, y and texture albedo.
         std::vector<float> texture_x, texture_y, texture_albedo;
         std::vector<size_t> texture_hit;
+        std::vector<uint8_t> faces_projector;  // the point's normal faces the projector
         std::vector<uint8_t> clear;  // a light's shadow map shows the hit clear (ShadowMap::clear_row)
+
+        Vec3d point(size_t i) const { return Vec3d(point_xd[i], point_yd[i], point_zd[i]); }
+        Vec3d normal(size_t i) const { return Vec3d(normal_xd[i], normal_yd[i], normal_zd[i]); }
+        RowPoints points() {
+            return {point_xd.data(), point_yd.data(), point_zd.data(), normal_xd.data(), normal_yd.data(),
+                    normal_zd.data(), point_x.data(), point_y.data(), point_z.data(), normal_x.data(),
+                    normal_y.data(), normal_z.data(), depth.data(), faces_projector.data()};
+        }
     };
 
     // Adds the radiance of every sample of one rasterised pass of camera c to `radiance`
@@ -284,70 +303,53 @@ private:
         const RasterView& view = views_[c];
         std::vector<double> ray_x(size_t(K.width));
         for (int x = 0; x < K.width; ++x) ray_x[size_t(x)] = view.direction(double(x) + ox, 0.0).x();
-        const Vec3d projector_position = projector_.position().cast<double>();
+        RowRays rays{view.origin, ray_x.data(), 0.0, unit_normals_.data(), plane_numerators_[c].data(),
+                     projector_.position().cast<double>()};
         const int bands = (K.height + kBandRows - 1) / kBandRows;
         parallel_for(bands, s_.threads, [&](int band) {
             RowSurfaces row(K.width);
+            RowRays row_rays = rays;
             const int y_end = std::min(K.height, (band + 1) * kBandRows);
             for (int y = band * kBandRows; y < y_end; ++y) {
-                const double ray_y = view.direction(0.0, double(y) + oy).y();
+                row_rays.ray_y = view.direction(0.0, double(y) + oy).y();
                 const size_t row_start = size_t(y) * size_t(K.width);
-                // Where each ray meets its triangle (nothing hit: black, depth 0, mask 0).
+                // The pixels whose ray hits a triangle (nothing hit: black, depth 0, mask 0),
+                // and where each ray meets its triangle.
                 size_t hits = 0;
                 for (int x = 0; x < K.width; ++x) {
                     const uint32_t t = vis.triangle[row_start + size_t(x)];
-                    if (t == kNoTriangle) continue;
-                    // The depth along the optical axis where the ray d (z = 1) meets the
-                    // triangle's plane n.p = offset, p = origin + z d; n.d also tells which
-                    // side faces the camera (that side is shaded).
-                    const Vec3d d(ray_x[size_t(x)], ray_y, 1.0);
-                    const Vec3d& unit_normal = unit_normals_[t];
-                    const double facing = unit_normal.dot(d);
-                    const double z = plane_numerators_[c][t] / facing;
-                    const Vec3d n = facing > 0 ? Vec3d(-unit_normal) : unit_normal;
-                    row.x[hits] = x;
+                    row.x[hits] = x;  // hits <= x: inside the row, overwritten unless t is a hit
                     row.triangle[hits] = t;
-                    row.point[hits] = view.origin + z * d;
-                    row.normal[hits] = n;
-                    if (out) {
-                        out->depth_gt[row_start + size_t(x)] = float(z);
-                        out->mask[row_start + size_t(x)] = uint8_t(scene_.instance_of(triangles_.geometry[t]));
+                    hits += t != kNoTriangle;
+                }
+                ray_hits_row(row_rays, row.x.data(), row.triangle.data(), hits, row.points(), s_.shade_isa);
+                if (out)
+                    for (size_t i = 0; i < hits; ++i) {
+                        const size_t pixel = row_start + size_t(row.x[i]);
+                        out->depth_gt[pixel] = row.depth[i];
+                        out->mask[pixel] = instances_[row.triangle[i]];
                     }
-                    ++hits;
-                }
                 if (!radiance) continue;
-                for (size_t i = 0; i < hits; ++i) {  // the float rows the shading takes
-                    const Vec3f p = row.point[i].cast<float>(), n = row.normal[i].cast<float>();
-                    row.point_x[i] = p.x();
-                    row.point_y[i] = p.y();
-                    row.point_z[i] = p.z();
-                    row.normal_x[i] = n.x();
-                    row.normal_y[i] = n.y();
-                    row.normal_z[i] = n.z();
-                }
                 // The projector's pattern at each point, then where the point faces away from
                 // the projector or lies in the shadow of something nearer to it.
                 pattern_row(projector_, row.point_x.data(), row.point_y.data(), row.point_z.data(), hits,
                             row.pattern.data(), s_.shade_isa);
                 if (projector_map_)
-                    projector_map_->clear_row(row.point.data(), row.triangle.data(), hits, row.clear.data(),
-                                              s_.shade_isa);
-                for (size_t i = 0; i < hits; ++i) {
-                    const Vec3d& p = row.point[i];
-                    const Vec3d& n = row.normal[i];
-                    if (row.pattern[i] > 0 && (!(n.dot(projector_position - p) > 0) || !projector_map_ ||
-                                               !(row.clear[i] || projector_map_->lit(p, n, row.triangle[i]))))
+                    projector_map_->clear_row(row.point_xd.data(), row.point_yd.data(), row.point_zd.data(),
+                                              row.triangle.data(), hits, row.clear.data(), s_.shade_isa);
+                for (size_t i = 0; i < hits; ++i)
+                    if (row.pattern[i] > 0 && (!row.faces_projector[i] || !projector_map_ ||
+                                               !(row.clear[i] ||
+                                                 projector_map_->lit(row.point(i), row.normal(i), row.triangle[i]))))
                         row.pattern[i] = 0.0f;
-                }
                 // The room light's cosine where it reaches the point.
                 std::fill_n(row.second_cosine.begin(), hits, 0.0f);
                 if (s_.second_light) {
                     if (second_map_)
-                        second_map_->clear_row(row.point.data(), row.triangle.data(), hits, row.clear.data(),
-                                               s_.shade_isa);
+                        second_map_->clear_row(row.point_xd.data(), row.point_yd.data(), row.point_zd.data(),
+                                               row.triangle.data(), hits, row.clear.data(), s_.shade_isa);
                     for (size_t i = 0; i < hits; ++i) {
-                        const Vec3d& p = row.point[i];
-                        const Vec3d& n = row.normal[i];
+                        const Vec3d p = row.point(i), n = row.normal(i);
                         const Vec3d to_light = s_.second_light_position - p;
                         const double cosine = n.dot(to_light) / to_light.norm();
                         if (cosine > 0 && second_map_ && (row.clear[i] || second_map_->lit(p, n, row.triangle[i])))
@@ -383,7 +385,7 @@ private:
                         SurfacePoint s;
                         s.point = Vec3f(row.point_x[i], row.point_y[i], row.point_z[i]);
                         s.normal = Vec3f(row.normal_x[i], row.normal_y[i], row.normal_z[i]);
-                        s.view = (-Vec3d(ray_x[size_t(row.x[i])], ray_y, 1.0).normalized()).cast<float>();
+                        s.view = (-Vec3d(ray_x[size_t(row.x[i])], row_rays.ray_y, 1.0).normalized()).cast<float>();
                         s.pattern = row.pattern[i];
                         row.radiance[i] += specular_highlight(s, m, projector_);
                     }
@@ -400,6 +402,7 @@ private:
     const RenderSettings& s_;
     SceneTriangles triangles_;
     std::vector<Vec3d> unit_normals_;             // per triangle
+    std::vector<uint8_t> instances_;              // per triangle: its object's mask label
     std::vector<double> plane_numerators_[2];     // per camera and triangle: n.a - n.origin, a a vertex
     RasterView views_[2];
     RenderBuffers& buffers_;

@@ -12,6 +12,32 @@ namespace sgg::detail {
 
 namespace {
 
+void ray_hits_scalar(const RowRays& rays, const int* column, const uint32_t* triangle, size_t begin, size_t n,
+                     const RowPoints& out) {
+    for (size_t i = begin; i < n; ++i) {
+        const Vec3d d(rays.ray_x[column[i]], rays.ray_y, 1.0);
+        const Vec3d& unit_normal = rays.unit_normals[triangle[i]];
+        const double facing = unit_normal.dot(d);  // its sign tells which side the camera sees
+        const double z = rays.plane_numerators[triangle[i]] / facing;
+        const Vec3d normal = facing > 0 ? Vec3d(-unit_normal) : unit_normal;
+        const Vec3d point = rays.origin + z * d;
+        out.x[i] = point.x();
+        out.y[i] = point.y();
+        out.z[i] = point.z();
+        out.nx[i] = normal.x();
+        out.ny[i] = normal.y();
+        out.nz[i] = normal.z();
+        out.xf[i] = float(point.x());
+        out.yf[i] = float(point.y());
+        out.zf[i] = float(point.z());
+        out.nxf[i] = float(normal.x());
+        out.nyf[i] = float(normal.y());
+        out.nzf[i] = float(normal.z());
+        out.depth[i] = float(z);
+        out.faces_light[i] = normal.dot(rays.light - point) > 0;
+    }
+}
+
 void support_albedo_scalar(const SupportTexture& texture, const float* x, const float* y, size_t n, float* out) {
     for (size_t i = 0; i < n; ++i) out[i] = texture.at(x[i], y[i]);
 }
@@ -33,13 +59,13 @@ void diffuse_radiance_scalar(const SurfaceRow& row, size_t begin, const Projecto
     }
 }
 
-void clear_texels_scalar(const RasterView& view, const uint32_t* map, const Vec3d* points, const uint32_t* own,
-                         size_t begin, size_t n, uint8_t* clear) {
+void clear_texels_scalar(const RasterView& view, const uint32_t* map, const double* x, const double* y,
+                         const double* z, const uint32_t* own, size_t begin, size_t n, uint8_t* clear) {
     const size_t w = size_t(view.width);
     for (size_t i = begin; i < n; ++i) {
         size_t x0, y0;
         clear[i] = 0;
-        if (!texel_of(view, points[i], x0, y0)) continue;
+        if (!texel_of(view, Vec3d(x[i], y[i], z[i]), x0, y0)) continue;
         const size_t at = y0 * w + x0;
         bool all = true;
         for (size_t texel : {at, at + 1, at + w, at + w + 1}) all = all && (map[texel] == own[i] || map[texel] == kNoTriangle);
@@ -88,6 +114,59 @@ inline __m256 octave(const float* lattice, __m256 px, __m256 py) {
     const __m256 top = _mm256_add_ps(_mm256_mul_ps(v00, sx), _mm256_mul_ps(v01, tx));
     const __m256 bottom = _mm256_add_ps(_mm256_mul_ps(v10, sx), _mm256_mul_ps(v11, tx));
     return _mm256_add_ps(_mm256_mul_ps(top, sy), _mm256_mul_ps(bottom, ty));
+}
+
+// (x0 * y0 + x1 * y1) + x2 * y2: the order in which Eigen sums the dot product of double
+// 3-vectors (unlike float ones, see the float dot3 below).
+inline __m256d dot3(__m256d x0, __m256d x1, __m256d x2, __m256d y0, __m256d y1, __m256d y2) {
+    return _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(x0, y0), _mm256_mul_pd(x1, y1)), _mm256_mul_pd(x2, y2));
+}
+
+void ray_hits(const RowRays& rays, const int* column, const uint32_t* triangle, size_t n, const RowPoints& out) {
+    static_assert(sizeof(Vec3d) == 3 * sizeof(double), "normals are read as packed x, y, z triples");
+    const double* normals = rays.unit_normals->data();
+    const __m256d ox = _mm256_set1_pd(rays.origin.x()), oy = _mm256_set1_pd(rays.origin.y()),
+                  oz = _mm256_set1_pd(rays.origin.z());
+    const __m256d lx = _mm256_set1_pd(rays.light.x()), ly = _mm256_set1_pd(rays.light.y()),
+                  lz = _mm256_set1_pd(rays.light.z());
+    const __m256d ry = _mm256_set1_pd(rays.ray_y), zero = _mm256_setzero_pd(), sign = _mm256_set1_pd(-0.0);
+    const __m256d every_lane = _mm256_castsi256_pd(_mm256_set1_epi64x(-1));
+    size_t i = 0;
+    for (; i + 4 <= n; i += 4) {
+        const __m128i t = _mm_loadu_si128(reinterpret_cast<const __m128i*>(triangle + i));
+        const __m128i at = _mm_add_epi32(t, _mm_add_epi32(t, t));  // 3 t
+        // (Masked gathers with a zero source: GCC 12 warns about the plain one's undefined source.)
+        const __m256d ux = _mm256_mask_i32gather_pd(zero, normals, at, every_lane, 8);
+        const __m256d uy = _mm256_mask_i32gather_pd(zero, normals + 1, at, every_lane, 8);
+        const __m256d uz = _mm256_mask_i32gather_pd(zero, normals + 2, at, every_lane, 8);
+        const __m256d numerator = _mm256_mask_i32gather_pd(zero, rays.plane_numerators, t, every_lane, 8);
+        const __m256d rx = _mm256_mask_i32gather_pd(
+            zero, rays.ray_x, _mm_loadu_si128(reinterpret_cast<const __m128i*>(column + i)), every_lane, 8);
+        // d = (rx, ry, 1): the products with its 1 are exact, so they are left out.
+        const __m256d facing = _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(ux, rx), _mm256_mul_pd(uy, ry)), uz);
+        const __m256d z = _mm256_div_pd(numerator, facing);
+        const __m256d flip = _mm256_and_pd(_mm256_cmp_pd(facing, zero, _CMP_GT_OQ), sign);
+        const __m256d nx = _mm256_xor_pd(ux, flip), ny = _mm256_xor_pd(uy, flip), nz = _mm256_xor_pd(uz, flip);
+        const __m256d px = _mm256_add_pd(ox, _mm256_mul_pd(z, rx)), py = _mm256_add_pd(oy, _mm256_mul_pd(z, ry)),
+                      pz = _mm256_add_pd(oz, z);
+        _mm256_storeu_pd(out.x + i, px);
+        _mm256_storeu_pd(out.y + i, py);
+        _mm256_storeu_pd(out.z + i, pz);
+        _mm256_storeu_pd(out.nx + i, nx);
+        _mm256_storeu_pd(out.ny + i, ny);
+        _mm256_storeu_pd(out.nz + i, nz);
+        _mm_storeu_ps(out.xf + i, _mm256_cvtpd_ps(px));
+        _mm_storeu_ps(out.yf + i, _mm256_cvtpd_ps(py));
+        _mm_storeu_ps(out.zf + i, _mm256_cvtpd_ps(pz));
+        _mm_storeu_ps(out.nxf + i, _mm256_cvtpd_ps(nx));
+        _mm_storeu_ps(out.nyf + i, _mm256_cvtpd_ps(ny));
+        _mm_storeu_ps(out.nzf + i, _mm256_cvtpd_ps(nz));
+        _mm_storeu_ps(out.depth + i, _mm256_cvtpd_ps(z));
+        const __m256d to_light = dot3(nx, ny, nz, _mm256_sub_pd(lx, px), _mm256_sub_pd(ly, py), _mm256_sub_pd(lz, pz));
+        const int faces = _mm256_movemask_pd(_mm256_cmp_pd(to_light, zero, _CMP_GT_OQ));
+        for (int k = 0; k < 4; ++k) out.faces_light[i + size_t(k)] = uint8_t((faces >> k) & 1);
+    }
+    ray_hits_scalar(rays, column, triangle, i, n, out);
 }
 
 void support_albedo(const SupportTexture& texture, const float* x, const float* y, size_t n, float* out) {
@@ -201,10 +280,8 @@ void diffuse_radiance(const SurfaceRow& row, const Projector& projector, const R
     diffuse_radiance_scalar(row, i, projector, settings, out);
 }
 
-void clear_texels(const RasterView& view, const uint32_t* map, const Vec3d* points, const uint32_t* own, size_t n,
-                  uint8_t* clear) {
-    static_assert(sizeof(Vec3d) == 3 * sizeof(double), "points are read as packed x, y, z triples");
-    const double* xyz = points->data();
+void clear_texels(const RasterView& view, const uint32_t* map, const double* x, const double* y, const double* z,
+                  const uint32_t* own, size_t n, uint8_t* clear) {
     const __m256d ox = _mm256_set1_pd(view.origin.x()), oy = _mm256_set1_pd(view.origin.y()),
                   oz = _mm256_set1_pd(view.origin.z());
     const __m256d fx = _mm256_set1_pd(view.fx), fy = _mm256_set1_pd(view.fy), cx = _mm256_set1_pd(view.cx),
@@ -212,16 +289,13 @@ void clear_texels(const RasterView& view, const uint32_t* map, const Vec3d* poin
     const __m256d u_end = _mm256_set1_pd(double(view.width - 1)), v_end = _mm256_set1_pd(double(view.height - 1));
     const __m256d near = _mm256_set1_pd(kRasterNear), zero = _mm256_setzero_pd();
     const __m128i width = _mm_set1_epi32(view.width), none = _mm_set1_epi32(int(kNoTriangle));
-    const __m128i one = _mm_set1_epi32(1), triple = _mm_setr_epi32(0, 3, 6, 9);
+    const __m128i one = _mm_set1_epi32(1);
     const int* texels = reinterpret_cast<const int*>(map);
     size_t i = 0;
     for (; i + 4 <= n; i += 4) {
-        const __m128i at = _mm_add_epi32(_mm_set1_epi32(int(3 * i)), triple);
-        // (The masked gathers with a zero source: GCC 12 warns about the plain one's undefined source.)
-        const __m256d every_lane = _mm256_castsi256_pd(_mm256_set1_epi64x(-1));
-        const __m256d qx = _mm256_sub_pd(_mm256_mask_i32gather_pd(zero, xyz, at, every_lane, 8), ox);
-        const __m256d qy = _mm256_sub_pd(_mm256_mask_i32gather_pd(zero, xyz + 1, at, every_lane, 8), oy);
-        const __m256d qz = _mm256_sub_pd(_mm256_mask_i32gather_pd(zero, xyz + 2, at, every_lane, 8), oz);
+        const __m256d qx = _mm256_sub_pd(_mm256_loadu_pd(x + i), ox);
+        const __m256d qy = _mm256_sub_pd(_mm256_loadu_pd(y + i), oy);
+        const __m256d qz = _mm256_sub_pd(_mm256_loadu_pd(z + i), oz);
         const __m256d u = _mm256_add_pd(_mm256_div_pd(_mm256_mul_pd(fx, qx), qz), cx);
         const __m256d v = _mm256_add_pd(_mm256_div_pd(_mm256_mul_pd(fy, qy), qz), cy);
         __m256d inside = _mm256_cmp_pd(qz, near, _CMP_GT_OQ);  // texel_of's tests (false for NaN)
@@ -245,7 +319,7 @@ void clear_texels(const RasterView& view, const uint32_t* map, const Vec3d* poin
         }
         for (int k = 0; k < 4; ++k) clear[i + size_t(k)] = uint8_t((mask >> k) & 1);
     }
-    clear_texels_scalar(view, map, points, own, i, n, clear);
+    clear_texels_scalar(view, map, x, y, z, own, i, n, clear);
 }
 
 // The low 64 bits of a * b in each lane, b given as its low and high 32-bit halves.
@@ -317,6 +391,12 @@ void sensor_response(const float* radiance, uint64_t first_index, size_t n, cons
 }  // namespace avx2
 #pragma GCC pop_options
 
+void ray_hits_row(const RowRays& rays, const int* column, const uint32_t* triangle, size_t n, const RowPoints& out,
+                  ShadeIsa isa) {
+    if (isa == ShadeIsa::kAvx2) avx2::ray_hits(rays, column, triangle, n, out);
+    else ray_hits_scalar(rays, column, triangle, 0, n, out);
+}
+
 void support_albedo_row(const SupportTexture& texture, const float* x, const float* y, size_t n, float* out,
                         ShadeIsa isa) {
     if (isa == ShadeIsa::kAvx2) avx2::support_albedo(texture, x, y, n, out);
@@ -335,10 +415,10 @@ void diffuse_radiance_row(const SurfaceRow& row, const Projector& projector, con
     else diffuse_radiance_scalar(row, 0, projector, settings, out);
 }
 
-void clear_texels_row(const RasterView& view, const uint32_t* map, const Vec3d* points, const uint32_t* own,
-                      size_t n, uint8_t* clear, ShadeIsa isa) {
-    if (isa == ShadeIsa::kAvx2) avx2::clear_texels(view, map, points, own, n, clear);
-    else clear_texels_scalar(view, map, points, own, 0, n, clear);
+void clear_texels_row(const RasterView& view, const uint32_t* map, const double* x, const double* y, const double* z,
+                      const uint32_t* own, size_t n, uint8_t* clear, ShadeIsa isa) {
+    if (isa == ShadeIsa::kAvx2) avx2::clear_texels(view, map, x, y, z, own, n, clear);
+    else clear_texels_scalar(view, map, x, y, z, own, 0, n, clear);
 }
 
 void sensor_response_row(const float* radiance, uint64_t first_index, size_t n, const RenderSettings& settings,

@@ -1,7 +1,8 @@
-// The renderer's per-pixel arithmetic a row of pixels at a time: the support's texture, the
-// projector's pattern, the diffuse radiance and the sensor's response. Each exists as a plain
-// loop over the scalar function (SupportTexture::at, Projector::pattern_at,
-// diffuse_radiance, sensor_response) and in AVX2, eight pixels a step (with gathers). The AVX2 code performs the same IEEE operations in the same
+// The renderer's per-pixel arithmetic a row of pixels at a time: where the camera rays meet
+// their triangles, the support's texture, the projector's pattern, the shadow map's clear
+// case, the diffuse radiance and the sensor's response. Each exists as a plain loop over the
+// scalar arithmetic (ray_hits_scalar, SupportTexture::at, Projector::pattern_at, texel_of,
+// diffuse_radiance, sensor_response) and in AVX2, four or eight pixels a step (with gathers). The AVX2 code performs the same IEEE operations in the same
 // order (no fused multiply-add: the library builds with -ffp-contract=off), so both give
 // bit-identical results (tested) and the images do not depend on the CPU; only speed does.
 #pragma once
@@ -16,6 +17,33 @@
 #include "scene.hpp"
 
 namespace sgg::detail {
+
+// The rays of one image row that hit a triangle: ray i leaves `origin` along
+// d = (ray_x[column[i]], ray_y, 1) and meets the plane of triangle[i] at depth z (along the
+// optical axis: d has z = 1). The triangles' planes are n.p = offset with unit normals n.
+struct RowRays {
+    Vec3d origin;
+    const double* ray_x;             // per image column
+    double ray_y;
+    const Vec3d* unit_normals;       // per triangle
+    const double* plane_numerators;  // per triangle: offset - n.origin, so z = numerator / n.d
+    Vec3d light;                     // the projector's position, for faces_light
+};
+
+// Where they meet, as arrays of the row's hits: the point origin + z d and the unit normal
+// facing the camera (n, or -n where n.d > 0) in double, for the shadow tests, and in float,
+// for the shading; the depth z in float; whether the point faces the light (normal . (light
+// - point) > 0).
+struct RowPoints {
+    double *x, *y, *z, *nx, *ny, *nz;
+    float *xf, *yf, *zf, *nxf, *nyf, *nzf;
+    float* depth;
+    uint8_t* faces_light;
+};
+
+// The hits i < n of one row (their columns and triangles) into `out`.
+void ray_hits_row(const RowRays& rays, const int* column, const uint32_t* triangle, size_t n, const RowPoints& out,
+                  ShadeIsa isa);
 
 // out[i] = texture.at(x[i], y[i]) for i < n (world coordinates in metres).
 void support_albedo_row(const SupportTexture& texture, const float* x, const float* y, size_t n, float* out,
@@ -51,11 +79,11 @@ inline bool texel_of(const RasterView& view, const Vec3d& p, size_t& x0, size_t&
     return true;
 }
 
-// The shadow map's clear case for points[i] on triangles own[i], i < n: clear[i] = 1 where
-// texel_of(view, points[i]) holds and the four texels of `map` (view-sized triangle ids)
-// around it all show own[i] or no triangle, else 0.
-void clear_texels_row(const RasterView& view, const uint32_t* map, const Vec3d* points, const uint32_t* own,
-                      size_t n, uint8_t* clear, ShadeIsa isa);
+// The shadow map's clear case for the points (x[i], y[i], z[i]) on triangles own[i], i < n:
+// clear[i] = 1 where texel_of(view, point i) holds and the four texels of `map` (view-sized
+// triangle ids) around it all show own[i] or no triangle, else 0.
+void clear_texels_row(const RasterView& view, const uint32_t* map, const double* x, const double* y, const double* z,
+                      const uint32_t* own, size_t n, uint8_t* clear, ShadeIsa isa);
 
 // out[i] = sensor_response(radiance[i], first_index + i, settings) for i < n.
 void sensor_response_row(const float* radiance, uint64_t first_index, size_t n, const RenderSettings& settings,

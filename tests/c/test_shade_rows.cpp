@@ -148,9 +148,15 @@ TEST(ShadeRows, ClearTexelsRowMatchesTheScalarTestBitForBit) {
         own[i] = uint32_t(rng.uniform_int(0, 3));
     }
     points[3] = Vec3d(std::numeric_limits<double>::quiet_NaN(), 0, 1);
+    std::vector<double> x(n), y(n), z(n);
+    for (size_t i = 0; i < n; ++i) {
+        x[i] = points[i].x();
+        y[i] = points[i].y();
+        z[i] = points[i].z();
+    }
     std::vector<uint8_t> scalar(n), vector(n);
-    clear_texels_row(view, map.data(), points.data(), own.data(), n, scalar.data(), ShadeIsa::kScalar);
-    clear_texels_row(view, map.data(), points.data(), own.data(), n, vector.data(), ShadeIsa::kAvx2);
+    clear_texels_row(view, map.data(), x.data(), y.data(), z.data(), own.data(), n, scalar.data(), ShadeIsa::kScalar);
+    clear_texels_row(view, map.data(), x.data(), y.data(), z.data(), own.data(), n, vector.data(), ShadeIsa::kAvx2);
     EXPECT_EQ(scalar, vector);
     size_t clear = 0, inside = 0;
     for (size_t i = 0; i < n; ++i) {
@@ -169,6 +175,73 @@ TEST(ShadeRows, ClearTexelsRowMatchesTheScalarTestBitForBit) {
     EXPECT_GT(clear, n / 20) << "the clear case must be reached";
     EXPECT_GT(inside - clear, n / 20) << "texels of other triangles must be reached";
     EXPECT_LT(inside, n - n / 20) << "points outside the map must be reached";
+}
+
+TEST(ShadeRows, RayHitsRowMatchesTheScalarIntersectionBitForBit) {
+    REQUIRE_AVX2();
+    Rng rng(16);
+    // Triangles' planes at random orientations (both sides towards the camera), a row of
+    // columns with their rays, and the hits of a few of them.
+    const size_t triangles = 500, width = 640, n = 1003;  // a tail after the 4-wide steps
+    std::vector<Vec3d> normals(triangles);
+    std::vector<double> numerators(triangles), offsets(triangles);
+    const Vec3d origin(0.05, 0, 0);
+    for (size_t t = 0; t < triangles; ++t) {
+        normals[t] = Vec3d(rng.normal(), rng.normal(), rng.normal()).normalized();
+        if (t == 7) normals[t] = Vec3d(1, 0, 0);  // a plane the rays of column 0 run along: n.d = 0
+        offsets[t] = normals[t].dot(Vec3d(rng.uniform(-0.3, 0.3), rng.uniform(-0.2, 0.2), rng.uniform(0.4, 1.2)));
+        numerators[t] = offsets[t] - normals[t].dot(origin);
+    }
+    std::vector<double> ray_x(width);
+    for (size_t x = 0; x < width; ++x) ray_x[x] = (double(x) - 319.5) / 540.0;
+    ray_x[0] = 0.0;
+    std::vector<int> column(n);
+    std::vector<uint32_t> triangle(n);
+    for (size_t i = 0; i < n; ++i) {
+        column[i] = int(rng.uniform_int(0, int64_t(width) - 1));
+        triangle[i] = uint32_t(rng.uniform_int(0, int64_t(triangles) - 1));
+    }
+    column[5] = 0;
+    triangle[5] = 7;
+    const RowRays rays{origin, ray_x.data(), -0.21, normals.data(), numerators.data(), Vec3d(0.03, -0.01, 0.0)};
+    struct Points {
+        explicit Points(size_t n) : d(6, std::vector<double>(n)), f(7, std::vector<float>(n)), faces(n) {}
+        std::vector<std::vector<double>> d;
+        std::vector<std::vector<float>> f;
+        std::vector<uint8_t> faces;
+        RowPoints view() {
+            return {d[0].data(), d[1].data(), d[2].data(), d[3].data(), d[4].data(), d[5].data(), f[0].data(),
+                    f[1].data(), f[2].data(), f[3].data(), f[4].data(), f[5].data(), f[6].data(), faces.data()};
+        }
+    } scalar(n), vector(n);
+    ray_hits_row(rays, column.data(), triangle.data(), n, scalar.view(), ShadeIsa::kScalar);
+    ray_hits_row(rays, column.data(), triangle.data(), n, vector.view(), ShadeIsa::kAvx2);
+    for (int k = 0; k < 6; ++k)
+        EXPECT_EQ(std::memcmp(scalar.d[size_t(k)].data(), vector.d[size_t(k)].data(), n * sizeof(double)), 0) << k;
+    for (int k = 0; k < 7; ++k) EXPECT_TRUE(bits_equal(scalar.f[size_t(k)], vector.f[size_t(k)])) << k;
+    EXPECT_EQ(scalar.faces, vector.faces);
+    // What the scalar row computes: the point on the ray and on the plane, the normal facing
+    // the camera, the depth.
+    size_t flipped = 0, facing_light = 0;
+    for (size_t i = 0; i < n; ++i) {
+        if (i == 5) continue;
+        const Vec3d p(scalar.d[0][i], scalar.d[1][i], scalar.d[2][i]), normal(scalar.d[3][i], scalar.d[4][i], scalar.d[5][i]);
+        const Vec3d d(ray_x[size_t(column[i])], -0.21, 1.0);
+        if (!(std::abs(p.z() - origin.z()) < 1e3)) continue;  // a plane nearly along the ray
+        EXPECT_NEAR(normals[triangle[i]].dot(p), offsets[triangle[i]], 1e-9 * std::max(1.0, p.norm())) << i;
+        EXPECT_LT((p - origin - (p.z() - origin.z()) * d).norm(), 1e-9 * std::max(1.0, p.norm())) << i;
+        EXPECT_LE(normal.dot(d), 0.0) << i;
+        EXPECT_NEAR(std::abs(normal.dot(normals[triangle[i]])), 1.0, 1e-12) << i;
+        EXPECT_EQ(scalar.f[6][i], float(p.z() - origin.z())) << i;
+        flipped += normal.dot(normals[triangle[i]]) < 0;
+        facing_light += scalar.faces[i];
+        EXPECT_EQ(scalar.faces[i], normal.dot(rays.light - p) > 0) << i;
+    }
+    EXPECT_GT(flipped, n / 5) << "both sides of the planes must face the camera";
+    EXPECT_LT(flipped, n - n / 5);
+    EXPECT_GT(facing_light, n / 20);
+    EXPECT_LT(facing_light, n - n / 20);
+    EXPECT_FALSE(std::isfinite(scalar.d[2][5])) << "a ray along its plane meets it nowhere";
 }
 
 TEST(ShadeRows, SensorRowMatchesTheSensorResponseBitForBit) {

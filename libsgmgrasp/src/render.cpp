@@ -147,9 +147,13 @@ public:
         }
         unit_normals_.resize(triangles_.size());
         instances_.resize(triangles_.size());
+        surfaces_.resize(triangles_.size());
         for (auto& numerators : plane_numerators_) numerators.resize(triangles_.size());
         for (size_t t = 0; t < triangles_.size(); ++t) {
-            instances_[t] = uint8_t(scene_.instance_of(triangles_.geometry[t]));
+            const unsigned g = triangles_.geometry[t];
+            instances_[t] = uint8_t(scene_.instance_of(g));
+            surfaces_[t] = {materials_.by_geometry[g].albedo, bool(materials_.textured_support[g]),
+                            materials_.by_geometry[g].specular > kMinSpecular};
             const Vec3d& n = triangles_.normal[t];
             unit_normals_[t] = n / n.norm();  // the rasteriser drew no degenerate triangle
             const double plane_offset = unit_normals_[t].dot(triangles_.a[t]);
@@ -323,12 +327,17 @@ private:
                     hits += t != kNoTriangle;
                 }
                 ray_hits_row(row_rays, row.x.data(), row.triangle.data(), hits, row.points(), s_.shade_isa);
-                if (out)
+                if (out) {
+                    float* depth = out->depth_gt.data() + row_start;
+                    uint8_t* mask = out->mask.data() + row_start;
+                    const int* x = row.x.data();
+                    const uint32_t* triangle = row.triangle.data();
+                    const uint8_t* instances = instances_.data();
                     for (size_t i = 0; i < hits; ++i) {
-                        const size_t pixel = row_start + size_t(row.x[i]);
-                        out->depth_gt[pixel] = row.depth[i];
-                        out->mask[pixel] = instances_[row.triangle[i]];
+                        depth[x[i]] = row.depth[i];
+                        mask[x[i]] = instances[triangle[i]];
                     }
+                }
                 if (!radiance) continue;
                 // The projector's pattern at each point, then where the point faces away from
                 // the projector or lies in the shadow of something nearer to it.
@@ -359,9 +368,9 @@ private:
                 // The albedo: the material's, or the support's texture at the point's world x, y.
                 size_t textured = 0;
                 for (size_t i = 0; i < hits; ++i) {
-                    const unsigned g = triangles_.geometry[row.triangle[i]];
-                    if (!materials_.textured_support[g]) {
-                        row.albedo[i] = materials_.by_geometry[g].albedo;
+                    const TriangleSurface& surface = surfaces_[row.triangle[i]];
+                    if (!surface.textured) {
+                        row.albedo[i] = surface.albedo;
                         continue;
                     }
                     const Vec3f w = materials_.world_from_camera * Vec3f(row.point_x[i], row.point_y[i], row.point_z[i]);
@@ -380,8 +389,8 @@ private:
                 for (size_t i = 0; i < hits; ++i) {
                     // Only specular materials have a highlight, and only it reads the view
                     // direction (a square root and three divisions).
-                    const Material& m = materials_.by_geometry[triangles_.geometry[row.triangle[i]]];
-                    if (m.specular > kMinSpecular && row.pattern[i] > 0) {
+                    if (surfaces_[row.triangle[i]].specular && row.pattern[i] > 0) {
+                        const Material& m = materials_.by_geometry[triangles_.geometry[row.triangle[i]]];
                         SurfacePoint s;
                         s.point = Vec3f(row.point_x[i], row.point_y[i], row.point_z[i]);
                         s.normal = Vec3f(row.normal_x[i], row.normal_y[i], row.normal_z[i]);
@@ -389,9 +398,14 @@ private:
                         s.pattern = row.pattern[i];
                         row.radiance[i] += specular_highlight(s, m, projector_);
                     }
-                    float& pixel = radiance[row_start + size_t(row.x[i])];
-                    pixel = first_pass ? row.radiance[i] : pixel + row.radiance[i];
                 }
+                float* pixels = radiance + row_start;
+                const int* x = row.x.data();
+                const float* hit_radiance = row.radiance.data();
+                if (first_pass)
+                    for (size_t i = 0; i < hits; ++i) pixels[x[i]] = hit_radiance[i];
+                else
+                    for (size_t i = 0; i < hits; ++i) pixels[x[i]] += hit_radiance[i];
             }
         });
     }
@@ -403,6 +417,13 @@ private:
     SceneTriangles triangles_;
     std::vector<Vec3d> unit_normals_;             // per triangle
     std::vector<uint8_t> instances_;              // per triangle: its object's mask label
+    // What the shading needs of each triangle's material, looked up once per triangle.
+    struct TriangleSurface {
+        float albedo;   // the material's (unless textured)
+        bool textured;  // it takes the support's texture instead
+        bool specular;  // it has a highlight
+    };
+    std::vector<TriangleSurface> surfaces_;
     std::vector<double> plane_numerators_[2];     // per camera and triangle: n.a - n.origin, a a vertex
     RasterView views_[2];
     RenderBuffers& buffers_;

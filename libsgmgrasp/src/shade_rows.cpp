@@ -122,7 +122,8 @@ inline __m256d dot3(__m256d x0, __m256d x1, __m256d x2, __m256d y0, __m256d y1, 
     return _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(x0, y0), _mm256_mul_pd(x1, y1)), _mm256_mul_pd(x2, y2));
 }
 
-void ray_hits(const RowRays& rays, const int* column, const uint32_t* triangle, size_t n, const RowPoints& out) {
+void ray_hits(const RowRays& rays, const int* column, const uint32_t* triangle, size_t n, const RowPoints& points) {
+    const RowPoints out = points;  // a local copy: the byte stores below could alias the caller's pointers
     static_assert(sizeof(Vec3d) == 3 * sizeof(double), "normals are read as packed x, y, z triples");
     const double* normals = rays.unit_normals->data();
     const __m256d ox = _mm256_set1_pd(rays.origin.x()), oy = _mm256_set1_pd(rays.origin.y()),
@@ -133,15 +134,29 @@ void ray_hits(const RowRays& rays, const int* column, const uint32_t* triangle, 
     const __m256d every_lane = _mm256_castsi256_pd(_mm256_set1_epi64x(-1));
     size_t i = 0;
     for (; i + 4 <= n; i += 4) {
+        // Neighbouring hits mostly share a triangle and are neighbouring columns: then
+        // broadcasts and a plain load replace the gathers.
         const __m128i t = _mm_loadu_si128(reinterpret_cast<const __m128i*>(triangle + i));
-        const __m128i at = _mm_add_epi32(t, _mm_add_epi32(t, t));  // 3 t
-        // (Masked gathers with a zero source: GCC 12 warns about the plain one's undefined source.)
-        const __m256d ux = _mm256_mask_i32gather_pd(zero, normals, at, every_lane, 8);
-        const __m256d uy = _mm256_mask_i32gather_pd(zero, normals + 1, at, every_lane, 8);
-        const __m256d uz = _mm256_mask_i32gather_pd(zero, normals + 2, at, every_lane, 8);
-        const __m256d numerator = _mm256_mask_i32gather_pd(zero, rays.plane_numerators, t, every_lane, 8);
-        const __m256d rx = _mm256_mask_i32gather_pd(
-            zero, rays.ray_x, _mm_loadu_si128(reinterpret_cast<const __m128i*>(column + i)), every_lane, 8);
+        __m256d ux, uy, uz, numerator;
+        if (_mm_movemask_epi8(_mm_cmpeq_epi32(t, _mm_shuffle_epi32(t, 0))) == 0xFFFF) {
+            const Vec3d& u = rays.unit_normals[triangle[i]];
+            ux = _mm256_set1_pd(u.x());
+            uy = _mm256_set1_pd(u.y());
+            uz = _mm256_set1_pd(u.z());
+            numerator = _mm256_set1_pd(rays.plane_numerators[triangle[i]]);
+        } else {
+            const __m128i at = _mm_add_epi32(t, _mm_add_epi32(t, t));  // 3 t
+            // (Masked gathers with a zero source: GCC 12 warns about the plain one's undefined source.)
+            ux = _mm256_mask_i32gather_pd(zero, normals, at, every_lane, 8);
+            uy = _mm256_mask_i32gather_pd(zero, normals + 1, at, every_lane, 8);
+            uz = _mm256_mask_i32gather_pd(zero, normals + 2, at, every_lane, 8);
+            numerator = _mm256_mask_i32gather_pd(zero, rays.plane_numerators, t, every_lane, 8);
+        }
+        const __m128i columns = _mm_loadu_si128(reinterpret_cast<const __m128i*>(column + i));
+        const __m128i run = _mm_add_epi32(_mm_set1_epi32(column[i]), _mm_setr_epi32(0, 1, 2, 3));
+        const __m256d rx = _mm_movemask_epi8(_mm_cmpeq_epi32(columns, run)) == 0xFFFF
+                               ? _mm256_loadu_pd(rays.ray_x + column[i])
+                               : _mm256_mask_i32gather_pd(zero, rays.ray_x, columns, every_lane, 8);
         // d = (rx, ry, 1): the products with its 1 are exact, so they are left out.
         const __m256d facing = _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(ux, rx), _mm256_mul_pd(uy, ry)), uz);
         const __m256d z = _mm256_div_pd(numerator, facing);
@@ -163,8 +178,10 @@ void ray_hits(const RowRays& rays, const int* column, const uint32_t* triangle, 
         _mm_storeu_ps(out.nzf + i, _mm256_cvtpd_ps(nz));
         _mm_storeu_ps(out.depth + i, _mm256_cvtpd_ps(z));
         const __m256d to_light = dot3(nx, ny, nz, _mm256_sub_pd(lx, px), _mm256_sub_pd(ly, py), _mm256_sub_pd(lz, pz));
-        const int faces = _mm256_movemask_pd(_mm256_cmp_pd(to_light, zero, _CMP_GT_OQ));
-        for (int k = 0; k < 4; ++k) out.faces_light[i + size_t(k)] = uint8_t((faces >> k) & 1);
+        // The four flags as bytes 0/1, stored at once.
+        const uint32_t faces = uint32_t(_mm256_movemask_pd(_mm256_cmp_pd(to_light, zero, _CMP_GT_OQ)));
+        const uint32_t bytes = (faces & 1u) | (faces & 2u) << 7 | (faces & 4u) << 14 | (faces & 8u) << 21;
+        std::memcpy(out.faces_light + i, &bytes, 4);
     }
     ray_hits_scalar(rays, column, triangle, i, n, out);
 }

@@ -195,11 +195,19 @@ TEST(ShadeRows, RayHitsRowMatchesTheScalarIntersectionBitForBit) {
     std::vector<double> ray_x(width);
     for (size_t x = 0; x < width; ++x) ray_x[x] = (double(x) - 319.5) / 540.0;
     ray_x[0] = 0.0;
+    // Runs of neighbouring columns on one triangle, as in an image (the kernel's fast case),
+    // between scattered columns and triangles.
     std::vector<int> column(n);
     std::vector<uint32_t> triangle(n);
-    for (size_t i = 0; i < n; ++i) {
-        column[i] = int(rng.uniform_int(0, int64_t(width) - 1));
-        triangle[i] = uint32_t(rng.uniform_int(0, int64_t(triangles) - 1));
+    for (size_t i = 0; i < n;) {
+        const size_t run = std::min(n - i, size_t(rng.uniform_int(1, 12)));
+        const bool same = rng.uniform(0.0, 1.0) < 0.5;
+        const int start = int(rng.uniform_int(0, int64_t(width) - 12));
+        const uint32_t t = uint32_t(rng.uniform_int(0, int64_t(triangles) - 1));
+        for (size_t k = 0; k < run; ++k, ++i) {
+            column[i] = same ? start + int(k) : int(rng.uniform_int(0, int64_t(width) - 1));
+            triangle[i] = same ? t : uint32_t(rng.uniform_int(0, int64_t(triangles) - 1));
+        }
     }
     column[5] = 0;
     triangle[5] = 7;

@@ -44,6 +44,11 @@ TEST(ShadeRows, SupportAlbedoRowMatchesTheTextureBitForBit) {
             x[i] = float(rng.uniform(-reach, reach));
             y[i] = float(rng.uniform(-reach, reach));
         }
+        if (t >= 3)  // an image row: neighbours mostly in one lattice cell, now and then across an edge
+            for (size_t i = 0; i < n; ++i) {
+                x[i] = float(-0.3 + double(i) * texture.cell_m / 7.0);
+                y[i] = float(0.2 + double(i) * texture.cell_m / 40.0);
+            }
         x[0] = y[0] = 0.0f;
         x[1] = -0.0f;
         std::vector<float> scalar(n), vector(n);

@@ -308,6 +308,7 @@ void clear_texels(const RasterView& view, const uint32_t* map, const double* x, 
     const __m128i width = _mm_set1_epi32(view.width), none = _mm_set1_epi32(int(kNoTriangle));
     const __m128i one = _mm_set1_epi32(1);
     const int* texels = reinterpret_cast<const int*>(map);
+    const size_t map_size = size_t(view.width) * size_t(view.height);
     size_t i = 0;
     for (; i + 4 <= n; i += 4) {
         const __m256d qx = _mm256_sub_pd(_mm256_loadu_pd(x + i), ox);
@@ -327,11 +328,31 @@ void clear_texels(const RasterView& view, const uint32_t* map, const double* x, 
             const __m128i y0 = _mm256_cvttpd_epi32(_mm256_and_pd(v, inside));
             const __m128i top = _mm_add_epi32(_mm_mullo_epi32(y0, width), x0), bottom = _mm_add_epi32(top, width);
             const __m128i mine = _mm_loadu_si128(reinterpret_cast<const __m128i*>(own + i));
-            __m128i all = _mm_set1_epi32(-1);
-            for (const __m128i texel : {top, _mm_add_epi32(top, one), bottom, _mm_add_epi32(bottom, one)}) {
-                const __m128i t = _mm_i32gather_epi32(texels, texel, 4);
-                all = _mm_and_si128(all, _mm_or_si128(_mm_cmpeq_epi32(t, mine), _mm_cmpeq_epi32(t, none)));
+            __m128i around[4];
+            // Neighbouring points mostly project a texel or so apart on one row of the map:
+            // where the four lie within 7 texels of the first, two rows of 8 texels loaded
+            // from the map and permuted replace the four gathers.
+            const int first = _mm_cvtsi128_si32(top);
+            const __m128i offset = _mm_sub_epi32(top, _mm_set1_epi32(first));
+            const bool window = mask == 0xF && size_t(first) + size_t(view.width) + 8 <= map_size &&
+                                _mm_movemask_epi8(_mm_cmpeq_epi32(_mm_min_epu32(offset, _mm_set1_epi32(6)), offset)) == 0xFFFF;
+            if (window) {
+                const __m256i at = _mm256_castsi128_si256(offset), next = _mm256_castsi128_si256(_mm_add_epi32(offset, one));
+                const __m256i upper = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(texels + first));
+                const __m256i lower = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(texels + first + view.width));
+                around[0] = _mm256_castsi256_si128(_mm256_permutevar8x32_epi32(upper, at));
+                around[1] = _mm256_castsi256_si128(_mm256_permutevar8x32_epi32(upper, next));
+                around[2] = _mm256_castsi256_si128(_mm256_permutevar8x32_epi32(lower, at));
+                around[3] = _mm256_castsi256_si128(_mm256_permutevar8x32_epi32(lower, next));
+            } else {
+                around[0] = _mm_i32gather_epi32(texels, top, 4);
+                around[1] = _mm_i32gather_epi32(texels, _mm_add_epi32(top, one), 4);
+                around[2] = _mm_i32gather_epi32(texels, bottom, 4);
+                around[3] = _mm_i32gather_epi32(texels, _mm_add_epi32(bottom, one), 4);
             }
+            __m128i all = _mm_set1_epi32(-1);
+            for (const __m128i t : around)
+                all = _mm_and_si128(all, _mm_or_si128(_mm_cmpeq_epi32(t, mine), _mm_cmpeq_epi32(t, none)));
             mask &= _mm_movemask_ps(_mm_castsi128_ps(all));
         }
         for (int k = 0; k < 4; ++k) clear[i + size_t(k)] = uint8_t((mask >> k) & 1);

@@ -153,6 +153,17 @@ TEST(ShadeRows, ClearTexelsRowMatchesTheScalarTestBitForBit) {
         own[i] = uint32_t(rng.uniform_int(0, 3));
     }
     points[3] = Vec3d(std::numeric_limits<double>::quiet_NaN(), 0, 1);
+    // The second half: rows of an image, neighbours about a texel apart (the kernel's
+    // window case), one of them on the map's last two rows (where the window would run
+    // past the map's end).
+    for (size_t i = n / 2; i < n; ++i) {
+        const size_t k = i - n / 2, per_row = 140;
+        const double v = k / per_row == 0 ? 79.5 : 5.0 + 17.3 * double(k / per_row);  // map rows
+        const double z = 1.0 + 0.02 * double(k / per_row);
+        const double u = -5.0 + 0.93 * double(k % per_row);  // map columns, from before its left edge
+        const double qz = z - view.origin.z();
+        points[i] = Vec3d(view.origin.x() + (u - view.cx) * qz / view.fx, view.origin.y() + (v - view.cy) * qz / view.fy, z);
+    }
     std::vector<double> x(n), y(n), z(n);
     for (size_t i = 0; i < n; ++i) {
         x[i] = points[i].x();

@@ -19,8 +19,6 @@ constexpr int kBandRows = 8;  // rows per parallel shading task
 // A shadow test starts this far off the surface (along its normal, towards the light) and
 // ends this fraction short of the light, as a shadow ray would, to avoid self-hits.
 constexpr double kShadowEpsilon = 1e-4;
-// Materials with a specular coefficient at most this are matte: no highlight is computed.
-constexpr float kMinSpecular = 1e-3f;
 // Shadow maps have about the cameras' angular resolution, and at most this many times
 // their pixel count (a light far to the side sees the stereo pair's frustum small).
 constexpr double kShadowMapMaxPixelRatio = 4.0;
@@ -272,6 +270,11 @@ private:
                 v->resize(w);
             for (auto* v : {&faces_projector, &clear}) v->resize(w);
             texture_hit.resize(w);
+            for (auto* v : {&shiny_x, &shiny_y, &shiny_z, &shiny_nx, &shiny_ny, &shiny_nz, &shiny_pattern,
+                            &shiny_specular, &shiny_exponent, &highlight})
+                v->resize(w);
+            shiny_ray_x.resize(w);
+            shiny_hit.resize(w);
         }
         std::vector<int> x;
         std::vector<uint32_t> triangle;
@@ -283,6 +286,11 @@ private:
         // The hits on the textured support: their world x, y and texture albedo.
         std::vector<float> texture_x, texture_y, texture_albedo;
         std::vector<size_t> texture_hit;
+        // The lit hits on specular materials (HighlightRow) and their highlights.
+        std::vector<float> shiny_x, shiny_y, shiny_z, shiny_nx, shiny_ny, shiny_nz, shiny_pattern, shiny_specular,
+            shiny_exponent, highlight;
+        std::vector<double> shiny_ray_x;
+        std::vector<size_t> shiny_hit;
         std::vector<uint8_t> faces_projector;  // the point's normal faces the projector
         std::vector<uint8_t> clear;  // a light's shadow map shows the hit clear (ShadowMap::clear_row)
 
@@ -386,18 +394,32 @@ private:
                                           row.normal_x.data(), row.normal_y.data(), row.normal_z.data(),
                                           row.pattern.data(), row.second_cosine.data(), row.albedo.data(), hits};
                 diffuse_radiance_row(surfaces, projector_, s_, row.radiance.data(), s_.shade_isa);
+                // Only specular materials have a highlight, and only where the dots reach.
+                size_t shiny = 0;
                 for (size_t i = 0; i < hits; ++i) {
-                    // Only specular materials have a highlight, and only it reads the view
-                    // direction (a square root and three divisions).
-                    if (surfaces_[row.triangle[i]].specular && row.pattern[i] > 0) {
-                        const Material& m = materials_.by_geometry[triangles_.geometry[row.triangle[i]]];
-                        SurfacePoint s;
-                        s.point = Vec3f(row.point_x[i], row.point_y[i], row.point_z[i]);
-                        s.normal = Vec3f(row.normal_x[i], row.normal_y[i], row.normal_z[i]);
-                        s.view = (-Vec3d(ray_x[size_t(row.x[i])], row_rays.ray_y, 1.0).normalized()).cast<float>();
-                        s.pattern = row.pattern[i];
-                        row.radiance[i] += specular_highlight(s, m, projector_);
-                    }
+                    if (!surfaces_[row.triangle[i]].specular || !(row.pattern[i] > 0)) continue;
+                    const Material& m = materials_.by_geometry[triangles_.geometry[row.triangle[i]]];
+                    row.shiny_x[shiny] = row.point_x[i];
+                    row.shiny_y[shiny] = row.point_y[i];
+                    row.shiny_z[shiny] = row.point_z[i];
+                    row.shiny_nx[shiny] = row.normal_x[i];
+                    row.shiny_ny[shiny] = row.normal_y[i];
+                    row.shiny_nz[shiny] = row.normal_z[i];
+                    row.shiny_ray_x[shiny] = ray_x[size_t(row.x[i])];
+                    row.shiny_pattern[shiny] = row.pattern[i];
+                    row.shiny_specular[shiny] = m.specular;
+                    row.shiny_exponent[shiny] = m.specular_exponent;
+                    row.shiny_hit[shiny++] = i;
+                }
+                if (shiny) {
+                    const HighlightRow highlights{row.shiny_x.data(),       row.shiny_y.data(),
+                                                  row.shiny_z.data(),       row.shiny_nx.data(),
+                                                  row.shiny_ny.data(),      row.shiny_nz.data(),
+                                                  row.shiny_ray_x.data(),   row_rays.ray_y,
+                                                  row.shiny_pattern.data(), row.shiny_specular.data(),
+                                                  row.shiny_exponent.data(), shiny};
+                    specular_row(highlights, projector_, row.highlight.data(), s_.shade_isa);
+                    for (size_t k = 0; k < shiny; ++k) row.radiance[row.shiny_hit[k]] += row.highlight[k];
                 }
                 float* pixels = radiance + row_start;
                 const int* x = row.x.data();

@@ -27,6 +27,8 @@ namespace sgg::detail {
 // camera height (the sensor's auto exposure scales it with the squared height).
 constexpr double kReferenceDistanceM = 0.5;
 constexpr float kReferenceDistance2 = float(kReferenceDistanceM * kReferenceDistanceM);
+// Materials with a specular coefficient at most this are matte: no highlight is computed.
+constexpr float kMinSpecular = 1e-3f;
 
 struct RenderSettings {
     Intrinsics intrinsics;

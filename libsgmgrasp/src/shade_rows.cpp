@@ -59,6 +59,20 @@ void diffuse_radiance_scalar(const SurfaceRow& row, size_t begin, const Projecto
     }
 }
 
+void specular_scalar(const HighlightRow& row, size_t begin, const Projector& projector, float* out) {
+    for (size_t i = begin; i < row.n; ++i) {
+        SurfacePoint s;
+        s.point = Vec3f(row.x[i], row.y[i], row.z[i]);
+        s.normal = Vec3f(row.nx[i], row.ny[i], row.nz[i]);
+        s.view = (-Vec3d(row.ray_x[i], row.ray_y, 1.0).normalized()).cast<float>();
+        s.pattern = row.pattern[i];
+        Material m;
+        m.specular = row.specular[i];
+        m.specular_exponent = row.exponent[i];
+        out[i] = specular_highlight(s, m, projector);
+    }
+}
+
 void clear_texels_scalar(const RasterView& view, const uint32_t* map, const double* x, const double* y,
                          const double* z, const uint32_t* own, size_t begin, size_t n, uint8_t* clear) {
     const size_t w = size_t(view.width);
@@ -297,6 +311,67 @@ void diffuse_radiance(const SurfaceRow& row, const Projector& projector, const R
     diffuse_radiance_scalar(row, i, projector, settings, out);
 }
 
+// v / sqrt(v.v) where v.v > 0, else v: Eigen's normalized() for float 3-vectors.
+inline void normalise3(__m256& x, __m256& y, __m256& z) {
+    const __m256 norm2 = dot3(x, y, z, x, y, z);
+    const __m256 root = _mm256_sqrt_ps(norm2);
+    const __m256 positive = _mm256_cmp_ps(norm2, _mm256_setzero_ps(), _CMP_GT_OQ);
+    x = _mm256_blendv_ps(x, _mm256_div_ps(x, root), positive);
+    y = _mm256_blendv_ps(y, _mm256_div_ps(y, root), positive);
+    z = _mm256_blendv_ps(z, _mm256_div_ps(z, root), positive);
+}
+
+// -(ray_x[i], ray_y, 1) normalised in double, as float, for the four rays at ray_x.
+inline void view_directions(const double* ray_x, __m256d ry, __m128& vx, __m128& vy, __m128& vz) {
+    const __m256d rx = _mm256_loadu_pd(ray_x), one = _mm256_set1_pd(1.0);
+    // (x x + y y) + z z: Eigen's order for double 3-vectors (see the double dot3 above).
+    const __m256d norm2 = _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(rx, rx), _mm256_mul_pd(ry, ry)), one);
+    const __m256d root = _mm256_sqrt_pd(norm2), sign = _mm256_set1_pd(-0.0);  // norm2 >= 1: no zero test
+    vx = _mm256_cvtpd_ps(_mm256_xor_pd(_mm256_div_pd(rx, root), sign));
+    vy = _mm256_cvtpd_ps(_mm256_xor_pd(_mm256_div_pd(ry, root), sign));
+    vz = _mm256_cvtpd_ps(_mm256_xor_pd(_mm256_div_pd(one, root), sign));
+}
+
+void specular(const HighlightRow& row, const Projector& projector, float* out) {
+    const Vec3f& position = projector.position();
+    const __m256 ox = _mm256_set1_ps(position.x()), oy = _mm256_set1_ps(position.y()), oz = _mm256_set1_ps(position.z());
+    const __m256 power = _mm256_set1_ps(float(projector.power())), reference2 = _mm256_set1_ps(kReferenceDistance2);
+    const __m256 zero = _mm256_setzero_ps(), min_specular = _mm256_set1_ps(kMinSpecular);
+    const __m256d ry = _mm256_set1_pd(row.ray_y);
+    size_t i = 0;
+    for (; i + 8 <= row.n; i += 8) {
+        const __m256 px = _mm256_loadu_ps(row.x + i), py = _mm256_loadu_ps(row.y + i), pz = _mm256_loadu_ps(row.z + i);
+        const __m256 pattern = _mm256_loadu_ps(row.pattern + i), strength = _mm256_loadu_ps(row.specular + i);
+        // projector_light
+        __m256 lx = _mm256_sub_ps(ox, px), ly = _mm256_sub_ps(oy, py), lz = _mm256_sub_ps(oz, pz);
+        const __m256 dist2 = dot3(lx, ly, lz, lx, ly, lz);
+        const __m256 root = _mm256_sqrt_ps(dist2);
+        lx = _mm256_div_ps(lx, root);
+        ly = _mm256_div_ps(ly, root);
+        lz = _mm256_div_ps(lz, root);
+        const __m256 irradiance = _mm256_div_ps(_mm256_mul_ps(_mm256_mul_ps(power, pattern), reference2), dist2);
+        // The half vector between the light and the view.
+        __m128 v[2][3];
+        view_directions(row.ray_x + i, ry, v[0][0], v[0][1], v[0][2]);
+        view_directions(row.ray_x + i + 4, ry, v[1][0], v[1][1], v[1][2]);
+        __m256 hx = _mm256_add_ps(lx, _mm256_set_m128(v[1][0], v[0][0]));
+        __m256 hy = _mm256_add_ps(ly, _mm256_set_m128(v[1][1], v[0][1]));
+        __m256 hz = _mm256_add_ps(lz, _mm256_set_m128(v[1][2], v[0][2]));
+        normalise3(hx, hy, hz);
+        const __m256 cosine = _mm256_max_ps(dot3(_mm256_loadu_ps(row.nx + i), _mm256_loadu_ps(row.ny + i),
+                                                 _mm256_loadu_ps(row.nz + i), hx, hy, hz),
+                                            zero);
+        alignas(32) float base[8], raised[8];
+        _mm256_store_ps(base, cosine);
+        for (int k = 0; k < 8; ++k) raised[k] = std::pow(base[k], row.exponent[i + size_t(k)]);
+        const __m256 highlight = _mm256_mul_ps(_mm256_mul_ps(strength, irradiance), _mm256_load_ps(raised));
+        const __m256 shaded =
+            _mm256_and_ps(_mm256_cmp_ps(pattern, zero, _CMP_GT_OQ), _mm256_cmp_ps(strength, min_specular, _CMP_GT_OQ));
+        _mm256_storeu_ps(out + i, _mm256_and_ps(highlight, shaded));
+    }
+    specular_scalar(row, i, projector, out);
+}
+
 void clear_texels(const RasterView& view, const uint32_t* map, const double* x, const double* y, const double* z,
                   const uint32_t* own, size_t n, uint8_t* clear) {
     const __m256d ox = _mm256_set1_pd(view.origin.x()), oy = _mm256_set1_pd(view.origin.y()),
@@ -451,6 +526,11 @@ void diffuse_radiance_row(const SurfaceRow& row, const Projector& projector, con
                           float* out, ShadeIsa isa) {
     if (isa == ShadeIsa::kAvx2) avx2::diffuse_radiance(row, projector, settings, out);
     else diffuse_radiance_scalar(row, 0, projector, settings, out);
+}
+
+void specular_row(const HighlightRow& row, const Projector& projector, float* out, ShadeIsa isa) {
+    if (isa == ShadeIsa::kAvx2) avx2::specular(row, projector, out);
+    else specular_scalar(row, 0, projector, out);
 }
 
 void clear_texels_row(const RasterView& view, const uint32_t* map, const double* x, const double* y, const double* z,

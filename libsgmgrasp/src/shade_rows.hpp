@@ -65,6 +65,22 @@ struct SurfaceRow {
 void diffuse_radiance_row(const SurfaceRow& row, const Projector& projector, const RenderSettings& settings,
                           float* out, ShadeIsa isa);
 
+// n visible points of specular materials, as arrays: what specular_highlight reads.
+struct HighlightRow {
+    const float *x, *y, *z;     // the point, left camera frame
+    const float *nx, *ny, *nz;  // its unit normal, facing the camera
+    const double* ray_x;        // its camera ray (ray_x[i], ray_y, 1): the view direction is its reverse
+    double ray_y;
+    const float* pattern;                 // as in SurfacePoint
+    const float *specular, *exponent;     // its material's
+    size_t n;
+};
+
+// out[i] = specular_highlight(point i, its material, projector) for i < row.n, the view
+// direction being the camera ray's, normalised in double (as the renderer sets
+// SurfacePoint::view). The AVX2 row calls std::pow lane by lane: the power is libm's either way.
+void specular_row(const HighlightRow& row, const Projector& projector, float* out, ShadeIsa isa);
+
 // Where p (left camera frame) projects into `view`'s texels: false behind the view or where
 // the four texels around the projection are not all inside; else (x0, y0), the top left of
 // the four. The shadow map's test (render.cpp) and clear_texels_row share it.

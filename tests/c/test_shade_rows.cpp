@@ -268,6 +268,59 @@ TEST(ShadeRows, RayHitsRowMatchesTheScalarIntersectionBitForBit) {
     EXPECT_FALSE(std::isfinite(scalar.d[2][5])) << "a ray along its plane meets it nowhere";
 }
 
+TEST(ShadeRows, SpecularRowMatchesTheHighlightBitForBit) {
+    REQUIRE_AVX2();
+    const Projector projector(0x5eed, 0.5, 2.5, Vec3d(0.03, 0, 0), 540.0, 640, 480, 1.3);
+    Rng rng(17);
+    const size_t n = 2005;  // a tail after the 8-wide steps
+    std::vector<float> x(n), y(n), z(n), nx(n), ny(n), nz(n), pattern(n), specular(n), exponent(n);
+    std::vector<double> ray_x(n);
+    const double ray_y = -0.13;
+    for (size_t i = 0; i < n; ++i) {
+        ray_x[i] = rng.uniform(-0.6, 0.6);
+        const double depth = rng.uniform(0.3, 1.5);
+        x[i] = float(ray_x[i] * depth);
+        y[i] = float(ray_y * depth);
+        z[i] = float(depth);
+        // Normals towards the camera, tilted so that the highlight is sometimes near its
+        // peak and sometimes zero (the half vector behind the surface).
+        const Vec3d normal = Vec3d(rng.normal(), rng.normal(), -std::abs(rng.normal()) - 0.3).normalized();
+        nx[i] = float(normal.x());
+        ny[i] = float(normal.y());
+        nz[i] = float(normal.z());
+        pattern[i] = i % 5 == 0 ? 0.0f : float(rng.uniform(0.0, 1.0));       // 0: no dot, no highlight
+        specular[i] = i % 7 == 0 ? 0.0005f : float(rng.uniform(0.0, 1.5));   // 0.0005: matte
+        exponent[i] = float(rng.uniform(4.0, 400.0));
+    }
+    const HighlightRow row{x.data(), y.data(), z.data(), nx.data(), ny.data(), nz.data(), ray_x.data(), ray_y,
+                           pattern.data(), specular.data(), exponent.data(), n};
+    std::vector<float> scalar(n), vector(n);
+    specular_row(row, projector, scalar.data(), ShadeIsa::kScalar);
+    specular_row(row, projector, vector.data(), ShadeIsa::kAvx2);
+    EXPECT_TRUE(bits_equal(scalar, vector));
+    size_t zero = 0, bright = 0;
+    for (size_t i = 0; i < n; ++i) {
+        zero += scalar[i] == 0.0f;
+        bright += scalar[i] > 0.01f;
+        if (!(pattern[i] > 0) || !(specular[i] > kMinSpecular)) {
+            EXPECT_EQ(scalar[i], 0.0f) << i;
+        }
+    }
+    EXPECT_GT(bright, n / 50) << "highlights near their peak must be reached";
+    EXPECT_GT(zero, n / 5);
+    // The scalar row is the renderer's highlight with the view along the camera ray.
+    const size_t i = 1;
+    SurfacePoint s;
+    s.point = Vec3f(x[i], y[i], z[i]);
+    s.normal = Vec3f(nx[i], ny[i], nz[i]);
+    s.view = (-Vec3d(ray_x[i], ray_y, 1.0).normalized()).cast<float>();
+    s.pattern = pattern[i];
+    Material m;
+    m.specular = specular[i];
+    m.specular_exponent = exponent[i];
+    EXPECT_EQ(scalar[i], specular_highlight(s, m, projector));
+}
+
 TEST(ShadeRows, SensorRowMatchesTheSensorResponseBitForBit) {
     REQUIRE_AVX2();
     Rng rng(13);

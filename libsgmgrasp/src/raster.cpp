@@ -160,6 +160,10 @@ int32_t draw_span_avx2(const ScreenTriangle& t, int32_t x, int32_t x_last, int64
 }
 #pragma GCC pop_options
 
+// floor(a / b) and ceil(a / b) for b > 0 (C++ division truncates towards zero).
+int64_t floor_div(int64_t a, int64_t b) { return a >= 0 ? a / b : -((-a + b - 1) / b); }
+int64_t ceil_div(int64_t a, int64_t b) { return a >= 0 ? (a + b - 1) / b : -(-a / b); }
+
 void draw(const ScreenTriangle& t, int32_t row_begin, int32_t row_end, double offset_x, double offset_y,
           VisibilityBuffer& out, ShadeIsa isa) {
     const int32_t y0 = std::max(t.y0, row_begin), y1 = std::min(t.y1, row_end - 1);
@@ -179,13 +183,26 @@ void draw(const ScreenTriangle& t, int32_t row_begin, int32_t row_end, double of
         const int64_t sx0 = int64_t(t.x0) * step;
         int64_t e[3];
         for (int m = 0; m < 3; ++m) e[m] = dx[m] * (sy - t.y[m]) - dy[m] * (sx0 - t.x[m]) + bias[m];
+        // The row's samples inside all three edges, x0 + k for k_lo <= k <= k_hi, solved from
+        // E_m(x0 + k) = e_m - k dx_step_m >= 0: only those are visited (the bounding box of
+        // a large triangle is mostly outside it). The tests below stay, so the span only
+        // needs to hold every inside sample.
+        int64_t k_lo = 0, k_hi = int64_t(t.x1 - t.x0);
+        for (int m = 0; m < 3; ++m) {
+            if (dx_step[m] > 0) k_hi = std::min(k_hi, floor_div(e[m], dx_step[m]));
+            else if (dx_step[m] < 0) k_lo = std::max(k_lo, ceil_div(-e[m], -dx_step[m]));
+            else if (e[m] < 0) k_hi = -1;  // an edge along the row, with the row outside it
+        }
+        if (k_lo > k_hi) continue;
+        for (int m = 0; m < 3; ++m) e[m] -= k_lo * dx_step[m];
+        const int32_t x_last = t.x0 + int32_t(k_hi);
         const double v = double(y) + offset_y;
         const size_t row = size_t(y) * size_t(out.width);
-        int32_t x = t.x0;
+        int32_t x = t.x0 + int32_t(k_lo);
         if (isa == ShadeIsa::kAvx2)
-            x = draw_span_avx2(t, x, t.x1, e, dx_step, t.B * v, offset_x, out.inv_depth.data() + row,
+            x = draw_span_avx2(t, x, x_last, e, dx_step, t.B * v, offset_x, out.inv_depth.data() + row,
                                out.triangle.data() + row);
-        for (; x <= t.x1; ++x) {
+        for (; x <= x_last; ++x) {
             if ((e[0] | e[1] | e[2]) >= 0) {
                 const double w = t.A * (double(x) + offset_x) + t.B * v + t.C;
                 const size_t idx = row + size_t(x);

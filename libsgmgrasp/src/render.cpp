@@ -397,7 +397,7 @@ private:
                 // Only specular materials have a highlight, and only where the dots reach.
                 size_t shiny = 0;
                 for (size_t i = 0; i < hits; ++i) {
-                    if (!surfaces_[row.triangle[i]].specular || !(row.pattern[i] > 0)) continue;
+                    if (!surfaces_[row.triangle[i]].highlight || !(row.pattern[i] > 0)) continue;
                     const Material& m = materials_.by_geometry[triangles_.geometry[row.triangle[i]]];
                     row.shiny_x[shiny] = row.point_x[i];
                     row.shiny_y[shiny] = row.point_y[i];
@@ -441,9 +441,9 @@ private:
     std::vector<uint8_t> instances_;              // per triangle: its object's mask label
     // What the shading needs of each triangle's material, looked up once per triangle.
     struct TriangleSurface {
-        float albedo;   // the material's (unless textured)
-        bool textured;  // it takes the support's texture instead
-        bool specular;  // it has a highlight
+        float albedo;    // the material's (unless textured)
+        bool textured;   // it takes the support's texture instead
+        bool highlight;  // its material is specular (above kMinSpecular)
     };
     std::vector<TriangleSurface> surfaces_;
     std::vector<double> plane_numerators_[2];     // per camera and triangle: n.a - n.origin, a a vertex

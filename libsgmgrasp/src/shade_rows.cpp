@@ -274,14 +274,29 @@ inline __m256 dot3(__m256 x0, __m256 x1, __m256 x2, __m256 y0, __m256 y1, __m256
     return _mm256_add_ps(_mm256_mul_ps(x0, y0), _mm256_add_ps(_mm256_mul_ps(x1, y1), _mm256_mul_ps(x2, y2)));
 }
 
+// projector_light (render.cpp) for eight points: the unit direction to the projector and
+// the irradiance of a dot of strength `pattern`, normalised to kReferenceDistanceM.
+struct ProjectorLights {
+    __m256 x, y, z, irradiance;
+};
+
+inline ProjectorLights projector_lights(const Projector& projector, __m256 px, __m256 py, __m256 pz,
+                                        __m256 pattern) {
+    const Vec3f& position = projector.position();
+    const __m256 tx = _mm256_sub_ps(_mm256_set1_ps(position.x()), px);
+    const __m256 ty = _mm256_sub_ps(_mm256_set1_ps(position.y()), py);
+    const __m256 tz = _mm256_sub_ps(_mm256_set1_ps(position.z()), pz);
+    const __m256 dist2 = dot3(tx, ty, tz, tx, ty, tz);
+    const __m256 root = _mm256_sqrt_ps(dist2);
+    const __m256 power = _mm256_set1_ps(float(projector.power())), reference2 = _mm256_set1_ps(kReferenceDistance2);
+    return {_mm256_div_ps(tx, root), _mm256_div_ps(ty, root), _mm256_div_ps(tz, root),
+            _mm256_div_ps(_mm256_mul_ps(_mm256_mul_ps(power, pattern), reference2), dist2)};
+}
+
 void diffuse_radiance(const SurfaceRow& row, const Projector& projector, const RenderSettings& settings, float* out) {
-    const Vec3f& projector_position = projector.position();
     const Vec3f room_light = settings.second_light_position.cast<float>();
-    const __m256 ox = _mm256_set1_ps(projector_position.x()), oy = _mm256_set1_ps(projector_position.y()),
-                 oz = _mm256_set1_ps(projector_position.z());
     const __m256 rx = _mm256_set1_ps(room_light.x()), ry = _mm256_set1_ps(room_light.y()),
                  rz = _mm256_set1_ps(room_light.z());
-    const __m256 power = _mm256_set1_ps(float(projector.power()));
     const __m256 room_power = _mm256_set1_ps(float(settings.second_light_power));
     const __m256 reference2 = _mm256_set1_ps(kReferenceDistance2), ambient = _mm256_set1_ps(float(settings.ambient));
     const __m256 zero = _mm256_setzero_ps();
@@ -290,23 +305,19 @@ void diffuse_radiance(const SurfaceRow& row, const Projector& projector, const R
         const __m256 px = _mm256_loadu_ps(row.x + i), py = _mm256_loadu_ps(row.y + i), pz = _mm256_loadu_ps(row.z + i);
         const __m256 nx = _mm256_loadu_ps(row.nx + i), ny = _mm256_loadu_ps(row.ny + i), nz = _mm256_loadu_ps(row.nz + i);
         const __m256 pattern = _mm256_loadu_ps(row.pattern + i), cosine = _mm256_loadu_ps(row.second_cosine + i);
-        // projector_light and the projector term (lanes without the pattern: 0).
-        const __m256 tx = _mm256_sub_ps(ox, px), ty = _mm256_sub_ps(oy, py), tz = _mm256_sub_ps(oz, pz);
-        const __m256 dist2 = dot3(tx, ty, tz, tx, ty, tz);
-        const __m256 root = _mm256_sqrt_ps(dist2);
-        const __m256 lx = _mm256_div_ps(tx, root), ly = _mm256_div_ps(ty, root), lz = _mm256_div_ps(tz, root);
-        const __m256 irradiance = _mm256_div_ps(_mm256_mul_ps(_mm256_mul_ps(power, pattern), reference2), dist2);
-        const __m256 facing = _mm256_max_ps(dot3(nx, ny, nz, lx, ly, lz), zero);
+        // The projector term (lanes without the pattern: 0).
+        const ProjectorLights light = projector_lights(projector, px, py, pz, pattern);
+        const __m256 facing = _mm256_max_ps(dot3(nx, ny, nz, light.x, light.y, light.z), zero);
         const __m256 projector_term =
-            _mm256_and_ps(_mm256_mul_ps(irradiance, facing), _mm256_cmp_ps(pattern, zero, _CMP_GT_OQ));
+            _mm256_and_ps(_mm256_mul_ps(light.irradiance, facing), _mm256_cmp_ps(pattern, zero, _CMP_GT_OQ));
         // The room light (lanes it does not reach: 0).
         const __m256 sx = _mm256_sub_ps(rx, px), sy = _mm256_sub_ps(ry, py), sz = _mm256_sub_ps(rz, pz);
         const __m256 room2 = dot3(sx, sy, sz, sx, sy, sz);
         const __m256 second = _mm256_and_ps(
             _mm256_div_ps(_mm256_mul_ps(_mm256_mul_ps(room_power, cosine), reference2), room2),
             _mm256_cmp_ps(cosine, zero, _CMP_GT_OQ));
-        const __m256 light = _mm256_add_ps(_mm256_add_ps(ambient, projector_term), second);
-        _mm256_storeu_ps(out + i, _mm256_mul_ps(_mm256_loadu_ps(row.albedo + i), light));
+        const __m256 lighting = _mm256_add_ps(_mm256_add_ps(ambient, projector_term), second);
+        _mm256_storeu_ps(out + i, _mm256_mul_ps(_mm256_loadu_ps(row.albedo + i), lighting));
     }
     diffuse_radiance_scalar(row, i, projector, settings, out);
 }
@@ -333,30 +344,20 @@ inline void view_directions(const double* ray_x, __m256d ry, __m128& vx, __m128&
 }
 
 void specular(const HighlightRow& row, const Projector& projector, float* out) {
-    const Vec3f& position = projector.position();
-    const __m256 ox = _mm256_set1_ps(position.x()), oy = _mm256_set1_ps(position.y()), oz = _mm256_set1_ps(position.z());
-    const __m256 power = _mm256_set1_ps(float(projector.power())), reference2 = _mm256_set1_ps(kReferenceDistance2);
     const __m256 zero = _mm256_setzero_ps(), min_specular = _mm256_set1_ps(kMinSpecular);
     const __m256d ry = _mm256_set1_pd(row.ray_y);
     size_t i = 0;
     for (; i + 8 <= row.n; i += 8) {
         const __m256 px = _mm256_loadu_ps(row.x + i), py = _mm256_loadu_ps(row.y + i), pz = _mm256_loadu_ps(row.z + i);
         const __m256 pattern = _mm256_loadu_ps(row.pattern + i), strength = _mm256_loadu_ps(row.specular + i);
-        // projector_light
-        __m256 lx = _mm256_sub_ps(ox, px), ly = _mm256_sub_ps(oy, py), lz = _mm256_sub_ps(oz, pz);
-        const __m256 dist2 = dot3(lx, ly, lz, lx, ly, lz);
-        const __m256 root = _mm256_sqrt_ps(dist2);
-        lx = _mm256_div_ps(lx, root);
-        ly = _mm256_div_ps(ly, root);
-        lz = _mm256_div_ps(lz, root);
-        const __m256 irradiance = _mm256_div_ps(_mm256_mul_ps(_mm256_mul_ps(power, pattern), reference2), dist2);
+        const ProjectorLights light = projector_lights(projector, px, py, pz, pattern);
         // The half vector between the light and the view.
         __m128 v[2][3];
         view_directions(row.ray_x + i, ry, v[0][0], v[0][1], v[0][2]);
         view_directions(row.ray_x + i + 4, ry, v[1][0], v[1][1], v[1][2]);
-        __m256 hx = _mm256_add_ps(lx, _mm256_set_m128(v[1][0], v[0][0]));
-        __m256 hy = _mm256_add_ps(ly, _mm256_set_m128(v[1][1], v[0][1]));
-        __m256 hz = _mm256_add_ps(lz, _mm256_set_m128(v[1][2], v[0][2]));
+        __m256 hx = _mm256_add_ps(light.x, _mm256_set_m128(v[1][0], v[0][0]));
+        __m256 hy = _mm256_add_ps(light.y, _mm256_set_m128(v[1][1], v[0][1]));
+        __m256 hz = _mm256_add_ps(light.z, _mm256_set_m128(v[1][2], v[0][2]));
         normalise3(hx, hy, hz);
         const __m256 cosine = _mm256_max_ps(dot3(_mm256_loadu_ps(row.nx + i), _mm256_loadu_ps(row.ny + i),
                                                  _mm256_loadu_ps(row.nz + i), hx, hy, hz),
@@ -364,7 +365,7 @@ void specular(const HighlightRow& row, const Projector& projector, float* out) {
         alignas(32) float base[8], raised[8];
         _mm256_store_ps(base, cosine);
         for (int k = 0; k < 8; ++k) raised[k] = std::pow(base[k], row.exponent[i + size_t(k)]);
-        const __m256 highlight = _mm256_mul_ps(_mm256_mul_ps(strength, irradiance), _mm256_load_ps(raised));
+        const __m256 highlight = _mm256_mul_ps(_mm256_mul_ps(strength, light.irradiance), _mm256_load_ps(raised));
         const __m256 shaded =
             _mm256_and_ps(_mm256_cmp_ps(pattern, zero, _CMP_GT_OQ), _mm256_cmp_ps(strength, min_specular, _CMP_GT_OQ));
         _mm256_storeu_ps(out + i, _mm256_and_ps(highlight, shaded));

@@ -1,8 +1,9 @@
 // The renderer's per-pixel arithmetic a row of pixels at a time: where the camera rays meet
 // their triangles, the support's texture, the projector's pattern, the shadow map's clear
-// case, the diffuse radiance and the sensor's response. Each exists as a plain loop over the
-// scalar arithmetic (ray_hits_scalar, SupportTexture::at, Projector::pattern_at, texel_of,
-// diffuse_radiance, sensor_response) and in AVX2, four or eight pixels a step (with gathers). The AVX2 code performs the same IEEE operations in the same
+// case, the diffuse radiance, the highlight and the sensor's response. Each exists as a plain
+// loop over the scalar arithmetic (Eigen's, SupportTexture::at, Projector::pattern_at,
+// texel_of, diffuse_radiance, specular_highlight, sensor_response) and in AVX2, four or
+// eight pixels a step (with gathers). The AVX2 code performs the same IEEE operations in the same
 // order (no fused multiply-add: the library builds with -ffp-contract=off), so both give
 // bit-identical results (tested) and the images do not depend on the CPU; only speed does.
 #pragma once

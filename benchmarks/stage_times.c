@@ -2,13 +2,13 @@
  * builds that issue 22 asks for, robust on a shared machine. The scenes (objects, initial
  * poses, views) depend only on the seed, so two builds whose scene code agrees generate the
  * same samples; this prints, for 3-object scenes of seeds 0..39 on the plane and in the bin
- * (1 thread, the default config otherwise), each stage's time per seed as the fastest over
+ * (1 thread unless told, the default config otherwise), each stage's time per seed as the fastest over
  * R rounds (the minimum filters out a shared machine's noise), then its sum over the seeds
  * and its median. Written against the parts of the C API that every release has, so that it
  * builds against an old header too:
  *   cc -std=c99 -O2 -Ilibsgmgrasp/include benchmarks/stage_times.c -Lbuild -lsgmgrasp \
  *      -o build/stage_times
- *   LD_LIBRARY_PATH=build build/stage_times [rounds=3]
+ *   LD_LIBRARY_PATH=build build/stage_times [rounds=3] [threads=1]
  * For two builds, build it against each and run them one after the other. */
 #include <stdio.h>
 #include <stdlib.h>
@@ -24,7 +24,7 @@ static int compare(const void* a, const void* b) {
     return (x > y) - (x < y);
 }
 
-static void run(const char* name, int use_bin, int rounds) {
+static void run(const char* name, int use_bin, int rounds, int threads) {
     sgg_config config;
     int status = 0, round, i, stage;
     double fastest[kStages][kSeeds];
@@ -32,7 +32,7 @@ static void run(const char* name, int use_bin, int rounds) {
     sgg_sample* sample;
     sgg_config_init(&config);
     config.min_objects = config.max_objects = 3;
-    config.threads = 1;
+    config.threads = threads;
     config.use_bin = use_bin;
     ctx = sgg_ctx_new(&config, &status);
     if (!ctx) {
@@ -65,8 +65,8 @@ static void run(const char* name, int use_bin, int rounds) {
             sorted[i] = fastest[stage][i];
         }
         qsort(sorted, kSeeds, sizeof sorted[0], compare);
-        printf("%-6s 3 objects, %d seeds, fastest of %d: %-8s sum %8.1f ms  median %6.2f ms\n", name, kSeeds, rounds,
-               kStageNames[stage], sum, (sorted[kSeeds / 2 - 1] + sorted[kSeeds / 2]) / 2);
+        printf("%-6s 3 objects, %d thread(s), %d seeds, fastest of %d: %-8s sum %8.1f ms  median %6.2f ms\n", name,
+               threads, kSeeds, rounds, kStageNames[stage], sum, (sorted[kSeeds / 2 - 1] + sorted[kSeeds / 2]) / 2);
     }
     sgg_sample_free(sample);
     sgg_ctx_free(ctx);
@@ -74,11 +74,12 @@ static void run(const char* name, int use_bin, int rounds) {
 
 int main(int argc, char** argv) {
     const int rounds = argc > 1 ? atoi(argv[1]) : 3;
-    if (rounds < 1) {
-        fprintf(stderr, "usage: stage_times [rounds >= 1]\n");
+    const int threads = argc > 2 ? atoi(argv[2]) : 1;
+    if (rounds < 1 || threads < 1) {
+        fprintf(stderr, "usage: stage_times [rounds >= 1] [threads >= 1]\n");
         return 2;
     }
-    run("plane", 0, rounds);
-    run("bin", 1, rounds);
+    run("plane", 0, rounds, threads);
+    run("bin", 1, rounds, threads);
     return 0;
 }

@@ -21,6 +21,14 @@ namespace {
 constexpr int kMaxContacts = 48;
 constexpr double kDensity = 600.0;          // kg/m^3: household plastics and wood
 constexpr int kRestStepsRequired = 12;       // consecutive quiet steps before "at rest"
+// ODE's soft contacts can keep a resting body's instantaneous velocity above the rest
+// thresholds for seconds: an object leaning on another jitters at a few tenths of a rad/s
+// while it creeps a few millimetres (seen on 3-object plane scenes that ran to the time
+// limit). So a drop is also at rest once every body has stayed, at every step of this
+// window, within the distance and the angle that the thresholds allow over the window of
+// where it was at its start. Every step counts, not only the window's end: a bounce can
+// return to its starting height one window later.
+constexpr double kRestWindowS = 0.25;
 
 // This thread's last drop: ODE's distinct messages, how often each came, and the lines
 // physics_messages() returns.
@@ -345,14 +353,35 @@ void run_ode(Scene& scene, const PhysicsParams& params) {
     }
 
     const int max_steps = int(std::ceil(params.time_limit_s / params.step_s));
+    const int window = std::max(kRestStepsRequired, int(std::lround(kRestWindowS / params.step_s)));
+    const double max_shift = params.rest_linear_velocity * window * params.step_s;
+    const double max_turn = params.rest_angular_velocity * window * params.step_s;
+    // Two unit quaternions differ by a rotation of at most max_turn where |q · q0| >= this.
+    const double min_alignment = max_turn >= M_PI ? -1.0 : std::cos(0.5 * max_turn);
+    // Each body's pose at the current window's start; whether every body has stayed near
+    // its own so far in this window.
+    std::vector<Vec3d> window_position(bodies.size());
+    std::vector<Eigen::Quaterniond> window_orientation(bodies.size());
+    auto start_window = [&]() {
+        for (size_t i = 0; i < bodies.size(); ++i) {
+            const dReal* pos = dBodyGetPosition(bodies[i]);
+            const dReal* r = dBodyGetQuaternion(bodies[i]);
+            window_position[i] = Vec3d(pos[0], pos[1], pos[2]);
+            window_orientation[i] = Eigen::Quaterniond(r[0], r[1], r[2], r[3]).normalized();
+        }
+    };
+    start_window();
+    bool near_window_start = true;
     int quiet_steps = 0;
+    bool still_over_window = false;
     int step = 0;
     for (; step < max_steps; ++step) {
         dSpaceCollide(w.space, &w, &near_callback);
         dWorldQuickStep(w.world, params.step_s);
         dJointGroupEmpty(w.contacts);
         bool quiet = true;
-        for (dBodyID b : bodies) {
+        for (size_t i = 0; i < bodies.size(); ++i) {
+            const dBodyID b = bodies[i];
             const dReal* lv = dBodyGetLinearVel(b);
             const dReal* av = dBodyGetAngularVel(b);
             const double lin = std::sqrt(lv[0] * lv[0] + lv[1] * lv[1] + lv[2] * lv[2]);
@@ -361,11 +390,21 @@ void run_ode(Scene& scene, const PhysicsParams& params) {
             if (!std::isfinite(lin) || !std::isfinite(ang) || !std::isfinite(pos[2]) || std::abs(pos[2]) > 100)
                 throw Error(kPhysics, "drop simulation diverged at step " + std::to_string(step));
             if (lin > params.rest_linear_velocity || ang > params.rest_angular_velocity) quiet = false;
+            const dReal* r = dBodyGetQuaternion(b);
+            const Eigen::Quaterniond q = Eigen::Quaterniond(r[0], r[1], r[2], r[3]).normalized();
+            if (!((Vec3d(pos[0], pos[1], pos[2]) - window_position[i]).norm() <= max_shift) ||
+                !(std::abs(q.dot(window_orientation[i])) >= min_alignment))
+                near_window_start = false;
         }
         quiet_steps = quiet ? quiet_steps + 1 : 0;
         if (quiet_steps >= kRestStepsRequired) break;
+        if ((step + 1) % window == 0) {
+            if ((still_over_window = near_window_start)) break;
+            start_window();
+            near_window_start = true;
+        }
     }
-    scene.settled = quiet_steps >= kRestStepsRequired;
+    scene.settled = quiet_steps >= kRestStepsRequired || still_over_window;
     scene.settle_time_s = double(std::min(step + 1, max_steps)) * params.step_s;
 
     for (size_t i = 0; i < bodies.size(); ++i) {

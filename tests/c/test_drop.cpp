@@ -348,6 +348,23 @@ TEST(TrimeshPlane, ContactsAreODEsBitForBit) {
 }
 
 // A drop cut short by the time limit is not at rest, and says so.
+// Plane seed 52 (3 objects): one object leans on another and, under ODE's soft contacts,
+// jitters at a few tenths of a rad/s while creeping a few millimetres. Its instantaneous
+// velocities never stay below the rest thresholds for 12 steps, so on that test alone the
+// drop ran to the 6 s time limit and reported settled = 0; its mean velocity over 0.25 s is
+// below them from about 1 s on. It must settle long before the limit, on its support.
+TEST(Drop, AJitteringLeanAtRestOnAverageEndsTheDrop) {
+    EmbreeDevice device(1);
+    const sgg_config c = drop_config(3, 3, false);
+    Scene scene = build_scene(scene_params_of(c), all_families(), 52);
+    simulate_drop(scene, physics_params_of(c), device);
+    EXPECT_TRUE(scene.settled);
+    EXPECT_LE(scene.settle_time_s, 1.5);
+    const std::vector<double> gaps = support_gaps(scene, device);
+    for (size_t i = 0; i < gaps.size(); ++i) EXPECT_LE(gaps[i], kMaxSupportGap) << "object " << i;
+    EXPECT_LE(support_penetration(scene), 1e-3);
+}
+
 TEST(Drop, ADropStoppedByTheTimeLimitIsNotSettled) {
     EmbreeDevice device(1);
     sgg_config c = drop_config(3, 3, true);

@@ -212,7 +212,8 @@ typedef struct sgg_config {
     double physics_time_limit_s;   /* [0.01, 30] */
     double rest_linear_velocity;   /* m/s, [1e-5, 1] */
     double rest_angular_velocity;  /* rad/s, [1e-5, 10]; at rest: every body below both for 12
-                                      steps, or its mean velocity over 0.25 s below both (docs/drop.md) */
+                                      steps, or within both times 0.25 s of its pose at a 0.25 s
+                                      window's start throughout that window (docs/drop.md) */
 
     /* camera pose */
     double camera_distance_min, camera_distance_max;  /* [0.1, 3] m, to the aim point on the support */

@@ -30,6 +30,16 @@ constexpr int kRestStepsRequired = 12;       // consecutive quiet steps before "
 // return to its starting height one window later.
 constexpr double kRestWindowS = 0.25;
 
+Vec3d position_of(dBodyID body) {
+    const dReal* p = dBodyGetPosition(body);
+    return Vec3d(p[0], p[1], p[2]);
+}
+
+Eigen::Quaterniond orientation_of(dBodyID body) {
+    const dReal* q = dBodyGetQuaternion(body);  // ODE's order: w, x, y, z
+    return Eigen::Quaterniond(q[0], q[1], q[2], q[3]).normalized();
+}
+
 // This thread's last drop: ODE's distinct messages, how often each came, and the lines
 // physics_messages() returns.
 thread_local std::vector<std::string> t_ode_messages;
@@ -364,10 +374,8 @@ void run_ode(Scene& scene, const PhysicsParams& params) {
     std::vector<Eigen::Quaterniond> window_orientation(bodies.size());
     auto start_window = [&]() {
         for (size_t i = 0; i < bodies.size(); ++i) {
-            const dReal* pos = dBodyGetPosition(bodies[i]);
-            const dReal* r = dBodyGetQuaternion(bodies[i]);
-            window_position[i] = Vec3d(pos[0], pos[1], pos[2]);
-            window_orientation[i] = Eigen::Quaterniond(r[0], r[1], r[2], r[3]).normalized();
+            window_position[i] = position_of(bodies[i]);
+            window_orientation[i] = orientation_of(bodies[i]);
         }
     };
     start_window();
@@ -386,14 +394,13 @@ void run_ode(Scene& scene, const PhysicsParams& params) {
             const dReal* av = dBodyGetAngularVel(b);
             const double lin = std::sqrt(lv[0] * lv[0] + lv[1] * lv[1] + lv[2] * lv[2]);
             const double ang = std::sqrt(av[0] * av[0] + av[1] * av[1] + av[2] * av[2]);
-            const dReal* pos = dBodyGetPosition(b);
-            if (!std::isfinite(lin) || !std::isfinite(ang) || !std::isfinite(pos[2]) || std::abs(pos[2]) > 100)
+            const Vec3d pos = position_of(b);
+            if (!std::isfinite(lin) || !std::isfinite(ang) || !std::isfinite(pos.z()) || std::abs(pos.z()) > 100)
                 throw Error(kPhysics, "drop simulation diverged at step " + std::to_string(step));
             if (lin > params.rest_linear_velocity || ang > params.rest_angular_velocity) quiet = false;
-            const dReal* r = dBodyGetQuaternion(b);
-            const Eigen::Quaterniond q = Eigen::Quaterniond(r[0], r[1], r[2], r[3]).normalized();
-            if (!((Vec3d(pos[0], pos[1], pos[2]) - window_position[i]).norm() <= max_shift) ||
-                !(std::abs(q.dot(window_orientation[i])) >= min_alignment))
+            if (near_window_start &&
+                (!((pos - window_position[i]).norm() <= max_shift) ||
+                 !(std::abs(orientation_of(b).dot(window_orientation[i])) >= min_alignment)))
                 near_window_start = false;
         }
         quiet_steps = quiet ? quiet_steps + 1 : 0;
@@ -408,11 +415,9 @@ void run_ode(Scene& scene, const PhysicsParams& params) {
     scene.settle_time_s = double(std::min(step + 1, max_steps)) * params.step_s;
 
     for (size_t i = 0; i < bodies.size(); ++i) {
-        const dReal* pos = dBodyGetPosition(bodies[i]);
-        const dReal* q = dBodyGetQuaternion(bodies[i]);
         Iso3d pose = Iso3d::Identity();
-        pose.linear() = Eigen::Quaterniond(q[0], q[1], q[2], q[3]).normalized().toRotationMatrix();
-        pose.translation() = Vec3d(pos[0], pos[1], pos[2]);
+        pose.linear() = orientation_of(bodies[i]).toRotationMatrix();
+        pose.translation() = position_of(bodies[i]);
         scene.objects[i].pose_world = pose;
     }
 }

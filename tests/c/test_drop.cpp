@@ -347,12 +347,12 @@ TEST(TrimeshPlane, ContactsAreODEsBitForBit) {
     EXPECT_LT(none + capped, compared);
 }
 
-// A drop cut short by the time limit is not at rest, and says so.
 // Plane seed 52 (3 objects): one object leans on another and, under ODE's soft contacts,
 // jitters at a few tenths of a rad/s while creeping a few millimetres. Its instantaneous
 // velocities never stay below the rest thresholds for 12 steps, so on that test alone the
-// drop ran to the 6 s time limit and reported settled = 0; its mean velocity over 0.25 s is
-// below them from about 1 s on. It must settle long before the limit, on its support.
+// drop ran to the 6 s time limit and reported settled = 0. From about 1 s on it stays, for a
+// whole 0.25 s window, within what the thresholds allow over the window of where it was at
+// the window's start. It must settle long before the limit, on its support.
 TEST(Drop, AJitteringLeanAtRestOnAverageEndsTheDrop) {
     EmbreeDevice device(1);
     const sgg_config c = drop_config(3, 3, false);
@@ -365,6 +365,7 @@ TEST(Drop, AJitteringLeanAtRestOnAverageEndsTheDrop) {
     EXPECT_LE(support_penetration(scene), 1e-3);
 }
 
+// A drop cut short by the time limit is not at rest, and says so.
 TEST(Drop, ADropStoppedByTheTimeLimitIsNotSettled) {
     EmbreeDevice device(1);
     sgg_config c = drop_config(3, 3, true);

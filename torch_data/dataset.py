@@ -27,7 +27,7 @@ from .sharding import distributed_rank_world, shard_indices, shard_info, shard_l
 from .sources import mesh_folders, parse_sources, sources_config
 from .splits import SPLIT_TAGS, UINT64_MAX, family_split, hash64, sample_seed
 from .targets import (TARGET_MAPS, crop_window, draw_targets, grasp_to_rectangle, normalise_depth,
-                      ranked_quality)
+                      ranked_quality, resample_square)
 
 CROP_MODES = ('center', 'random', 'objects')
 OUTPUTS = ('ggcnn', 'full')
@@ -80,6 +80,12 @@ class RcStreamDataset(IterableDataset):
         quality_floor: the ``pos`` target of each rectangle by its rank in the annotator's
             score (``targets.ranked_quality``): 1 for the best, ``quality_floor`` for the worst.
             1.0 (the paper's recipe) is GG-CNN's map, 1 on every rectangle.
+        zoom: (min, max) of a per-item zoom factor, drawn log-uniformly from the sample seed:
+            the crop window's side is ``crop / zoom`` (at most the image's smaller side, which
+            bounds the zoom out), resampled to ``crop`` by nearest neighbour (so unmatched
+            zeros stay zeros) with the rectangles scaled alike. A zoom is a change of focal
+            length: objects look smaller or larger at the same depth relief. (1, 1), the
+            paper's protocol, crops without resampling.
         sources: None (the split's families only) or weights per object over 'families',
             'random' (random objects, training only) and 'meshes' (``torch_data.sources``).
         mesh_dirs: a folder or a list of folders of mesh files, for ``sources['meshes']``.
@@ -94,7 +100,8 @@ class RcStreamDataset(IterableDataset):
     def __init__(self, seed=0, *, sensor='rc_visard65', objects=(1, 1), length=None, crop=300,
                  crop_mode='center', output='ggcnn', split='train', test_families=None,
                  bin=False, views_per_scene=1, max_grasps=64, require_grasps=True,
-                 best_last=False, quality_floor=1.0, sources=None, mesh_dirs=None, config=None):
+                 best_last=False, quality_floor=1.0, zoom=(1.0, 1.0), sources=None, mesh_dirs=None,
+                 config=None):
         super().__init__()
         if not 0 <= int(seed) <= UINT64_MAX:
             raise ValueError(f"seed must lie in [0, 2**64), got {seed}")
@@ -115,6 +122,9 @@ class RcStreamDataset(IterableDataset):
             raise ValueError(f"max_grasps must be >= 1, got {max_grasps}")
         if not 0.0 < float(quality_floor) <= 1.0:
             raise ValueError(f"quality_floor must lie in (0, 1], got {quality_floor}")
+        zoom_min, zoom_max = (float(z) for z in zoom)
+        if not 0.0 < zoom_min <= zoom_max <= 8.0:
+            raise ValueError(f"zoom must be (min, max) with 0 < min <= max <= 8, got {zoom}")
         if test_families is None:
             test_families = family_split(0)[1]
         test_families = sorted({int(f) for f in test_families})
@@ -146,6 +156,7 @@ class RcStreamDataset(IterableDataset):
         self.require_grasps = bool(require_grasps)
         self.best_last = bool(best_last)
         self.quality_floor = float(quality_floor)
+        self.zoom = (zoom_min, zoom_max)
         self.native_config = dict(config or {})
         self.native_config.update({
             'sensor': sensor, 'min_objects': min_objects, 'max_objects': max_objects,
@@ -244,16 +255,27 @@ class RcStreamDataset(IterableDataset):
                 return int(rows.mean()), int(cols.mean())
         return height // 2, width // 2
 
+    def _window(self, seed, shape):
+        """Side of the square image window item ``seed`` is cropped from (``crop`` unzoomed)."""
+        zoom_min, zoom_max = self.zoom
+        if zoom_min == zoom_max == 1.0:
+            return self.crop
+        unit = hash64(b'sgmgrasp.zoom', seed) / 2.0 ** 64
+        zoom = zoom_min * (zoom_max / zoom_min) ** unit
+        return max(1, min(int(round(self.crop / zoom)), min(shape)))
+
     def _convert(self, sample, index, seed):
         depth = np.array(sample.depth, dtype=np.float32)
         if self.crop > min(depth.shape):
             raise ValueError(f"crop={self.crop} must be <= image size "
                              f"{depth.shape[0]}x{depth.shape[1]}")
         rects = rectangles_from_grasps(sample.grasps)
+        window = self._window(seed, depth.shape)
         top, left = crop_window(*self._crop_center(sample, rects, seed, depth.shape),
-                                depth.shape, self.crop)
-        x = normalise_depth(depth[top:top + self.crop, left:left + self.crop])
-        rects = rects - np.array([top, left], dtype=np.float64)
+                                depth.shape, window)
+        x = normalise_depth(resample_square(depth[top:top + window, left:left + window],
+                                            self.crop))
+        rects = (rects - np.array([top, left], dtype=np.float64)) * (self.crop / window)
         quality = ranked_quality(len(rects), self.quality_floor)
         order = slice(None, None, -1) if self.best_last else slice(None)
         maps = draw_targets(rects[order], (self.crop, self.crop), quality[order])
@@ -300,7 +322,7 @@ class RcStreamDataset(IterableDataset):
                  f"views_per_scene={self.views_per_scene},",
                  f"    crop={self.crop}, crop_mode={self.crop_mode!r}, output={self.output!r}, "
                  f"max_grasps={self.max_grasps}, best_last={self.best_last}, "
-                 f"quality_floor={self.quality_floor},",
+                 f"quality_floor={self.quality_floor}, zoom={self.zoom},",
                  f"    test_families={list(self.test_families)},"]
         if self.sources is not None:
             lines.append(f"    sources={self.sources}, mesh_dirs={list(self.mesh_dirs)},")

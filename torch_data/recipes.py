@@ -58,6 +58,9 @@ class Recipe:
     # The share of training objects that are random objects (unions of random convex pieces,
     # RcStreamDataset sources); the rest are the training families. 0 = families only.
     random_fraction: float = 0.0
+    # (min, max) of each training crop's zoom, a change of focal length (RcStreamDataset zoom);
+    # (1, 1) = none, as the paper.
+    zoom: tuple = (1.0, 1.0)
     # 0: every training item is a fresh sample of the stream; N > 0: N samples are generated
     # once and the training reshuffles them every pass.
     cache: int = 12000
@@ -81,7 +84,7 @@ class Recipe:
         if self.random_fraction > 0:
             sources = {'families': 1.0 - self.random_fraction, 'random': self.random_fraction}
         return {'best_last': self.best_last, 'quality_floor': self.quality_floor,
-                'sources': sources}
+                'zoom': self.zoom, 'sources': sources}
 
     def training_options(self):
         """The keyword arguments of ``torch_data.train.train`` this recipe sets."""

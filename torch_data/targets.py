@@ -148,6 +148,18 @@ def normalise_depth(depth):
     return out
 
 
+def resample_square(image, side):
+    """A square ``image`` resampled to ``side`` x ``side`` by nearest neighbour (pixel centres
+    mapped onto pixel centres); the image itself when it already has that size."""
+    source = image.shape[0]
+    if image.shape[1] != source:
+        raise ValueError(f"resample_square needs a square image, got {image.shape}")
+    if source == side:
+        return image
+    index = np.minimum(((np.arange(side) + 0.5) * (source / side)).astype(np.int64), source - 1)
+    return image[np.ix_(index, index)]
+
+
 def crop_window(center_row, center_col, image_shape, crop):
     """GG-CNN's Cornell crop: ``(top, left)`` of a crop x crop window centred on a point, shifted
     to lie inside the image (``max(0, min(c - crop//2, size - crop))``)."""

@@ -152,6 +152,9 @@ def build_parser():
     data.add_argument('--random-fraction', type=float, default=None,
                       help='share of training objects that are random objects (unions of '
                            'random convex pieces); the rest are the training families')
+    data.add_argument('--zoom', type=float, nargs=2, default=None, metavar=('MIN', 'MAX'),
+                      help='each training crop zoomed by a factor drawn from [MIN, MAX] (a '
+                           'change of focal length; 1 1: none)')
     data.add_argument('--outside-scenes', type=int, default=0,
                       help='after training, score the model on this many scenes of each '
                            'outside-shape set (torch_data.outside); 0 = skip')
@@ -193,7 +196,7 @@ def resolve_recipe(args):
     overrides = {name: getattr(args, name) for name in ('crop', 'cache', 'batch_size', 'lr',
                                                        'positive_weight', 'width_weight',
                                                        'balance_crops', 'augment', 'lr_schedule',
-                                                       'quality_floor', 'random_fraction')
+                                                       'quality_floor', 'random_fraction', 'zoom')
                  if getattr(args, name) is not None}
     recipe = RECIPES[args.recipe].with_changes(**overrides)
     if recipe.cache < 0:
@@ -202,6 +205,9 @@ def resolve_recipe(args):
         raise SystemExit(f"--quality-floor must lie in (0, 1], got {recipe.quality_floor}")
     if not 0.0 <= recipe.random_fraction <= 1.0:
         raise SystemExit(f"--random-fraction must lie in [0, 1], got {recipe.random_fraction}")
+    recipe = recipe.with_changes(zoom=tuple(recipe.zoom))
+    if not 0.0 < recipe.zoom[0] <= recipe.zoom[1] <= 8.0:
+        raise SystemExit(f"--zoom must be MIN MAX with 0 < MIN <= MAX <= 8, got {recipe.zoom}")
     return recipe
 
 

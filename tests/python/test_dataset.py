@@ -136,6 +136,44 @@ def test_quality_floor_grades_pos_by_score_rank_and_keeps_the_rest():
             assert labelled.min() >= 0.25 and labelled.max() <= 1.0
 
 
+def test_zoom_resamples_a_larger_or_smaller_window_and_scales_the_rectangles():
+    height = SMALL['height']
+    # Zoomed out to the image's height: the crop covers the window an unzoomed crop of that
+    # side covers, resampled to CROP pixels, and every rectangle shrinks by the same factor.
+    wide = small_dataset(crop=height, max_grasps=256)
+    zoomed = small_dataset(zoom=(CROP / height, CROP / height), max_grasps=256)
+    for index in range(3):
+        plain = wide.get(index)
+        item, sample = zoomed.get_with_sample(index)
+        assert item['x'].shape == (1, CROP, CROP)
+        assert torch.equal(item['crop_offset'], plain['crop_offset'])
+        count = int(plain['num_grasps'])
+        assert int(item['num_grasps']) == count > 0
+        np.testing.assert_allclose(item['grasps'][:count].numpy(),
+                                   plain['grasps'][:count].numpy() * (CROP / height), atol=1e-4)
+        top, left = (int(v) for v in item['crop_offset'])
+        window = np.array(sample.depth, dtype=np.float32)[top:top + height, left:left + height]
+        picked = np.minimum(((np.arange(CROP) + 0.5) * height / CROP).astype(int), height - 1)
+        np.testing.assert_array_equal(item['x'][0].numpy() != 0,
+                                      window[np.ix_(picked, picked)] > 0)
+        rects = plain['grasps'][:count].numpy().astype(np.float64) * (CROP / height)
+        np.testing.assert_array_equal(item['pos'][0].numpy(),
+                                      draw_targets(rects, (CROP, CROP))[0])
+    # A zoom range draws one factor per item from its seed: the same items every time, of
+    # more than one window size, each cropped to CROP pixels.
+    ranged = small_dataset(zoom=(0.8, 2.0), length=12)
+    again = small_dataset(zoom=(0.8, 2.0), length=12)
+    extents = set()
+    for index in range(12):
+        item = ranged.get(index)
+        assert item['x'].shape == (1, CROP, CROP)
+        assert torch.equal(item['x'], again.get(index)['x'])
+        count = int(item['num_grasps'])
+        edges = item['grasps'][:count, 1] - item['grasps'][:count, 0]
+        extents.add(round(float(torch.linalg.norm(edges, dim=1).max()), 3))
+    assert len(extents) > 1
+
+
 def test_same_samples_with_0_1_2_workers():
     dataset = small_dataset()
     reference = collect(DataLoader(dataset, batch_size=None, num_workers=0))
@@ -236,6 +274,7 @@ def test_full_output_has_images_and_geometry():
     ({'split': 'val'}, "split"), ({'objects': (2, 1)}, "objects"), ({'crop': 0}, "crop"),
     ({'test_families': [49]}, "test_families"), ({'max_grasps': 0}, "max_grasps"),
     ({'quality_floor': 0.0}, "quality_floor"), ({'quality_floor': 1.5}, "quality_floor"),
+    ({'zoom': (0.0, 1.0)}, "zoom"), ({'zoom': (1.2, 1.0)}, "zoom"), ({'zoom': (1.0, 9.0)}, "zoom"),
 ])
 def test_bad_arguments_are_rejected(kwargs, match):
     with pytest.raises(ValueError, match=match):

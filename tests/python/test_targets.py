@@ -5,7 +5,7 @@ import pytest
 
 from torch_data.targets import (crop_window, draw_targets, grasp_to_rectangle, normalise_depth,
                                 polygon, ranked_quality, rectangle_angle, rectangle_center,
-                                rectangle_length, rectangle_width)
+                                rectangle_length, rectangle_width, resample_square)
 
 
 def pixel_set(rr, cc):
@@ -170,3 +170,13 @@ def test_crop_window_is_clamped_like_ggcnn():
     assert crop_window(479, 639, (480, 640), 300) == (180, 340)
     with pytest.raises(ValueError, match="crop"):
         crop_window(0, 0, (100, 100), 300)
+
+
+def test_resample_square_maps_pixel_centres_by_nearest_neighbour():
+    image = np.arange(16, dtype=np.float32).reshape(4, 4)
+    np.testing.assert_array_equal(resample_square(image, 2), image[np.ix_([1, 3], [1, 3])])
+    np.testing.assert_array_equal(resample_square(image, 8), image.repeat(2, 0).repeat(2, 1))
+    assert resample_square(image, 4) is image
+    with pytest.raises(ValueError, match="square"):
+        resample_square(image[:3], 2)
+

@@ -321,6 +321,10 @@ def test_train_cli_options_override_the_recipe():
     assert mixed.stream_options()['sources'] == {'families': 0.75, 'random': 0.25}
     with pytest.raises(SystemExit, match="random-fraction"):
         resolve_recipe(parser.parse_args(['--random-fraction', '1.5']))
+    zoomed = resolve_recipe(parser.parse_args(['--zoom', '0.8', '1.25']))
+    assert zoomed.stream_options() == {**default.stream_options(), 'zoom': (0.8, 1.25)}
+    with pytest.raises(SystemExit, match="zoom"):
+        resolve_recipe(parser.parse_args(['--zoom', '1.25', '0.8']))
 
 
 def test_training_fit_scores_own_crops_of_each_training_size(capsys):

@@ -122,7 +122,10 @@ class RcStreamDataset(IterableDataset):
             raise ValueError(f"max_grasps must be >= 1, got {max_grasps}")
         if not 0.0 < float(quality_floor) <= 1.0:
             raise ValueError(f"quality_floor must lie in (0, 1], got {quality_floor}")
-        zoom_min, zoom_max = (float(z) for z in zoom)
+        try:
+            zoom_min, zoom_max = (float(z) for z in zoom)
+        except (TypeError, ValueError):
+            raise ValueError(f"zoom must be (min, max), got {zoom!r}") from None
         if not 0.0 < zoom_min <= zoom_max <= 8.0:
             raise ValueError(f"zoom must be (min, max) with 0 < min <= max <= 8, got {zoom}")
         if test_families is None:

@@ -275,6 +275,7 @@ def test_full_output_has_images_and_geometry():
     ({'test_families': [49]}, "test_families"), ({'max_grasps': 0}, "max_grasps"),
     ({'quality_floor': 0.0}, "quality_floor"), ({'quality_floor': 1.5}, "quality_floor"),
     ({'zoom': (0.0, 1.0)}, "zoom"), ({'zoom': (1.2, 1.0)}, "zoom"), ({'zoom': (1.0, 9.0)}, "zoom"),
+    ({'zoom': 1.0}, "zoom"), ({'zoom': (0.8, 1.0, 1.2)}, "zoom"),
 ])
 def test_bad_arguments_are_rejected(kwargs, match):
     with pytest.raises(ValueError, match=match):

@@ -261,8 +261,6 @@ class RcStreamDataset(IterableDataset):
     def _window(self, seed, shape):
         """Side of the square image window item ``seed`` is cropped from (``crop`` unzoomed)."""
         zoom_min, zoom_max = self.zoom
-        if zoom_min == zoom_max == 1.0:
-            return self.crop
         unit = hash64(b'sgmgrasp.zoom', seed) / 2.0 ** 64
         zoom = zoom_min * (zoom_max / zoom_min) ** unit
         return max(1, min(int(round(self.crop / zoom)), min(shape)))

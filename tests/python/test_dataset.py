@@ -13,7 +13,7 @@ import sgmgrasp
 from torch_data.dataset import RcStreamDataset  # noqa: E402
 from torch_data.splits import family_split, sample_seed  # noqa: E402
 from torch_data.sharding import shard_indices  # noqa: E402
-from torch_data.targets import draw_targets, polygon  # noqa: E402
+from torch_data.targets import draw_targets, polygon, resample_square  # noqa: E402
 
 # Small images keep generation fast on the shared CPUs.
 SMALL = {'width': 160, 'height': 120, 'focal_px': 136.0, 'cx': 79.5, 'cy': 59.5}
@@ -153,9 +153,8 @@ def test_zoom_resamples_a_larger_or_smaller_window_and_scales_the_rectangles():
                                    plain['grasps'][:count].numpy() * (CROP / height), atol=1e-4)
         top, left = (int(v) for v in item['crop_offset'])
         window = np.array(sample.depth, dtype=np.float32)[top:top + height, left:left + height]
-        picked = np.minimum(((np.arange(CROP) + 0.5) * height / CROP).astype(int), height - 1)
         np.testing.assert_array_equal(item['x'][0].numpy() != 0,
-                                      window[np.ix_(picked, picked)] > 0)
+                                      resample_square(window, CROP) > 0)
         rects = plain['grasps'][:count].numpy().astype(np.float64) * (CROP / height)
         np.testing.assert_array_equal(item['pos'][0].numpy(),
                                       draw_targets(rects, (CROP, CROP))[0])

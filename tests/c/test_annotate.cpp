@@ -55,6 +55,20 @@ double wrapped_angle_difference(double x, double y) {
     return std::min(d, kPi - d);
 }
 
+// The mask instances under the rectangle's two jaws, 21 samples along each jaw.
+std::vector<uint8_t> jaw_instances(const Grasp& g, const std::vector<uint8_t>& mask, const Intrinsics& k) {
+    const Eigen::Vector2d along(std::cos(g.angle), -std::sin(g.angle));
+    const Eigen::Vector2d side(-along.y(), along.x());
+    const Eigen::Vector2d c(g.center_x, g.center_y);
+    std::vector<uint8_t> ids;
+    for (double sign : {-1.0, 1.0})
+        for (int i = 0; i <= 20; ++i) {
+            const Eigen::Vector2d px = c + sign * 0.5 * g.opening * along + (i / 20.0 - 0.5) * g.jaw * side;
+            ids.push_back(mask[size_t(std::lround(px.y()) * k.width + std::lround(px.x()))]);
+        }
+    return ids;
+}
+
 // Recomputes from the meshes what every grasp must satisfy: contacts on its own object,
 // friction cones, contact-line tilt, phi-bar, and the rectangle geometry.
 void expect_valid_grasps(const AnnotateInput& in, const std::vector<Grasp>& grasps,
@@ -322,15 +336,7 @@ TEST(Annotate, BoxAgainstBinWallGetsNoGraspIntoTheWall) {
     }
     for (const Grasp& g : grasps) {
         // The rectangle's jaws cover no wall pixel.
-        const Eigen::Vector2d along(std::cos(g.angle), -std::sin(g.angle));
-        const Eigen::Vector2d side(-along.y(), along.x());
-        const Eigen::Vector2d c(g.center_x, g.center_y);
-        for (double sign : {-1.0, 1.0})
-            for (double u = -0.5; u <= 0.5; u += 0.05) {
-                const Eigen::Vector2d px = c + sign * 0.5 * g.opening * along + u * g.jaw * side;
-                const uint8_t id = s.mask()[std::lround(px.y()) * in.intrinsics.width + std::lround(px.x())];
-                EXPECT_NE(id, kBinInstance);
-            }
+        for (const uint8_t id : jaw_instances(g, s.mask(), in.intrinsics)) EXPECT_NE(id, kBinInstance);
     }
 }
 
@@ -361,18 +367,11 @@ TEST(Annotate, FingersMustNotHitTheObjectsOwnOverhang) {
     }
 }
 
-// True if a jaw end of the rectangle (sampled along the jaw) lies on a pixel of an
-// instance other than the support and the grasped object.
+// True if a jaw end of the rectangle lies on a pixel of an instance other than the
+// support and the grasped object.
 bool jaw_on_other_instance(const Grasp& g, const std::vector<uint8_t>& mask, const Intrinsics& k) {
-    const Eigen::Vector2d along(std::cos(g.angle), -std::sin(g.angle));
-    const Eigen::Vector2d side(-along.y(), along.x());
-    const Eigen::Vector2d c(g.center_x, g.center_y);
-    for (double sign : {-1.0, 1.0})
-        for (int i = 0; i <= 20; ++i) {
-            const Eigen::Vector2d px = c + sign * 0.5 * g.opening * along + (i / 20.0 - 0.5) * g.jaw * side;
-            const uint8_t id = mask[std::lround(px.y()) * k.width + std::lround(px.x())];
-            if (id != kSupportInstance && id != g.object) return true;
-        }
+    for (const uint8_t id : jaw_instances(g, mask, k))
+        if (id != kSupportInstance && id != g.object) return true;
     return false;
 }
 
@@ -507,15 +506,8 @@ TEST(Annotate, ThreeObjectsNeverShareAGrasp) {
     std::set<int> grasped;
     for (const Grasp& g : grasps) {
         grasped.insert(g.object);
-        const Eigen::Vector2d along(std::cos(g.angle), -std::sin(g.angle));
-        const Eigen::Vector2d side(-along.y(), along.x());
-        const Eigen::Vector2d c(g.center_x, g.center_y);
-        for (double sign : {-1.0, 1.0})
-            for (double u = -0.5; u <= 0.5; u += 0.05) {
-                const Eigen::Vector2d px = c + sign * 0.5 * g.opening * along + u * g.jaw * side;
-                const uint8_t id = s.mask()[std::lround(px.y()) * in.intrinsics.width + std::lround(px.x())];
-                EXPECT_TRUE(id == 0 || id == g.object) << "jaw of object " << g.object << " on " << int(id);
-            }
+        for (const uint8_t id : jaw_instances(g, s.mask(), in.intrinsics))
+            EXPECT_TRUE(id == kSupportInstance || id == g.object) << "jaw of object " << g.object << " on " << int(id);
     }
     EXPECT_GE(grasped.size(), 2u);
 }

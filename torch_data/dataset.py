@@ -30,6 +30,8 @@ from .targets import (TARGET_MAPS, crop_window, draw_targets, grasp_to_rectangle
                       ranked_quality, resample_square)
 
 CROP_MODES = ('center', 'random', 'objects')
+# The largest zoom factor an item may draw (a window of crop / 8 pixels, resampled to crop).
+MAX_ZOOM = 8.0
 OUTPUTS = ('ggcnn', 'full')
 # Regenerations allowed for a scene without any grasp before the empty sample is kept.
 MAX_ATTEMPTS = 8
@@ -126,8 +128,9 @@ class RcStreamDataset(IterableDataset):
             zoom_min, zoom_max = (float(z) for z in zoom)
         except (TypeError, ValueError):
             raise ValueError(f"zoom must be (min, max), got {zoom!r}") from None
-        if not 0.0 < zoom_min <= zoom_max <= 8.0:
-            raise ValueError(f"zoom must be (min, max) with 0 < min <= max <= 8, got {zoom}")
+        if not 0.0 < zoom_min <= zoom_max <= MAX_ZOOM:
+            raise ValueError(f"zoom must be (min, max) with 0 < min <= max <= {MAX_ZOOM:g}, "
+                             f"got {zoom}")
         if test_families is None:
             test_families = family_split(0)[1]
         test_families = sorted({int(f) for f in test_families})

@@ -25,6 +25,7 @@ from tqdm import tqdm
 
 from .augment import random_dihedral
 from .cache import CachedSamples, endless_batches, make_loader
+from .dataset import MAX_ZOOM
 from .evaluation import describe_misses, evaluate_held_out, precision_autocast
 from .outside import OUTSIDE_SETS, format_outside, score_outside
 from .plots import save_curves, save_predictions
@@ -206,8 +207,9 @@ def resolve_recipe(args):
     if not 0.0 <= recipe.random_fraction <= 1.0:
         raise SystemExit(f"--random-fraction must lie in [0, 1], got {recipe.random_fraction}")
     recipe = recipe.with_changes(zoom=tuple(recipe.zoom))
-    if not 0.0 < recipe.zoom[0] <= recipe.zoom[1] <= 8.0:
-        raise SystemExit(f"--zoom must be MIN MAX with 0 < MIN <= MAX <= 8, got {recipe.zoom}")
+    if not 0.0 < recipe.zoom[0] <= recipe.zoom[1] <= MAX_ZOOM:
+        raise SystemExit(f"--zoom must be MIN MAX with 0 < MIN <= MAX <= {MAX_ZOOM:g}, "
+                         f"got {recipe.zoom}")
     return recipe
 
 

@@ -169,21 +169,26 @@ def run_once(args, run, recipe):
 
 
 def save_curves(results, path):
+    """Held-out success against steps for the runs that evaluated while training. Returns
+    False, writing nothing, where none did (a --load run, or one with no evaluation)."""
+    with_curves = [result for result in results if result['curve']]
+    if not with_curves:
+        return False
     import matplotlib
     matplotlib.use('Agg')
     import matplotlib.pyplot as plt
     figure, axis = plt.subplots(figsize=(7, 4.5))
-    for result in results:
-        if result['curve']:
-            steps, success = zip(*result['curve'])
-            axis.plot(steps, [100 * s for s in success], marker='o',
-                      label=f"{result['recipe']}, run {result['run']}")
+    for result in with_curves:
+        steps, success = zip(*result['curve'])
+        axis.plot(steps, [100 * s for s in success], marker='o',
+                  label=f"{result['recipe']}, run {result['run']}")
     axis.set(xlabel='training step (batch of 8)', ylabel='held-out IoU success [%]',
              ylim=(0, 100), title='GG-CNN on held-out families')
     axis.legend()
     figure.tight_layout()
     figure.savefig(path, dpi=100)
     plt.close(figure)
+    return True
 
 
 def main(argv=None):
@@ -210,7 +215,8 @@ def main(argv=None):
         average = sum(r['percent'] for r in mine) / len(mine)
         pooled = (sum(r['correct'] for r in mine), sum(r['total'] for r in mine))
         print(f"{name}: average of runs {average:.1f}%  (pooled {pooled[0]}/{pooled[1]})")
-    save_curves(results, os.path.join(args.out, 'curves.png'))
+    if not save_curves(results, os.path.join(args.out, 'curves.png')):
+        print("no held-out curve (no evaluation during training): curves.png not written")
     with open(os.path.join(args.out, 'results.json'), 'w') as handle:
         json.dump({'args': vars(args), 'runs': results}, handle, indent=2)
     return results

@@ -53,7 +53,7 @@ def test_five_models_train_as_five_ggcnns():
         optimiser.zero_grad()
         loss.backward()
         optimiser.step()
-        separate.append((float(loss), model))
+        separate.append((float(loss.detach()), model))
     total, per_model = five.loss(x, targets)
     optimiser = torch.optim.Adam(list(five.params.values()), lr=1e-3)
     optimiser.zero_grad()

@@ -207,6 +207,11 @@ def test_iou_benchmark_cross_evaluates_folders(tmp_path, capsys):
                                '--format', 'cornell', '--crop', str(SIZE), '--workers', '0',
                                '--no-progress', '--out', str(tmp_path / 'reloaded')])
     assert (reloaded[0]['correct'], reloaded[0]['total']) == (results[0]['correct'], 3)
+    # The training run drew its held-out curve; the --load run has none, so it writes no
+    # empty figure and says so.
+    assert results[0]['curve'] and (tmp_path / 'out' / 'curves.png').stat().st_size > 0
+    assert not (tmp_path / 'reloaded' / 'curves.png').exists()
+    assert 'curves.png not written' in capsys.readouterr().out
 
 
 def test_benchmark_script_is_the_module():

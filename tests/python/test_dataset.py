@@ -250,6 +250,9 @@ def test_pickles_without_native_handle_and_spawn_works():
     assert sorted(collect(loader)) == [0, 1]
 
 
+# A GPU user's loader: pin_memory=True is what this test is about, so torch's note that a
+# CPU-only machine cannot pin is expected here.
+@pytest.mark.filterwarnings("ignore:'pin_memory' argument is set as true but no accelerator")
 def test_pinned_persistent_loader_runs_two_epochs():
     loader = DataLoader(small_dataset(length=4), batch_size=2, num_workers=2, pin_memory=True,
                         persistent_workers=True)

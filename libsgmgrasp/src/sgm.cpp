@@ -81,6 +81,7 @@ size_t sgm_working_bytes(const SgmParams& p, int32_t width, int32_t height) {
     const size_t per_stripe = volume_rows * w * dp * 2 + 64 +                      // S
                               (dirs * slots + 1) * (w + 2 * kGuardPixels) * (dp + 64) + 64 +  // L' rows
                               w * dp * (one_sweep ? 4 : 3) +                      // C, S rows
+                              cost_row_nibble_bytes(int(census_bytes), width, int(dp)) +  // C scratch
                               (dirs + 2) * w + dp +                               // P2, mask
                               right_w * 6 + w * 10 + 4 * dp + 3;                  // WTA rows
     const size_t shared = census_bytes * size_t(height) * (w + right_w) +  // census planes

@@ -46,7 +46,7 @@
 //   active stripes x W x stripe rows x Dp x 2 bytes   (S_down; none with 3 or 5 paths)
 //   + per active stripe: path rows (1, 3 or 7 non-horizontal paths) x (2 or 3) x
 //     (W + 4) x (Dp + 64) bytes, cost and S rows: W x Dp x 3 bytes (one sweep: x 4,
-//     two rows of each in 8 bits)
+//     two rows of each in 8 bits), the cost's nibble planes: 2 x census bytes x (W + Dp)
 //   + 2 x ceil((cw·ch - 1) / 8) bytes per pixel (census planes) + post-processing images,
 // with Dp = num_disparities rounded up to 64 and active stripes = min(threads, stripes):
 // ≈ 2 bytes per pixel per disparity of the stripes in flight (8 paths) and a few MB
@@ -193,6 +193,7 @@ struct SgmFrame {
 struct StripeBuffers {
     AlignedVector<uint16_t> sum;       // top-down S of the stripe's output rows
     AlignedVector<uint8_t> cost_row;   // C of one row
+    std::vector<uint8_t> cost_nibbles; // the cost kernel's scratch (CostRowArgs::nibbles)
     AlignedVector<uint16_t> sum_row;   // complete S of one row
     AlignedVector<uint8_t> sum_row8;   // single sweep: 8-bit S of two rows
     AlignedVector<uint8_t> path_rows;  // L' ring rows per path, guards, a zero row

@@ -2,19 +2,84 @@
 // census descriptors + floor(BT · round(16 · bt_weight) / 16)), written once against the
 // vector traits V: kLanes disparities of one pixel at a time, the census bytes of the
 // left pixel broadcast, those of the reversed right row loaded (its disparities are
-// consecutive in memory).
+// consecutive in memory), and their distance a byte popcount or, where V::kNibbleTables,
+// two nibble-table lookups (cost_row_nibbles).
 // NOT an ordinary header: sgm_isa_portable.cpp, sgm_isa_avx2.cpp and sgm_isa_avx512.cpp
 // each include it once, inside their instruction set's namespace (which defines the
 // vector traits `V`, see sgm_lanes_portable.hpp) and, for the SIMD ones, inside its
 // `#pragma GCC target(...)` region, so every function here is compiled for that
 // instruction set. Hence no include guard and no includes: the including file has them.
 
-// kCensusBytes > 0 fixes the census size at compile time (0: a.census_bytes).
+// C = min(63, c + floor(BT · weight / 16)) for the census distances c of left pixel x and
+// the right pixels at reversed indices j .. j + kLanes - 1 (Birchfield–Tomasi: the min
+// over the two images of the distance to the other's interval).
+inline typename V::T add_bt(const CostRowArgs& a, int x, int j, typename V::T c, typename V::U weight) {
+    using T = typename V::T;
+    const T il = V::set1(a.left_grey[x]);
+    const T lmin = V::set1(a.left_min[x]);
+    const T lmax = V::set1(a.left_max[x]);
+    const T ir = V::load(a.right_grey + j);
+    const T rmin = V::load(a.right_min + j);
+    const T rmax = V::load(a.right_max + j);
+    const T d_left = V::max(V::subs(il, rmax), V::subs(rmin, il));
+    const T d_right = V::max(V::subs(ir, lmax), V::subs(lmin, ir));
+    return V::min(V::adds(c, V::scale_q4(V::min(d_left, d_right), weight)), V::set1(uint8_t(kSgmMaxCost)));
+}
+
+// The nibble form (V::kNibbleTables), kVec vectors per pixel: the distance of census
+// bytes l and r is kNibbleXorPopcount.row[l & 15][r & 15] + row[l >> 4][r >> 4]. Each right
+// byte serves up to padded_d left pixels, so the right planes are split into their
+// nibbles once per row (into a.nibbles); each left byte then picks its two table rows,
+// and 32 cells of one byte cost two lookups and two adds instead of the xor, the split,
+// two lookups and three adds of the byte popcount. Same sums: the same costs.
+template <int kCensusBytes, int kVec, typename L>
+void cost_row_nibbles(const CostRowArgs& a) {
+    using T = typename L::T;
+    const int census_bytes = kCensusBytes > 0 ? kCensusBytes : a.census_bytes;
+    const typename L::U weight = L::set1_16(uint16_t(a.bt_weight_q));
+    const bool bt = a.bt_weight_q > 0;
+    // Reversed right indices min_disparity + [0, span) serve the columns [x_begin, width).
+    const int span = a.width - a.x_begin + a.padded_d - 1;
+    const size_t stride = cost_row_nibble_stride(a.width, a.padded_d);
+    for (int k = 0; k < census_bytes; ++k) {
+        const uint8_t* right = a.right_planes[k] + a.min_disparity;
+        uint8_t* low = a.nibbles + size_t(2 * k) * stride;
+        uint8_t* high = low + stride;
+        int j = 0;
+        for (; j + L::kLanes <= span; j += L::kLanes) {
+            const T r = L::load(right + j);
+            L::store(low + j, L::low_nibbles(r));
+            L::store(high + j, L::high_nibbles(r));
+        }
+        for (; j < span; ++j) low[j] = uint8_t(right[j] & 15), high[j] = uint8_t(right[j] >> 4);
+    }
+    for (int x = a.x_begin; x < a.width; ++x) {
+        const int j0 = a.width - 1 - x;  // right pixel x - min_d - i: nibble index j0 + i
+        T c[kVec];
+        for (int v = 0; v < kVec; ++v) c[v] = L::set1(0);
+        for (int k = 0; k < census_bytes; ++k) {
+            const uint8_t l = a.left_planes[k][x];
+            const T low_row = L::table16(kNibbleXorPopcount.row[l & 15]);
+            const T high_row = L::table16(kNibbleXorPopcount.row[l >> 4]);
+            const uint8_t* low = a.nibbles + size_t(2 * k) * stride + j0;
+            const uint8_t* high = low + stride;
+            for (int v = 0; v < kVec; ++v)
+                c[v] = L::add(c[v], L::add(L::lookup16(low_row, L::load(low + v * L::kLanes)),
+                                           L::lookup16(high_row, L::load(high + v * L::kLanes))));
+        }
+        uint8_t* out = a.cost + size_t(x) * size_t(a.padded_d);
+        for (int v = 0; v < kVec; ++v) {
+            const int j = a.width - 1 - x + a.min_disparity + v * L::kLanes;
+            L::store(out + v * L::kLanes, bt ? add_bt(a, x, j, c[v], weight) : c[v]);
+        }
+    }
+}
+
+// The byte-popcount form.
 template <int kCensusBytes>
-void cost_row_for(const CostRowArgs& a) {
+void cost_row_popcount(const CostRowArgs& a) {
     using T = typename V::T;
     const int census_bytes = kCensusBytes > 0 ? kCensusBytes : a.census_bytes;
-    const T max_cost = V::set1(uint8_t(kSgmMaxCost));
     const typename V::U weight = V::set1_16(uint16_t(a.bt_weight_q));
     // Locals, so the stores to the cost row cannot make the compiler reload them.
     const uint8_t* left_planes[8];
@@ -33,20 +98,24 @@ void cost_row_for(const CostRowArgs& a) {
             T c = V::set1(0);
             for (int k = 0; k < census_bytes; ++k)
                 c = V::add(c, V::popcount(V::xor_(left_bytes[k], V::load(right_planes[k] + j0 + i))));
-            if (bt) {  // Birchfield–Tomasi: min over the two images of the distance to the other's interval
-                const T il = V::set1(a.left_grey[x]);
-                const T lmin = V::set1(a.left_min[x]);
-                const T lmax = V::set1(a.left_max[x]);
-                const T ir = V::load(a.right_grey + j0 + i);
-                const T rmin = V::load(a.right_min + j0 + i);
-                const T rmax = V::load(a.right_max + j0 + i);
-                const T d_left = V::max(V::subs(il, rmax), V::subs(rmin, il));
-                const T d_right = V::max(V::subs(ir, lmax), V::subs(lmin, ir));
-                c = V::min(V::adds(c, V::scale_q4(V::min(d_left, d_right), weight)), max_cost);
-            }
             // A census alone counts at most 62 bits: below the clamp already.
-            V::store(out + i, c);
+            V::store(out + i, bt ? add_bt(a, x, j0 + i, c, weight) : c);
         }
+    }
+}
+
+// kCensusBytes > 0 fixes the census size at compile time (0: a.census_bytes).
+template <int kCensusBytes>
+void cost_row_for(const CostRowArgs& a) {
+    if constexpr (V::kNibbleTables) {
+        switch (a.padded_d) {
+            case 64: return cost_row_nibbles<kCensusBytes, 64 / V::kLanes, V>(a);
+            case 128: return cost_row_nibbles<kCensusBytes, 128 / V::kLanes, V>(a);
+            case 192: return cost_row_nibbles<kCensusBytes, 192 / V::kLanes, V>(a);
+            default: return cost_row_nibbles<kCensusBytes, 256 / V::kLanes, V>(a);
+        }
+    } else {
+        cost_row_popcount<kCensusBytes>(a);
     }
 }
 

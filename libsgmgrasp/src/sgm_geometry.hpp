@@ -59,4 +59,11 @@ inline size_t right_row_length(int width, int min_disparity, int padded_d) {
     return size_t(width) + size_t(min_disparity) + size_t(padded_d) + 32;
 }
 
+// The cost kernel's nibble planes (CostRowArgs::nibbles): the low and the high nibbles of
+// each census byte's reversed right row, over the indices a row's columns read.
+inline size_t cost_row_nibble_stride(int width, int padded_d) { return size_t(width) + size_t(padded_d); }
+inline size_t cost_row_nibble_bytes(int census_bytes, int width, int padded_d) {
+    return 2 * size_t(census_bytes) * cost_row_nibble_stride(width, padded_d);
+}
+
 }  // namespace sgg::detail

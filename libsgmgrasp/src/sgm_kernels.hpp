@@ -8,6 +8,7 @@
 #include <cstdint>
 
 #include "sgm.hpp"
+#include "sgm_geometry.hpp"
 
 namespace sgg::detail {
 
@@ -29,7 +30,27 @@ struct CostRowArgs {
     int bt_weight_q;  // round(16 · bt_weight)
     int x_begin, width, min_disparity, padded_d;  // columns [x_begin, width)
     uint8_t* cost;  // width x padded_d
+    // Scratch of cost_row_nibble_bytes(census_bytes, width, padded_d) bytes (sgm_geometry.hpp):
+    // the kernels that look the popcount up by nibbles (V::kNibbleTables) split the right
+    // planes there first; the others leave it alone.
+    uint8_t* nibbles;
 };
+
+// kNibbleXorPopcount.row[a][b] = popcount(a ^ b) for nibbles a, b: the Hamming distance of
+// two census bytes is row[l & 15][r & 15] + row[l >> 4][r >> 4], two 16-entry lookups.
+struct NibbleXorPopcount {
+    alignas(16) uint8_t row[16][16];
+};
+constexpr NibbleXorPopcount make_nibble_xor_popcount() {
+    NibbleXorPopcount table{};
+    for (int a = 0; a < 16; ++a)
+        for (int b = 0; b < 16; ++b) {
+            const int v = a ^ b;
+            table.row[a][b] = uint8_t((v & 1) + ((v >> 1) & 1) + ((v >> 2) & 1) + ((v >> 3) & 1));
+        }
+    return table;
+}
+inline constexpr NibbleXorPopcount kNibbleXorPopcount = make_nibble_xor_popcount();
 
 // What a row adds to S: nothing (warm-up rows), S = sum (kStore; kStream with
 // non-temporal stores to 64-byte aligned memory, for the S volume that the bottom-up

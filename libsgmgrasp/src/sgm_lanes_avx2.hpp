@@ -13,6 +13,9 @@ namespace sgg::detail::avx2 {
 
 struct V {
     static constexpr int kLanes = 32;
+    // The census cost by nibble tables (sgm_cost_kernel.hpp): vpshufb does a 16-entry
+    // lookup in one instruction, where the byte popcount takes five.
+    static constexpr bool kNibbleTables = true;
     using T = __m256i;
     using U = __m256i;
     static T load(const uint8_t* p) { return _mm256_loadu_si256((const __m256i*)p); }
@@ -40,6 +43,14 @@ struct V {
         return _mm256_packus_epi16(lo, hi);
     }
     static T and_(T a, T b) { return _mm256_and_si256(a, b); }
+    static T low_nibbles(T v) { return _mm256_and_si256(v, _mm256_set1_epi8(0x0F)); }
+    static T high_nibbles(T v) { return _mm256_and_si256(_mm256_srli_epi16(v, 4), _mm256_set1_epi8(0x0F)); }
+    // A 16-byte table (16-byte aligned) in both 128-bit halves, and its entries at `index`
+    // (lanes < 16).
+    static T table16(const uint8_t* table) {
+        return _mm256_broadcastsi128_si256(_mm_load_si128(reinterpret_cast<const __m128i*>(table)));
+    }
+    static T lookup16(T table, T index) { return _mm256_shuffle_epi8(table, index); }
     static T reverse(T a) {  // bytes within each 128-bit lane, then the two lanes
         const __m256i r = _mm256_shuffle_epi8(
             a, _mm256_setr_epi8(15, 14, 13, 12, 11, 10, 9, 8, 7, 6, 5, 4, 3, 2, 1, 0, 15, 14, 13,

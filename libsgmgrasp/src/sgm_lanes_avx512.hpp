@@ -14,6 +14,7 @@ namespace sgg::detail::avx512 {
 
 struct V {
     static constexpr int kLanes = 64;
+    static constexpr bool kNibbleTables = false;  // BITALG's byte popcount is one instruction
     using T = __m512i;
     using U = __m512i;
     static T load(const uint8_t* p) { return _mm512_loadu_si512(p); }

@@ -14,7 +14,9 @@
 // i), set_where_less(acc, a, b, bits) = acc | (a < b ? bits : 0) (bits not yet set in
 // acc), any_lt(a, b) (some lane of a below b's) and reverse (lane order reversed); on U:
 // set1_16, min16, or16, hmin16, first_eq16 and keep_lower_or_equal16, the 16-bit
-// counterparts. Comparisons are unsigned.
+// counterparts. Comparisons are unsigned. kNibbleTables says whether the cost kernel
+// looks its popcounts up by nibbles; where it does (AVX2), V also has low_nibbles,
+// high_nibbles, table16 (a 16-byte table in every 16-lane block) and lookup16.
 #pragma once
 
 #include <algorithm>
@@ -25,6 +27,7 @@ namespace sgg::detail::portable {
 
 struct V {
     static constexpr int kLanes = 16;
+    static constexpr bool kNibbleTables = false;
     struct T { uint8_t b[16]; };
     struct U { uint16_t h[8]; };
     static T load(const uint8_t* p) { T t; std::memcpy(t.b, p, 16); return t; }

@@ -116,6 +116,7 @@ StripeSweep::StripeSweep(const SgmParams& p, const SgmKernels& kernels, const Sg
     // (64-byte aligned, as the streaming stores of the top-down sweep need.)
     buf.sum.resize(bytes_sum_ ? 0 : out_rows_ * cells_);
     buf.cost_row.resize(cells_);
+    buf.cost_nibbles.resize(cost_row_nibble_bytes(frame.census_bytes, W_, Dp_));
     if (!bytes_sum_) buf.sum_row.resize(cells_);
     buf.p2.resize(size_t(num_dirs_ + 1) * w_);
     buf.trail_p2.resize(w_);
@@ -202,7 +203,8 @@ const uint8_t* StripeSweep::cost_row(int y, uint8_t* dst) {
                   bt ? &f.left_bt_min[li] : nullptr, bt ? &f.left_bt_max[li] : nullptr,
                   bt ? &f.right_grey_rev[ri] : nullptr, bt ? &f.right_bt_min_rev[ri] : nullptr,
                   bt ? &f.right_bt_max_rev[ri] : nullptr,
-                  bt ? int(std::lround(p_.bt_weight * 16.0f)) : 0, x_begin_, W_, min_d_, Dp_, dst};
+                  bt ? int(std::lround(p_.bt_weight * 16.0f)) : 0, x_begin_, W_, min_d_, Dp_, dst,
+                  buf_.cost_nibbles.data()};
     kernels_.cost_row(a);
     // Disparities whose right pixel is outside the image get the maximum cost,
     // padding lanes 255 (their L then saturates and never wins).

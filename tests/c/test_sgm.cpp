@@ -378,13 +378,16 @@ std::vector<SgmIsa> supported_isas() {
 }
 
 // The cost stage on its own: every instruction set's kernel against the formula, for
-// each census size, with and without the BT term, on random descriptors and grey values.
+// each census size and padded disparity count, with and without the BT term, from the
+// first column or a later one, on random descriptors and grey values. (The AVX2 kernel
+// splits the right rows into nibbles first: the row lengths here leave partial vectors.)
 TEST(SgmStages, CostRowMatchesThePlainCost) {
-    const int width = 45, min_d = 3, x_begin = 2;
+    const int width = 45;
     Rng rng(21);
     for (SgmIsa isa : supported_isas())
         for (const auto& [cw, ch] : std::vector<std::pair<int, int>>{{5, 5}, {7, 5}, {7, 7}, {9, 7}})
-            for (int padded_d : {64, 128})
+            for (int padded_d : {64, 128, 192, 256})
+                for (const auto& [x_begin, min_d] : std::vector<std::pair<int, int>>{{2, 3}, {0, 0}})
                 for (int bt_q : {0, 8, 40}) {
                     const int bytes = (cw * ch - 1 + 7) / 8;
                     const int last_bits = cw * ch - 1 - 8 * (bytes - 1);  // of the last byte
@@ -406,9 +409,10 @@ TEST(SgmStages, CostRowMatchesThePlainCost) {
                     std::vector<const uint8_t*> lp, rp;
                     for (int k = 0; k < bytes; ++k) lp.push_back(left[k].data()), rp.push_back(right[k].data());
                     std::vector<uint8_t> cost(size_t(width) * padded_d, 0xAB);
+                    std::vector<uint8_t> nibbles(cost_row_nibble_bytes(bytes, width, padded_d));
                     const CostRowArgs a{lp.data(), rp.data(), bytes, lg.data(), lmin.data(), lmax.data(),
                                         rg.data(), rmin.data(), rmax.data(), bt_q, x_begin, width, min_d,
-                                        padded_d, cost.data()};
+                                        padded_d, cost.data(), nibbles.data()};
                     sgm_kernels(isa).cost_row(a);
                     for (int x = 0; x < width; ++x)
                         for (int i = 0; i < padded_d; ++i) {
@@ -424,7 +428,8 @@ TEST(SgmStages, CostRowMatchesThePlainCost) {
                             }
                             ASSERT_EQ(int(cost[size_t(x) * padded_d + i]), expected)
                                 << "isa " << int(isa) << " census " << cw << "x" << ch << " Dp " << padded_d
-                                << " bt " << bt_q << " at x " << x << " lane " << i;
+                                << " x_begin " << x_begin << " min_d " << min_d << " bt " << bt_q << " at x " << x
+                                << " lane " << i;
                         }
                 }
 }

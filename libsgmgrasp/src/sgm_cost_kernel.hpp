@@ -31,7 +31,9 @@ inline typename V::T add_bt(const CostRowArgs& a, int x, int j, typename V::T c,
 // byte serves up to padded_d left pixels, so the right planes are split into their
 // nibbles once per row (into a.nibbles); each left byte then picks its two table rows,
 // and 32 cells of one byte cost two lookups and two adds instead of the xor, the split,
-// two lookups and three adds of the byte popcount. Same sums: the same costs.
+// two lookups and three adds of the byte popcount. Same sums: the same costs. (L is V,
+// taken as a parameter so that the instruction sets without these operations, which never
+// call this, never compile it.)
 template <int kCensusBytes, int kVec, typename L>
 void cost_row_nibbles(const CostRowArgs& a) {
     using T = typename L::T;

@@ -30,8 +30,8 @@ inline typename V::T add_bt(const CostRowArgs& a, int x, int j, typename V::T c,
 // bytes l and r is kNibbleXorPopcount.row[l & 15][r & 15] + row[l >> 4][r >> 4]. Each right
 // byte serves up to padded_d left pixels, so the right planes are split into their
 // nibbles once per row (into a.nibbles); each left byte then picks its two table rows,
-// and 32 cells of one byte cost two lookups and two adds instead of the xor, the split,
-// two lookups and three adds of the byte popcount. Same sums: the same costs. (L is V,
+// and 32 cells of one byte cost two lookups and two adds, without the xor and the nibble
+// split (and, shift, and) of the byte popcount. Same sums: the same costs. (L is V,
 // taken as a parameter so that the instruction sets without these operations, which never
 // call this, never compile it.)
 template <int kCensusBytes, int kVec, typename L>

@@ -13,8 +13,8 @@ namespace sgg::detail::avx2 {
 
 struct V {
     static constexpr int kLanes = 32;
-    // The census cost by nibble tables (sgm_cost_kernel.hpp): vpshufb does a 16-entry
-    // lookup in one instruction, where the byte popcount takes five.
+    // The census cost by nibble tables (sgm_cost_kernel.hpp): with the right rows split into
+    // nibbles once, a census byte's distance is two vpshufb, without the xor and the split.
     static constexpr bool kNibbleTables = true;
     using T = __m256i;
     using U = __m256i;

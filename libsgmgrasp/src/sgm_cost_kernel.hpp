@@ -70,10 +70,9 @@ void cost_row_nibbles(const CostRowArgs& a) {
                                            L::lookup16(high_row, L::load(high + v * L::kLanes))));
         }
         uint8_t* out = a.cost + size_t(x) * size_t(a.padded_d);
-        for (int v = 0; v < kVec; ++v) {
-            const int j = a.width - 1 - x + a.min_disparity + v * L::kLanes;
-            L::store(out + v * L::kLanes, bt ? add_bt(a, x, j, c[v], weight) : c[v]);
-        }
+        for (int v = 0; v < kVec; ++v)
+            L::store(out + v * L::kLanes,
+                     bt ? add_bt(a, x, j0 + a.min_disparity + v * L::kLanes, c[v], weight) : c[v]);
     }
 }
 

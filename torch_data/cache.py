@@ -1,6 +1,8 @@
 """Loaders for training and evaluation, and a dataset's items generated once and kept in memory
 (the cached recipes' training set and every run's held-out set)."""
 
+import copy
+import hashlib
 import time
 
 import numpy as np
@@ -42,7 +44,9 @@ class CachedSamples(torch.utils.data.Dataset):
     labelled pixels GG-CNN's maps are the constants pos 0, cos 1, sin 0, width 0, so only the
     labelled pixels' values are kept (12,000 images of 300 x 300 take 4.4 GB instead of 22;
     a recipe's graded ``pos`` keeps its values there too).
-    ``seconds`` is the generation time.
+    ``seconds`` is the generation time; ``pool_hash`` a SHA-256 over the items in index order
+    (their input, target maps and ground truth), the same on every machine for the same
+    dataset and count, since the generator's bytes are: a resumed run checks it.
     """
 
     KEYS = ('x', 'grasps', 'num_grasps', 'index')
@@ -50,14 +54,30 @@ class CachedSamples(torch.utils.data.Dataset):
     def __init__(self, dataset, count, workers=2, desc='generating', progress=True):
         if count < 1:
             raise ValueError(f"count must be >= 1, got {count}")
+        # A copy of the given length: the caller's dataset keeps its own.
+        dataset = copy.copy(dataset)
         dataset.length = count
-        self.items = []
+        items, digests = [], {}
         started = time.perf_counter()
         loader = DataLoader(dataset, batch_size=None, num_workers=workers)
-        for item in tqdm(loader, total=count, desc=desc, unit='sample', disable=not progress,
-                         leave=False):
-            self.items.append(self._pack(item))
+        for item in tqdm(loader, total=len(dataset), desc=desc, unit='sample',
+                         disable=not progress, leave=False):
+            items.append(self._pack(item))
+            digests[int(item['index'])] = self.item_digest(item)
+        self.items = items
         self.seconds = time.perf_counter() - started
+        pool = hashlib.sha256()
+        for index in sorted(digests):
+            pool.update(digests[index])
+        self.pool_hash = pool.hexdigest()
+
+    @staticmethod
+    def item_digest(item):
+        """SHA-256 of one item's index, input, target maps and ground truth."""
+        digest = hashlib.sha256()
+        for key in ('index', 'x') + TARGET_MAPS + ('grasps', 'num_grasps'):
+            digest.update(item[key].numpy().tobytes())
+        return digest.digest()
 
     @classmethod
     def _pack(cls, item):

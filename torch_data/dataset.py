@@ -19,11 +19,15 @@ each worker. ``set_epoch`` changes an endless stream's seeds; with ``persistent_
 cannot reach worker copies, so keep one long-lived iterator over an endless stream instead.
 """
 
+import copy
+import itertools
+
 import numpy as np
 import torch
 from torch.utils.data import IterableDataset
 
-from .sharding import distributed_rank_world, shard_indices, shard_info, shard_length
+from .sharding import (distributed_rank_world, shard_indices, shard_info, shard_length,
+                       worker_id_count)
 from .sources import mesh_folders, parse_sources, sources_config
 from .splits import SPLIT_TAGS, UINT64_MAX, family_split, hash64, sample_seed
 from .targets import (TARGET_MAPS, crop_window, draw_targets, grasp_to_rectangle, normalise_depth,
@@ -174,6 +178,7 @@ class RcStreamDataset(IterableDataset):
         self.epoch = 0
         self._generator = None
         self._inherited_rank_world = None
+        self._resume_point = (0, 1)
 
     # -- pickling: never ship the native handle; remember the parent's process group ----------
     def __getstate__(self):
@@ -205,9 +210,29 @@ class RcStreamDataset(IterableDataset):
         return shard_length(self.length, rank, world)
 
     def __iter__(self):
-        global_id, num_shards = shard_info(self._inherited_rank_world)
-        for index in shard_indices(global_id, num_shards, self.length):
+        batches, batch_size = self._resume_point
+        worker, num_workers = worker_id_count()
+        global_id, num_shards = shard_info(self._inherited_rank_world, batches)
+        # The original loader's worker whose shard this one continues (see resumed_at).
+        role = (worker + batches) % num_workers
+        skipped = len(range(role, batches, num_workers)) * batch_size
+        for index in itertools.islice(shard_indices(global_id, num_shards, self.length),
+                                      skipped, None):
             yield self.get(index)
+
+    def resumed_at(self, batches, batch_size):
+        """A copy whose iteration continues a DataLoader of ``batch_size`` over this stream
+        after its first ``batches`` batches, for a loader of the same worker count. Such a
+        loader takes its batches from its workers in turn (torch's in-order default): worker
+        ``w`` of ``W`` made ``len(range(w, batches, W))`` of them, and the next is due from
+        worker ``batches % W``. The copy's worker ``w`` therefore continues the shard of the
+        original's worker ``(w + batches) % W`` from where it stood."""
+        if int(batches) < 0 or int(batch_size) < 1:
+            raise ValueError(f"batches must be >= 0 and batch_size >= 1, got {batches}, "
+                             f"{batch_size}")
+        resumed = copy.copy(self)
+        resumed._resume_point = (int(batches), int(batch_size))
+        return resumed
 
     def _native(self):
         if self._generator is None:
@@ -247,11 +272,12 @@ class RcStreamDataset(IterableDataset):
         sample, seed = self.native_sample(index)
         return self._convert(sample, index, seed), sample
 
-    def _crop_center(self, sample, rects, seed, shape):
+    def _crop_center(self, sample, rects, seed, shape, window):
         height, width = shape
         if self.crop_mode == 'random':
-            return (self.crop // 2 + hash64(b'sgmgrasp.crop', seed, 0) % (height - self.crop + 1),
-                    self.crop // 2 + hash64(b'sgmgrasp.crop', seed, 1) % (width - self.crop + 1))
+            # Uniform over the positions of the (zoomed) window inside the image.
+            return (window // 2 + hash64(b'sgmgrasp.crop', seed, 0) % (height - window + 1),
+                    window // 2 + hash64(b'sgmgrasp.crop', seed, 1) % (width - window + 1))
         if self.crop_mode == 'center' and len(rects):
             center = rects.reshape(-1, 2).mean(axis=0).astype(np.int64)
             return int(center[0]), int(center[1])
@@ -275,7 +301,7 @@ class RcStreamDataset(IterableDataset):
                              f"{depth.shape[0]}x{depth.shape[1]}")
         rects = rectangles_from_grasps(sample.grasps)
         window = self._window(seed, depth.shape)
-        top, left = crop_window(*self._crop_center(sample, rects, seed, depth.shape),
+        top, left = crop_window(*self._crop_center(sample, rects, seed, depth.shape, window),
                                 depth.shape, window)
         x = normalise_depth(resample_square(depth[top:top + window, left:left + window],
                                             self.crop))

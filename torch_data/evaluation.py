@@ -151,7 +151,66 @@ def detection_errors(detected, ground_truth):
             rectangle_length(detected) / max(rectangle_length(nearest), 1e-9))
 
 
-def evaluate_held_out(model, loader, device='cpu', precision='fp32', keep=0, max_samples=None):
+def held_out_records(model, loader, device='cpu', precision='fp32', keep=0, max_samples=None):
+    """One record per scored sample of ``evaluate_held_out`` (index, success, how the
+    detection misses, the quality maxima on and off the labels), and the first ``keep``
+    samples for a picture. The model is put in eval mode and restored afterwards."""
+    was_training = model.training
+    model.eval()
+    records, kept = [], []
+    try:
+        for batch in loader:
+            with torch.no_grad(), precision_autocast(device, precision):
+                predictions = model(batch['x'].to(device, memory_format=torch.channels_last))
+            predictions = [p.float().cpu() for p in predictions]
+            quality = predictions[0][:, 0]
+            positive = batch['pos'][:, 0] > 0 if 'pos' in batch else None
+            count = quality.shape[0] if max_samples is None else \
+                min(quality.shape[0], max_samples - len(records))
+            for i in range(count):
+                # batch_iou_success's steps, one sample at a time, keeping the detection.
+                maps = post_process_output(*(p[i] for p in predictions))
+                truth = batch['grasps'][i, :int(batch['num_grasps'][i])].cpu().numpy()
+                detected = detect_grasps(*maps)
+                success = bool(matches_ground_truth(detected, truth))
+                record = {'index': int(batch['index'][i]) if 'index' in batch else len(records),
+                          'success': success,
+                          'miss': detection_errors(detected[0], truth)
+                          if detected and len(truth) else None,
+                          'q_on_labels': None, 'q_elsewhere': None}
+                if positive is not None:
+                    if positive[i].any():
+                        record['q_on_labels'] = float(quality[i][positive[i]].max())
+                    record['q_elsewhere'] = float(quality[i][~positive[i]].max())
+                records.append(record)
+                if len(kept) < keep:
+                    kept.append({'x': batch['x'][i, 0].numpy(), 'quality': maps[0],
+                                 'detected': detected, 'grasps': truth, 'success': success})
+            if max_samples is not None and len(records) >= max_samples:
+                break
+    finally:
+        model.train(was_training)
+    return records, kept
+
+
+def summarise_records(records):
+    """``evaluate_held_out``'s figures from its per-sample records (of one or all ranks)."""
+    correct = sum(record['success'] for record in records)
+    misses = [record['miss'] for record in records if record['miss'] is not None]
+    on_labels = [r['q_on_labels'] for r in records if r['q_on_labels'] is not None]
+    off_labels = [r['q_elsewhere'] for r in records if r['q_elsewhere'] is not None]
+    return {'correct': int(correct), 'total': len(records),
+            'iou_success': correct / len(records) if records else 0.0,
+            'q_max_positive': float(np.median(on_labels)) if on_labels else 0.0,
+            'q_max_elsewhere': float(np.median(off_labels)) if off_labels else 0.0,
+            'detected': len(misses),
+            **{name: float(np.median(values)) if misses else None
+               for name, values in zip(('centre_error_px', 'angle_error_deg', 'opening_ratio'),
+                                       zip(*misses) if misses else ((), (), ()))}}
+
+
+def evaluate_held_out(model, loader, device='cpu', precision='fp32', keep=0, max_samples=None,
+                      gather=None):
     """GG-CNN's IoU success over a loader of GG-CNN batches (dicts with x, grasps, num_grasps
     and, for the quality statistics, pos), with the quality map's reach and how detections miss.
 
@@ -161,51 +220,17 @@ def evaluate_held_out(model, loader, device='cpu', precision='fp32', keep=0, max
     detection), centre_error_px / angle_error_deg / opening_ratio (medians over those of
     ``detection_errors`` against the nearest ground truth; None without detections) and, for
     the first ``keep`` samples, the inputs, quality maps, detections and ground truth for a
-    picture. The model is put in eval mode and restored afterwards.
+    picture ('samples'). ``gather`` (a function from this process's list of records to every
+    rank's lists) scores a held-out set sharded over ranks as one: every rank gets the figures
+    of the union, and a scene that two ranks scored is an error.
     """
-    was_training = model.training
-    model.eval()
-    correct, total, on_labels, off_labels, kept, misses = 0, 0, [], [], [], []
-    try:
-        for batch in loader:
-            with torch.no_grad(), precision_autocast(device, precision):
-                predictions = model(batch['x'].to(device, memory_format=torch.channels_last))
-            predictions = [p.float().cpu() for p in predictions]
-            quality = predictions[0][:, 0]
-            positive = batch['pos'][:, 0] > 0 if 'pos' in batch else None
-            count = quality.shape[0] if max_samples is None else \
-                min(quality.shape[0], max_samples - total)
-            for i in range(count):
-                # batch_iou_success's steps, one sample at a time, keeping the detection.
-                maps = post_process_output(*(p[i] for p in predictions))
-                truth = batch['grasps'][i, :int(batch['num_grasps'][i])].cpu().numpy()
-                detected = detect_grasps(*maps)
-                success = matches_ground_truth(detected, truth)
-                correct += success
-                total += 1
-                if detected and len(truth):
-                    misses.append(detection_errors(detected[0], truth))
-                if positive is not None:
-                    if positive[i].any():
-                        on_labels.append(float(quality[i][positive[i]].max()))
-                    off_labels.append(float(quality[i][~positive[i]].max()))
-                if len(kept) < keep:
-                    kept.append({'x': batch['x'][i, 0].numpy(), 'quality': maps[0],
-                                 'detected': detected, 'grasps': truth,
-                                 'success': bool(success)})
-            if max_samples is not None and total >= max_samples:
-                break
-    finally:
-        model.train(was_training)
-    return {'correct': int(correct), 'total': total,
-            'iou_success': correct / total if total else 0.0,
-            'q_max_positive': float(np.median(on_labels)) if on_labels else 0.0,
-            'q_max_elsewhere': float(np.median(off_labels)) if off_labels else 0.0,
-            'detected': len(misses),
-            **{name: float(np.median(values)) if misses else None
-               for name, values in zip(('centre_error_px', 'angle_error_deg', 'opening_ratio'),
-                                       zip(*misses) if misses else ((), (), ()))},
-            'samples': kept}
+    records, kept = held_out_records(model, loader, device, precision, keep, max_samples)
+    if gather is not None:
+        records = [record for share in gather(records) for record in share]
+        indices = [record['index'] for record in records]
+        if len(indices) != len(set(indices)):
+            raise ValueError("a held-out scene was scored on two ranks")
+    return {**summarise_records(records), 'samples': kept}
 
 
 def target_ceiling(items, sigmas):

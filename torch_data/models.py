@@ -82,7 +82,13 @@ class GGCNN(nn.Module):
           ``losses['width_loss']``). GG-CNN divides the opening by a fixed 150 px, so where the
           rectangles are small in pixels the width term is small against the angle terms.
         """
-        predictions = dict(zip(TARGET_MAPS, self(x)))
+        return self.loss_of(self(x), targets, positive_weight, width_weight, balance_crops)
+
+    @staticmethod
+    def loss_of(outputs, targets, positive_weight=1.0, width_weight=1.0, balance_crops=False):
+        """``compute_loss`` of the network's outputs (the four maps ``forward`` returns), for
+        callers that run the forward pass themselves (a DistributedDataParallel wrapper must)."""
+        predictions = dict(zip(TARGET_MAPS, outputs))
         # The weights count labelled pixels, whatever quality value a recipe's map gives them.
         labelled = (targets[0] > 0).to(targets[0].dtype)
         weight = labelled

@@ -39,11 +39,13 @@ def worker_id_count():
     return (info.id, info.num_workers) if info is not None else (0, 1)
 
 
-def shard_info(inherited=None):
-    """(global shard id, number of shards) of the calling process/worker."""
+def shard_info(inherited=None, rotation=0):
+    """(global shard id, number of shards) of the calling process/worker. ``rotation`` k makes
+    worker ``w`` produce the shard of worker ``(w + k) % num_workers`` (a resumed loader whose
+    first batch is due from another worker than worker 0)."""
     rank, world = distributed_rank_world(inherited)
     worker, num_workers = worker_id_count()
-    return worker * world + rank, world * num_workers
+    return (worker + rotation) % num_workers * world + rank, world * num_workers
 
 
 def shard_indices(global_id, num_shards, length=None):

@@ -389,3 +389,40 @@ def test_discarded_views_are_skipped_and_items_keep_their_bytes(monkeypatch):
     assert len(sample.grasps) == 0 and seed == first_attempt(dataset, index)
     assert sample.depth.shape == (120, 160) and sample.left.shape == (120, 160)
     assert torch.isfinite(dataset.get(index)['x']).all()
+
+
+def test_random_crops_of_a_zoomed_window_reach_every_part_of_the_image():
+    # Zoomed in 2x, the window is CROP / 2 pixels: its top-left corner is uniform over
+    # [0, 120 - 48] x [0, 160 - 48]. Drawn for the unzoomed side instead, the corners would
+    # stay within [24, 48] x [24, 88].
+    height, width, window = SMALL['height'], SMALL['width'], CROP // 2
+    zoomed = small_dataset(crop_mode='random', zoom=(2.0, 2.0), length=16)
+    offsets = np.array([zoomed.get(i)['crop_offset'].tolist() for i in range(16)])
+    assert offsets.min() >= 0
+    assert offsets[:, 0].max() <= height - window and offsets[:, 1].max() <= width - window
+    assert np.ptp(offsets[:, 0]) > 30 and np.ptp(offsets[:, 1]) > 70
+
+
+def test_cached_samples_leave_the_dataset_they_read_as_it_was():
+    from torch_data.cache import CachedSamples
+    stream = small_dataset(length=None)
+    cached = CachedSamples(stream, 3, workers=0, progress=False)
+    assert stream.length is None and len(cached) == 3
+    again = CachedSamples(stream, 3, workers=0, progress=False)
+    assert again.pool_hash == cached.pool_hash and len(cached.pool_hash) == 64
+    other = CachedSamples(small_dataset(length=None, crop=64), 3, workers=0, progress=False)
+    assert other.pool_hash != cached.pool_hash
+
+
+@pytest.mark.parametrize('workers', [0, 2])
+def test_a_resumed_stream_continues_where_its_loader_stood(workers):
+    from torch_data.cache import make_loader
+    stream = small_dataset(length=None)
+    loader = iter(make_loader(stream, 2, workers))
+    whole = [next(loader)['index'].tolist() for _ in range(7)]
+    seen = [i for batch in whole for i in batch]
+    assert len(set(seen)) == 14
+    resumed = iter(make_loader(stream.resumed_at(3, 2), 2, workers))
+    assert [next(resumed)['index'].tolist() for _ in range(4)] == whole[3:]
+    with pytest.raises(ValueError, match='batch_size'):
+        stream.resumed_at(3, 0)

@@ -71,10 +71,20 @@ def test_train_loop_on_a_map_dataset_writes_checkpoints(tmp_path):
     assert [entry['steps'] for entry in history] == [2, 4, 5]
     assert all(entry['total'] == 2 for entry in history)
     assert result['samples'] == 10 and result['samples_per_second'] > 0
-    # one checkpoint per completed epoch; none is picked on the held-out set
-    assert sorted(p.name for p in tmp_path.glob('*.pt')) == ['epoch_00_statedict.pt',
+    # weights per completed epoch (none is picked on the held-out set) and the run's
+    # checkpoint after its last step
+    assert sorted(p.name for p in tmp_path.glob('*.pt')) == ['checkpoint.pt',
+                                                             'epoch_00_statedict.pt',
                                                              'epoch_01_statedict.pt']
+    assert torch.load(tmp_path / 'checkpoint.pt', weights_only=False)['step'] == 5
     assert result['final']['correct'] == history[-1]['correct']
+
+
+def test_a_run_without_steps_is_a_clear_error():
+    samples = synthetic_samples(2)
+    with pytest.raises(ValueError, match='at least one step, got steps=0'):
+        train(GGCNN(), make_loader(samples, 2, 0), make_loader(samples, 2, 0), steps=0,
+              progress=False)
 
 
 def test_augmented_cosine_training_is_reproducible_from_its_seed():

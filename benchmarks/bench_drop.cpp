@@ -1,4 +1,4 @@
-// The drop's outcome (issue 12, item 2): how far each object ends above what supports it
+// The drop's outcome: how far each object ends above what supports it
 // (support_gaps: vertical rays on the exact meshes), how often the drop says it settled,
 // and the physics time, over N scene seeds per configuration:
 //   plane / bin with the procedural families (1-5 objects), one ball in the bin (the

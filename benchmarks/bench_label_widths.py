@@ -1,4 +1,4 @@
-"""Grasp rectangles against the gripper (issue 12, item 6): over N samples, the width of
+"""Grasp rectangles against the gripper: over N samples, the width of
 each rectangle in metres (its opening in pixels over the projected contact distance, times
 the contact distance: where the annotator puts the open fingers), and how many exceed
 ``annotation.gripper_max_opening``.

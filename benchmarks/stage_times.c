@@ -1,5 +1,5 @@
 /* Stage times per scene, the same scenes in any build: the like-for-like comparison of two
- * builds that issue 22 asks for, robust on a shared machine. The scenes (objects, initial
+ * builds, robust on a shared machine. The scenes (objects, initial
  * poses, views) depend only on the seed, so two builds whose scene code agrees generate the
  * same samples; this prints, for 3-object scenes of seeds 0..39 on the plane and in the bin
  * (1 thread unless told, the default config otherwise), each stage's time per seed as the fastest over

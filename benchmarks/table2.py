@@ -1,4 +1,4 @@
-"""Table II on one GPU: the paper's whole protocol in one prepared run (issue 21).
+"""Table II on one GPU: the paper's whole protocol in one prepared run.
 
 The protocol, unchanged: recipe ``paper`` (640 x 480, 300 px crop, GG-CNN's loss, Adam 1e-3,
 batch 8), the five family splits ``family_split(0..4)``, 12,000 training images per split,

@@ -18,7 +18,7 @@ upper bound of what the network has learnt of its training images.
 With N = 1500, 1500 steps and the default variant this is ``make run``'s training exactly (same
 scenes, seeds and recipe), so its held-out figure is ``make run``'s.
 
-``--variants`` asks what limits the fit (issue 23), on the same scenes, steps and held-out set:
+``--variants`` asks what limits the fit, on the same scenes, steps and held-out set:
 
 * ``recipe``: the recipe's own network (the default; ``cpu``: ``uniform32``);
 * ``ggcnn``: GG-CNN's filter sizes (32, 16, 8, 8, 16, 32), the ``paper`` recipe's network;

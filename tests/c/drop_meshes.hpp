@@ -1,5 +1,5 @@
-// Multi-part meshes with the features that broke the drop's penetration test (issue 12,
-// item 2): convex parts that touch along coincident faces (with and without shared
+// Multi-part meshes with the features that broke the drop's penetration test:
+// convex parts that touch along coincident faces (with and without shared
 // vertices), partial coincident faces with T-junctions, overlapping parts, coplanar faces
 // of the same orientation, and concave unions. Each part is a closed, outward box or
 // cylinder; the parts are appended into one mesh, as a loader returns a multi-part file.

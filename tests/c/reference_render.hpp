@@ -1,4 +1,4 @@
-// The renderer as it was before the rasteriser (issue 22): Embree ray packets for primary
+// The renderer as it was before the rasteriser: Embree ray packets for primary
 // visibility and for the shadows of the projector and the room light, one ray per pixel
 // and light. The shading and the sensor model are the library's own (surface_radiance,
 // sensor_response), so only visibility and shadows differ. Kept for the tests as the plain reference the rasterised renderer must agree

@@ -691,7 +691,7 @@ TEST(Annotate, RejectsBadParametersNamingTheField) {
     }
 }
 
-// Issue 12 item 6: contacts 99.9 mm apart gave a 119.8 mm rectangle for a 100 mm gripper.
+// Contacts 99.9 mm apart once gave a 119.8 mm rectangle for a 100 mm gripper.
 // With a 5 cm gripper and boxes 3.5 to 4.9 cm across, every rectangle (in metres: the
 // projected finger gap scaled back by the contact distance) stays within 5 cm, and contacts
 // with no room for the 1 mm finger clearance inside it are no grasp.
@@ -723,7 +723,7 @@ TEST(Annotate, RectangleNeverWiderThanTheGripper) {
     EXPECT_GT(grasps_seen, 10);
 }
 
-// Issue 12 item 6: finger boxes poked up to 1.75 mm into the grasped object above the
+// Finger boxes once poked up to 1.75 mm into the grasped object above the
 // contact, in features thinner than the 4 mm spacing of the finger rays. A block with a
 // 1.2 mm thin fin along its top that sticks out 8 mm beyond both side faces: a finger
 // lowered next to a contact within 11 mm of the fin (half the finger width plus the fin)

@@ -373,7 +373,7 @@ static void test_matcher(void) {
     sgg_matcher_free(m);
 }
 
-/* Issue 12: the parameter table, warnings, corrupt meshes and narrow images through the ABI. */
+/* Hardening: the parameter table, warnings, corrupt meshes and narrow images through the ABI. */
 static void test_hardening(void) {
     sgg_config config;
     sgg_ctx* ctx;

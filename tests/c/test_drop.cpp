@@ -1,4 +1,4 @@
-// The drop (issue 12, item 2): objects end on what supports them, not above it, and a drop
+// The drop: objects end on what supports them, not above it, and a drop
 // that did not come to rest says so. Covers the inside test the separation pass relies on
 // (touching, coincident, overlapping and concave parts, the bin's corners), the support-gap
 // measure, and whole drops of procedural families and multi-part meshes on the plane and

@@ -1,4 +1,4 @@
-// Issue 12: input the library used to accept and then crash, hang or exhaust memory on,
+// Input the library used to accept and then crash, hang or exhaust memory on,
 // wrong error codes for corrupt meshes, ODE writing to stderr, the parameter table and
 // the annotation cost of a long focal length.
 #include <gtest/gtest.h>

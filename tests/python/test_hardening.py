@@ -1,4 +1,4 @@
-"""Issue 12 through the binding: narrow images for OpenCV SGBM, concurrent use of one handle,
+"""Hardening through the binding: narrow images for OpenCV SGBM, concurrent use of one handle,
 error classes of corrupt meshes, warnings of suspicious meshes (ODE's messages: test_hardening.cpp)."""
 import os
 import subprocess

@@ -1,4 +1,4 @@
-"""The same bytes whatever instruction set runs (issue 26): benchmarks/output_hashes.c, the
+"""The same bytes whatever instruction set runs: benchmarks/output_hashes.c, the
 fixed list of configs and seeds (plane, bin, 1-3 objects, the Medium mode, OpenCV SGBM,
 several views, 2 threads, the room light with supersampling, the standalone matcher), is run
 in its own process under every Embree kernel set and every SGM kernel table this CPU has,

@@ -8,6 +8,7 @@ these mains return their results).
     sgmgrasp-export         python -m torch_data.export
     sgmgrasp-preview        python -m sgmgrasp.preview          (sgmgrasp.preview:main itself)
     sgmgrasp-iou-benchmark  python -m torch_data.iou_benchmark   (benchmarks/iou_benchmark.py)
+    sgmgrasp-evaluate       python -m torch_data.evaluate
 """
 
 
@@ -25,5 +26,11 @@ def export(argv=None):
 
 def iou_benchmark(argv=None):
     from .iou_benchmark import main
+    main(argv)
+    return 0
+
+
+def evaluate(argv=None):
+    from .evaluate import main
     main(argv)
     return 0

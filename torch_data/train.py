@@ -39,6 +39,7 @@ from torch.utils.data import DataLoader
 from .cache import CachedSamples, make_loader
 from .checkpoint import (CheckpointMismatch, check_identity, checkpoint_path, load_checkpoint)
 from .distributed import gather_objects, init_from_environment, shutdown
+from .evaluate import held_out_dataset
 from .folders import collate_grasps
 from .order import StepBatchSampler
 from .outside import OUTSIDE_SETS, format_outside, score_outside
@@ -87,13 +88,13 @@ def run(args):
     device = placement.device
     precision = resolve_precision(args.precision, device)
     cores = os.cpu_count() or 1
-    common = dict(sensor=args.sensor, objects=tuple(args.objects), crop=recipe.crop,
-                  crop_mode=args.crop_mode, bin=args.bin, test_families=args.test_families)
+    common = dict(sensor=args.sensor, objects=tuple(args.objects), crop_mode=args.crop_mode,
+                  bin=args.bin, test_families=args.test_families)
     extra = args.config or {}
-    train_set = RcStreamDataset(args.seed, split='train', **recipe.stream_options(), **common,
+    train_set = RcStreamDataset(args.seed, split='train', crop=recipe.crop,
+                                **recipe.stream_options(), **common,
                                 config={**recipe.native_config(training=True), **extra})
-    val_set = RcStreamDataset(args.val_seed, split='test', **common,
-                              config={**recipe.native_config(training=False), **extra})
+    val_set = held_out_dataset(recipe, args.val_seed, **common, config=extra)
     main_rank = placement.is_main
     progress = not args.no_progress and main_rank
     if main_rank:

@@ -51,6 +51,7 @@ COMMANDS = {   # console command: its `python -m` form
     "sgmgrasp-export": ["-m", "torch_data.export"],
     "sgmgrasp-preview": ["-m", "sgmgrasp.preview"],
     "sgmgrasp-iou-benchmark": ["-m", "torch_data.iou_benchmark"],
+    "sgmgrasp-evaluate": ["-m", "torch_data.evaluate"],
 }
 
 

@@ -16,8 +16,10 @@ import time
 
 import numpy as np
 
-from torch_data.dataset import RcStreamDataset
+from torch_data.dataset import DEFAULT_SENSOR, RcStreamDataset
 from torch_data.targets import grasp_to_rectangle
+
+import sgmgrasp
 
 ROWS = [((1, 1), False), ((3, 3), False), ((1, 1), True), ((3, 3), True)]
 
@@ -42,7 +44,7 @@ def main(argv=None):
     parser.add_argument('--columns', type=int, default=4, help='samples per row')
     parser.add_argument('--split', choices=('train', 'test'), default='train')
     parser.add_argument('--background', choices=('left', 'depth'), default='left')
-    parser.add_argument('--sensor', default='rc_visard65', choices=('rc_visard65', 'rc_visard160'))
+    parser.add_argument('--sensor', default=DEFAULT_SENSOR, choices=sgmgrasp.SENSORS)
     args = parser.parse_args(argv)
     if args.columns < 1:
         parser.error(f"--columns must be >= 1, got {args.columns}")

@@ -22,33 +22,20 @@ cannot reach worker copies, so keep one long-lived iterator over an endless stre
 import copy
 import itertools
 
-import numpy as np
 import torch
 from torch.utils.data import IterableDataset
 
 from .sharding import (distributed_rank_world, shard_indices, shard_info, shard_length,
                        worker_id_count)
 from .sources import mesh_folders, parse_sources, sources_config
-from .splits import SPLIT_TAGS, UINT64_MAX, family_split, hash64, sample_seed
-from .targets import (TARGET_MAPS, crop_window, draw_targets, grasp_to_rectangle, normalise_depth,
-                      ranked_quality, resample_square)
+from .items import CROP_MODES, MAX_ZOOM, check_zoom, convert, rectangles_from_grasps  # noqa: F401
+from .splits import SPLIT_TAGS, UINT64_MAX, family_split, sample_seed
+from .targets import check_quality_floor
 
-CROP_MODES = ('center', 'random', 'objects')
-# The largest zoom factor an item may draw (a window of crop / 8 pixels, resampled to crop).
-MAX_ZOOM = 8.0
 OUTPUTS = ('ggcnn', 'full')
+DEFAULT_SENSOR = 'rc_visard65'
 # Regenerations allowed for a scene without any grasp before the empty sample is kept.
 MAX_ATTEMPTS = 8
-
-
-def rectangles_from_grasps(grasps):
-    """Binding grasps (structured array) -> (N, 4, 2) GG-CNN corners (row, col), float64,
-    rounded to integers as GG-CNN's Cornell loader rounds the corners it reads from a file."""
-    rects = [grasp_to_rectangle(float(g['center_y']), float(g['center_x']), float(g['angle']),
-                                float(g['opening']), float(g['jaw'])) for g in grasps]
-    if not rects:
-        return np.zeros((0, 4, 2))
-    return np.round(np.stack(rects))
 
 
 class RcStreamDataset(IterableDataset):
@@ -56,7 +43,7 @@ class RcStreamDataset(IterableDataset):
 
     Args:
         seed: base seed (uint64) of the stream.
-        sensor: 'rc_visard65' or 'rc_visard160'.
+        sensor: one of ``sgmgrasp.SENSORS``.
         objects: (min, max) objects per scene.
         length: number of samples, or None for an endless stream.
         crop: side of the square network input in pixels.
@@ -103,7 +90,7 @@ class RcStreamDataset(IterableDataset):
     (top, left) of the crop in the image.
     """
 
-    def __init__(self, seed=0, *, sensor='rc_visard65', objects=(1, 1), length=None, crop=300,
+    def __init__(self, seed=0, *, sensor=DEFAULT_SENSOR, objects=(1, 1), length=None, crop=300,
                  crop_mode='center', output='ggcnn', split='train', test_families=None,
                  bin=False, views_per_scene=1, max_grasps=64, require_grasps=True,
                  best_last=False, quality_floor=1.0, zoom=(1.0, 1.0), sources=None, mesh_dirs=None,
@@ -126,15 +113,8 @@ class RcStreamDataset(IterableDataset):
             raise ValueError(f"crop must be >= 1, got {crop}")
         if int(max_grasps) < 1:
             raise ValueError(f"max_grasps must be >= 1, got {max_grasps}")
-        if not 0.0 < float(quality_floor) <= 1.0:
-            raise ValueError(f"quality_floor must lie in (0, 1], got {quality_floor}")
-        try:
-            zoom_min, zoom_max = (float(z) for z in zoom)
-        except (TypeError, ValueError):
-            raise ValueError(f"zoom must be (min, max), got {zoom!r}") from None
-        if not 0.0 < zoom_min <= zoom_max <= MAX_ZOOM:
-            raise ValueError(f"zoom must be (min, max) with 0 < min <= max <= {MAX_ZOOM:g}, "
-                             f"got {zoom}")
+        quality_floor = check_quality_floor(quality_floor, 'quality_floor')
+        zoom = check_zoom(zoom)
         if test_families is None:
             test_families = family_split(0)[1]
         test_families = sorted({int(f) for f in test_families})
@@ -165,8 +145,8 @@ class RcStreamDataset(IterableDataset):
         self.max_grasps = int(max_grasps)
         self.require_grasps = bool(require_grasps)
         self.best_last = bool(best_last)
-        self.quality_floor = float(quality_floor)
-        self.zoom = (zoom_min, zoom_max)
+        self.quality_floor = quality_floor
+        self.zoom = zoom
         self.native_config = dict(config or {})
         self.native_config.update({
             'sensor': sensor, 'min_objects': min_objects, 'max_objects': max_objects,
@@ -270,80 +250,7 @@ class RcStreamDataset(IterableDataset):
     def get_with_sample(self, index):
         """(item ``index``, the binding Sample behind it): for measures that need the scene."""
         sample, seed = self.native_sample(index)
-        return self._convert(sample, index, seed), sample
-
-    def _crop_center(self, sample, rects, seed, shape, window):
-        height, width = shape
-        if self.crop_mode == 'random':
-            # Uniform over the positions of the (zoomed) window inside the image.
-            return (window // 2 + hash64(b'sgmgrasp.crop', seed, 0) % (height - window + 1),
-                    window // 2 + hash64(b'sgmgrasp.crop', seed, 1) % (width - window + 1))
-        if self.crop_mode == 'center' and len(rects):
-            center = rects.reshape(-1, 2).mean(axis=0).astype(np.int64)
-            return int(center[0]), int(center[1])
-        if self.crop_mode == 'objects':
-            rows, cols = np.nonzero(sample.object_pixels())
-            if rows.size:
-                return int(rows.mean()), int(cols.mean())
-        return height // 2, width // 2
-
-    def _window(self, seed, shape):
-        """Side of the square image window item ``seed`` is cropped from (``crop`` unzoomed)."""
-        zoom_min, zoom_max = self.zoom
-        unit = hash64(b'sgmgrasp.zoom', seed) / 2.0 ** 64
-        zoom = zoom_min * (zoom_max / zoom_min) ** unit
-        return max(1, min(int(round(self.crop / zoom)), min(shape)))
-
-    def _convert(self, sample, index, seed):
-        depth = np.array(sample.depth, dtype=np.float32)
-        if self.crop > min(depth.shape):
-            raise ValueError(f"crop={self.crop} must be <= image size "
-                             f"{depth.shape[0]}x{depth.shape[1]}")
-        rects = rectangles_from_grasps(sample.grasps)
-        window = self._window(seed, depth.shape)
-        top, left = crop_window(*self._crop_center(sample, rects, seed, depth.shape, window),
-                                depth.shape, window)
-        x = normalise_depth(resample_square(depth[top:top + window, left:left + window],
-                                            self.crop))
-        rects = (rects - np.array([top, left], dtype=np.float64)) * (self.crop / window)
-        quality = ranked_quality(len(rects), self.quality_floor)
-        order = slice(None, None, -1) if self.best_last else slice(None)
-        maps = draw_targets(rects[order], (self.crop, self.crop), quality[order])
-        kept = min(len(rects), self.max_grasps)
-        grasps = np.zeros((self.max_grasps, 4, 2), dtype=np.float32)
-        grasps[:kept] = rects[:kept]
-        item = {'x': torch.from_numpy(x[None])}
-        for name, values in zip(TARGET_MAPS, maps):
-            item[name] = torch.from_numpy(values[None])
-        item.update(grasps=torch.from_numpy(grasps), num_grasps=torch.tensor(kept),
-                    index=torch.tensor(index), crop_offset=torch.tensor([top, left]))
-        if self.output == 'full':
-            item.update(self._full_extras(sample, depth))
-        return item
-
-    def _full_extras(self, sample, depth):
-        max_objects = self.objects[1]
-        families = np.full(max_objects, -1, dtype=np.int64)
-        is_mesh = np.zeros(max_objects, dtype=bool)
-        poses = np.zeros((max_objects, 4, 4), dtype=np.float64)
-        for k, obj in enumerate(sample.objects[:max_objects]):
-            families[k] = obj['family_id']   # the mesh's index among mesh_dirs' files where is_mesh
-            is_mesh[k] = obj['source'] == 'mesh_dir'
-            poses[k] = obj['pose_camera']
-        return {
-            'left': torch.from_numpy(np.array(sample.left)),
-            'right': torch.from_numpy(np.array(sample.right)),
-            'depth': torch.from_numpy(depth),
-            'depth_gt': torch.from_numpy(np.array(sample.depth_gt, dtype=np.float32)),
-            'disparity': torch.from_numpy(np.array(sample.disparity, dtype=np.float32)),
-            'mask': torch.from_numpy(np.array(sample.mask)),
-            'intrinsics': {k: float(v) for k, v in sample.intrinsics.items()},
-            'camera_pose': torch.from_numpy(np.array(sample.camera_pose, dtype=np.float64)),
-            'object_family': torch.from_numpy(families),
-            'object_is_mesh': torch.from_numpy(is_mesh),
-            'object_pose_camera': torch.from_numpy(poses),
-            'num_objects': torch.tensor(min(len(sample.objects), max_objects)),
-        }
+        return convert(self, sample, index, seed), sample
 
     def __repr__(self):
         lines = [f"{type(self).__name__}(",

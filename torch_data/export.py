@@ -46,7 +46,7 @@ import numpy as np
 from PIL import Image
 from tqdm import tqdm
 
-from .dataset import RcStreamDataset
+from .dataset import DEFAULT_SENSOR, RcStreamDataset
 from .targets import grasp_to_rectangle
 
 IMAGES_PER_FOLDER = 100
@@ -183,6 +183,7 @@ def export_cornell(dataset, out_dir, count, depth='sgm'):
 
 
 def main(argv=None):
+    import sgmgrasp
     parser = argparse.ArgumentParser(prog='python -m torch_data.export', description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument('--out', required=True, help='output folder (created if missing)')
@@ -199,7 +200,7 @@ def main(argv=None):
     parser.add_argument('--side', type=int, default=JACQUARD_SIDE,
                         help='jacquard only: side of the square images (1024 = Jacquard, which '
                              'GG-CNN assumes; 0 = the centred square unresampled)')
-    parser.add_argument('--sensor', default='rc_visard65', choices=('rc_visard65', 'rc_visard160'))
+    parser.add_argument('--sensor', default=DEFAULT_SENSOR, choices=sgmgrasp.SENSORS)
     parser.add_argument('--config', type=json.loads, default=None,
                         help='extra native config keys as JSON, e.g. \'{"width": 320}\'')
     parser.add_argument('--no-progress', action='store_true', help='hide the progress bar')

@@ -93,11 +93,18 @@ def compact_polygon_coords(points, shape):
     return polygon(compact[:, 0], compact[:, 1], shape)
 
 
+def check_quality_floor(floor, option='quality floor'):
+    """``floor`` as a float in (0, 1], the quality target of the worst-ranked rectangle, else a
+    ValueError naming ``option`` (the dataset's keyword or a command line's flag)."""
+    if not 0.0 < float(floor) <= 1.0:
+        raise ValueError(f"{option} must lie in (0, 1], got {floor}")
+    return float(floor)
+
+
 def ranked_quality(count, floor):
     """Quality targets for ``count`` rectangles listed best first: 1 for the best, ``floor`` for
     the worst, linear in the rank between (all 1 for a single rectangle)."""
-    if not 0.0 < floor <= 1.0:
-        raise ValueError(f"quality floor must lie in (0, 1], got {floor}")
+    check_quality_floor(floor)
     if count <= 1:
         return np.ones(count)
     return 1.0 - (1.0 - floor) * np.arange(count) / (count - 1)

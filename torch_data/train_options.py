@@ -6,14 +6,17 @@ import json
 
 import torch
 
-from .dataset import MAX_ZOOM
+from .dataset import DEFAULT_SENSOR
+from .items import CROP_MODES, check_zoom
 from .recipes import RECIPES
+from .targets import check_quality_floor
 from .training import LR_SCHEDULES
 
 PRECISIONS = ('fp32', 'bf16', 'auto')
 
 
 def build_parser(description=None):
+    import sgmgrasp
     parser = argparse.ArgumentParser(prog='python -m torch_data.train', description=description,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument('--recipe', default='cpu', choices=sorted(RECIPES),
@@ -21,10 +24,10 @@ def build_parser(description=None):
     data = parser.add_argument_group('data')
     data.add_argument('--seed', type=int, default=0, help='base seed of the training stream')
     data.add_argument('--val-seed', type=int, default=1, help='seed of the held-out set')
-    data.add_argument('--sensor', default='rc_visard65', choices=('rc_visard65', 'rc_visard160'))
+    data.add_argument('--sensor', default=DEFAULT_SENSOR, choices=sgmgrasp.SENSORS)
     data.add_argument('--objects', type=int, nargs=2, default=(1, 1), metavar=('MIN', 'MAX'))
     data.add_argument('--crop', type=int, default=None, help='network input size (px)')
-    data.add_argument('--crop-mode', default='center', choices=('center', 'random', 'objects'))
+    data.add_argument('--crop-mode', default=CROP_MODES[0], choices=CROP_MODES)
     data.add_argument('--bin', action='store_true', help='scenes in a load carrier')
     data.add_argument('--test-families', type=int, nargs='+', default=None,
                       help='held-out family ids (default: torch_data.family_split(0))')
@@ -99,17 +102,22 @@ def resolve_recipe(args):
                                                        'quality_floor', 'random_fraction', 'zoom')
                  if getattr(args, name) is not None}
     recipe = RECIPES[args.recipe].with_changes(**overrides)
+    recipe = recipe.with_changes(zoom=tuple(recipe.zoom))
     if recipe.cache < 0:
         raise SystemExit("--cache must be >= 0")
-    if not 0.0 < recipe.quality_floor <= 1.0:
-        raise SystemExit(f"--quality-floor must lie in (0, 1], got {recipe.quality_floor}")
+    _checked(check_quality_floor, recipe.quality_floor, '--quality-floor')
     if not 0.0 <= recipe.random_fraction <= 1.0:
         raise SystemExit(f"--random-fraction must lie in [0, 1], got {recipe.random_fraction}")
-    recipe = recipe.with_changes(zoom=tuple(recipe.zoom))
-    if not 0.0 < recipe.zoom[0] <= recipe.zoom[1] <= MAX_ZOOM:
-        raise SystemExit(f"--zoom must be MIN MAX with 0 < MIN <= MAX <= {MAX_ZOOM:g}, "
-                         f"got {recipe.zoom}")
+    _checked(check_zoom, recipe.zoom, '--zoom')
     return recipe
+
+
+def _checked(check, value, flag):
+    """The dataset's own check of an option's value, its error an exit naming the flag."""
+    try:
+        return check(value, flag)
+    except ValueError as error:
+        raise SystemExit(str(error)) from None
 
 
 def resolve_precision(precision, device):

@@ -31,6 +31,8 @@ _ENUMS = {
     "mode": {"sgbm": lib.SGG_SGBM_MODE_SGBM, "hh": lib.SGG_SGBM_MODE_HH,
              "sgbm_3way": lib.SGG_SGBM_MODE_SGBM_3WAY, "hh4": lib.SGG_SGBM_MODE_HH4},
 }
+# The sensor presets a config's "sensor" names (enum sgg_sensor), in the enum's order.
+SENSORS = tuple(_ENUMS["sensor"])
 _NESTED = ("sgm", "sgbm", "annotation")
 _CATEGORIES = ["thin", "spherical", "cylindrical", "polyhedral", "bulky", "tool", "random"]
 

@@ -41,7 +41,7 @@ class CachedSamples(torch.utils.data.Dataset):
 
     Items keep the dataset's GG-CNN fields (x, the four target maps, padded grasps,
     num_grasps, index) and come back bit for bit. The target maps are stored sparsely: off the
-    labelled pixels GG-CNN's maps are the constants pos 0, cos 1, sin 0, width 0, so only the
+    labelled pixels GG-CNN's maps are constants (``targets.TARGET_BACKGROUND``), so only the
     labelled pixels' values are kept (12,000 images of 300 x 300 take 4.4 GB instead of 22;
     a recipe's graded ``pos`` keeps its values there too).
     ``seconds`` is the generation time; ``pool_hash`` a SHA-256 over the items in index order
@@ -83,13 +83,12 @@ class CachedSamples(torch.utils.data.Dataset):
     def _pack(cls, item):
         packed = {key: item[key].clone() for key in cls.KEYS}
         labelled = item['pos'].flatten() > 0
-        background = (item['pos'].flatten()[~labelled] == 0).all() and \
-            (item['cos'].flatten()[~labelled] == 1).all() and \
-            (item['sin'].flatten()[~labelled] == 0).all() and \
-            (item['width'].flatten()[~labelled] == 0).all()
+        background = all((item[key].flatten()[~labelled] == TARGET_BACKGROUND[key]).all()
+                         for key in TARGET_MAPS)
         if not (background and (item['pos'].flatten()[labelled] <= 1).all()):
-            raise ValueError("target maps are not GG-CNN's (pos in [0, 1], background pos 0, "
-                             "cos 1, sin 0, width 0)")
+            raise ValueError("target maps are not GG-CNN's (pos in [0, 1], background " +
+                             ", ".join(f"{key} {value:g}" for key, value in TARGET_BACKGROUND.items()) +
+                             ")")
         packed['labelled'] = labelled.nonzero().flatten().to(torch.int32)
         packed['targets'] = torch.stack([item[key].flatten()[labelled]
                                          for key in TARGET_MAPS])

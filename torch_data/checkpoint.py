@@ -101,11 +101,17 @@ def _flatten(value, prefix=''):
     return flat
 
 
+# Recorded but not compared: the generated data's hashes, not the library's version label,
+# decide whether a checkpoint's data is still the data (a release that leaves the bytes alone
+# resumes; one that changes them is refused by the pool hashes).
+INFORMATIONAL = ('library_version',)
+
+
 def identity_differences(saved, current):
     """Human-readable lines for every field in which two run identities differ."""
     old, new = _flatten(saved), _flatten(current)
     lines = []
-    for key in sorted(set(old) | set(new)):
+    for key in sorted((set(old) | set(new)) - set(INFORMATIONAL)):
         if old.get(key, '<absent>') != new.get(key, '<absent>'):
             lines.append(f"{key}: {old.get(key, '<absent>')!r} in the checkpoint, "
                          f"{new.get(key, '<absent>')!r} now")

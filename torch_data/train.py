@@ -50,10 +50,16 @@ from .training import TrainingInterrupted, train
 __all__ = ['train', 'run', 'main', 'build_parser', 'resolve_recipe']
 
 
+# The RcStreamDataset fields that decide its items (a resumed run must share them).
+DATASET_FIELDS = ('seed', 'split', 'sensor', 'objects', 'crop', 'crop_mode', 'output',
+                  'test_families', 'families', 'bin', 'views_per_scene', 'max_grasps',
+                  'require_grasps', 'best_last', 'quality_floor', 'zoom', 'sources',
+                  'mesh_dirs', 'native_config')
+
+
 def describe_dataset(dataset):
-    """A dataset's defining fields (what a resumed run must share), as plain data."""
-    return {key: value for key, value in vars(dataset).items()
-            if not key.startswith('_') and key not in ('length', 'epoch')}
+    """A dataset's defining fields, as plain data."""
+    return {key: getattr(dataset, key) for key in DATASET_FIELDS}
 
 
 def run_identity(args, recipe, precision, placement, train_set, val_set, pools):

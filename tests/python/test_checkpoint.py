@@ -172,3 +172,12 @@ def test_a_changed_training_set_is_refused_by_its_hash(tmp_path):
     refused = _train(out)
     assert refused.returncode != 0
     assert 'pool_hashes.0.training' in refused.stderr.replace("'", '')
+
+
+def test_a_new_library_version_with_the_same_data_resumes():
+    saved = {'library_version': '0.9.0', 'pool_hashes': [{'training': 'ab'}]}
+    check_identity('c.pt', saved, {'library_version': '0.9.1',
+                                   'pool_hashes': [{'training': 'ab'}]})
+    with pytest.raises(CheckpointMismatch, match='pool_hashes.0.training'):
+        check_identity('c.pt', saved, {'library_version': '0.9.0',
+                                       'pool_hashes': [{'training': 'cd'}]})

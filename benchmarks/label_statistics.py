@@ -10,7 +10,7 @@ percentiles.
 
     .venv/bin/python benchmarks/label_statistics.py --samples 200
 
-Cornell, for comparison (sources in README, "Label statistics"): 885 images of 240 objects, one
+Cornell, for comparison (sources in docs/labels.md, "Statistics against Cornell"): 885 images of 240 objects, one
 object per image, 5,110 positive rectangles (5.8 per image), depth inpainted (no holes).
 """
 

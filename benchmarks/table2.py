@@ -5,7 +5,7 @@ batch 8), the five family splits ``family_split(0..4)``, 12,000 training images 
 30 x 1000 batches of 8, about 3,000 held-out scenes per split labelled at the paper's density,
 GG-CNN's rule (one grasp, IoU > 0.25, angle <= 30 degrees) on the model after its last step.
 
-Built to fit a few minutes of one GPU (README, "Table II on a GPU", has the plan and the times):
+Built to fit a few minutes of one GPU (docs/training.md, "The paper's protocol on a GPU", has the plan and the times):
 
 * one pool of scenes for all five splits, which differ only in which families they hold out:
   a training pool (training seeds, all 49 shape families, one object a scene) and a held-out

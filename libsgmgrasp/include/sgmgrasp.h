@@ -109,8 +109,8 @@ enum sgg_shape_category {
 
 /* ---- Semi-Global Matching parameters (our matcher) ----
  * paths = 5 (the default, OpenCV SGBM's set) and 3 (SGBM_3WAY's set) are one top-down
- * sweep each; 8 is a little more accurate at about 1.7x the time of 5 (measured in the
- * README). Peak working memory: about 2 bytes per pixel per disparity
+ * sweep each; 8 is a little more accurate at about 1.7x the time of 5 (docs/sgm.md).
+ * Peak working memory: about 2 bytes per pixel per disparity
  * of the image stripes in flight (one stripe of ~120 rows per thread) with 4, 8 or 16
  * paths; 3 and 5 paths need no stored sum (a few MB). */
 typedef struct sgg_sgm_params {
@@ -263,7 +263,7 @@ typedef struct sgg_image {
     int32_t format;                /* enum sgg_pixel_format */
 } sgg_image;
 
-/* One grasp rectangle (GG-CNN conventions, see README). */
+/* One grasp rectangle (GG-CNN conventions, docs/conventions.md). */
 typedef struct sgg_grasp {
     float center_x, center_y;      /* pixels (column, row) in the left image */
     float angle;                   /* radians, opening axis, GG-CNN convention, [-pi/2, pi/2) */
@@ -299,7 +299,7 @@ typedef struct sgg_sample_info {
     uint32_t object_count;
     uint32_t grasp_count;
     int32_t physics_settled;       /* 1 if at rest before the time limit and no object left
-                                      more than 1 mm above what supports it (README, "The drop") */
+                                      more than 1 mm above what supports it (docs/drop.md) */
     /* per-stage wall times of the last generation, milliseconds (physics 0 when the scene was reused) */
     double ms_scene, ms_physics, ms_render, ms_match, ms_annotate, ms_total;
 } sgg_sample_info;

@@ -50,7 +50,9 @@ ALL_CXXFLAGS = -std=c++17 -fPIC -fvisibility=hidden -fvisibility-inlines-hidden 
                 $(CXXFLAGS) -Ilibsgmgrasp/include -Ilibsgmgrasp/src $(PKG_CFLAGS)
 ALL_LDFLAGS := $(SAN) $(LDFLAGS)
 
-LIB_SRC := $(sort $(wildcard libsgmgrasp/src/*.cpp))
+# The ABI glue at src/'s top and one folder per stage (core, scene, render, stereo, annotate);
+# each object goes to the same folder under $(BUILD)/obj.
+LIB_SRC := $(sort $(wildcard libsgmgrasp/src/*.cpp libsgmgrasp/src/*/*.cpp))
 LIB_OBJ := $(patsubst libsgmgrasp/src/%.cpp,$(BUILD)/obj/%.o,$(LIB_SRC))
 TEST_SRC := $(sort $(wildcard tests/c/test_*.cpp))
 TEST_BIN := $(patsubst tests/c/%.cpp,$(BUILD)/tests/%,$(TEST_SRC))

@@ -10,7 +10,7 @@
 #include <vector>
 
 #include "../tests/c/test_scenes.hpp"
-#include "annotate.hpp"
+#include "annotate/annotate.hpp"
 
 using namespace sgg::detail;
 using namespace sgg::test_scenes;

@@ -18,10 +18,10 @@
 
 #include "../tests/c/drop_meshes.hpp"
 #include "config.hpp"
-#include "mesh_io.hpp"
-#include "physics.hpp"
-#include "procedural.hpp"
-#include "scene.hpp"
+#include "scene/mesh_io.hpp"
+#include "scene/physics.hpp"
+#include "scene/procedural.hpp"
+#include "scene/scene.hpp"
 
 using namespace sgg::detail;
 

@@ -19,9 +19,9 @@
 #include <string>
 #include <vector>
 
-#include "rng.hpp"
-#include "sgbm_opencv.hpp"
-#include "sgm.hpp"
+#include "core/rng.hpp"
+#include "stereo/sgbm_opencv.hpp"
+#include "stereo/sgm.hpp"
 #include "sgmgrasp.h"
 
 using namespace sgg::detail;

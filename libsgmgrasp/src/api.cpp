@@ -10,13 +10,13 @@
 #include <string>
 #include <vector>
 
-#include "annotate_fingers.hpp"
+#include "annotate/annotate_fingers.hpp"
 #include "config.hpp"
 #include "context.hpp"
-#include "embree_scene.hpp"
-#include "error.hpp"
-#include "procedural.hpp"
-#include "stereo_matcher.hpp"
+#include "render/embree_scene.hpp"
+#include "core/error.hpp"
+#include "scene/procedural.hpp"
+#include "stereo/stereo_matcher.hpp"
 
 using namespace sgg::detail;
 

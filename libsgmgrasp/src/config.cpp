@@ -7,10 +7,10 @@
 #include <type_traits>
 #include <vector>
 
-#include "error.hpp"
-#include "mesh_io.hpp"
-#include "procedural.hpp"
-#include "shade_rows.hpp"
+#include "core/error.hpp"
+#include "scene/mesh_io.hpp"
+#include "scene/procedural.hpp"
+#include "render/shade_rows.hpp"
 
 namespace sgg::detail {
 

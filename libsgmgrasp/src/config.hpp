@@ -6,17 +6,17 @@
 
 #include <string>
 
-#include "annotate.hpp"
-#include "camera.hpp"
-#include "physics.hpp"
-#include "projector.hpp"
-#include "render.hpp"
-#include "scene.hpp"
-#include "sgbm_opencv.hpp"
-#include "sgm.hpp"
+#include "annotate/annotate.hpp"
+#include "core/camera.hpp"
+#include "scene/physics.hpp"
+#include "render/projector.hpp"
+#include "render/render.hpp"
+#include "scene/scene.hpp"
+#include "stereo/sgbm_opencv.hpp"
+#include "stereo/sgm.hpp"
 #include "sgmgrasp.h"
-#include "stereo_matcher.hpp"
-#include "viewpoint.hpp"
+#include "stereo/stereo_matcher.hpp"
+#include "scene/viewpoint.hpp"
 
 namespace sgg::detail {
 

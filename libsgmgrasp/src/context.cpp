@@ -6,9 +6,9 @@
 #include <optional>
 
 #include "config.hpp"
-#include "error.hpp"
-#include "parallel.hpp"
-#include "rng.hpp"
+#include "core/error.hpp"
+#include "core/parallel.hpp"
+#include "core/rng.hpp"
 
 namespace sgg::detail {
 

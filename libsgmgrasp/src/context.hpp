@@ -11,16 +11,16 @@
 #include <string>
 #include <vector>
 
-#include "annotate.hpp"
-#include "camera.hpp"
-#include "embree_scene.hpp"
-#include "physics.hpp"
-#include "projector.hpp"
-#include "render.hpp"
-#include "scene.hpp"
-#include "stereo_matcher.hpp"
-#include "view_scene.hpp"
-#include "viewpoint.hpp"
+#include "annotate/annotate.hpp"
+#include "core/camera.hpp"
+#include "render/embree_scene.hpp"
+#include "scene/physics.hpp"
+#include "render/projector.hpp"
+#include "render/render.hpp"
+#include "scene/scene.hpp"
+#include "stereo/stereo_matcher.hpp"
+#include "render/view_scene.hpp"
+#include "scene/viewpoint.hpp"
 #include "sgmgrasp.h"
 
 namespace sgg::detail {

@@ -12,8 +12,8 @@
 #include <utility>
 #include <vector>
 
-#include "mesh.hpp"
-#include "procedural.hpp"
+#include "core/mesh.hpp"
+#include "scene/procedural.hpp"
 
 namespace sgg::drop_meshes {
 

@@ -7,12 +7,12 @@
 
 #include <embree3/rtcore.h>
 
-#include "render.hpp"
+#include "render/render.hpp"
 
 #include <algorithm>
 #include <cmath>
 
-#include "parallel.hpp"
+#include "core/parallel.hpp"
 
 namespace sgg::reference_render {
 

@@ -5,15 +5,15 @@
 
 #include <memory>
 
-#include "camera.hpp"
+#include "core/camera.hpp"
 #include "config.hpp"
-#include "mesh.hpp"
-#include "physics.hpp"
-#include "procedural.hpp"
-#include "render.hpp"
-#include "scene.hpp"
-#include "view_scene.hpp"
-#include "viewpoint.hpp"
+#include "core/mesh.hpp"
+#include "scene/physics.hpp"
+#include "scene/procedural.hpp"
+#include "render/render.hpp"
+#include "scene/scene.hpp"
+#include "render/view_scene.hpp"
+#include "scene/viewpoint.hpp"
 
 namespace sgg::render_fixtures {
 

@@ -10,11 +10,11 @@
 #include <set>
 #include <algorithm>
 
-#include "annotate.hpp"
-#include "annotate_fingers.hpp"
-#include "error.hpp"
-#include "procedural.hpp"
-#include "rng.hpp"
+#include "annotate/annotate.hpp"
+#include "annotate/annotate_fingers.hpp"
+#include "core/error.hpp"
+#include "scene/procedural.hpp"
+#include "core/rng.hpp"
 #include "test_scenes.hpp"
 
 using namespace sgg::detail;

@@ -12,13 +12,13 @@
 
 #include "config.hpp"
 #include "drop_meshes.hpp"
-#include "embree_scene.hpp"
-#include "mesh_io.hpp"
-#include "physics.hpp"
-#include "procedural.hpp"
-#include "rng.hpp"
-#include "scene.hpp"
-#include "trimesh_plane.hpp"
+#include "render/embree_scene.hpp"
+#include "scene/mesh_io.hpp"
+#include "scene/physics.hpp"
+#include "scene/procedural.hpp"
+#include "core/rng.hpp"
+#include "scene/scene.hpp"
+#include "scene/trimesh_plane.hpp"
 
 using namespace sgg::detail;
 using sgg::drop_meshes::box_from;

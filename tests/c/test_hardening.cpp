@@ -15,10 +15,10 @@
 #include "config.hpp"
 #include "drop_meshes.hpp"
 #include "context.hpp"
-#include "error.hpp"
-#include "mesh_io.hpp"
-#include "scene.hpp"
-#include "sgbm_opencv.hpp"
+#include "core/error.hpp"
+#include "scene/mesh_io.hpp"
+#include "scene/scene.hpp"
+#include "stereo/sgbm_opencv.hpp"
 
 using namespace sgg::detail;
 

@@ -14,7 +14,7 @@
 #include <thread>
 #include <vector>
 
-#include "parallel.hpp"
+#include "core/parallel.hpp"
 
 using namespace sgg::detail;
 

@@ -9,15 +9,15 @@
 
 #include "config.hpp"
 #include "context.hpp"
-#include "embree_scene.hpp"
-#include "error.hpp"
-#include "mesh_io.hpp"
-#include "physics.hpp"
-#include "procedural.hpp"
-#include "render.hpp"
-#include "rng.hpp"
+#include "render/embree_scene.hpp"
+#include "core/error.hpp"
+#include "scene/mesh_io.hpp"
+#include "scene/physics.hpp"
+#include "scene/procedural.hpp"
+#include "render/render.hpp"
+#include "core/rng.hpp"
 #include "render_fixtures.hpp"
-#include "scene.hpp"
+#include "scene/scene.hpp"
 
 using namespace sgg::detail;
 using namespace sgg::render_fixtures;

@@ -5,8 +5,8 @@
 #include <set>
 #include <string>
 
-#include "error.hpp"
-#include "procedural.hpp"
+#include "core/error.hpp"
+#include "scene/procedural.hpp"
 
 namespace sgg::detail {
 namespace {

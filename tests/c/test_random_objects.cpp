@@ -9,10 +9,10 @@
 #include <memory>
 #include <string>
 
-#include "error.hpp"
-#include "procedural.hpp"
-#include "random_objects.hpp"
-#include "scene.hpp"
+#include "core/error.hpp"
+#include "scene/procedural.hpp"
+#include "scene/random_objects.hpp"
+#include "scene/scene.hpp"
 
 namespace sgg::detail {
 namespace {

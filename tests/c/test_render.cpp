@@ -9,17 +9,17 @@
 #include <limits>
 
 #include "config.hpp"
-#include "error.hpp"
-#include "isa.hpp"
-#include "physics.hpp"
-#include "procedural.hpp"
-#include "raster.hpp"
+#include "core/error.hpp"
+#include "core/isa.hpp"
+#include "scene/physics.hpp"
+#include "scene/procedural.hpp"
+#include "render/raster.hpp"
 #include "reference_render.hpp"
-#include "render.hpp"
+#include "render/render.hpp"
 #include "render_fixtures.hpp"
-#include "scene.hpp"
-#include "view_scene.hpp"
-#include "viewpoint.hpp"
+#include "scene/scene.hpp"
+#include "render/view_scene.hpp"
+#include "scene/viewpoint.hpp"
 
 using namespace sgg::detail;
 using namespace sgg::render_fixtures;

@@ -12,10 +12,10 @@
 #include <utility>
 #include <vector>
 
-#include "annotate.hpp"
-#include "embree_scene.hpp"
-#include "mesh.hpp"
-#include "procedural.hpp"
+#include "annotate/annotate.hpp"
+#include "render/embree_scene.hpp"
+#include "core/mesh.hpp"
+#include "scene/procedural.hpp"
 
 namespace sgg::test_scenes {
 

@@ -8,10 +8,10 @@
 
 #include "config.hpp"
 #include "context.hpp"
-#include "render.hpp"
+#include "render/render.hpp"
 #include "render_fixtures.hpp"
-#include "scene.hpp"
-#include "sgm.hpp"
+#include "scene/scene.hpp"
+#include "stereo/sgm.hpp"
 
 using namespace sgg::detail;
 using namespace sgg::render_fixtures;

@@ -9,11 +9,11 @@
 #include <string>
 #include <vector>
 
-#include "error.hpp"
-#include "rng.hpp"
-#include "sgbm_opencv.hpp"
-#include "sgm.hpp"
-#include "sgm_kernels.hpp"
+#include "core/error.hpp"
+#include "core/rng.hpp"
+#include "stereo/sgbm_opencv.hpp"
+#include "stereo/sgm.hpp"
+#include "stereo/sgm_kernels.hpp"
 
 using namespace sgg::detail;
 

@@ -9,10 +9,10 @@
 #include <limits>
 #include <vector>
 
-#include "isa.hpp"
+#include "core/isa.hpp"
 #include "render_fixtures.hpp"
-#include "rng.hpp"
-#include "shade_rows.hpp"
+#include "core/rng.hpp"
+#include "render/shade_rows.hpp"
 
 using namespace sgg::detail;
 using namespace sgg::render_fixtures;

@@ -60,8 +60,8 @@ def test_first_make_on_a_machine_without_packages_compiles_with_their_flags(tmp_
     assert marker.exists(), "make lib did not install the missing packages"
     lines = [line.split() for line in log.read_text().splitlines()]
     compiles = [" ".join(words) for words in lines if "-c" in words]
-    assert len(compiles) == len([f for f in os.listdir(os.path.join(ROOT, "libsgmgrasp", "src"))
-                                 if f.endswith(".cpp")])
+    assert len(compiles) == len([f for _, _, files in os.walk(os.path.join(ROOT, "libsgmgrasp", "src"))
+                                 for f in files if f.endswith(".cpp")])
     for line in compiles:
         assert "-I/usr/include/eigen3" in line, line
         assert "-I/usr/include/opencv4" in line, line

@@ -94,8 +94,11 @@ def copy_sources(copy):
             os.symlink(os.readlink(path), build / name)
         elif name.startswith("libsgmgrasp") and os.path.isfile(path):
             _link(path, build / name)
-    for name in os.listdir(os.path.join(tree_build, "obj")):
-        _link(os.path.join(tree_build, "obj", name), build / "obj" / name)
+    tree_obj = os.path.join(tree_build, "obj")
+    for folder, _, names in os.walk(tree_obj):       # the ABI glue, and one folder per stage
+        (build / "obj" / os.path.relpath(folder, tree_obj)).mkdir(parents=True, exist_ok=True)
+        for name in names:
+            _link(os.path.join(folder, name), build / "obj" / os.path.relpath(folder, tree_obj) / name)
     shutil.copy2(os.path.join(tree_build, "uninstalled", "sgmgrasp.pc"), build / "uninstalled")
     # Nothing may be compiled or linked again (the hard links would be rewritten in place).
     plan = run(["make", "-n", "-C", str(copy), "--no-print-directory", "lib"]).stdout

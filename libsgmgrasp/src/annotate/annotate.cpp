@@ -1,4 +1,4 @@
-#include "annotate.hpp"
+#include "annotate/annotate.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -6,10 +6,10 @@
 #include <string>
 #include <tuple>
 
-#include "annotate_contacts.hpp"
-#include "annotate_fingers.hpp"
-#include "error.hpp"
-#include "rng.hpp"
+#include "annotate/annotate_contacts.hpp"
+#include "annotate/annotate_fingers.hpp"
+#include "core/error.hpp"
+#include "core/rng.hpp"
 #include "sgmgrasp.h"
 
 namespace sgg::detail {

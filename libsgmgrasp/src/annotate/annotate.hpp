@@ -8,9 +8,9 @@
 #include <type_traits>
 #include <vector>
 
-#include "camera.hpp"
-#include "embree_scene.hpp"
-#include "mesh.hpp"
+#include "core/camera.hpp"
+#include "render/embree_scene.hpp"
+#include "core/mesh.hpp"
 
 namespace sgg::detail {
 

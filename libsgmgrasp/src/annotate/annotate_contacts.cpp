@@ -1,9 +1,9 @@
-#include "annotate_contacts.hpp"
+#include "annotate/annotate_contacts.hpp"
 
 #include <algorithm>
 #include <cmath>
 
-#include "rng.hpp"
+#include "core/rng.hpp"
 
 namespace sgg::detail {
 

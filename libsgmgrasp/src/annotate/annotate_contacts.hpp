@@ -6,8 +6,8 @@
 #include <cstdint>
 #include <vector>
 
-#include "annotate.hpp"
-#include "mesh.hpp"
+#include "annotate/annotate.hpp"
+#include "core/mesh.hpp"
 
 namespace sgg::detail {
 

@@ -1,10 +1,10 @@
-#include "annotate_fingers.hpp"
+#include "annotate/annotate_fingers.hpp"
 
 #include <algorithm>
 #include <cmath>
 #include <limits>
 
-#include "embree_scene.hpp"
+#include "render/embree_scene.hpp"
 
 namespace sgg::detail {
 

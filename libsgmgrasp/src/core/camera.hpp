@@ -6,7 +6,7 @@
 #include <cstddef>
 #include <cstdint>
 
-#include "mesh.hpp"
+#include "core/mesh.hpp"
 
 namespace sgg::detail {
 

@@ -1,8 +1,8 @@
-#include "isa.hpp"
+#include "core/isa.hpp"
 
 #include <cstdlib>
 
-#include "error.hpp"
+#include "core/error.hpp"
 
 namespace sgg::detail {
 

@@ -12,7 +12,7 @@
 
 #include <string>
 
-#include "sgm.hpp"
+#include "stereo/sgm.hpp"
 
 namespace sgg::detail {
 

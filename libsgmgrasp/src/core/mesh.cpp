@@ -1,4 +1,4 @@
-#include "mesh.hpp"
+#include "core/mesh.hpp"
 
 #include <algorithm>
 #include <unordered_map>

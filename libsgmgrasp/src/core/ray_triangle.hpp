@@ -7,7 +7,7 @@
 
 #include <cmath>
 
-#include "mesh.hpp"
+#include "core/mesh.hpp"
 
 namespace sgg::detail {
 

@@ -1,4 +1,4 @@
-#include "embree_scene.hpp"
+#include "render/embree_scene.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -7,9 +7,9 @@
 #include <utility>
 #include <vector>
 
-#include "error.hpp"
-#include "isa.hpp"
-#include "ray_triangle.hpp"
+#include "core/error.hpp"
+#include "core/isa.hpp"
+#include "core/ray_triangle.hpp"
 
 namespace sgg::detail {
 

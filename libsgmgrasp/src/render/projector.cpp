@@ -1,8 +1,8 @@
-#include "projector.hpp"
+#include "render/projector.hpp"
 
 #include <cmath>
 
-#include "rng.hpp"
+#include "core/rng.hpp"
 
 namespace sgg::detail {
 

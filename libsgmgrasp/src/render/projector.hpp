@@ -6,7 +6,7 @@
 #include <cstdint>
 #include <vector>
 
-#include "mesh.hpp"
+#include "core/mesh.hpp"
 
 namespace sgg::detail {
 

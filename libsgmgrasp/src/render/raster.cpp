@@ -1,4 +1,4 @@
-#include "raster.hpp"
+#include "render/raster.hpp"
 
 #include <immintrin.h>
 
@@ -6,7 +6,7 @@
 #include <array>
 #include <cmath>
 
-#include "parallel.hpp"
+#include "core/parallel.hpp"
 
 namespace sgg::detail {
 

@@ -16,8 +16,8 @@
 #include <cstdint>
 #include <vector>
 
-#include "isa.hpp"
-#include "mesh.hpp"
+#include "core/isa.hpp"
+#include "core/mesh.hpp"
 
 namespace sgg::detail {
 

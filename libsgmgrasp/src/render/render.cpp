@@ -1,15 +1,15 @@
-#include "render.hpp"
+#include "render/render.hpp"
 
 #include <algorithm>
 #include <cmath>
 #include <limits>
 #include <memory>
 
-#include "parallel.hpp"
-#include "raster.hpp"
-#include "ray_triangle.hpp"
-#include "rng.hpp"
-#include "shade_rows.hpp"
+#include "core/parallel.hpp"
+#include "render/raster.hpp"
+#include "core/ray_triangle.hpp"
+#include "core/rng.hpp"
+#include "render/shade_rows.hpp"
 
 namespace sgg::detail {
 

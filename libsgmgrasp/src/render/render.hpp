@@ -13,12 +13,12 @@
 #include <memory>
 #include <vector>
 
-#include "camera.hpp"
-#include "embree_scene.hpp"
-#include "isa.hpp"
-#include "projector.hpp"
-#include "raster.hpp"
-#include "scene.hpp"
+#include "core/camera.hpp"
+#include "render/embree_scene.hpp"
+#include "core/isa.hpp"
+#include "render/projector.hpp"
+#include "render/raster.hpp"
+#include "scene/scene.hpp"
 
 namespace sgg::detail {
 

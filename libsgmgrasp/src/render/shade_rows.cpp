@@ -1,4 +1,4 @@
-#include "shade_rows.hpp"
+#include "render/shade_rows.hpp"
 
 #include <immintrin.h>
 
@@ -6,7 +6,7 @@
 #include <cmath>
 #include <cstring>
 
-#include "rng.hpp"
+#include "core/rng.hpp"
 
 namespace sgg::detail {
 

@@ -11,11 +11,11 @@
 #include <cstddef>
 #include <cstdint>
 
-#include "isa.hpp"
-#include "projector.hpp"
-#include "raster.hpp"
-#include "render.hpp"
-#include "scene.hpp"
+#include "core/isa.hpp"
+#include "render/projector.hpp"
+#include "render/raster.hpp"
+#include "render/render.hpp"
+#include "scene/scene.hpp"
 
 namespace sgg::detail {
 

@@ -1,4 +1,4 @@
-#include "view_scene.hpp"
+#include "render/view_scene.hpp"
 
 namespace sgg::detail {
 namespace {

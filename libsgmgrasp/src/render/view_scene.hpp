@@ -5,11 +5,11 @@
 
 #include <vector>
 
-#include "annotate.hpp"
-#include "camera.hpp"
-#include "embree_scene.hpp"
-#include "render.hpp"
-#include "scene.hpp"
+#include "annotate/annotate.hpp"
+#include "core/camera.hpp"
+#include "render/embree_scene.hpp"
+#include "render/render.hpp"
+#include "scene/scene.hpp"
 
 namespace sgg::detail {
 

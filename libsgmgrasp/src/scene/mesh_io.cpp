@@ -1,4 +1,4 @@
-#include "mesh_io.hpp"
+#include "scene/mesh_io.hpp"
 
 #include <algorithm>
 #include <assimp/Importer.hpp>
@@ -18,7 +18,7 @@
 
 #include <Eigen/Eigenvalues>
 
-#include "error.hpp"
+#include "core/error.hpp"
 
 namespace sgg::detail {
 

@@ -1,4 +1,4 @@
-#include "physics.hpp"
+#include "scene/physics.hpp"
 
 #include <ode/ode.h>
 
@@ -11,8 +11,8 @@
 #include <mutex>
 #include <vector>
 
-#include "error.hpp"
-#include "trimesh_plane.hpp"
+#include "core/error.hpp"
+#include "scene/trimesh_plane.hpp"
 
 namespace sgg::detail {
 

@@ -6,8 +6,8 @@
 #include <string>
 #include <vector>
 
-#include "embree_scene.hpp"
-#include "scene.hpp"
+#include "render/embree_scene.hpp"
+#include "scene/scene.hpp"
 
 namespace sgg::detail {
 

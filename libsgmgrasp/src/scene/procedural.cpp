@@ -1,12 +1,12 @@
-#include "procedural.hpp"
+#include "scene/procedural.hpp"
 
 #include <algorithm>
 #include <cmath>
 #include <initializer_list>
 #include <string>
 
-#include "error.hpp"
-#include "random_objects.hpp"
+#include "core/error.hpp"
+#include "scene/random_objects.hpp"
 
 namespace sgg::detail {
 

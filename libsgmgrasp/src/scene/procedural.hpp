@@ -14,8 +14,8 @@
 #include <cstdint>
 #include <vector>
 
-#include "mesh.hpp"
-#include "rng.hpp"
+#include "core/mesh.hpp"
+#include "core/rng.hpp"
 
 namespace sgg::detail {
 

@@ -1,12 +1,12 @@
-#include "random_objects.hpp"
+#include "scene/random_objects.hpp"
 
 #include <algorithm>
 #include <cmath>
 #include <set>
 #include <utility>
 
-#include "error.hpp"
-#include "procedural.hpp"
+#include "core/error.hpp"
+#include "scene/procedural.hpp"
 
 namespace sgg::detail {
 

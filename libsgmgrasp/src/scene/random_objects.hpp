@@ -7,8 +7,8 @@
 #include <array>
 #include <vector>
 
-#include "mesh.hpp"
-#include "rng.hpp"
+#include "core/mesh.hpp"
+#include "core/rng.hpp"
 
 namespace sgg::detail {
 

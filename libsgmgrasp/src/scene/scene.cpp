@@ -1,11 +1,11 @@
-#include "scene.hpp"
+#include "scene/scene.hpp"
 
 #include <algorithm>
 #include <cmath>
 
-#include "error.hpp"
-#include "procedural.hpp"
-#include "rng.hpp"
+#include "core/error.hpp"
+#include "scene/procedural.hpp"
+#include "core/rng.hpp"
 
 namespace sgg::detail {
 

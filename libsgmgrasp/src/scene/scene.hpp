@@ -9,7 +9,7 @@
 #include <memory>
 #include <vector>
 
-#include "mesh.hpp"
+#include "core/mesh.hpp"
 
 namespace sgg::detail {
 

@@ -6,8 +6,8 @@
 #include <limits>
 #include <vector>
 
-#include "error.hpp"
-#include "physics.hpp"
+#include "core/error.hpp"
+#include "scene/physics.hpp"
 
 namespace sgg::detail {
 

@@ -1,4 +1,4 @@
-#include "trimesh_plane.hpp"
+#include "scene/trimesh_plane.hpp"
 
 namespace sgg::detail {
 

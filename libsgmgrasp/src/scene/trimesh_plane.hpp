@@ -12,7 +12,7 @@
 
 #include <vector>
 
-#include "mesh.hpp"
+#include "core/mesh.hpp"
 
 namespace sgg::detail {
 

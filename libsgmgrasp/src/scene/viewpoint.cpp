@@ -1,8 +1,8 @@
-#include "viewpoint.hpp"
+#include "scene/viewpoint.hpp"
 
 #include <cmath>
 
-#include "rng.hpp"
+#include "core/rng.hpp"
 
 namespace sgg::detail {
 

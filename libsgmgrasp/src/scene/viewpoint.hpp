@@ -2,7 +2,7 @@
 // from the view seed, aimed at the objects.
 #pragma once
 
-#include "scene.hpp"
+#include "scene/scene.hpp"
 
 namespace sgg::detail {
 

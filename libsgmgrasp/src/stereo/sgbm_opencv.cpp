@@ -1,5 +1,5 @@
 // cv::StereoSGBM wrapper; see sgbm_opencv.hpp.
-#include "sgbm_opencv.hpp"
+#include "stereo/sgbm_opencv.hpp"
 
 #include <algorithm>
 
@@ -7,7 +7,7 @@
 #include <opencv2/core.hpp>
 #include <string>
 
-#include "error.hpp"
+#include "core/error.hpp"
 #include "sgmgrasp.h"
 
 namespace sgg::detail {

@@ -1,18 +1,18 @@
 // Semi-Global Matching: the matcher's stage sequence, its checks, its memory model and
 // the choice of the kernel table; see sgm.hpp for the pipeline and where each stage lives.
-#include "sgm.hpp"
+#include "stereo/sgm.hpp"
 
 #include <algorithm>
 #include <mutex>
 #include <string>
 #include <vector>
 
-#include "error.hpp"
+#include "core/error.hpp"
 #include "sgmgrasp.h"
-#include "isa.hpp"
-#include "parallel.hpp"
-#include "sgm_geometry.hpp"
-#include "sgm_kernels.hpp"
+#include "core/isa.hpp"
+#include "core/parallel.hpp"
+#include "stereo/sgm_geometry.hpp"
+#include "stereo/sgm_kernels.hpp"
 
 namespace sgg::detail {
 namespace {

@@ -5,10 +5,10 @@
 #include <cstring>
 #include <vector>
 
-#include "parallel.hpp"
-#include "sgm.hpp"
-#include "sgm_geometry.hpp"
-#include "sgm_kernels.hpp"
+#include "core/parallel.hpp"
+#include "stereo/sgm.hpp"
+#include "stereo/sgm_geometry.hpp"
+#include "stereo/sgm_kernels.hpp"
 
 namespace sgg::detail {
 namespace {

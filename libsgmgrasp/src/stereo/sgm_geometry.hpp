@@ -8,7 +8,7 @@
 #include <cstdint>
 #include <vector>
 
-#include "sgm.hpp"
+#include "stereo/sgm.hpp"
 
 namespace sgg::detail {
 

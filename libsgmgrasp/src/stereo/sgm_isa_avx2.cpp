@@ -14,20 +14,20 @@
 #include <utility>
 #include <vector>
 
-#include "sgm.hpp"
-#include "sgm_kernels.hpp"
+#include "stereo/sgm.hpp"
+#include "stereo/sgm_kernels.hpp"
 
 #pragma GCC push_options
 #pragma GCC target("avx2")
-#include "sgm_lanes_avx2.hpp"
+#include "stereo/sgm_lanes_avx2.hpp"
 
 namespace sgg::detail::avx2 {
 namespace {
-#include "sgm_census_kernel.hpp"
-#include "sgm_cost_kernel.hpp"
-#include "sgm_aggregate_kernel.hpp"
-#include "sgm_finish_kernel.hpp"
-#include "sgm_median_kernel.hpp"
+#include "stereo/sgm_census_kernel.hpp"
+#include "stereo/sgm_cost_kernel.hpp"
+#include "stereo/sgm_aggregate_kernel.hpp"
+#include "stereo/sgm_finish_kernel.hpp"
+#include "stereo/sgm_median_kernel.hpp"
 }  // namespace
 }  // namespace sgg::detail::avx2
 #pragma GCC pop_options

@@ -15,8 +15,8 @@
 #include <utility>
 #include <vector>
 
-#include "sgm.hpp"
-#include "sgm_kernels.hpp"
+#include "stereo/sgm.hpp"
+#include "stereo/sgm_kernels.hpp"
 
 #pragma GCC push_options
 #pragma GCC target("avx512f,avx512bw,avx512bitalg,avx512vbmi")
@@ -25,15 +25,15 @@
 #pragma GCC diagnostic push
 #pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
 #pragma GCC diagnostic ignored "-Wuninitialized"
-#include "sgm_lanes_avx512.hpp"
+#include "stereo/sgm_lanes_avx512.hpp"
 
 namespace sgg::detail::avx512 {
 namespace {
-#include "sgm_census_kernel.hpp"
-#include "sgm_cost_kernel.hpp"
-#include "sgm_aggregate_kernel.hpp"
-#include "sgm_finish_kernel.hpp"
-#include "sgm_median_kernel.hpp"
+#include "stereo/sgm_census_kernel.hpp"
+#include "stereo/sgm_cost_kernel.hpp"
+#include "stereo/sgm_aggregate_kernel.hpp"
+#include "stereo/sgm_finish_kernel.hpp"
+#include "stereo/sgm_median_kernel.hpp"
 }  // namespace
 }  // namespace sgg::detail::avx512
 #pragma GCC diagnostic pop

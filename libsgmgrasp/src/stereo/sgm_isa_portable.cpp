@@ -11,17 +11,17 @@
 #include <utility>
 #include <vector>
 
-#include "sgm.hpp"
-#include "sgm_kernels.hpp"
-#include "sgm_lanes_portable.hpp"
+#include "stereo/sgm.hpp"
+#include "stereo/sgm_kernels.hpp"
+#include "stereo/sgm_lanes_portable.hpp"
 
 namespace sgg::detail::portable {
 namespace {
-#include "sgm_census_kernel.hpp"
-#include "sgm_cost_kernel.hpp"
-#include "sgm_aggregate_kernel.hpp"
-#include "sgm_finish_kernel.hpp"
-#include "sgm_median_kernel.hpp"
+#include "stereo/sgm_census_kernel.hpp"
+#include "stereo/sgm_cost_kernel.hpp"
+#include "stereo/sgm_aggregate_kernel.hpp"
+#include "stereo/sgm_finish_kernel.hpp"
+#include "stereo/sgm_median_kernel.hpp"
 }  // namespace
 }  // namespace sgg::detail::portable
 

@@ -7,8 +7,8 @@
 #include <cstddef>
 #include <cstdint>
 
-#include "sgm.hpp"
-#include "sgm_geometry.hpp"
+#include "stereo/sgm.hpp"
+#include "stereo/sgm_geometry.hpp"
 
 namespace sgg::detail {
 

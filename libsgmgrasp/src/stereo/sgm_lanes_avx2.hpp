@@ -7,7 +7,7 @@
 
 #include <cstdint>
 
-#include "sgm_lanes_hmin.hpp"
+#include "stereo/sgm_lanes_hmin.hpp"
 
 namespace sgg::detail::avx2 {
 

@@ -8,7 +8,7 @@
 
 #include <cstdint>
 
-#include "sgm_lanes_hmin.hpp"
+#include "stereo/sgm_lanes_hmin.hpp"
 
 namespace sgg::detail::avx512 {
 

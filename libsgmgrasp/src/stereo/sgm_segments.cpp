@@ -5,9 +5,9 @@
 #include <cstdint>
 #include <vector>
 
-#include "parallel.hpp"
-#include "sgm.hpp"
-#include "sgm_geometry.hpp"
+#include "core/parallel.hpp"
+#include "stereo/sgm.hpp"
+#include "stereo/sgm_geometry.hpp"
 
 namespace sgg::detail {
 

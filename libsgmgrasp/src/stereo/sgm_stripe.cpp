@@ -7,9 +7,9 @@
 #include <type_traits>
 #include <vector>
 
-#include "sgm.hpp"
-#include "sgm_geometry.hpp"
-#include "sgm_kernels.hpp"
+#include "stereo/sgm.hpp"
+#include "stereo/sgm_geometry.hpp"
+#include "stereo/sgm_kernels.hpp"
 
 namespace sgg::detail {
 namespace {

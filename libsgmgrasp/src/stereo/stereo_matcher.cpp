@@ -1,6 +1,6 @@
-#include "stereo_matcher.hpp"
+#include "stereo/stereo_matcher.hpp"
 
-#include "error.hpp"
+#include "core/error.hpp"
 
 namespace sgg::detail {
 

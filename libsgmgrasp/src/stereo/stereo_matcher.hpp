@@ -7,8 +7,8 @@
 #include <cstdint>
 #include <memory>
 
-#include "sgbm_opencv.hpp"
-#include "sgm.hpp"
+#include "stereo/sgbm_opencv.hpp"
+#include "stereo/sgm.hpp"
 
 namespace sgg::detail {
 

@@ -14,6 +14,8 @@ import resource
 import sys
 import time
 
+from torch_data.recipes import MEDIUM_INTRINSICS
+
 import sgmgrasp
 
 
@@ -30,8 +32,7 @@ def main(argv=None):
     p.add_argument("--views", type=int, default=1, help="views_per_scene")
     p.add_argument("--max-growth-mb", type=float, default=20.0)
     args = p.parse_args(argv)
-    config = {"width": 320, "height": 240, "focal_px": 271.5, "cx": 159.5, "cy": 119.5,
-              "sgm.num_disparities": 64, "sgbm.num_disparities": 64, "matcher": args.matcher,
+    config = {**MEDIUM_INTRINSICS, "sgm.num_disparities": 64, "sgbm.num_disparities": 64, "matcher": args.matcher,
               "use_bin": 1, "min_objects": 1, "max_objects": 4, "views_per_scene": args.views}
     points = []
     started = time.perf_counter()

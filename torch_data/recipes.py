@@ -24,8 +24,8 @@ from .models import FILTER_SIZES, GGCNN
 # SGM over 8 paths as Hirschmueller's (the paper's [13]; the library's default is 5, chosen for
 # speed): trained and scored on 8-path depth, make run's command gave 57.0 % held-out against
 # 51.5 % with 5 paths, and GG-CNN 50.0 % against 46.5 % (docs/training.md).
-MEDIUM_MODE = {'width': 320, 'height': 240, 'focal_px': 271.5, 'cx': 159.5, 'cy': 119.5,
-               'sgm': {'num_disparities': 64, 'paths': 8}}
+MEDIUM_INTRINSICS = {'width': 320, 'height': 240, 'focal_px': 271.5, 'cx': 159.5, 'cy': 119.5}
+MEDIUM_MODE = {**MEDIUM_INTRINSICS, 'sgm': {'num_disparities': 64, 'paths': 8}}
 # The annotator's default pruning tiles, which the paper's data and every held-out set use.
 PAPER_TILES = (16, 12)
 

@@ -32,6 +32,29 @@ def load_benchmark(name):
     return module
 
 
-SMALL_CONFIG = {
-    "width": 320, "height": 240, "focal_px": 271.5, "cx": 159.5, "cy": 119.5, "sgm": {"num_disparities": 64},
-}
+from torch_data.recipes import MEDIUM_INTRINSICS  # noqa: E402
+
+# The test configurations: rc_visard's Medium-mode image (the library's default SGM paths, 64
+# disparities), and a 160 x 120 image for tests that generate many samples.
+SMALL_CONFIG = {**MEDIUM_INTRINSICS, "sgm": {"num_disparities": 64}}
+TINY_CONFIG = {"width": 160, "height": 120, "focal_px": 136.0, "cx": 79.5, "cy": 59.5}
+
+
+class OracleModel(torch.nn.Module):
+    """GG-CNN's interface answering each input with the stored target maps of the item it is
+    the input of, and with zero maps (on which GG-CNN's rule detects nothing) for any other:
+    ``OracleModel(items)`` scores what the items' own labels score, ``OracleModel([])`` 0."""
+
+    def __init__(self, items):
+        super().__init__()
+        from torch_data.targets import TARGET_MAPS
+        self.maps = {item['x'].numpy().tobytes(): [item[key] for key in TARGET_MAPS]
+                     for item in items}
+        if len(self.maps) != len(items):
+            raise ValueError("two items have the same input: an oracle cannot tell them apart")
+
+    def forward(self, x):
+        found = [self.maps.get(xi.cpu().contiguous().numpy().tobytes()) for xi in x]
+        return tuple(torch.stack([maps[k] if maps is not None else torch.zeros_like(xi.cpu())
+                                  for maps, xi in zip(found, x)]).to(x.device)
+                     for k in range(4))

@@ -1,10 +1,8 @@
 """benchmarks/bench_dataloader.py's native batch holds the same work as the loader: every attempt
 the dataset makes for an item, its regenerations of scenes without grasps included."""
 import sgmgrasp
-from conftest import load_benchmark
+from conftest import TINY_CONFIG as SMALL, load_benchmark
 from torch_data.dataset import RcStreamDataset
-
-SMALL = {'width': 160, 'height': 120, 'focal_px': 136.0, 'cx': 79.5, 'cy': 59.5}
 
 
 def test_attempt_seeds_are_the_datasets_own_attempts():

@@ -10,13 +10,14 @@ from torch.utils.data import DataLoader
 
 import sgmgrasp
 
+from conftest import TINY_CONFIG
 from torch_data.dataset import RcStreamDataset  # noqa: E402
 from torch_data.splits import family_split, sample_seed  # noqa: E402
 from torch_data.sharding import shard_indices  # noqa: E402
 from torch_data.targets import draw_targets, polygon, resample_square  # noqa: E402
 
 # Small images keep generation fast on the shared CPUs.
-SMALL = {'width': 160, 'height': 120, 'focal_px': 136.0, 'cx': 79.5, 'cy': 59.5}
+SMALL = TINY_CONFIG
 CROP = 96
 
 

@@ -10,14 +10,14 @@ from PIL import Image
 
 import sgmgrasp
 
+from conftest import MEDIUM_INTRINSICS
 from torch_data.dataset import RcStreamDataset, rectangles_from_grasps  # noqa: E402
 from torch_data.export import main, resample_nearest  # noqa: E402
 from torch_data.folders import (CornellDataset, JacquardDataset,  # noqa: E402
                                 load_cornell_rectangles, read_depth_tiff)
 from torch_data.targets import grasp_to_rectangle  # noqa: E402
 
-SMALL = {'width': 320, 'height': 240, 'focal_px': 271.5, 'cx': 159.5, 'cy': 119.5,
-         'sgm.num_disparities': 64}
+SMALL = {**MEDIUM_INTRINSICS, 'sgm.num_disparities': 64}
 SEED = 11
 COUNT = 2
 # centred square of a 320x240 image

@@ -8,7 +8,7 @@ import warnings
 
 import numpy as np
 import pytest
-from conftest import SMALL_CONFIG
+from conftest import MEDIUM_INTRINSICS, SMALL_CONFIG
 
 import sgmgrasp
 
@@ -149,9 +149,9 @@ def test_opencv_sgbm_with_more_threads_than_cores_keeps_stderr_clean():
     # threads = 163 (the fuzz target found it) made OpenCV's TBB back end print "TBB Warning:
     # The number of workers is currently limited to ..." on the host's stderr. In a subprocess,
     # so that the process's own stderr is what is checked.
-    result = run_python("""
+    result = run_python(f"""
 import os, sgmgrasp
-config = dict(width=320, height=240, focal_px=271.5, cx=159.5, cy=119.5, max_objects=1, matcher="opencv_sgbm")
+config = dict({MEDIUM_INTRINSICS!r}, max_objects=1, matcher="opencv_sgbm")
 with sgmgrasp.Generator(dict(config, threads=2)) as gen:
     first = gen.generate(1).depth.copy()
 with sgmgrasp.Generator(dict(config, threads=min(163, os.cpu_count() + 100))) as gen:

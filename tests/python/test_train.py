@@ -7,7 +7,7 @@ import pytest
 import torch
 from PIL import Image
 
-from conftest import load_benchmark
+from conftest import TINY_CONFIG, OracleModel, load_benchmark
 from torch_data.evaluation import evaluate_held_out, evaluate_iou
 from torch_data.folders import (CornellDataset, JacquardDataset, collate_grasps,
                                 load_cornell_rectangles, open_folder)
@@ -20,7 +20,7 @@ from torch_data.train import train
 # The shared CPUs are oversubscribed; intra-op threads then spin instead of helping.
 torch.set_num_threads(1)
 SIZE = 96
-SMALL_NATIVE = {'width': 160, 'height': 120, 'focal_px': 136.0, 'cx': 79.5, 'cy': 59.5}
+SMALL_NATIVE = TINY_CONFIG
 
 
 def synthetic_samples(count, seed=0, size=SIZE):
@@ -108,16 +108,7 @@ def test_augmented_cosine_training_is_reproducible_from_its_seed():
 
 
 def test_perfect_predictions_score_full_iou_success():
-    class Oracle(torch.nn.Module):
-        """Returns the stored targets of the sample whose input it is given."""
-        def __init__(self, samples):
-            super().__init__()
-            self.samples = samples
-
-        def forward(self, x):
-            found = [next(s for s in self.samples if torch.equal(s['x'], xi)) for xi in x]
-            return tuple(torch.stack([s[k] for s in found])
-                         for k in ('pos', 'cos', 'sin', 'width'))
+    Oracle = OracleModel
     samples = synthetic_samples(6)
     assert evaluate_iou(Oracle(samples), make_loader(samples, 3, 0)) == (6, 6)
     result = evaluate_held_out(Oracle(samples), make_loader(samples, 3, 0))
@@ -338,8 +329,16 @@ def test_train_cli_options_override_the_recipe():
         resolve_recipe(parser.parse_args(['--random-fraction', '1.5']))
     zoomed = resolve_recipe(parser.parse_args(['--zoom', '0.8', '1.25']))
     assert zoomed.stream_options() == {**default.stream_options(), 'zoom': (0.8, 1.25)}
-    with pytest.raises(SystemExit, match="zoom"):
-        resolve_recipe(parser.parse_args(['--zoom', '1.25', '0.8']))
+    # The dataset's checks, their messages naming the option.
+    for flag, values, keyword, value in (('--zoom', ['1.25', '0.8'], 'zoom', (1.25, 0.8)),
+                                         ('--zoom', ['0.5', '9'], 'zoom', (0.5, 9.0)),
+                                         ('--quality-floor', ['0'], 'quality_floor', 0.0)):
+        with pytest.raises(SystemExit) as cli:
+            resolve_recipe(parser.parse_args([flag, *values]))
+        with pytest.raises(ValueError) as dataset:
+            RcStreamDataset(**{keyword: value})
+        assert str(cli.value) == str(dataset.value).replace(keyword, flag, 1)
+        assert str(cli.value).startswith(flag)
 
 
 def test_training_fit_scores_own_crops_of_each_training_size(capsys):

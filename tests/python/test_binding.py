@@ -17,19 +17,34 @@ def gen():
 def test_version_and_families():
     assert sgmgrasp.version() == sgmgrasp.__version__
     names = sgmgrasp.family_names()
-    assert len(names) == sgmgrasp.FAMILY_COUNT == 50
-    assert len(set(names)) == 50
-    assert sgmgrasp.SHAPE_FAMILY_COUNT == 49 and sgmgrasp.RANDOM_FAMILY == 49
+    assert len(names) == len(set(names)) == sgmgrasp.FAMILY_COUNT
+    # The shape families first, the random objects after them: the ids family splits divide.
+    shapes = sgmgrasp.SHAPE_FAMILY_COUNT
     categories = sgmgrasp.family_categories()
-    assert set(categories[:49]) == {"thin", "spherical", "cylindrical", "polyhedral", "bulky", "tool"}
-    assert names[49] == "random_convex" and categories[49] == "random"
+    assert set(categories[:shapes]) == {"thin", "spherical", "cylindrical", "polyhedral", "bulky", "tool"}
+    assert names.index("random_convex") == sgmgrasp.RANDOM_FAMILY == shapes == sgmgrasp.FAMILY_COUNT - 1
+    assert categories[sgmgrasp.RANDOM_FAMILY] == "random"
+
+
+def test_sensor_names_are_the_presets_the_generator_accepts():
+    # Each name selects its own stereo head (the baseline its name gives in millimetres), the
+    # dataset's default is one of them, and another name is refused.
+    from torch_data.dataset import DEFAULT_SENSOR
+    assert DEFAULT_SENSOR in sgmgrasp.SENSORS and len(set(sgmgrasp.SENSORS)) == len(sgmgrasp.SENSORS) >= 2
+    for name in sgmgrasp.SENSORS:
+        with sgmgrasp.Generator({**SMALL_CONFIG, "sensor": name, "annotate": 0, "matcher": "none"}) as g:
+            assert g.generate(0).intrinsics["baseline"] == pytest.approx(int(name.removeprefix("rc_visard")) / 1000)
+    with pytest.raises(ValueError, match="sensor"):
+        sgmgrasp.validate_config({"sensor": "rc_visard"})
 
 
 def test_default_config_round_trips():
     d = sgmgrasp.default_config()
-    assert d["width"] == 640 and d["height"] == 480
-    assert d["sgm"]["num_disparities"] == 128
     assert "struct_size" not in d
+    # The defaults are what a Generator given nothing makes.
+    with sgmgrasp.Generator({"annotate": 0, "matcher": "none"}) as g:
+        intrinsics = g.generate(0).intrinsics
+    assert (intrinsics["width"], intrinsics["height"], intrinsics["fx"]) == (d["width"], d["height"], d["focal_px"])
     # Every key of the defaults is accepted back.
     with sgmgrasp.Generator({k: v for k, v in d.items() if v is not None}):
         pass
@@ -60,7 +75,8 @@ def test_views_keep_the_sample_alive(gen):
 def test_sample_metadata(gen):
     s = gen.generate(21)
     k = s.intrinsics
-    assert (k["width"], k["height"]) == (320, 240) and k["fx"] == 271.5 and k["baseline"] == 0.065
+    assert (k["width"], k["height"], k["fx"]) == (SMALL_CONFIG["width"], SMALL_CONFIG["height"], SMALL_CONFIG["focal_px"])
+    assert k["baseline"] == 0.065
     pose = s.camera_pose
     assert pose.shape == (4, 4) and np.allclose(pose[3], [0, 0, 0, 1])
     assert np.allclose(pose[:3, :3] @ pose[:3, :3].T, np.eye(3), atol=1e-9)
@@ -78,10 +94,11 @@ def test_sample_metadata(gen):
 
 
 def test_mask_values_are_named():
-    assert (sgmgrasp.MASK_SUPPORT, sgmgrasp.MASK_BIN) == (0, 255)
     with sgmgrasp.Generator(dict(SMALL_CONFIG, use_bin=1)) as g:
         s = g.generate(3)
     mask = s.mask
+    # Every mask value is an object instance or one of the two named ones, both present.
+    assert set(np.unique(mask)) <= {sgmgrasp.MASK_SUPPORT, sgmgrasp.MASK_BIN, *range(1, len(s.objects) + 1)}
     assert (mask == sgmgrasp.MASK_SUPPORT).any() and (mask == sgmgrasp.MASK_BIN).any()
     np.testing.assert_array_equal(s.object_pixels(), (mask >= 1) & (mask <= len(s.objects)))
 
@@ -91,7 +108,7 @@ def test_sgm_depth_is_bf_over_disparity(gen):
     d, z = s.disparity, s.depth
     valid = d > 0
     assert valid.mean() > 0.5
-    np.testing.assert_allclose(z[valid], 0.065 * 271.5 / d[valid], rtol=1e-6)
+    np.testing.assert_allclose(z[valid], 0.065 * SMALL_CONFIG["focal_px"] / d[valid], rtol=1e-6)
     assert np.all(z[~valid] == 0)
 
 

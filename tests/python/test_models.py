@@ -136,8 +136,10 @@ def test_load_ggcnn_rebuilds_any_recipes_filter_sizes_from_the_state_dict():
     wider recipe's, and the recipe's model() is GG-CNN's unless the recipe says otherwise."""
     from torch_data.models import FILTER_SIZES, load_ggcnn
     from torch_data.recipes import RECIPES
-    assert RECIPES['paper'].filter_sizes == FILTER_SIZES == (32, 16, 8, 8, 16, 32)
-    assert count_parameters(RECIPES['paper'].model()) == 62420
+    paper = RECIPES['paper'].model()
+    assert [m.out_channels for m in (paper.conv1, paper.conv2, paper.conv3, paper.convt1,
+                                     paper.convt2, paper.convt3)] == list(FILTER_SIZES)
+    assert count_parameters(paper) == 62420    # GG-CNN's own network
     wider = RECIPES['paper'].with_changes(filter_sizes=(32,) * 6).model()
     assert [m.out_channels for m in (wider.conv1, wider.conv2, wider.conv3, wider.convt1,
                                      wider.convt2, wider.convt3)] == [32] * 6

@@ -5,7 +5,7 @@ batch 8), the five family splits ``family_split(0..4)``, 12,000 training images 
 30 x 1000 batches of 8, about 3,000 held-out scenes per split labelled at the paper's density,
 GG-CNN's rule (one grasp, IoU > 0.25, angle <= 30 degrees) on the model after its last step.
 
-Built to fit a few minutes of one GPU (docs/training.md, "The paper's protocol on a GPU", has the plan and the times):
+Built to fit a few minutes of one GPU (README, "Table II on a GPU", has the plan and the times):
 
 * one pool of scenes for all five splits, which differ only in which families they hold out:
   a training pool (training seeds, all 49 shape families, one object a scene) and a held-out
@@ -45,7 +45,7 @@ from torch_data.cache import CachedSamples
 from torch_data.dataset import RcStreamDataset
 from torch_data.evaluation import count_iou_successes
 from torch_data.models import GGCNN
-from torch_data.recipes import RECIPES
+from torch_data.recipes import RECIPES, Recipe
 from torch_data.splits import family_split
 from torch_data.targets import TARGET_MAPS
 
@@ -81,14 +81,20 @@ def pool_size(per_split, fraction, spare=True):
     return int(np.ceil(mean + (4 * np.sqrt(mean * (1 - fraction) / fraction) + 2 if spare else 0)))
 
 
-def generate_pool(split, count, recipe, workers):
+def pool_dataset(split, recipe):
+    """The stream a pool's scenes are the first items of: training or held-out seeds, every
+    shape family."""
     dataset = FamilyTagged(TRAIN_SEED if split == 'train' else TEST_SEED, split=split,
                            test_families=list(range(sgmgrasp.SHAPE_FAMILY_COUNT)) if split == 'test' else [0],
                            crop=recipe.crop, **(recipe.stream_options() if split == 'train' else {}),
                            config=recipe.native_config(training=split == 'train'))
     if split == 'train':       # every shape family: the splits choose among them afterwards
         dataset.native_config['family_mask'] = (1 << sgmgrasp.SHAPE_FAMILY_COUNT) - 1
-    pool = PoolSamples(dataset, count, workers, f'{split} pool')
+    return dataset
+
+
+def generate_pool(split, count, recipe, workers):
+    pool = PoolSamples(pool_dataset(split, recipe), count, workers, f'{split} pool')
     order = sorted(range(len(pool)), key=lambda i: int(pool[i]['index']))
     items = [pool[i] for i in order]
     families = torch.tensor([int(item['family']) for item in items])
@@ -208,9 +214,9 @@ def main(argv=None):
     size = TINY if args.tiny else FULL
     recipe = RECIPES['paper']
     # FiveModels trains with GG-CNN's loss and Adam at the recipe's rate: the paper's recipe.
-    assert (recipe.positive_weight, recipe.width_weight, recipe.balance_crops, recipe.augment,
-            recipe.lr_schedule, recipe.quality_floor, recipe.best_last) == \
-        (1.0, 1.0, False, False, 'constant', 1.0, False), recipe
+    ggcnn = Recipe(recipe.name)   # every option GG-CNN's, the training loop's and dataset's defaults
+    assert (recipe.training_options(), recipe.stream_options()) == \
+        ({**ggcnn.training_options(), 'lr': recipe.lr}, ggcnn.stream_options()), recipe
     name = device_name(args.device)
     path = args.json or (os.path.join('out', 'table2', 'table2_tiny.json') if args.tiny else
                          os.path.join('benchmarks', 'results',

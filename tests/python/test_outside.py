@@ -1,5 +1,6 @@
 """The outside-shape sets (torch_data.outside): pybullet_data's meshes, linked, loaded through
 mesh_dir and scored with GG-CNN's rule; and the target-map ceiling on hand-made cases."""
+import glob
 import json
 import os
 
@@ -8,9 +9,8 @@ import pytest
 import torch
 
 import sgmgrasp
-from conftest import load_benchmark
+from conftest import OracleModel, load_benchmark
 from torch_data.evaluation import target_ceiling
-from torch_data.models import GGCNN
 from torch_data.outside import OUTSIDE_SETS, mesh_folder, outside_dataset, pybullet_data_path, score_outside
 from torch_data.recipes import RECIPES
 from torch_data.targets import draw_targets, grasp_to_rectangle
@@ -25,7 +25,16 @@ def test_mesh_folders_link_every_file_of_a_set_and_nothing_else(tmp_path):
         assert len(links) == len(spec['files'])
         assert all(os.path.isfile(os.path.join(folder, link)) for link in links)
         assert mesh_folder(name, str(tmp_path)) == folder     # idempotent
-    assert len(OUTSIDE_SETS['random_urdfs']['files']) == 999
+    # random_urdfs is every compound object of pybullet_data but the one the library refuses.
+    data = pybullet_data_path()
+    every = {os.path.relpath(path, data) for path in glob.glob(os.path.join(data, 'random_urdfs', '*', '*.obj'))}
+    left_out = every - set(OUTSIDE_SETS['random_urdfs']['files'])
+    assert set(OUTSIDE_SETS['random_urdfs']['files']) <= every and left_out == {'random_urdfs/168/168.obj'}
+    refused = tmp_path / 'refused'
+    refused.mkdir()
+    os.symlink(os.path.join(data, 'random_urdfs/168/168.obj'), refused / '168.obj')
+    with pytest.raises(sgmgrasp.SgmGraspError, match="corrupt"):
+        sgmgrasp.Generator({'object_source': 'mesh_dir', 'mesh_dir': str(refused)})
     with pytest.raises(ValueError, match="outside set"):
         mesh_folder('ycb', str(tmp_path))
     with sgmgrasp.Generator({'object_source': 'mesh_dir', 'mesh_dir': mesh_folder('household', str(tmp_path)),
@@ -42,13 +51,23 @@ def test_outside_scenes_hold_one_normalised_mesh_and_are_scored(tmp_path):
     for item in dataset:
         assert item['num_objects'] == 1 and bool(item['object_is_mesh'][0])
         assert item['x'].shape == (1, recipe.crop, recipe.crop)
-    torch.manual_seed(0)
-    results = score_outside(GGCNN(), recipe, ['household'], 3, 3, str(tmp_path), workers=0,
-                            progress=False)
-    r = results['household']
-    assert r['total'] == 3 and 0 <= r['correct'] <= 3
-    assert r['ceiling_blurred'] <= 1 and r['ceiling_sharp'] > 0   # labelled scenes score themselves
-    json.dumps(results)   # what history.json stores
+    # Scored: the first 3 scenes of the set's stream of seed 3, each once. A model answering
+    # with those scenes' own target maps scores exactly their sharp ceiling; one answering
+    # with zero maps detects nothing.
+    household = outside_dataset('household', recipe, 3, str(tmp_path))
+    items = [household.get(index) for index in range(3)]
+    ceiling = target_ceiling(items, (0,))[0]
+    assert ceiling > 0, "the check needs a scene whose labels score"
+    oracle = score_outside(OracleModel(items), recipe, ['household'], 3, 3, str(tmp_path),
+                           workers=0, progress=False)
+    r = oracle['household']
+    assert (r['correct'], r['total'], r['iou_success']) == (ceiling, 3, ceiling / 3)
+    assert r['ceiling_sharp'] == ceiling / 3 and r['ceiling_blurred'] <= 1
+    zero = score_outside(OracleModel([]), recipe, ['household'], 3, 3, str(tmp_path), workers=0,
+                         progress=False)['household']
+    assert (zero['correct'], zero['total'], zero['iou_success']) == (0, 3, 0.0)
+    assert zero['ceiling_sharp'] == r['ceiling_sharp']   # the same scenes
+    json.dumps(oracle)   # what history.json stores
 
 
 def _item(rects, size=64):

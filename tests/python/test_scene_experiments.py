@@ -7,10 +7,13 @@ import pytest
 import torch
 
 import sgmgrasp
-from conftest import load_benchmark
+from conftest import SMALL_CONFIG, TINY_CONFIG, OracleModel, load_benchmark
+from torch_data.dataset import RcStreamDataset
+from torch_data.evaluation import detect_grasps, post_process_output, target_ceiling
+from torch_data.targets import TARGET_MAPS
 
 torch.set_num_threads(1)
-SMALL = {'width': 160, 'height': 120, 'focal_px': 136.0, 'cx': 79.5, 'cy': 59.5, 'matcher': 'none'}
+SMALL = {**TINY_CONFIG, 'matcher': 'none'}
 
 
 def test_wall_distance_and_finger_blockers_in_the_bin():
@@ -49,18 +52,50 @@ def test_tiny_run_prints_both_tables_and_writes_json(tmp_path, capsys):
     saved = json.loads((tmp_path / 'scene_experiments.json').read_text())
     carrier = saved['carrier']['results']
     assert set(carrier) == {'A (plain)', 'B (bin)'}
-    for groups in carrier.values():
-        assert sum(r['total'] for r in groups.values()) == 3
-        assert set(groups) <= {'near', 'centre'}
-        assert all(0 <= r['wall_hits'] <= r['detected'] <= r['total'] and 0 <= r['on_wall'] <= r['total']
-                   for r in groups.values())
+    # Both models are scored on the same scenes, which the wall distance puts in a group.
+    totals = [{group: r['total'] for group, r in groups.items()} for groups in carrier.values()]
+    assert totals[0] == totals[1] and sum(totals[0].values()) == 3 and set(totals[0]) <= {'near', 'centre'}
     assert 'centred on a wall' in printed and 'fingers meet another object' in printed
     assert (tmp_path / 'carrier_A.pt').exists() and (tmp_path / 'clutter_D.pt').exists()
     clutter = saved['clutter']['results']
     assert set(clutter) == {'C (single)', 'D (mixed)'}
-    assert all(r['all']['total'] == 3 and 0 <= r['all']['collisions'] <= r['all']['detected']
-               for r in clutter.values())
+    assert [set(r) for r in clutter.values()] == [{'all'}] * 2 and all(r['all']['total'] == 3 for r in clutter.values())
     assert (tmp_path / 'carrier.png').stat().st_size > 0 and (tmp_path / 'clutter.png').stat().st_size > 0
     assert tuple(summary['clutter']['sizes']) == (4, 2, 3)   # D: half of its 4 images single
     with pytest.raises(SystemExit, match="steps"):
         load_benchmark('scene_experiments').main(['--steps', '0'])
+
+
+def test_score_counts_every_scene_once_for_each_model_in_its_group():
+    # A model answering with each scene's own target maps scores what its labels score and
+    # detects where their smoothed quality peaks; one answering with zeros detects nothing.
+    script = load_benchmark('scene_experiments')
+    dataset = RcStreamDataset(5, split='test', objects=(1, 2), crop=96, length=6, config=SMALL_CONFIG)
+    scenes = [dataset.get_with_sample(index) for index in range(6)]
+    items = [item for item, _ in scenes]
+    detectable = sum(bool(detect_grasps(*post_process_output(*(item[key][0] for key in TARGET_MAPS))))
+                     for item in items)
+    groups = [len(sample.objects) for _, sample in scenes]
+    seen = []
+
+    def measure(sample, detection, success):
+        seen.append((sample.seed, detection))
+        return {'group': len(sample.objects), 'detected': detection is not None, 'succeeded': success}
+
+    oracle_model = OracleModel(items)
+    results, kept = script.score({'oracle': oracle_model, 'blind': OracleModel([])}, dataset, 6, measure)
+    expected = {group: groups.count(group) for group in set(groups)}
+    assert {group: r['total'] for group, r in results['oracle'].items()} == expected
+    assert {group: r['total'] for group, r in results['blind'].items()} == expected
+    oracle = {key: sum(r[key] for r in results['oracle'].values()) for key in ('correct', 'succeeded', 'detected')}
+    assert oracle == {'correct': target_ceiling(items, (0,))[0], 'succeeded': oracle['correct'], 'detected': detectable}
+    assert oracle['correct'] > 0, "the check needs a scene whose labels score"
+    assert all(r['correct'] == r['detected'] == r['succeeded'] == 0 for r in results['blind'].values())
+    assert len(seen) == 12 and [seed for seed, _ in seen[::2]] == [sample.seed for _, sample in scenes]
+    for item, (_, detection), (_, nothing) in zip(items, seen[::2], seen[1::2]):
+        # measure gets the detection in image pixels: the crop's, moved by the crop offset
+        row, col, angle, length, _ = script.predict(oracle_model, item)
+        top, left = item['crop_offset'].tolist()
+        assert detection == (row + top, col + left, angle, length) and nothing is None
+    assert [entry['index'] for entry in kept] == list(range(6))
+

@@ -16,9 +16,22 @@ with GG-CNN's IoU rule (``torch_data.evaluation``), whatever the recipe.
   difference from ``paper`` (docs/training.md, "Recipes", has the measured comparison).
 """
 
+import inspect
 from dataclasses import dataclass, field, replace
 
+from .dataset import RcStreamDataset
 from .models import FILTER_SIZES, GGCNN
+from .training import train
+
+
+def _defaults(function):
+    return {name: parameter.default for name, parameter in inspect.signature(function).parameters.items()
+            if parameter.default is not inspect.Parameter.empty}
+
+
+# A recipe's defaults are GG-CNN's: those of the training loop and of the dataset, read from them.
+_TRAINING = _defaults(train)
+_STREAM = _defaults(RcStreamDataset.__init__)
 
 # rc_visard's "Medium" depth mode: 320 x 240, half the focal length of the 640 x 480 mode, and
 # SGM over 8 paths as Hirschmueller's (the paper's [13]; the library's default is 5, chosen for
@@ -33,34 +46,34 @@ PAPER_TILES = (16, 12)
 @dataclass(frozen=True)
 class Recipe:
     name: str
-    lr: float = 1e-3
+    lr: float = _TRAINING['lr']
     batch_size: int = 8
     # Loss weight of a labelled pixel against a background one (GGCNN.compute_loss); 1 = GG-CNN.
-    positive_weight: float = 1.0
+    positive_weight: float = _TRAINING['positive_weight']
     # Loss weight of the width term (GGCNN.compute_loss); 1 = GG-CNN.
-    width_weight: float = 1.0
+    width_weight: float = _TRAINING['width_weight']
     # Share the labelled pixels' extra weight out so that every crop's labels weigh the same
     # (GGCNN.compute_loss balance_crops); False = per pixel, as GG-CNN.
-    balance_crops: bool = False
+    balance_crops: bool = _TRAINING['balance_crops']
     # Train on each crop under a random one of the square's eight symmetries
     # (torch_data.augment); the paper trains without augmentation.
-    augment: bool = False
+    augment: bool = _TRAINING['augment']
     # Adam's learning rate over the run: 'constant' (GG-CNN) or 'cosine' (down to zero).
-    lr_schedule: str = 'constant'
-    crop: int = 300
+    lr_schedule: str = _TRAINING['lr_schedule']
+    crop: int = _STREAM['crop']
     sensor_mode: dict = field(default_factory=dict)
     tiles: tuple = PAPER_TILES
     # Draw each training sample's target maps best rectangle last (RcStreamDataset best_last).
-    best_last: bool = False
+    best_last: bool = _STREAM['best_last']
     # The training maps' quality (pos) by the rectangle's rank in the annotator's score: 1 for
     # the best, this for the worst (RcStreamDataset quality_floor); 1.0 = GG-CNN's binary map.
-    quality_floor: float = 1.0
+    quality_floor: float = _STREAM['quality_floor']
     # The share of training objects that are random objects (unions of random convex pieces,
     # RcStreamDataset sources); the rest are the training families. 0 = families only.
     random_fraction: float = 0.0
     # (min, max) of each training crop's zoom, a change of focal length (RcStreamDataset zoom);
     # (1, 1) = none, as the paper.
-    zoom: tuple = (1.0, 1.0)
+    zoom: tuple = _STREAM['zoom']
     # 0: every training item is a fresh sample of the stream; N > 0: N samples are generated
     # once and the training reshuffles them every pass.
     cache: int = 12000

@@ -75,6 +75,7 @@ Context::Context(const sgg_config& config, const ObjectSource* shared_source)
       projector_(projector_of(config)),
       threads_(config.threads),
       lane_config_(config) {
+    sgm_isa_choice();  // a bad SGMGRASP_SGM_ISA is an error whatever the matcher, as a bad SGMGRASP_ISA is
     if (config.matcher != SGG_MATCHER_NONE) matcher_ = std::make_unique<StereoMatcher>(matcher_params_of(config));
     lane_config_.threads = 1;
     lane_config_.mesh_dir = nullptr;

@@ -22,14 +22,6 @@ const char* name_of(CpuIsa isa) {
     return "?";
 }
 
-// The SGM table a CPU of this level runs natively: the best table it supports.
-SgmIsa sgm_isa_for(CpuIsa isa) {
-    const SgmIsa native = native_sgm_isa();
-    if (isa == native_cpu_isa()) return native;  // this CPU's own level (avx512 is always that)
-    if (isa == CpuIsa::kAvx2) return native == SgmIsa::kPortable ? SgmIsa::kPortable : SgmIsa::kAvx2;
-    return SgmIsa::kPortable;
-}
-
 std::string env(const char* name) {
     const char* v = std::getenv(name);
     return v ? std::string(v) : std::string();
@@ -61,10 +53,6 @@ CpuIsa native_cpu_isa() {
     return best;
 }
 
-SgmIsa native_sgm_isa() {
-    return sgm_avx512_supported() ? SgmIsa::kAvx512 : sgm_avx2_supported() ? SgmIsa::kAvx2 : SgmIsa::kPortable;
-}
-
 ShadeIsa shade_isa_for(CpuIsa isa) { return isa >= CpuIsa::kAvx2 ? ShadeIsa::kAvx2 : ShadeIsa::kScalar; }
 
 IsaChoice isa_choice() {
@@ -86,21 +74,6 @@ IsaChoice isa_choice() {
                                           name_of(native_cpu_isa()) + ")");
     }
     choice.embree_name = name_of(choice.embree);
-    choice.sgm = sgm_isa_for(choice.embree);
-    const std::string sgm = env("SGMGRASP_SGM_ISA");
-    if (!sgm.empty() && sgm != "native") {
-        if (sgm == "portable") choice.sgm = SgmIsa::kPortable;
-        else if (sgm == "avx2") choice.sgm = SgmIsa::kAvx2;
-        else if (sgm == "avx512") choice.sgm = SgmIsa::kAvx512;
-        else
-            throw Error(kInvalidArgument, "SGMGRASP_SGM_ISA = '" + sgm +
-                                              "' is not one of portable, avx2, avx512, native");
-        if ((choice.sgm == SgmIsa::kAvx2 && !sgm_avx2_supported()) ||
-            (choice.sgm == SgmIsa::kAvx512 && !sgm_avx512_supported()))
-            throw Error(kUnsupported, "SGMGRASP_SGM_ISA = '" + sgm +
-                                          "': this CPU lacks it (avx2 needs AVX2; avx512 needs AVX-512 F, BW, "
-                                          "BITALG and VBMI)");
-    }
     return choice;
 }
 

@@ -1,18 +1,16 @@
 // Which instruction set the library's CPU-dispatched parts run: Embree's kernels (chosen
-// by rtcNewDevice's "isa=" option), the SGM kernel table (sgm_kernels.hpp) and the
-// renderer's row kernels (shade_rows.hpp). By default all take the best this CPU has. The
-// environment variable SGMGRASP_ISA (sse4.2, avx, avx2, avx512 or native) caps them at one
-// level, so that tests, and users who want to see what another machine runs, can force the
-// kernels of a CPU without AVX-512 or AVX2; SGMGRASP_SGM_ISA (portable, avx2, avx512 or
-// native) overrides the SGM table alone. Outputs do not depend on the choice (the library
-// computes every geometric result in its own code, and the SGM tables and the row kernels
-// are bit-identical to their portable code; all tested), only speed does. A level this CPU lacks, or an unknown name, is an Error naming the
-// variable, the value and what is missing.
+// by rtcNewDevice's "isa=" option) and the renderer's row kernels (shade_rows.hpp); the
+// SGM kernel table follows this choice (stereo/sgm.hpp: sgm_isa_choice). By default all take
+// the best this CPU has. The environment variable SGMGRASP_ISA (sse4.2, avx, avx2, avx512 or
+// native) caps them at one level, so that tests, and users who want to see what another
+// machine runs, can force the kernels of a CPU without AVX-512 or AVX2. Outputs do not depend
+// on the choice (the library computes every geometric result in its own code, and the SGM
+// tables and the row kernels are bit-identical to their portable code; all tested), only
+// speed does. A level this CPU lacks, or an unknown name, is an Error naming the variable,
+// the value and what is missing.
 #pragma once
 
 #include <string>
-
-#include "stereo/sgm.hpp"
 
 namespace sgg::detail {
 
@@ -27,18 +25,16 @@ ShadeIsa shade_isa_for(CpuIsa isa);
 
 struct IsaChoice {
     CpuIsa embree;            // the Embree kernel set
-    SgmIsa sgm;               // the SGM kernel table
     std::string embree_name;  // as rtcNewDevice's isa= option spells it
 };
 
-// The choice from the environment (read on each call: a context or matcher takes it when
-// it is created). Throws Error(kInvalidArgument) for an unknown name and
-// Error(kUnsupported) for a level this CPU lacks.
+// The choice from SGMGRASP_ISA (read on each call: a context or matcher takes it when it is
+// created). Throws Error(kInvalidArgument) for an unknown name and Error(kUnsupported) for a
+// level this CPU lacks.
 IsaChoice isa_choice();
 
 // The best level of each on this CPU.
 CpuIsa native_cpu_isa();
-SgmIsa native_sgm_isa();
 bool cpu_supports(CpuIsa isa);
 
 }  // namespace sgg::detail

@@ -3,6 +3,7 @@
 #include "stereo/sgm.hpp"
 
 #include <algorithm>
+#include <cstdlib>
 #include <mutex>
 #include <string>
 #include <vector>
@@ -34,6 +35,42 @@ bool sgm_avx2_supported() { return __builtin_cpu_supports("avx2"); }
 bool sgm_avx512_supported() {
     return __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512bw") &&
            __builtin_cpu_supports("avx512bitalg") && __builtin_cpu_supports("avx512vbmi");
+}
+
+SgmIsa native_sgm_isa() {
+    return sgm_avx512_supported() ? SgmIsa::kAvx512 : sgm_avx2_supported() ? SgmIsa::kAvx2 : SgmIsa::kPortable;
+}
+
+namespace {
+
+// The SGM table a CPU of this level runs natively: the best table it supports.
+SgmIsa sgm_isa_for(CpuIsa isa) {
+    const SgmIsa native = native_sgm_isa();
+    if (isa == native_cpu_isa()) return native;  // this CPU's own level (avx512 is always that)
+    if (isa == CpuIsa::kAvx2) return native == SgmIsa::kPortable ? SgmIsa::kPortable : SgmIsa::kAvx2;
+    return SgmIsa::kPortable;
+}
+
+}  // namespace
+
+SgmIsa sgm_isa_choice() {
+    SgmIsa choice = sgm_isa_for(isa_choice().embree);
+    const char* variable = std::getenv("SGMGRASP_SGM_ISA");
+    const std::string sgm = variable ? variable : "";
+    if (!sgm.empty() && sgm != "native") {
+        if (sgm == "portable") choice = SgmIsa::kPortable;
+        else if (sgm == "avx2") choice = SgmIsa::kAvx2;
+        else if (sgm == "avx512") choice = SgmIsa::kAvx512;
+        else
+            throw Error(kInvalidArgument, "SGMGRASP_SGM_ISA = '" + sgm +
+                                              "' is not one of portable, avx2, avx512, native");
+        if ((choice == SgmIsa::kAvx2 && !sgm_avx2_supported()) ||
+            (choice == SgmIsa::kAvx512 && !sgm_avx512_supported()))
+            throw Error(kUnsupported, "SGMGRASP_SGM_ISA = '" + sgm +
+                                          "': this CPU lacks it (avx2 needs AVX2; avx512 needs AVX-512 F, BW, "
+                                          "BITALG and VBMI)");
+    }
+    return choice;
 }
 
 const SgmKernels& sgm_kernels(SgmIsa isa) {
@@ -92,7 +129,7 @@ size_t sgm_working_bytes(const SgmParams& p, int32_t width, int32_t height) {
 
 SgmMatcher::SgmMatcher(const SgmParams& p) : params_(p) {
     validate_sgm_params(p, 1, 1);
-    isa_ = isa_choice().sgm;  // the best table, unless SGMGRASP_ISA / SGMGRASP_SGM_ISA say otherwise
+    isa_ = sgm_isa_choice();  // the best table, unless SGMGRASP_ISA / SGMGRASP_SGM_ISA say otherwise
     kernels_ = &sgm_kernels(isa_);
 }
 

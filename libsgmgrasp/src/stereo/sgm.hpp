@@ -175,6 +175,14 @@ void remove_small_segments(float* disparity, size_t stride, float* confidence,
 bool sgm_avx2_supported();
 bool sgm_avx512_supported();  // AVX-512F + BW + BITALG + VBMI
 
+// The best SGM kernel table on this CPU.
+SgmIsa native_sgm_isa();
+// The table a matcher takes when it is created: the best one of the level SGMGRASP_ISA
+// chooses (core/isa.hpp: isa_choice), unless SGMGRASP_SGM_ISA (portable, avx2, avx512 or
+// native) names one (read on each call). Throws Error(kInvalidArgument) for an unknown name
+// of either variable and Error(kUnsupported) for a level or table this CPU lacks.
+SgmIsa sgm_isa_choice();
+
 struct SgmKernels;  // sgm_kernels.hpp
 
 // The per-call state of SgmMatcher::match that its stripe tasks share, read-only: the

@@ -115,7 +115,10 @@ def run(args):
                                     None))
     timings = {}
 
-    torch.set_num_threads(max(1, args.threads or cores))
+    # While workers generate, the main process only unpacks and hashes their items: with more
+    # than one intra-op thread its small tensor ops spin idle threads on the workers' cores
+    # (measured: 4x the main process's CPU time for the same items).
+    torch.set_num_threads(1)
     # Under torchrun each rank generates and scores its own strided share of either set.
     held_out = CachedSamples(val_set, args.val_samples, args.workers, 'held-out set', progress)
     generation = held_out.seconds
@@ -126,6 +129,7 @@ def run(args):
         generation += cached.seconds
         pools['training'] = cached.pool_hash
         cached_training = len(cached)
+        torch.set_num_threads(max(1, args.threads or cores))
 
         def train_batches(step):
             sampler = StepBatchSampler(len(cached), recipe.batch_size, args.seed,

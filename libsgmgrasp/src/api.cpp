@@ -13,7 +13,7 @@
 #include "annotate/annotate_fingers.hpp"
 #include "config.hpp"
 #include "context.hpp"
-#include "render/embree_scene.hpp"
+#include "core/ray_scene.hpp"
 #include "core/error.hpp"
 #include "scene/procedural.hpp"
 #include "stereo/stereo_matcher.hpp"
@@ -27,7 +27,7 @@ static_assert(int(kInvalidArgument) == SGG_EINVAL && int(kOutOfMemory) == SGG_EN
               "error.hpp and sgmgrasp.h disagree on status codes");
 static_assert(sizeof(Grasp) == sizeof(sgg_grasp), "Grasp must mirror sgg_grasp");
 static_assert(kSupportInstance == SGG_MASK_SUPPORT && kBinInstance == SGG_MASK_BIN,
-              "embree_scene.hpp and sgmgrasp.h disagree on the mask values");
+              "ray_scene.hpp and sgmgrasp.h disagree on the mask values");
 
 struct sgg_ctx {
     Context impl;

@@ -13,7 +13,7 @@
 
 #include "annotate/annotate.hpp"
 #include "core/camera.hpp"
-#include "render/embree_scene.hpp"
+#include "core/ray_scene.hpp"
 #include "scene/physics.hpp"
 #include "render/projector.hpp"
 #include "render/render.hpp"

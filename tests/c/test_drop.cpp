@@ -12,7 +12,7 @@
 
 #include "config.hpp"
 #include "drop_meshes.hpp"
-#include "render/embree_scene.hpp"
+#include "core/ray_scene.hpp"
 #include "scene/mesh_io.hpp"
 #include "scene/physics.hpp"
 #include "scene/procedural.hpp"

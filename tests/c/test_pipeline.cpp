@@ -9,7 +9,7 @@
 
 #include "config.hpp"
 #include "context.hpp"
-#include "render/embree_scene.hpp"
+#include "core/ray_scene.hpp"
 #include "core/error.hpp"
 #include "scene/mesh_io.hpp"
 #include "scene/physics.hpp"

@@ -13,7 +13,7 @@
 #include <vector>
 
 #include "annotate/annotate.hpp"
-#include "render/embree_scene.hpp"
+#include "core/ray_scene.hpp"
 #include "core/mesh.hpp"
 #include "scene/procedural.hpp"
 

@@ -9,7 +9,7 @@
 #include <vector>
 
 #include "core/camera.hpp"
-#include "render/embree_scene.hpp"
+#include "core/ray_scene.hpp"
 #include "core/mesh.hpp"
 
 namespace sgg::detail {

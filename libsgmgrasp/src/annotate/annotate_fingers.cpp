@@ -4,7 +4,7 @@
 #include <cmath>
 #include <limits>
 
-#include "render/embree_scene.hpp"
+#include "core/ray_scene.hpp"
 
 namespace sgg::detail {
 

@@ -14,7 +14,7 @@
 #include <vector>
 
 #include "core/camera.hpp"
-#include "render/embree_scene.hpp"
+#include "core/ray_scene.hpp"
 #include "core/isa.hpp"
 #include "render/projector.hpp"
 #include "render/raster.hpp"

@@ -7,7 +7,7 @@
 
 #include "annotate/annotate.hpp"
 #include "core/camera.hpp"
-#include "render/embree_scene.hpp"
+#include "core/ray_scene.hpp"
 #include "render/render.hpp"
 #include "scene/scene.hpp"
 

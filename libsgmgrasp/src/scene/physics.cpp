@@ -222,7 +222,7 @@ public:
     // Vertices of obj pulled `depth` towards its centre that are still inside an obstacle.
     size_t count_deep(const SceneObject& obj, double depth) {
         if (bounds_.isEmpty()) return 0;
-        // Padded like Embree's triangle boxes (embree_scene.cpp), so no crossing is missed.
+        // Padded like Embree's triangle boxes (core/ray_scene.cpp), so no crossing is missed.
         const float pad = 1e-6f * std::max(bounds_.min().cwiseAbs().maxCoeff(), bounds_.max().cwiseAbs().maxCoeff()) + 1e-9f;
         const Eigen::AlignedBox3f padded(bounds_.min().array() - pad, bounds_.max().array() + pad);
         const Vec3d centre = obj.pose_world.translation();

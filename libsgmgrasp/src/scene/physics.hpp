@@ -6,7 +6,7 @@
 #include <string>
 #include <vector>
 
-#include "render/embree_scene.hpp"
+#include "core/ray_scene.hpp"
 #include "scene/scene.hpp"
 
 namespace sgg::detail {

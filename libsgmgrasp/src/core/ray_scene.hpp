@@ -1,7 +1,9 @@
-// RAII wrappers over Embree 3: one device per context, one scene per sample.
-// The scene is built in the left camera frame; each geometry carries the
-// instance id that the instance mask uses (0 support: plane or bin floor, 1..K
-// objects, kBinInstance bin walls).
+// The ray queries every stage shares: RAII wrappers over Embree 3, one device per context
+// and one scene of triangle meshes per use, answering closest hits, occlusion and inside
+// tests with the library's own arithmetic. The drop's support test (scene/), the renderer
+// (render/) and the finger check (annotate/) all query it. A view's scene is built in the
+// left camera frame; each geometry carries the instance id that the instance mask uses (0
+// support: plane or bin floor, 1..K objects, kBinInstance bin walls).
 #pragma once
 
 #include <embree3/rtcore.h>

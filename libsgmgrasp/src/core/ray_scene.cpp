@@ -1,4 +1,4 @@
-#include "render/embree_scene.hpp"
+#include "core/ray_scene.hpp"
 
 #include <algorithm>
 #include <cmath>

@@ -10,6 +10,7 @@
 #include "annotate/annotate_fingers.hpp"
 #include "core/error.hpp"
 #include "core/rng.hpp"
+#include "render/view_scene.hpp"
 #include "sgmgrasp.h"
 
 namespace sgg::detail {
@@ -251,6 +252,16 @@ void validate_input(const AnnotateInput& in) {
 }
 
 }  // namespace
+
+AnnotateInput annotate_input(const ViewScene& view, const Intrinsics& intrinsics, const uint8_t* mask) {
+    AnnotateInput in;
+    in.intrinsics = intrinsics;
+    for (size_t i = 0; i < view.object_meshes.size(); ++i)
+        in.objects.push_back(AnnotateObject{&view.object_meshes[i], int32_t(i + 1)});
+    in.scene = &view.rtc;
+    in.mask = mask;
+    return in;
+}
 
 float grasp_angle(double dx, double dy) {
     double angle = std::fmod(std::atan2(-dy, dx) + 0.5 * kPi, kPi);

@@ -108,6 +108,12 @@ struct AnnotateInput {
     const uint8_t* mask = nullptr;
 };
 
+struct ViewScene;  // render/view_scene.hpp
+
+// The annotator's input for a view the renderer drew (render/view_scene.hpp): object i is
+// instance i + 1; `view` and `mask` must outlive it.
+AnnotateInput annotate_input(const ViewScene& view, const Intrinsics& intrinsics, const uint8_t* mask);
+
 // Grasps of all objects, sorted by ascending score, at most one centre per tile and at most
 // p.max_grasps. Deterministic in (input, p, seed); single-threaded.
 std::vector<Grasp> annotate_grasps(const AnnotateInput& in, const AnnotateParams& p,

@@ -56,14 +56,4 @@ void assemble_view(const Scene& scene, const Iso3d& world_from_camera, ViewScene
     view.rtc.commit();
 }
 
-AnnotateInput annotate_input(const ViewScene& view, const Intrinsics& intrinsics, const uint8_t* mask) {
-    AnnotateInput in;
-    in.intrinsics = intrinsics;
-    for (size_t i = 0; i < view.object_meshes.size(); ++i)
-        in.objects.push_back(AnnotateObject{&view.object_meshes[i], int32_t(i + 1)});
-    in.scene = &view.rtc;
-    in.mask = mask;
-    return in;
-}
-
 }  // namespace sgg::detail

@@ -5,7 +5,6 @@
 
 #include <vector>
 
-#include "annotate/annotate.hpp"
 #include "core/camera.hpp"
 #include "core/ray_scene.hpp"
 #include "render/render.hpp"
@@ -22,9 +21,5 @@ struct ViewScene {
 
 // Fills `view` (freshly built) with `scene` seen from world_from_camera.
 void assemble_view(const Scene& scene, const Iso3d& world_from_camera, ViewScene& view);
-
-// The annotator's input for this view: object i is instance i + 1; `view` and `mask` must
-// outlive it.
-AnnotateInput annotate_input(const ViewScene& view, const Intrinsics& intrinsics, const uint8_t* mask);
 
 }  // namespace sgg::detail

@@ -14,7 +14,7 @@
 #include "core/isa.hpp"
 #include "render/projector.hpp"
 #include "render/raster.hpp"
-#include "render/render.hpp"
+#include "render/shading.hpp"
 #include "scene/scene.hpp"
 
 namespace sgg::detail {

@@ -8,9 +8,9 @@
 #include <vector>
 
 #include "core/error.hpp"
+#include "core/isa.hpp"
 #include "scene/mesh_io.hpp"
 #include "scene/procedural.hpp"
-#include "render/shade_rows.hpp"
 
 namespace sgg::detail {
 

@@ -10,7 +10,7 @@
 #include "core/camera.hpp"
 #include "scene/physics.hpp"
 #include "render/projector.hpp"
-#include "render/render.hpp"
+#include "render/stereo_render.hpp"
 #include "scene/scene.hpp"
 #include "stereo/sgbm_opencv.hpp"
 #include "stereo/sgm.hpp"

@@ -16,7 +16,7 @@
 #include "core/ray_scene.hpp"
 #include "scene/physics.hpp"
 #include "render/projector.hpp"
-#include "render/render.hpp"
+#include "render/stereo_render.hpp"
 #include "scene/scene.hpp"
 #include "stereo/stereo_matcher.hpp"
 #include "render/view_scene.hpp"

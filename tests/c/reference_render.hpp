@@ -7,7 +7,7 @@
 
 #include <embree3/rtcore.h>
 
-#include "render/render.hpp"
+#include "render/stereo_render.hpp"
 
 #include <algorithm>
 #include <cmath>

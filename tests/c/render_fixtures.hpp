@@ -10,7 +10,7 @@
 #include "core/mesh.hpp"
 #include "scene/physics.hpp"
 #include "scene/procedural.hpp"
-#include "render/render.hpp"
+#include "render/stereo_render.hpp"
 #include "scene/scene.hpp"
 #include "render/view_scene.hpp"
 #include "scene/viewpoint.hpp"

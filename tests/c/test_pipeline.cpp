@@ -14,7 +14,7 @@
 #include "scene/mesh_io.hpp"
 #include "scene/physics.hpp"
 #include "scene/procedural.hpp"
-#include "render/render.hpp"
+#include "render/stereo_render.hpp"
 #include "core/rng.hpp"
 #include "render_fixtures.hpp"
 #include "scene/scene.hpp"

@@ -15,7 +15,7 @@
 #include "scene/procedural.hpp"
 #include "render/raster.hpp"
 #include "reference_render.hpp"
-#include "render/render.hpp"
+#include "render/stereo_render.hpp"
 #include "render_fixtures.hpp"
 #include "scene/scene.hpp"
 #include "render/view_scene.hpp"
@@ -80,7 +80,7 @@ TEST(Render, RasterisedViewsAgreeWithTheRayTracedRenderer) {
             c.max_objects = 3;
             // The shape families. On random objects (concave unions that shadow themselves)
             // the shadow recall is lower, 0.983 when this was written: a same-mesh texel is
-            // taken as clear after one exact triangle test (render.cpp, ShadowMap::lit).
+            // taken as clear after one exact triangle test (stereo_render.cpp, ShadowMap::lit).
             const auto family = dropped_family_view(c, device, 1000 + seed, 2000 + seed);
             compare_view(family->view, c, a);
             ++views;

@@ -8,7 +8,7 @@
 
 #include "config.hpp"
 #include "context.hpp"
-#include "render/render.hpp"
+#include "render/stereo_render.hpp"
 #include "render_fixtures.hpp"
 #include "scene/scene.hpp"
 #include "stereo/sgm.hpp"

@@ -1,5 +1,5 @@
 // Rasterised visibility: which triangle each pixel of a pinhole view sees, and how far.
-// Renders primary visibility for both cameras and the shadow maps of the lights (render.cpp)
+// Renders primary visibility for both cameras and the shadow maps of the lights (stereo_render.cpp)
 // from one list of the view's triangles, in the library's own integer and double arithmetic,
 // so the result is the same bytes on any CPU (no Embree kernel set is involved).
 //

@@ -274,7 +274,7 @@ inline __m256 dot3(__m256 x0, __m256 x1, __m256 x2, __m256 y0, __m256 y1, __m256
     return _mm256_add_ps(_mm256_mul_ps(x0, y0), _mm256_add_ps(_mm256_mul_ps(x1, y1), _mm256_mul_ps(x2, y2)));
 }
 
-// projector_light (render.cpp) for eight points: the unit direction to the projector and
+// projector_light (shading.cpp) for eight points: the unit direction to the projector and
 // the irradiance of a dot of strength `pattern`, normalised to kReferenceDistanceM.
 struct ProjectorLights {
     __m256 x, y, z, irradiance;

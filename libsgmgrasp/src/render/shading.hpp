@@ -1,6 +1,6 @@
 // The renderer's shading model, one point at a time: the render settings (light, exposure,
 // noise), the materials of a view's geometries, the radiance a visible point sends to the
-// camera and the 8-bit value the sensor reads for it. The renderer (render.hpp) shades a row
+// camera and the 8-bit value the sensor reads for it. The renderer (stereo_render.hpp) shades a row
 // of pixels at a time (shade_rows.hpp), with code that gives these functions' results bit
 // for bit; both build on this header, which knows neither.
 #pragma once

@@ -7,7 +7,7 @@
 
 #include "core/camera.hpp"
 #include "core/ray_scene.hpp"
-#include "render/render.hpp"
+#include "render/stereo_render.hpp"
 #include "scene/scene.hpp"
 
 namespace sgg::detail {

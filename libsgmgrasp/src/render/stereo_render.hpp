@@ -3,7 +3,7 @@
 // between it and the projector), the ground-truth depth and the instance mask of the left
 // camera, and the sensor's noise and 8-bit quantisation. Primary visibility is rasterised
 // (raster.hpp) for both cameras from one triangle list; the shadows come from a shadow map
-// per light with exact tests where it is ambiguous (render.cpp). Every pixel depends only
+// per light with exact tests where it is ambiguous (stereo_render.cpp). Every pixel depends only
 // on its own samples and its counter-based noise, and every geometric value is the
 // library's own arithmetic, so the images are identical for any thread count and on any
 // x86-64 CPU.

@@ -1,4 +1,4 @@
-#include "render/render.hpp"
+#include "render/stereo_render.hpp"
 
 #include <algorithm>
 #include <cmath>

@@ -8,7 +8,11 @@
  *   cc -std=c99 -O2 -Ilibsgmgrasp/include benchmarks/output_hashes.c -Lbuild -lsgmgrasp \
  *      -o build/output_hashes
  *   LD_LIBRARY_PATH=build build/output_hashes > before.txt   (and again, diff)
- * The hash is 64-bit FNV-1a over the rows of each image (padding bytes excluded). */
+ * The hash is 64-bit FNV-1a over the rows of each image (padding bytes excluded).
+ *
+ * The listing is committed as tests/data/output_hashes.txt; tests/python/test_isa.py compares
+ * it line by line on whatever machine runs `make test`. A commit that changes output bytes on
+ * purpose regenerates it and says why in its message. */
 #include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>

@@ -3,7 +3,16 @@ fixed list of configs and seeds (plane, bin, 1-3 objects, the Medium mode, OpenC
 several views, 2 threads, the room light with supersampling, the standalone matcher), is run
 in its own process under every Embree kernel set and every SGM kernel table this CPU has,
 through SGMGRASP_ISA / SGMGRASP_SGM_ISA; every run must finish and print the same listing.
-The best level of each is the reference run (what this CPU picks by itself)."""
+The best level of each is the reference run (what this CPU picks by itself).
+
+That reference run must also print the committed listing, tests/data/output_hashes.txt, line
+for line, so the bytes are the same across machines as well, on every CPU that runs the tests,
+not only across the kernel sets of one. A commit that changes output bytes on purpose
+regenerates the listing and says in its message which lines change and why:
+    cc -std=c99 -O2 -Ilibsgmgrasp/include benchmarks/output_hashes.c -Lbuild -lsgmgrasp \
+       -Wl,-rpath,$PWD/build -o build/output_hashes && build/output_hashes > tests/data/output_hashes.txt
+"""
+import difflib
 import os
 import shutil
 import subprocess
@@ -14,6 +23,7 @@ import pytest
 from conftest import ROOT
 
 BUILD = os.path.join(ROOT, "build")
+LISTING = os.path.join(ROOT, "tests", "data", "output_hashes.txt")
 LEVELS = ("sse4.2", "avx", "avx2", "avx512")
 
 
@@ -71,17 +81,46 @@ def run_listings(exe, envs):
         return list(pool.map(run, envs))
 
 
-def test_every_kernel_set_gives_the_same_bytes(output_hashes):
+@pytest.fixture(scope="module")
+def reference_listing(output_hashes):
+    """The listing of this CPU's own choice of Embree kernels and SGM table."""
+    return run_listings(output_hashes, [{"SGMGRASP_ISA": "native"}])[0]
+
+
+def listing_difference(expected, got, expected_name, got_name, limit=40):
+    """(lines of `expected` not in `got`, lines of `got` not in `expected`, the unified diff
+    without context lines, at most `limit` lines of it)."""
+    diff = list(difflib.unified_diff(expected, got, expected_name, got_name, lineterm="", n=0))
+    body = [line for line in diff if not line.startswith(("+++", "---", "@@"))]
+    missing, extra = sum(line[0] == "-" for line in body), sum(line[0] == "+" for line in body)
+    shown = diff[:limit] + ([f"... {len(diff) - limit} more diff lines"] if len(diff) > limit else [])
+    return missing, extra, "\n".join(shown)
+
+
+def test_the_listing_is_the_committed_one(reference_listing):
+    with open(LISTING) as f:
+        committed = f.read().splitlines()
+    assert len(committed) > 250
+    missing, extra, diff = listing_difference(committed, reference_listing, "tests/data/output_hashes.txt",
+                                              "output_hashes on this machine")
+    assert missing == extra == 0, (
+        f"output_hashes on this CPU ({', '.join(supported_levels(cpu_flags()))}) differs from the "
+        f"committed listing: {missing} committed lines not printed, {extra} printed lines not "
+        f"committed:\n{diff}\nOutput bytes changed. If that is intended, regenerate "
+        "tests/data/output_hashes.txt (see this module's docstring) and say why in the commit message.")
+
+
+def test_every_kernel_set_gives_the_same_bytes(output_hashes, reference_listing):
     flags = cpu_flags()
     levels, tables = supported_levels(flags), supported_sgm_tables(flags)
     assert "sse4.2" in levels  # the library's baseline (x86-64-v2)
     # Each Embree level with the SGM table such a CPU runs, then each SGM table on its own;
     # the reference is this CPU's own choice of both.
-    runs = [{"SGMGRASP_ISA": "native"}] + [dict(SGMGRASP_ISA=level, **without_above(level)) for level in levels[:-1]]
+    runs = [dict(SGMGRASP_ISA=level, **without_above(level)) for level in levels[:-1]]
     runs += [{"SGMGRASP_SGM_ISA": table} for table in tables[:-1]]
-    reference, *listings = run_listings(output_hashes, runs)
+    reference, listings = reference_listing, run_listings(output_hashes, runs)
     assert len(reference) > 250
-    for env, listing in zip(runs[1:], listings):
+    for env, listing in zip(runs, listings):
         differing = [f"{a}  |  {b}" for a, b in zip(reference, listing) if a != b]
         assert len(listing) == len(reference), env
         assert not differing, f"{env}: {len(differing)} lines differ, e.g.\n" + "\n".join(differing[:5])

@@ -27,6 +27,9 @@ MAJOR := $(firstword $(subst ., ,$(VERSION)))
 
 DEB_PACKAGES := libembree-dev libode-dev libassimp-dev libopencv-dev libeigen3-dev \
                 libgtest-dev pkg-config python3-venv
+# Tools that only `make test` runs (the Go consumer): `deps-system` installs them with
+# the rest, but a build that may not install (DEPS_INSTALL=0, `pip install .`) does not need them.
+DEB_TEST_PACKAGES := golang-go
 
 # Flags of the installed packages. They must not be computed when make parses this file: on a
 # fresh machine the packages arrive only with `deps-system`, which runs later. So each is
@@ -79,7 +82,7 @@ deps: deps-system deps-python
 DEPS_INSTALL ?= 1
 
 deps-system:
-	$(Q)missing=""; for p in $(DEB_PACKAGES); do \
+	$(Q)missing=""; for p in $(DEB_PACKAGES) $(if $(filter 0,$(DEPS_INSTALL)),,$(DEB_TEST_PACKAGES)); do \
 	  dpkg-query -W -f='$${Status}' $$p 2>/dev/null | grep -q "install ok installed" || missing="$$missing $$p"; \
 	done; \
 	if [ -n "$$missing" ] && [ "$(DEPS_INSTALL)" = 0 ]; then \
@@ -178,12 +181,25 @@ test-abi: lib
 	$(Q)readelf -d $(SHARED) | grep -q "SONAME.*\[$(SONAME)\]" && echo "SONAME $(SONAME)"
 	$(Q)$(MAKE) --no-print-directory test-go
 
-test-go:
-	$(Q)if command -v go >/dev/null; then \
-	  cd tests/go && PKG_CONFIG_PATH=$(CURDIR)/$(BUILD)/uninstalled CGO_ENABLED=1 \
-	  CGO_LDFLAGS="-Wl,-rpath,$(CURDIR)/$(BUILD)" GOFLAGS=-mod=mod GOTOOLCHAIN=local sh -c \
-	  'go test -count=1 -timeout 120s ./... || { echo "test-go: failed or hung; retrying once (a hang inside Go'"'"'s testing mutex after cgo calls was seen on a loaded machine, not yet understood)"; go test -count=1 -timeout 120s ./...; }'; \
-	else echo "go not found: skipping the Go consumer"; fi
+# Go's build cache does not see a change of sgmgrasp.h (`go help cache`: changes in C code outside
+# the package are not detected), so a stale cgo object would keep an older header's struct sizes
+# and the library would write past the Go-allocated structs; the header's hash in CGO_CFLAGS makes a
+# changed header a new build. The test binary runs under a timeout that sends SIGQUIT: a hang
+# prints every goroutine's stack (GOTRACEBACK=all) and fails. GO=/usr/lib/go-1.19/bin/go tests
+# with Debian's Go.
+GO ?= go
+GO_TEST_BIN = $(CURDIR)/$(BUILD)/go/sgmgrasp.test
+
+## test-go: the Go (cgo) consumer of the C ABI, through pkg-config
+test-go: lib
+	$(Q)command -v $(GO) >/dev/null || { echo "test-go: $(GO) not found (make deps-system installs golang-go)"; exit 1; }
+	$(Q)mkdir -p $(BUILD)/go
+	$(Q)cd tests/go && PKG_CONFIG_PATH=$(CURDIR)/$(BUILD)/uninstalled CGO_ENABLED=1 \
+	  CGO_CFLAGS="-g -O2 -DSGMGRASP_H_SHA256=$$(sha256sum < $(CURDIR)/libsgmgrasp/include/sgmgrasp.h | cut -c1-64)" \
+	  CGO_LDFLAGS="-Wl,-rpath,$(CURDIR)/$(BUILD)" GOFLAGS=-mod=mod GOTOOLCHAIN=local $(GO) test -c -o $(GO_TEST_BIN) .
+	$(Q)cd tests/go && GOTRACEBACK=all timeout -s QUIT -k 10 150 $(GO_TEST_BIN) -test.count=1 -test.timeout=120s; \
+	  rc=$$?; if [ $$rc = 124 ] || [ $$rc = 137 ]; then echo "test-go: no result in 150 s (the goroutine stacks above)"; fi; \
+	  [ $$rc = 0 ] && echo "ok  Go consumer ($$($(GO) version | cut -d' ' -f3))"; exit $$rc
 
 test-python: pybind
 	$(Q)$(VPY) -m pytest -q tests/python

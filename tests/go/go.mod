@@ -1,3 +1,3 @@
 module sgmgrasp_test
 
-go 1.21
+go 1.19

@@ -2,6 +2,11 @@
 // the ABI is usable from a second language through pkg-config alone (no Python, no C++):
 // handles are plain pointers, images are read through their stride, errors come back as
 // negative status codes with a message from the matching *_last_error function.
+//
+// Go's build cache does not notice a change of sgmgrasp.h (a C header outside this package),
+// and a cgo object built against an older header keeps its struct sizes: the library then
+// writes its own, larger structs over Go's heap. `make test-go` passes the header's hash in
+// CGO_CFLAGS so that a changed header is a new build; run by hand, use `go test -a` or the same.
 package sgmgrasp
 
 /*

@@ -27,9 +27,9 @@ MAJOR := $(firstword $(subst ., ,$(VERSION)))
 
 DEB_PACKAGES := libembree-dev libode-dev libassimp-dev libopencv-dev libeigen3-dev \
                 libgtest-dev pkg-config python3-venv
-# Tools that only `make test` runs (the Go consumer): `deps-system` installs them with
+# Tools that only `make test` runs (the Go consumer, abidiff): `deps-system` installs them with
 # the rest, but a build that may not install (DEPS_INSTALL=0, `pip install .`) does not need them.
-DEB_TEST_PACKAGES := golang-go
+DEB_TEST_PACKAGES := golang-go abigail-tools
 
 # Flags of the installed packages. They must not be computed when make parses this file: on a
 # fresh machine the packages arrive only with `deps-system`, which runs later. So each is
@@ -69,7 +69,7 @@ PCFILE := $(BUILD)/uninstalled/sgmgrasp.pc
 CFFI_STAMP := pybind/sgmgrasp/.built
 
 .PHONY: all deps deps-system deps-python lib pybind test test-c test-python test-abi test-go \
-        test-sanitize test-all check bench run preview install uninstall clean distclean help \
+        test-sanitize test-all check bench run preview install uninstall clean distclean help test-abidiff \
         wheel test-packaging test-fuzz-long test-sanitize-abi
 
 ## all: build the library and the Python binding (default)
@@ -167,7 +167,8 @@ test: deps lib pybind test-c test-abi test-python
 test-c: $(TEST_BIN)
 	$(Q)for t in $(TEST_BIN); do echo "== $$t"; $$t --gtest_brief=1 || exit 1; done
 
-## test-abi: header as C99, a pure C consumer via pkg-config, exported symbols, a Go (cgo) consumer
+## test-abi: header as C99, a pure C consumer via pkg-config, exported symbols, the 0.1.0 call
+## of sgg_config_init, abidiff against the release's ABI dump, a Go (cgo) consumer
 test-abi: lib
 	$(Q)mkdir -p $(BUILD)/abi
 	$(Q)$(CC) -std=c99 -pedantic -Wall -Wextra -Werror -Ilibsgmgrasp/include -c tests/c/api_c99.c -o $(BUILD)/abi/api_c99.o
@@ -179,7 +180,26 @@ test-abi: lib
 	  if [ -n "$$bad" ]; then echo "non-API symbols exported: $$bad"; exit 1; fi; \
 	  echo "exports: only sgg_* symbols ($$(nm -D --defined-only $(SHARED) | grep -c ' sgg_'))"
 	$(Q)readelf -d $(SHARED) | grep -q "SONAME.*\[$(SONAME)\]" && echo "SONAME $(SONAME)"
+	$(Q)$(CC) -std=c99 -Wall -Wextra -Werror -Ilibsgmgrasp/include tests/c/test_config_init_symbol.c \
+	  -L$(BUILD) -lsgmgrasp -ldl -Wl,-rpath,$(CURDIR)/$(BUILD) -o $(BUILD)/abi/test_config_init_symbol
+	$(Q)nm -D --undefined-only $(BUILD)/abi/test_config_init_symbol | grep -qw sgg_config_init || \
+	  { echo "test_config_init_symbol does not call the function sgg_config_init (the macro expanded)"; exit 1; }
+	$(Q)$(BUILD)/abi/test_config_init_symbol $(CURDIR)/$(BUILD)/$(SONAME)
+	$(Q)$(MAKE) --no-print-directory test-abidiff
 	$(Q)$(MAKE) --no-print-directory test-go
+
+# The ABI of the last release under this SONAME (0.1.0), written by abidw: see tests/abi/README.md.
+ABI_DUMP := tests/abi/libsgmgrasp.so.$(MAJOR).abi
+ABIDIFF_FLAGS := --no-added-syms --exported-interfaces-only --headers-dir2 libsgmgrasp/include
+
+## test-abidiff: abidiff of the library against tests/abi's dump: a removed or changed symbol, type or layout fails
+test-abidiff: lib
+	$(Q)mkdir -p $(BUILD)/abi
+	$(Q)abidiff $(ABIDIFF_FLAGS) $(ABI_DUMP) $(SHARED) > $(BUILD)/abi/abidiff.txt; rc=$$?; \
+	  if [ $$rc != 0 ]; then cat $(BUILD)/abi/abidiff.txt; \
+	    echo "abidiff: exit $$rc: the ABI of $(SONAME) differs from $(ABI_DUMP) (a compatible addition is not reported;"; \
+	    echo "a change that breaks old callers needs a new SONAME, see tests/abi/README.md)"; exit 1; fi; \
+	  echo "abidiff: compatible with $(ABI_DUMP)"
 
 # Go's build cache does not see a change of sgmgrasp.h (`go help cache`: changes in C code outside
 # the package are not detected), so a stale cgo object would keep an older header's struct sizes

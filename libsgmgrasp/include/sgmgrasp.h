@@ -335,6 +335,12 @@ const char* sgg_last_error(void);
  * their own sizeof. */
 SGG_API
 int sgg_config_init_sized(sgg_config* config, size_t struct_size);
+/* The 0.1.0 entry point, kept exported for binaries linked against it: fills *config as
+ * sgg_config_init_sized(config, sizeof(sgg_config)) does. It cannot learn the caller's size,
+ * so sgg_config keeps 0.1.0's layout under this SONAME (tests/abi checks it). Sources reach
+ * it only as (sgg_config_init)(&config); the macro below is the call to write. */
+SGG_API
+int sgg_config_init(sgg_config* config);
 #define sgg_config_init(config) sgg_config_init_sized((config), sizeof(sgg_config))
 /* Applies a sensor preset (image size, focal length, principal point, baseline). */
 SGG_API

@@ -128,6 +128,12 @@ SGG_API int sgg_config_init_sized(sgg_config* config, size_t struct_size) {
     });
 }
 
+// The exported function of 0.1.0 beside the macro of the same name (the parentheses keep the
+// macro from expanding). 0.1.0's callers hold a struct of 0.1.0's size, which this one writes:
+// the ABI dump of 0.1.0 (tests/abi/libsgmgrasp.so.0.abi, `make test-abi`) fails on any change
+// of sgg_config's layout.
+SGG_API int(sgg_config_init)(sgg_config* config) { return sgg_config_init_sized(config, sizeof(sgg_config)); }
+
 SGG_API int sgg_config_set_sensor(sgg_config* config, int32_t sensor) {
     return guarded(g_thread_error, [&] {
         require(config, "config");

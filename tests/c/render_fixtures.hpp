@@ -67,8 +67,7 @@ inline sgg_config medium_mode_config() {
 }
 
 // Scene `scene_seed` of config c's object counts drawn from the shape families, dropped and
-// seen from the camera pose of `pose_seed`. The view's materials point into the scene (its
-// support texture), so the two live together.
+// seen from the camera pose of `pose_seed`.
 struct FamilyView {
     explicit FamilyView(const EmbreeDevice& device) : view(device) {}
     Scene scene;

@@ -3,9 +3,12 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstring>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <string>
+#include <vector>
 
 #include "config.hpp"
 #include "context.hpp"
@@ -62,6 +65,98 @@ TEST(Pipeline, SameSeedSameBytesAndThreadCountDoesNotMatter) {
         EXPECT_TRUE(same_images(a, many)) << "seed " << seed << ": 1 vs 16 threads differ";
         EXPECT_TRUE(same_images(a, again)) << "seed " << seed << ": repeat differs";
     }
+}
+
+TEST(Pipeline, ASampleOutlivesItsContextThroughEveryAccessor) {
+    // The C API lets a sample outlive the context that generated it (sgmgrasp.h). Every
+    // accessor, the finger test included, must then answer what it answered before
+    // sgg_ctx_free, from what the sample owns (under ASan, `make test-sanitize`, a read of
+    // the freed context is an error).
+    sgg_config c = small_config();
+    c.max_objects = 3;
+    int status = 0;
+    sgg_ctx* ctx = sgg_ctx_new(&c, &status);
+    ASSERT_NE(ctx, nullptr) << sgg_last_error();
+    sgg_sample* sample = sgg_sample_new();
+    uint64_t seed = 0;
+    sgg_sample_info info{};
+    for (; seed < 20; ++seed) {
+        ASSERT_EQ(sgg_ctx_generate(ctx, seed, sample), SGG_OK) << sgg_ctx_last_error(ctx);
+        ASSERT_EQ(sgg_sample_info_get(sample, &info), SGG_OK);
+        if (info.grasp_count > 0) break;
+    }
+    ASSERT_GT(info.grasp_count, 0u) << "no seed below 20 has a grasp";
+    struct Answers {
+        std::vector<double> info;  // every field of sgg_sample_info
+        std::string warnings, last_error;
+        std::vector<std::vector<uint8_t>> images;
+        std::vector<int> image_status;
+        std::vector<double> objects;  // every field of each sgg_object_info
+        std::vector<sgg_grasp> grasps;
+        std::vector<int32_t> fingers;  // clear, blocker per grasp and depth
+    };
+    auto ask = [&] {
+        Answers a;
+        sgg_sample_info info{};
+        EXPECT_EQ(sgg_sample_info_get(sample, &info), SGG_OK);
+        a.info = {double(info.seed), double(info.scene_index), double(info.view_index), double(info.width),
+                  double(info.height), info.fx, info.fy, info.cx, info.cy, info.baseline_m,
+                  double(info.object_count), double(info.grasp_count), double(info.physics_settled),
+                  info.ms_scene, info.ms_physics, info.ms_render, info.ms_match, info.ms_annotate, info.ms_total};
+        a.info.insert(a.info.end(), info.camera_pose, info.camera_pose + 16);
+        a.warnings = sgg_sample_warnings(sample);
+        for (int32_t kind = SGG_IMAGE_LEFT; kind <= SGG_IMAGE_CONFIDENCE; ++kind) {
+            sgg_image image{};
+            a.image_status.push_back(sgg_sample_image(sample, kind, &image));
+            if (a.image_status.back() != SGG_OK) continue;
+            const auto* bytes = static_cast<const uint8_t*>(image.data);
+            a.images.emplace_back(bytes, bytes + size_t(image.stride_bytes) * size_t(image.height));
+        }
+        for (uint32_t i = 0; i < info.object_count; ++i) {
+            sgg_object_info o{};
+            EXPECT_EQ(sgg_sample_object(sample, i, &o), SGG_OK);
+            a.objects.insert(a.objects.end(), {double(o.instance), double(o.family_id), double(o.source),
+                                               double(o.triangle_count), double(o.material_dark),
+                                               double(o.material_shiny), o.albedo, o.specular, o.specular_exponent});
+            a.objects.insert(a.objects.end(), o.params, o.params + 8);
+            a.objects.insert(a.objects.end(), o.pose_world, o.pose_world + 16);
+            a.objects.insert(a.objects.end(), o.pose_camera, o.pose_camera + 16);
+        }
+        sgg_object_info past{};
+        EXPECT_EQ(sgg_sample_object(sample, info.object_count, &past), SGG_EINVAL);
+        const sgg_grasp* grasps = nullptr;
+        uint32_t count = 0;
+        EXPECT_EQ(sgg_sample_grasps(sample, &grasps, &count), SGG_OK);
+        a.grasps.assign(grasps, grasps + count);
+        for (const sgg_grasp& g : a.grasps)
+            for (float depth : {0.0f, 0.3f, 2.0f}) {
+                int32_t clear = -1, blocker = -1;
+                a.fingers.push_back(sgg_sample_finger_test(sample, &g, depth, &clear, &blocker));
+                a.fingers.push_back(clear);
+                a.fingers.push_back(blocker);
+            }
+        sgg_grasp outside = a.grasps.front();
+        outside.center_x = -5;
+        EXPECT_EQ(sgg_sample_finger_test(sample, &outside, 0, nullptr, nullptr), SGG_ENULL);
+        int32_t clear = 0;
+        EXPECT_EQ(sgg_sample_finger_test(sample, &outside, 0, &clear, nullptr), SGG_EINVAL);
+        a.last_error = sgg_sample_last_error(sample);
+        return a;
+    };
+    const Answers before = ask();
+    sgg_ctx_free(ctx);
+    const Answers after = ask();
+    EXPECT_EQ(before.info, after.info);
+    EXPECT_EQ(before.warnings, after.warnings);
+    EXPECT_EQ(before.last_error, after.last_error);
+    EXPECT_FALSE(after.last_error.empty());
+    EXPECT_EQ(before.image_status, after.image_status);
+    EXPECT_EQ(before.images, after.images);
+    EXPECT_EQ(before.objects, after.objects);
+    ASSERT_EQ(before.grasps.size(), after.grasps.size());
+    EXPECT_EQ(std::memcmp(before.grasps.data(), after.grasps.data(), before.grasps.size() * sizeof(sgg_grasp)), 0);
+    EXPECT_EQ(before.fingers, after.fingers);
+    sgg_sample_free(sample);
 }
 
 TEST(Pipeline, DifferentSeedsDiffer) {

@@ -7,6 +7,8 @@
 #include <cmath>
 #include <cstring>
 #include <limits>
+#include <memory>
+#include <vector>
 
 #include "config.hpp"
 #include "core/error.hpp"
@@ -119,6 +121,33 @@ TEST(Render, BuffersKeptBetweenRendersGiveTheImagesOfFreshOnes) {
         expect_same_images(fresh, reused, compared);
         ++compared;
     }
+}
+
+TEST(Render, AViewOwnsWhatItRendersAfterItsSceneIsReplacedOrFreed) {
+    // A sample keeps its view (for the finger test) after the context has dropped another
+    // scene or been freed: the view must not refer to the scene it was assembled from. Its
+    // support texture is the one thing the shading reads from the scene; here the scene is
+    // replaced by one with another texture, then freed, and the view renders the same bytes.
+    EmbreeDevice device(2);
+    const sgg_config c = medium_mode_config();
+    ObjectSource source;
+    for (int32_t f = 0; f < kShapeFamilyCount; ++f) source.families.push_back(f);
+    auto scene = std::make_unique<Scene>(build_scene(scene_params_of(c), source, 7100));
+    simulate_drop(*scene, physics_params_of(c), device);
+    ViewScene view(device);
+    assemble_view(*scene, sample_camera_pose(viewpoint_params_of(c), *scene, 7200), view);
+    const RenderSettings settings = render_settings_of(c);
+    const Projector projector = projector_of(c);
+    StereoImages before, replaced, freed;
+    render_stereo(view.rtc, view.materials, projector, settings, before);
+    const std::vector<float> lattice = scene->support.lattice;
+    *scene = build_scene(scene_params_of(c), source, 7300);
+    ASSERT_NE(scene->support.lattice, lattice) << "the new scene must have another texture";
+    render_stereo(view.rtc, view.materials, projector, settings, replaced);
+    expect_same_images(before, replaced, 1);
+    scene.reset();
+    render_stereo(view.rtc, view.materials, projector, settings, freed);
+    expect_same_images(before, freed, 2);
 }
 
 TEST(Render, TwoStepsGiveTheBytesOfOneRender) {

@@ -11,7 +11,7 @@ float surface_albedo(const SurfacePoint& s, const SurfaceMaterials& materials) {
     const unsigned g = s.geometry;
     if (!materials.textured_support[g]) return materials.by_geometry[g].albedo;
     const Vec3f w = materials.world_from_camera * s.point;
-    return materials.support->at(w.x(), w.y());
+    return materials.support.at(w.x(), w.y());
 }
 
 namespace {

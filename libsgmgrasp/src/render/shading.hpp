@@ -43,7 +43,9 @@ struct RenderSettings {
 struct SurfaceMaterials {
     std::vector<Material> by_geometry;     // index = geometry id
     std::vector<bool> textured_support;    // geometry uses the support texture
-    const SupportTexture* support = nullptr;  // for geometries with textured_support
+    // For geometries with textured_support: a copy of the scene's texture (256 KiB), so that a
+    // view, and a sample holding it, outlives the scene it was assembled from.
+    SupportTexture support;
     Eigen::Affine3f world_from_camera = Eigen::Affine3f::Identity();  // texture lookups
 };
 

@@ -387,7 +387,7 @@ private:
                     row.texture_hit[textured++] = i;
                 }
                 if (textured)
-                    support_albedo_row(*materials_.support, row.texture_x.data(), row.texture_y.data(), textured,
+                    support_albedo_row(materials_.support, row.texture_x.data(), row.texture_y.data(), textured,
                                        row.texture_albedo.data(), s_.shade_isa);
                 for (size_t k = 0; k < textured; ++k) row.albedo[row.texture_hit[k]] = row.texture_albedo[k];
                 const SurfaceRow surfaces{row.point_x.data(), row.point_y.data(), row.point_z.data(),

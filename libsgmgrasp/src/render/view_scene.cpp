@@ -20,7 +20,7 @@ Mesh support_quad(const Vec3d& centre, double half) {
 void assemble_view(const Scene& scene, const Iso3d& world_from_camera, ViewScene& view) {
     const Iso3d camera_from_world = world_from_camera.inverse();
     SurfaceMaterials& materials = view.materials;
-    materials.support = &scene.support;
+    materials.support = scene.support;  // owned: the view outlives the scene
     materials.world_from_camera = Eigen::Affine3f(world_from_camera.matrix().cast<float>());
     auto add = [&](const Mesh& world_mesh, int32_t instance, const Material& m, bool textured) {
         Mesh cam = world_mesh;

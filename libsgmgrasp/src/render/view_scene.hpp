@@ -19,7 +19,8 @@ struct ViewScene {
     std::vector<Mesh> object_meshes;   // left camera frame, object i has instance i + 1
 };
 
-// Fills `view` (freshly built) with `scene` seen from world_from_camera.
+// Fills `view` (freshly built) with `scene` seen from world_from_camera. The view copies
+// what it needs (meshes, materials, the support texture): it holds no reference to `scene`.
 void assemble_view(const Scene& scene, const Iso3d& world_from_camera, ViewScene& view);
 
 }  // namespace sgg::detail

@@ -8,6 +8,8 @@
 #include <algorithm>
 #include <atomic>
 #include <chrono>
+#include <condition_variable>
+#include <functional>
 #include <mutex>
 #include <set>
 #include <stdexcept>
@@ -15,6 +17,7 @@
 #include <vector>
 
 #include "core/parallel.hpp"
+#include "sgmgrasp.h"
 
 using namespace sgg::detail;
 
@@ -44,7 +47,60 @@ bool each_task_once(int threads) {
 }  // namespace
 
 TEST(Parallel, EveryTaskRunsOnceAtAnyThreadCount) {
-    for (int threads : {1, 2, 3, 16, 300}) EXPECT_TRUE(each_task_once(threads)) << threads << " threads";
+    for (int threads : {1, 2, 3, 16}) EXPECT_TRUE(each_task_once(threads)) << threads << " threads";
+}
+
+TEST(Parallel, OneThreadAsksForNoWorkerAndNoCallForMoreThanTheMaximum) {
+    EXPECT_EQ(pool_helpers(100, 1), 0);
+    EXPECT_EQ(pool_helpers(100, 0), 0);
+    EXPECT_EQ(pool_helpers(1, 16), 0);
+    EXPECT_EQ(pool_helpers(3, 16), 2);
+    EXPECT_EQ(pool_helpers(100, 4), 3);
+    EXPECT_EQ(pool_helpers(100000, 300), SGG_MAX_THREADS - 1);
+}
+
+TEST(Parallel, ThreeHundredThreadsAreCappedAtSggMaxThreads) {
+    // Every task waits until SGG_MAX_THREADS distinct threads have entered one (or 60 s
+    // pass), so the workers must all join whatever the scheduler does; then exactly that
+    // many threads ran the call, each task once, and the pool holds one worker fewer.
+    constexpr int kTasks = 2000;
+    std::vector<std::atomic<int>> runs(kTasks);
+    std::set<std::thread::id> seen;
+    std::mutex lock;
+    std::condition_variable all_in;
+    const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);
+    parallel_for(kTasks, 300, [&](int t) {
+        runs[size_t(t)].fetch_add(1);
+        std::unique_lock<std::mutex> g(lock);
+        seen.insert(std::this_thread::get_id());
+        if (seen.size() >= size_t(SGG_MAX_THREADS)) all_in.notify_all();
+        all_in.wait_until(g, deadline, [&] { return seen.size() >= size_t(SGG_MAX_THREADS); });
+    });
+    EXPECT_LT(std::chrono::steady_clock::now(), deadline) << "the workers did not all join";
+    EXPECT_EQ(seen.size(), size_t(SGG_MAX_THREADS));
+    EXPECT_EQ(pool_worker_count(), SGG_MAX_THREADS - 1);
+    for (int t = 0; t < kTasks; ++t) ASSERT_EQ(runs[size_t(t)].load(), 1) << "task " << t;
+}
+
+TEST(Parallel, AOneThreadCallIsNeverJoinedByAWorkerWokenForAnother) {
+    // A call on one thread has nothing to share: no worker may take part in it, not even one
+    // woken by another thread's call meanwhile (it would run the call's tasks, and wait on
+    // it, spinning, until the caller finished).
+    parallel_for(64, 4, [](int) {});  // the workers exist
+    std::atomic<bool> done{false};
+    std::thread other([&] {
+        while (!done.load()) parallel_for(16, 4, [](int) { std::this_thread::sleep_for(std::chrono::microseconds(50)); });
+    });
+    const std::thread::id caller = std::this_thread::get_id();
+    std::atomic<int> elsewhere{0};
+    std::function<void(int)> task = [&](int) {
+        if (std::this_thread::get_id() != caller) elsewhere.fetch_add(1);
+        std::this_thread::sleep_for(std::chrono::microseconds(200));
+    };
+    parallel_for_tasks(400, 1, task);  // not the inline path of parallel_for: the pool's
+    done = true;
+    other.join();
+    EXPECT_EQ(elsewhere.load(), 0) << "tasks of a one-thread call ran on a pool worker";
 }
 
 TEST(Parallel, WorkersPersistAcrossCalls) {

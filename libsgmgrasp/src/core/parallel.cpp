@@ -1,22 +1,20 @@
 #include "core/parallel.hpp"
 
-#include <pthread.h>
-
 #include <algorithm>
 #include <atomic>
 #include <condition_variable>
 #include <deque>
 #include <exception>
 #include <mutex>
-#include <new>
 #include <thread>
 #include <vector>
+
+#include "core/process_local.hpp"
+#include "sgmgrasp.h"
 
 namespace sgg::detail {
 
 namespace {
-
-constexpr int kMaxPoolThreads = 256;  // SGG_MAX_THREADS: the pool never holds more workers
 
 // One parallel_for call: its tasks are claimed one at a time by the caller and the workers
 // that joined it.
@@ -26,7 +24,7 @@ struct Job {
     std::atomic<int> next{0};
     std::atomic<bool> failed{false};
     std::exception_ptr failure;  // written once, by the task that set `failed`
-    int helpers_wanted = 0;      // workers that may still join (pool mutex)
+    int helpers_wanted = 0;      // workers that may still join, > 0 while queued (pool mutex)
     int active = 0;              // workers working on it now (pool mutex)
 };
 
@@ -47,6 +45,10 @@ void work_on(Job& job) {
 class Pool {
 public:
     void run(Job& job, int helpers) {
+        if (helpers <= 0) {  // nothing to share: never queued, so no worker can take it
+            work_on(job);
+            return;
+        }
         {
             std::lock_guard<std::mutex> lock(mutex_);
             while (int(workers_.size()) < helpers) workers_.emplace_back([this] { work(); });
@@ -75,6 +77,7 @@ private:
         std::unique_lock<std::mutex> lock(mutex_);
         for (;;) {
             work_ready_.wait(lock, [&] { return !queue_.empty(); });
+            // A queued job always wants a helper: it leaves the queue with its last one.
             Job* job = queue_.front();
             if (--job->helpers_wanted == 0) queue_.pop_front();
             ++job->active;
@@ -87,46 +90,28 @@ private:
 
     std::mutex mutex_;
     std::condition_variable work_ready_, job_done_;
-    std::deque<Job*> queue_;  // jobs that still take helpers, oldest first
+    std::deque<Job*> queue_;  // jobs that still take helpers (helpers_wanted > 0), oldest first
     std::vector<std::thread> workers_;
 };
 
-// The pool is never destroyed: its workers wait for work until the process ends (joining
-// them from a static destructor would race with exit() called from any thread).
-std::mutex g_pool_lock;
-Pool* g_pool = nullptr;
-// A fork() child has only the thread that forked: the parent's pool, its workers and its
-// lock state are not usable there, so the child starts a new pool on first use. The old
-// one stays reachable here rather than leaking.
-std::vector<Pool*>* g_abandoned_pools = nullptr;
-
-void forget_pool_in_child() {
-    if (g_pool) {
-        if (!g_abandoned_pools) g_abandoned_pools = new std::vector<Pool*>();
-        g_abandoned_pools->push_back(g_pool);
-    }
-    g_pool = nullptr;
-    new (&g_pool_lock) std::mutex();  // it may have been held by a thread that is gone
-}
-
-Pool& pool() {
-    static const bool registered = [] { return pthread_atfork(nullptr, nullptr, &forget_pool_in_child) == 0; }();
-    (void)registered;
-    std::lock_guard<std::mutex> lock(g_pool_lock);
-    if (!g_pool) g_pool = new Pool();
-    return *g_pool;
-}
+// One pool per process, never destroyed: its workers wait for work until the process ends
+// (joining them from a static destructor would race with exit() called from any thread). A
+// fork() child starts a pool of its own on first use and never touches the parent's, whose
+// workers and lock state do not exist there (core/process_local.hpp).
+ProcessLocal<Pool> g_pool;
 
 }  // namespace
+
+int pool_helpers(int num_tasks, int threads) { return std::max(0, std::min({threads, num_tasks, SGG_MAX_THREADS}) - 1); }
 
 void parallel_for_tasks(int num_tasks, int threads, const std::function<void(int)>& fn) {
     Job job;
     job.fn = &fn;
     job.num_tasks = num_tasks;
-    pool().run(job, std::min({threads, num_tasks, kMaxPoolThreads}) - 1);
+    g_pool.get().run(job, pool_helpers(num_tasks, threads));
     if (job.failure) std::rethrow_exception(job.failure);
 }
 
-int pool_worker_count() { return pool().worker_count(); }
+int pool_worker_count() { return g_pool.get().worker_count(); }
 
 }  // namespace sgg::detail

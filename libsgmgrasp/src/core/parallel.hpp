@@ -29,5 +29,8 @@ void parallel_for(int num_tasks, int threads, Fn&& fn) {
 
 // The pool's current number of worker threads (for tests).
 int pool_worker_count();
+// How many pool workers a call of parallel_for_tasks asks for: threads - 1, at most
+// num_tasks - 1 and SGG_MAX_THREADS - 1, 0 (run inline, nothing queued) for one thread.
+int pool_helpers(int num_tasks, int threads);
 
 }  // namespace sgg::detail

@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "core/error.hpp"
+#include "core/process_local.hpp"
 #include "scene/trimesh_plane.hpp"
 
 namespace sgg::detail {
@@ -315,10 +316,12 @@ namespace {
 // poses, scene.settled and settle_time_s. ODE's quick-step solver shuffles constraints with
 // a process-global random generator. Reseeding it per drop makes the result depend on the
 // scene alone; the lock keeps concurrent contexts in one process from sharing it, and
-// covers every ODE call of the drop (the world is destroyed inside it) and nothing else.
+// covers every ODE call of the drop (the world is destroyed inside it) and nothing else. It
+// is the process's own: a fork() child never waits on one that a drop held at the fork.
+ProcessLocal<std::mutex> g_ode_random_lock;
+
 void run_ode(Scene& scene, const PhysicsParams& params) {
-    static std::mutex ode_random_lock;
-    std::lock_guard<std::mutex> lock(ode_random_lock);
+    std::lock_guard<std::mutex> lock(g_ode_random_lock.get());
     dRandSetSeed(0x0DE5EED);
     World w;
     w.world = dWorldCreate();

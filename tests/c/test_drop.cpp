@@ -4,13 +4,16 @@
 // measure, and whole drops of procedural families and multi-part meshes on the plane and
 // in the bin.
 #include <gtest/gtest.h>
+#include <ode/ode.h>
 
 #include <cmath>
 #include <filesystem>
+#include <memory>
 #include <string>
 #include <vector>
 
 #include "config.hpp"
+#include "core/error.hpp"
 #include "drop_meshes.hpp"
 #include "core/ray_scene.hpp"
 #include "scene/mesh_io.hpp"
@@ -373,4 +376,74 @@ TEST(Drop, ADropStoppedByTheTimeLimitIsNotSettled) {
     Scene scene = build_scene(scene_params_of(c), all_families(), 5);
     simulate_drop(scene, physics_params_of(c), device);
     EXPECT_FALSE(scene.settled);
+}
+
+// What made ODE call its fatal handlers (dError, dDebug: a 1e25 m cube aborted the process, a
+// 500 m box failed inside ODE, found by tests/c/test_hardening.cpp's meshes), and poses and
+// meshes of the same kind, are refused before ODE sees them: Error(kPhysics) naming the
+// object and why, never ODE's message.
+TEST(Drop, WhatWouldMakeOdeFailIsRefusedBeforeTheDropNamingTheObject) {
+    EmbreeDevice device(1);
+    const sgg_config c = drop_config(2, 2, false);
+    const Scene good = build_scene(scene_params_of(c), all_families(), 7);
+    ASSERT_EQ(good.objects.size(), 2u);
+    const auto with_mesh = [&](Mesh mesh) {
+        Scene s = good;
+        s.objects[1].mesh = std::make_shared<const Mesh>(std::move(mesh));
+        return s;
+    };
+    const auto with_pose = [&](auto edit) {
+        Scene s = good;
+        edit(s.objects[1].pose_world);
+        return s;
+    };
+    Mesh point;  // a triangle with its three vertices at one point
+    point.vertices = {Vec3f(0.01f, 0.02f, 0.03f), Vec3f(0.01f, 0.02f, 0.03f), Vec3f(0.01f, 0.02f, 0.03f)};
+    point.triangles = {Eigen::Vector3i(0, 1, 2)};
+    Mesh nan_vertex = make_box(0.05, 0.05, 0.05);
+    nan_vertex.vertices[3].x() = NAN;
+    Mesh bad_index = make_box(0.05, 0.05, 0.05);
+    bad_index.triangles[2][1] = int(bad_index.vertices.size());
+    const struct {
+        const char* name;
+        Scene scene;
+        const char* reason;
+    } cases[] = {
+        {"1e25 m cube", with_mesh(make_box(1e25, 1e25, 1e25)), "m across"},
+        {"500 m box", with_mesh(make_box(500, 500, 500)), "m across"},
+        {"mesh without triangles", with_mesh(Mesh{}), "no triangle"},
+        {"all vertices at one point", with_mesh(point), "m across"},
+        {"NaN vertex", with_mesh(nan_vertex), "not finite"},
+        {"index past the vertices", with_mesh(bad_index), "indexes vertex"},
+        {"NaN position", with_pose([](Iso3d& p) { p.translation().x() = NAN; }), "not finite"},
+        {"1e9 m away", with_pose([](Iso3d& p) { p.translation().z() = 1e9; }), "from the world origin"},
+        {"scaled by 1000", with_pose([](Iso3d& p) { p.linear() *= 1000.0; }), "not a rotation"},
+        {"mirrored", with_pose([](Iso3d& p) { p.linear().col(0) *= -1.0; }), "not a rotation"},
+    };
+    for (const auto& k : cases) {
+        Scene scene = k.scene;
+        try {
+            simulate_drop(scene, physics_params_of(c), device);
+            ADD_FAILURE() << k.name << ": dropped";
+        } catch (const Error& e) {
+            const std::string what = e.what();
+            EXPECT_EQ(e.status(), kPhysics) << k.name;
+            EXPECT_NE(what.find("object 2"), std::string::npos) << k.name << ": " << what;
+            EXPECT_NE(what.find(k.reason), std::string::npos) << k.name << ": " << what;
+            EXPECT_EQ(what.find("inside ODE"), std::string::npos) << k.name << ": " << what;
+        }
+    }
+    Scene fine = good;
+    EXPECT_NO_THROW(simulate_drop(fine, physics_params_of(c), device)) << "the checks refuse a normal scene";
+}
+
+// Should ODE reach its fatal handlers all the same (a bug), the process stops with ODE's
+// message: nothing is thrown through ODE's C frames.
+TEST(DropDeathTest, OdesFatalErrorsAbortWithTheirMessage) {
+    GTEST_FLAG_SET(death_test_style, "threadsafe");
+    EmbreeDevice device(1);
+    Scene empty;
+    simulate_drop(empty, PhysicsParams{}, device);  // installs the handlers
+    EXPECT_DEATH(dError(7, "a test of %s", "dError"), "fatal: the drop simulation failed inside ODE \\(ODE 7: a test of dError\\)");
+    EXPECT_DEATH(dDebug(8, "a test of %s", "dDebug"), "ODE 8: a test of dDebug");
 }

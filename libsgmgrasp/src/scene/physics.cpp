@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstdarg>
 #include <cstdio>
+#include <cstdlib>
 #include <deque>
 #include <string>
 #include <mutex>
@@ -13,6 +14,7 @@
 
 #include "core/error.hpp"
 #include "core/process_local.hpp"
+#include "scene/mesh_io.hpp"
 #include "scene/trimesh_plane.hpp"
 
 namespace sgg::detail {
@@ -68,10 +70,18 @@ void ode_message(int errnum, const char* msg, va_list ap) {
 }
 
 // dError and dDebug (an internal assertion such as "!bSafeNormalize4Fault" on absurd
-// geometry) exit() or abort() once the handler returns; throwing unwinds out of ODE to
-// simulate_drop, whose World destroys what the step had built.
-[[noreturn]] void ode_error(int errnum, const char* msg, va_list ap) {
-    throw Error(kPhysics, "the drop simulation failed inside ODE (" + format_ode(errnum, msg, ap) + ")");
+// geometry) are ODE's fatal errors: it exit()s or abort()s once the handler returns, and
+// nothing may unwind through its frames (its state would be left half-built). simulate_drop
+// refuses beforehand what makes ODE call them (check_droppable), so reaching this is a bug of
+// the library: it says so on stderr and aborts.
+[[noreturn]] void ode_fatal(int errnum, const char* msg, va_list ap) {
+    const std::string line = format_ode(errnum, msg, ap);
+    std::fprintf(stderr,
+                 "sgmgrasp: fatal: the drop simulation failed inside ODE (%s); the input passed "
+                 "simulate_drop's checks, so this is a bug of libsgmgrasp\n",
+                 line.c_str());
+    std::fflush(stderr);
+    std::abort();
 }
 
 // ODE's global initialisation is idempotent through call_once; each thread that
@@ -81,8 +91,8 @@ void ensure_ode_ready() {
     static std::once_flag once;
     std::call_once(once, [] {
         dSetMessageHandler(&ode_message);
-        dSetErrorHandler(&ode_error);
-        dSetDebugHandler(&ode_error);
+        dSetErrorHandler(&ode_fatal);
+        dSetDebugHandler(&ode_fatal);
         dInitODE2(0);
     });
     dAllocateODEDataForThread(dAllocateMaskAll);
@@ -427,7 +437,52 @@ void run_ode(Scene& scene, const PhysicsParams& params) {
 
 }  // namespace
 
+namespace {
+
+std::string describe(const char* what, size_t object, const std::string& why) {
+    return std::string("the drop refuses ") + what + " of object " + std::to_string(object + 1) + ": " + why;
+}
+
+}  // namespace
+
+void check_droppable(const Scene& scene, const PhysicsParams& params) {
+    if (!(params.step_s > 0 && params.step_s <= 0.1) || !(params.time_limit_s >= 0 && params.time_limit_s <= 1e4))
+        throw Error(kPhysics, "the drop refuses step_s = " + format_number(params.step_s) + ", time_limit_s = " +
+                                  format_number(params.time_limit_s) + " (need a step in (0, 0.1] s and a limit in [0, 1e4] s)");
+    for (size_t i = 0; i < scene.objects.size(); ++i) {
+        const SceneObject& obj = scene.objects[i];
+        if (!obj.mesh || obj.mesh->triangles.empty()) throw Error(kPhysics, describe("the mesh", i, "it has no triangle"));
+        const Mesh& mesh = *obj.mesh;
+        for (const auto& t : mesh.triangles)
+            for (int k = 0; k < 3; ++k)
+                if (t[k] < 0 || size_t(t[k]) >= mesh.vertices.size())
+                    throw Error(kPhysics, describe("the mesh", i, "a triangle indexes vertex " + std::to_string(t[k]) +
+                                                                     " of " + std::to_string(mesh.vertices.size())));
+        double reach = 0;  // farthest vertex from the object's origin
+        for (const Vec3f& v : mesh.vertices) {
+            if (!v.allFinite()) throw Error(kPhysics, describe("the mesh", i, "a vertex coordinate is not finite"));
+            reach = std::max(reach, double(v.cast<double>().norm()));
+        }
+        const double size = double(mesh.bounds().sizes().maxCoeff());
+        if (!(size >= kMinDropMeshSize && reach <= kMaxMeshSize))
+            throw Error(kPhysics, describe("the mesh", i, format_number(size) + " m across with a vertex " +
+                                                              format_number(reach) + " m from its origin (need at least " +
+                                                              format_number(kMinDropMeshSize) + " m across and every vertex within " +
+                                                              format_number(kMaxMeshSize) + " m)"));
+        const Eigen::Matrix3d r = obj.pose_world.linear();
+        const Vec3d p = obj.pose_world.translation();
+        if (!r.allFinite() || !p.allFinite())
+            throw Error(kPhysics, describe("the pose", i, "it is not finite"));
+        if (!((r.transpose() * r - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff() <= 1e-6 && r.determinant() > 0))
+            throw Error(kPhysics, describe("the pose", i, "its rotation is not a rotation (scaled, sheared or mirrored)"));
+        if (!(p.cwiseAbs().maxCoeff() <= kMaxDropDistance))
+            throw Error(kPhysics, describe("the pose", i, "its position is more than " + format_number(kMaxDropDistance) +
+                                                              " m from the world origin"));
+    }
+}
+
 void simulate_drop(Scene& scene, const PhysicsParams& params, const EmbreeDevice& device) {
+    check_droppable(scene, params);  // before ODE sees anything: no dError, no dDebug
     t_ode_messages.clear();
     t_ode_counts.clear();
     ensure_ode_ready();

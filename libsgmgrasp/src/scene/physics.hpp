@@ -31,9 +31,15 @@ constexpr double kMaxPenetration = 0.0005;
 constexpr double kMaxSupportGap = 0.001;
 // ODE's own messages (dMessage, e.g. "bucket overflow") never reach stderr: they are kept
 // per thread and physics_messages() returns those of this thread's last simulate_drop.
-// ODE's errors and internal assertions (dError, dDebug), which would exit() or abort() the
-// process, become Error(kPhysics) naming ODE's message.
+// What makes ODE call its fatal dError or dDebug (an empty or degenerate mesh, a vertex
+// that is not finite or absurdly far, a pose that is not finite, not a rotation or too far
+// away, a bad time step) is refused first by check_droppable, as Error(kPhysics) naming the
+// object and the reason; should ODE call them all the same (a bug), the process aborts with
+// ODE's message on stderr: no exception unwinds through ODE's frames.
 void simulate_drop(Scene& scene, const PhysicsParams& params, const EmbreeDevice& device);
+constexpr double kMinDropMeshSize = 1e-4;   // metres across: the smallest mesh the drop takes
+constexpr double kMaxDropDistance = 100.0;  // metres: the farthest an object may start from the origin
+void check_droppable(const Scene& scene, const PhysicsParams& params);
 const std::vector<std::string>& physics_messages();
 
 // Number of vertices of object `index` that lie deeper than `depth` inside

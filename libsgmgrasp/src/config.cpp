@@ -33,6 +33,42 @@ namespace {
     X(max_grasps) X(min_opening)
 #define SGG_COPY_TO(field) to.field = from.field;
 
+// The sections whose sgg_config fields are named otherwise than their stage's fields:
+// X(config field, stage field). default_config copies the stage's defaults through the same
+// list that *_params_of copies the config back with (flags: int32_t 0/1 <-> bool).
+#define SGG_SCENE_FIELDS(X)                                                                \
+    X(min_objects, min_objects) X(max_objects, max_objects) X(use_bin, use_bin)           \
+    X(bin_inner_x, bin_inner_x) X(bin_inner_y, bin_inner_y) X(bin_inner_z, bin_inner_z)   \
+    X(bin_wall, bin_wall) X(support_albedo_min, support_albedo_min)                       \
+    X(support_albedo_max, support_albedo_max) X(drop_height_min, drop_height_min)         \
+    X(drop_height_max, drop_height_max) X(dark_probability, dark_probability)             \
+    X(shiny_probability, shiny_probability)
+#define SGG_PHYSICS_FIELDS(X)                                                              \
+    X(physics_step_s, step_s) X(physics_time_limit_s, time_limit_s)                       \
+    X(rest_linear_velocity, rest_linear_velocity) X(rest_angular_velocity, rest_angular_velocity)
+#define SGG_VIEWPOINT_FIELDS(X)                                                            \
+    X(camera_distance_min, camera_distance_min) X(camera_distance_max, camera_distance_max) \
+    X(camera_tilt_max_deg, camera_tilt_max_deg) X(camera_tilt_max_bin_deg, camera_tilt_max_bin_deg) \
+    X(camera_aim_jitter_m, camera_aim_jitter_m)
+#define SGG_PROJECTOR_FIELDS(X)                                                            \
+    X(projector_power, power) X(projector_fill, fill) X(projector_dot_px, dot_px)         \
+    X(projector_pattern_seed, pattern_seed)
+#define SGG_RENDER_FIELDS(X)                                                               \
+    X(ambient, ambient) X(second_light, second_light) X(second_light_power, second_light_power) \
+    X(exposure, exposure) X(gain, gain) X(shot_noise, shot_noise) X(read_noise, read_noise) \
+    X(supersampling, supersampling)
+
+// A value converted to the type of the field it is copied into: a flag to bool or to 0/1.
+template <typename To, typename From>
+To field_value(From v) {
+    if constexpr (std::is_same_v<To, bool>) return v != 0;
+    else return To(v);
+}
+#define SGG_DEFAULT_OF(config_field, stage_field) \
+    c.config_field = field_value<std::remove_reference_t<decltype(c.config_field)>>(stage.stage_field);
+#define SGG_CONFIG_TO(config_field, stage_field) \
+    p.stage_field = field_value<std::remove_reference_t<decltype(p.stage_field)>>(c.config_field);
+
 sgg_sgm_params to_c(const SgmParams& from) {
     sgg_sgm_params to{};
     SGG_SGM_SHARED_FIELDS(SGG_COPY_TO)
@@ -91,55 +127,37 @@ sgg_config default_config() {
     sgg_config c{};
     c.struct_size = sizeof(sgg_config);
     apply_sensor_preset(c, SGG_SENSOR_RC_VISARD65);
-    const SceneParams scene;
-    c.min_objects = scene.min_objects;
-    c.max_objects = scene.max_objects;
     c.object_source = SGG_OBJECTS_PROCEDURAL;
     c.family_mask = (uint64_t(1) << kShapeFamilyCount) - 1;
-    c.procedural_detail = ObjectSource{}.detail;
+    const ObjectSource source;
+    c.procedural_detail = source.detail;
+    c.source_weight_families = source.weight_families;
+    c.source_weight_random = source.weight_random;
+    c.source_weight_meshes = source.weight_meshes;
     c.mesh_dir = nullptr;
-    c.source_weight_families = 1.0;
-    c.source_weight_random = 0.0;
-    c.source_weight_meshes = 0.0;
     c.mesh_scale = 1.0;
     c.mesh_normalize_size = 0.0;
-    c.use_bin = scene.use_bin;
-    c.bin_inner_x = scene.bin_inner_x;
-    c.bin_inner_y = scene.bin_inner_y;
-    c.bin_inner_z = scene.bin_inner_z;
-    c.bin_wall = scene.bin_wall;
     c.views_per_scene = 1;
-    c.support_albedo_min = scene.support_albedo_min;
-    c.support_albedo_max = scene.support_albedo_max;
-    const PhysicsParams physics;
-    c.drop_height_min = scene.drop_height_min;
-    c.drop_height_max = scene.drop_height_max;
-    c.physics_step_s = physics.step_s;
-    c.physics_time_limit_s = physics.time_limit_s;
-    c.rest_linear_velocity = physics.rest_linear_velocity;
-    c.rest_angular_velocity = physics.rest_angular_velocity;
-    const ViewpointParams view;
-    c.camera_distance_min = view.camera_distance_min;
-    c.camera_distance_max = view.camera_distance_max;
-    c.camera_tilt_max_deg = view.camera_tilt_max_deg;
-    c.camera_tilt_max_bin_deg = view.camera_tilt_max_bin_deg;
-    c.camera_aim_jitter_m = view.camera_aim_jitter_m;
-    const ProjectorParams projector;
-    c.projector_power = projector.power;
-    c.projector_fill = projector.fill;
-    c.projector_dot_px = projector.dot_px;
-    c.projector_pattern_seed = projector.pattern_seed;
-    const RenderSettings render;
-    c.second_light = render.second_light;
-    c.second_light_power = render.second_light_power;
-    c.dark_probability = scene.dark_probability;
-    c.shiny_probability = scene.shiny_probability;
-    c.ambient = render.ambient;
-    c.exposure = render.exposure;
-    c.gain = render.gain;
-    c.shot_noise = render.shot_noise;
-    c.read_noise = render.read_noise;
-    c.supersampling = render.supersampling;
+    {
+        const SceneParams stage;
+        SGG_SCENE_FIELDS(SGG_DEFAULT_OF)
+    }
+    {
+        const PhysicsParams stage;
+        SGG_PHYSICS_FIELDS(SGG_DEFAULT_OF)
+    }
+    {
+        const ViewpointParams stage;
+        SGG_VIEWPOINT_FIELDS(SGG_DEFAULT_OF)
+    }
+    {
+        const ProjectorParams stage;
+        SGG_PROJECTOR_FIELDS(SGG_DEFAULT_OF)
+    }
+    {
+        const RenderSettings stage;
+        SGG_RENDER_FIELDS(SGG_DEFAULT_OF)
+    }
     c.threads = 1;
     c.matcher = SGG_MATCHER_SGM;
     c.sgm = to_c(SgmParams{});
@@ -346,10 +364,7 @@ Intrinsics intrinsics_of(const sgg_config& c) {
 
 PhysicsParams physics_params_of(const sgg_config& c) {
     PhysicsParams p;
-    p.step_s = c.physics_step_s;
-    p.time_limit_s = c.physics_time_limit_s;
-    p.rest_linear_velocity = c.rest_linear_velocity;
-    p.rest_angular_velocity = c.rest_angular_velocity;
+    SGG_PHYSICS_FIELDS(SGG_CONFIG_TO)
     return p;
 }
 
@@ -388,46 +403,23 @@ MatcherParams matcher_params_of(const sgg_config& c) {
 
 SceneParams scene_params_of(const sgg_config& c) {
     SceneParams p;
-    p.min_objects = c.min_objects;
-    p.max_objects = c.max_objects;
-    p.dark_probability = c.dark_probability;
-    p.shiny_probability = c.shiny_probability;
-    p.use_bin = c.use_bin != 0;
-    p.bin_inner_x = c.bin_inner_x;
-    p.bin_inner_y = c.bin_inner_y;
-    p.bin_inner_z = c.bin_inner_z;
-    p.bin_wall = c.bin_wall;
-    p.support_albedo_min = c.support_albedo_min;
-    p.support_albedo_max = c.support_albedo_max;
-    p.drop_height_min = c.drop_height_min;
-    p.drop_height_max = c.drop_height_max;
+    SGG_SCENE_FIELDS(SGG_CONFIG_TO)
     return p;
 }
 
 ViewpointParams viewpoint_params_of(const sgg_config& c) {
     ViewpointParams p;
-    p.camera_distance_min = c.camera_distance_min;
-    p.camera_distance_max = c.camera_distance_max;
-    p.camera_tilt_max_deg = c.camera_tilt_max_deg;
-    p.camera_tilt_max_bin_deg = c.camera_tilt_max_bin_deg;
-    p.camera_aim_jitter_m = c.camera_aim_jitter_m;
+    SGG_VIEWPOINT_FIELDS(SGG_CONFIG_TO)
     return p;
 }
 
 RenderSettings render_settings_of(const sgg_config& c) {
-    RenderSettings s;
-    s.intrinsics = intrinsics_of(c);
-    s.ambient = c.ambient;
-    s.second_light = c.second_light != 0;
-    s.second_light_power = c.second_light_power;
-    s.exposure = c.exposure;
-    s.gain = c.gain;
-    s.shot_noise = c.shot_noise;
-    s.read_noise = c.read_noise;
-    s.supersampling = c.supersampling;
-    s.threads = c.threads;
-    s.shade_isa = shade_isa_for(isa_choice().embree);
-    return s;
+    RenderSettings p;
+    p.intrinsics = intrinsics_of(c);
+    SGG_RENDER_FIELDS(SGG_CONFIG_TO)
+    p.threads = c.threads;
+    p.shade_isa = shade_isa_for(isa_choice().embree);
+    return p;
 }
 
 Projector projector_of(const sgg_config& c) {

@@ -19,6 +19,7 @@
 #include <string.h>
 
 #include "sgmgrasp.h"
+#include "../tests/c/test_configs.h" /* the camera modes the tests share */
 
 static uint64_t fnv1a(uint64_t h, const void* data, size_t size) {
     const unsigned char* p = (const unsigned char*)data;
@@ -194,11 +195,7 @@ int main(void) {
     hash_samples("bin3", &c, 650, 2);
 
     c = base;  /* rc_visard's Medium depth mode (the cpu recipe's sensor mode) */
-    c.width = 320;
-    c.height = 240;
-    c.focal_px = 271.5;
-    c.cx = 159.5;
-    c.cy = 119.5;
+    sgg_test_set_medium_mode(&c);
     c.sgm.num_disparities = 64;
     hash_samples("medium", &c, 700, 3);
 

@@ -14,6 +14,7 @@
 #include "scene/scene.hpp"
 #include "render/view_scene.hpp"
 #include "scene/viewpoint.hpp"
+#include "test_configs.h"
 
 namespace sgg::render_fixtures {
 
@@ -57,11 +58,7 @@ inline RenderSettings noiseless(const Intrinsics& K) {
 // The default config in rc_visard's 320 x 240 Medium mode, on 2 threads.
 inline sgg_config medium_mode_config() {
     sgg_config c = default_config();
-    c.width = 320;
-    c.height = 240;
-    c.focal_px = 271.5;
-    c.cx = 159.5;
-    c.cy = 119.5;
+    sgg_test_set_medium_mode(&c);
     c.threads = 2;
     return c;
 }

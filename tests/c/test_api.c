@@ -8,6 +8,7 @@
 #include <unistd.h>
 
 #include "sgmgrasp.h"
+#include "test_configs.h"
 
 static int failures = 0;
 static int passes = 0;
@@ -100,11 +101,7 @@ static void test_config_errors(void) {
 /* The defaults in rc_visard's 320 x 240 Medium mode: fast enough for a test. */
 static void small_config(sgg_config* config) {
     sgg_config_init(config);
-    config->width = 320;
-    config->height = 240;
-    config->focal_px = 271.5;
-    config->cx = 159.5;
-    config->cy = 119.5;
+    sgg_test_set_medium_mode(config);
 }
 
 /* Same bytes of images a and b (kind), both present. */

@@ -100,7 +100,7 @@ TEST(SensorModel, DarkAndShinyObjectsFailMoreThanMatteOnes) {
 TEST(SensorModel, ProjectorShadowsAreUnmatched) {
     // A box in front of a plane: SGM fails in the projector's shadow beside the
     // box far more often than on the lit plane.
-    const Intrinsics K = centred_intrinsics(320, 240, 271.5);
+    const Intrinsics K = centred_intrinsics(SGG_TEST_MEDIUM_WIDTH, SGG_TEST_MEDIUM_HEIGHT, SGG_TEST_MEDIUM_FOCAL_PX);
     EmbreeDevice device(1);
     EmbreeScene scene(device);
     scene.add_mesh(facing_plane(0.7), kSupportInstance);

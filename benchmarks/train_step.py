@@ -93,6 +93,9 @@ def time_data_path(crop, count):
 
 
 def main(argv=None):
+    # Every compiled variant compiles GGCNN.forward anew (another layout, precision or thread
+    # count); dynamo's default limit of 8 would quietly run the later ones eagerly.
+    torch._dynamo.config.recompile_limit = 64
     parser = argparse.ArgumentParser(description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument('--rounds', type=int, default=5)

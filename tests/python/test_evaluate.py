@@ -1,11 +1,13 @@
 """Scoring any checkpoint (python -m torch_data.evaluate) and the shipped models."""
 
 import json
+import os
 
 import pytest
 import torch
 
-from test_checkpoint import SMALL, _train
+from conftest import load_benchmark
+from test_checkpoint import SMALL, STEPS, _train
 from torch_data.evaluate import main as evaluate
 from torch_data.models import GGCNN
 from torch_data.pretrained import load_pretrained, shipped_models
@@ -29,6 +31,17 @@ def test_a_training_checkpoint_scores_as_its_run_scored_it(tmp_path):
         evaluate([str(out / 'final_statedict.pt'), '--outside-scenes', '0'])
     with pytest.raises(SystemExit, match='no such file'):
         evaluate([str(tmp_path / 'missing.pt')])
+
+    # The run's results as benchmarks/collect_run.py commits them: the curve with its counts.
+    collected, written = load_benchmark('collect_run').collect(
+        'run', runs=str(tmp_path), results=str(tmp_path / 'results'), plots=str(tmp_path))
+    history = json.loads((out / 'history.json').read_text())['history']
+    assert collected['finished'] and collected['steps'] == collected['steps_planned'] == STEPS
+    assert [(p['steps'], p['correct'], p['total']) for p in collected['curve']] == \
+        [(h['steps'], h['correct'], h['total']) for h in history] and len(history) == 4
+    assert collected['recipe'] == 'cpu' and collected['held_out']['scenes'] == 4
+    assert sorted(os.path.basename(path) for path in written) == ['run_run.json',
+                                                                  'run_run_curves.png']
 
 
 def test_shipped_models_load_strictly_into_ggcnn_with_their_card(tmp_path):

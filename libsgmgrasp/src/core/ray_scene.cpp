@@ -13,11 +13,49 @@
 
 namespace sgg::detail {
 
+namespace {
+
+// What ThreadSanitizer cannot see in Embree and TBB, which are not built with it (nothing
+// without TSan). rtcCommitScene runs triangle_bounds on TBB's worker threads and returns
+// when they are done, a fork and a join inside TBB: the commit states them, per geometry
+// (what the caller wrote before the commit happens before each callback, each callback
+// before the commit returns). rtcNewDevice fills the device's settings (std::string, so
+// through libstdc++'s interceptors) that TBB's workers read later, handed over inside TBB:
+// no code of ours runs in it, and TSan ignores what this thread does there.
+#if defined(__has_feature)
+#if __has_feature(thread_sanitizer)
+#define SGG_TSAN_ANNOTATIONS 1
+#endif
+#endif
+#if defined(__SANITIZE_THREAD__) || defined(SGG_TSAN_ANNOTATIONS)
+extern "C" void __tsan_acquire(void* addr);
+extern "C" void __tsan_release(void* addr);
+void tsan_acquire(const void* token) { __tsan_acquire(const_cast<void*>(token)); }
+void tsan_release(const void* token) { __tsan_release(const_cast<void*>(token)); }
+extern "C" void __tsan_ignore_thread_begin();
+extern "C" void __tsan_ignore_thread_end();
+struct TsanIgnoreThisThread {
+    TsanIgnoreThisThread() { __tsan_ignore_thread_begin(); }
+    ~TsanIgnoreThisThread() { __tsan_ignore_thread_end(); }
+};
+#else
+struct TsanIgnoreThisThread {
+    TsanIgnoreThisThread() {}
+};
+void tsan_acquire(const void*) {}
+void tsan_release(const void*) {}
+#endif
+
+}  // namespace
+
 EmbreeDevice::EmbreeDevice(int threads) {
     // The kernel set is named explicitly (SGMGRASP_ISA, see isa.hpp), never left to Embree.
     const std::string config = "threads=" + std::to_string(threads < 1 ? 1 : threads) +
                                ",set_affinity=0,start_threads=0,isa=" + isa_choice().embree_name;
-    device_ = rtcNewDevice(config.c_str());
+    {
+        const TsanIgnoreThisThread embree_only;
+        device_ = rtcNewDevice(config.c_str());
+    }
     if (!device_) throw Error(kInternal, "Embree device creation failed (rtcNewDevice)");
 }
 
@@ -26,6 +64,7 @@ EmbreeDevice::~EmbreeDevice() { rtcReleaseDevice(device_); }
 namespace {
 
 using Geometry = EmbreeScene::Geometry;
+
 
 // Every triangle crossed by one ray (contains): the occlusion callback records each
 // candidate hit and rejects it, so that traversal goes on to the next (coincident ones
@@ -57,6 +96,7 @@ Corners corners(const Geometry& g, unsigned prim) {
 // the library's own test hits is never pruned, whatever the kernel set's rounding.
 void triangle_bounds(const RTCBoundsFunctionArguments* args) {
     const auto& g = *static_cast<const Geometry*>(args->geometryUserPtr);
+    tsan_acquire(&g);
     const Eigen::Vector3i& t = g.mesh.triangles[args->primID];
     Vec3f lo = g.mesh.vertices[size_t(t[0])], hi = lo;
     for (int k = 1; k < 3; ++k) {
@@ -71,6 +111,7 @@ void triangle_bounds(const RTCBoundsFunctionArguments* args) {
     b.upper_x = hi.x() + pad;
     b.upper_y = hi.y() + pad;
     b.upper_z = hi.z() + pad;
+    tsan_release(&g);
 }
 
 Vec3d lane_origin(RTCRayN* ray, unsigned n, unsigned i) {
@@ -211,7 +252,11 @@ unsigned EmbreeScene::add_mesh(const Mesh& mesh, int32_t instance_id) {
     return geometries_.back()->id;
 }
 
-void EmbreeScene::commit() { rtcCommitScene(scene_); }
+void EmbreeScene::commit() {
+    for (const auto& g : geometries_) tsan_release(g.get());
+    rtcCommitScene(scene_);
+    for (const auto& g : geometries_) tsan_acquire(g.get());
+}
 
 bool EmbreeScene::intersect(const Vec3f& origin, const Vec3f& direction, float t_near,
                             float t_far, Hit& hit) const {

@@ -69,7 +69,7 @@ PCFILE := $(BUILD)/uninstalled/sgmgrasp.pc
 CFFI_STAMP := pybind/sgmgrasp/.built
 
 .PHONY: all deps deps-system deps-python lib pybind test test-c test-python test-abi test-go \
-        test-sanitize test-all check bench run preview install uninstall clean distclean help test-abidiff \
+        test-sanitize test-tsan test-c-san test-c-tsan test-all check bench run preview install uninstall clean distclean help test-abidiff \
         wheel test-packaging test-fuzz-long test-sanitize-abi
 
 ## all: build the library and the Python binding (default)
@@ -151,12 +151,12 @@ $(CFFI_STAMP): $(VENV)/.requirements-installed $(SHARED) $(INTERNAL) $(PCFILE) p
 	  $(VPY) -m pip install -q --disable-pip-version-check --no-deps $$isolation -e . >/dev/null
 	$(Q)touch $@
 
-$(BUILD)/tests/%: tests/c/%.cpp $(wildcard tests/c/*.hpp) $(INTERNAL) | deps-system
+$(BUILD)/tests/%: tests/c/%.cpp $(wildcard tests/c/*.hpp tests/c/*.h) $(INTERNAL) | deps-system
 	@mkdir -p $(@D)
 	@echo "  TEST $@"
 	$(Q)$(CXX) $(ALL_CXXFLAGS) -Itests/c $< -o $@ $(INTERNAL) $(PKG_LIBS) -lgtest -lgtest_main -pthread $(ALL_LDFLAGS)
 
-$(BUILD)/bench/%: benchmarks/%.cpp $(wildcard tests/c/*.hpp) $(INTERNAL) | deps-system
+$(BUILD)/bench/%: benchmarks/%.cpp $(wildcard tests/c/*.hpp tests/c/*.h) $(INTERNAL) | deps-system
 	@mkdir -p $(@D)
 	@echo "  BENCH $@"
 	$(Q)$(CXX) $(ALL_CXXFLAGS) $< -o $@ $(INTERNAL) $(PKG_LIBS) $(OPENCV_LIBS) -pthread $(ALL_LDFLAGS)
@@ -233,14 +233,31 @@ wheel: deps
 	$(Q)$(VPY) -m pip wheel -q --disable-pip-version-check --no-deps -w dist .
 	$(Q)ls dist/sgmgrasp-$(VERSION)-*.whl
 
-## test-sanitize: rebuild the C++ tests with ASan+UBSan in build/asan and run them
+## test-sanitize: rebuild the C++ tests with ASan+UBSan in $(BUILD)/asan and run them
 test-sanitize: deps-system
-	$(Q)$(MAKE) --no-print-directory BUILD=build/asan OPT=-O1 \
+	$(Q)$(MAKE) --no-print-directory BUILD=$(BUILD)/asan OPT=-O1 \
 	  SAN="-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined" test-c-san
 
 test-c-san: $(TEST_BIN)
 	$(Q)for t in $(TEST_BIN); do echo "== $$t (asan+ubsan)"; \
 	  ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 $$t --gtest_brief=1 || exit 1; done
+
+## test-tsan: rebuild the tests that use threads (the pool, two contexts on two threads and a
+## fork while generating through the C ABI, the pipeline's thread counts and batches) with
+## ThreadSanitizer in $(BUILD)/tsan and run them
+# Each test binary and its gtest filter (all of it where none is given).
+TSAN_TESTS := test_parallel test_threads test_pipeline:Pipeline.SameSeed*:Pipeline.Batch*
+# die_after_fork=0: the fork tests start threads in a child of a threaded parent, which the
+# library supports (core/process_local.hpp); tsan.supp: races inside the libraries that are
+# not built with TSan (Embree, TBB, OpenCV, ODE), each entry says why.
+TSAN_OPTIONS_RUN := halt_on_error=1 die_after_fork=0 second_deadlock_stack=1 suppressions=$(CURDIR)/tests/c/tsan.supp
+test-tsan: deps-system
+	$(Q)$(MAKE) --no-print-directory BUILD=$(BUILD)/tsan OPT=-O1 SAN="-fsanitize=thread -fno-omit-frame-pointer" test-c-tsan
+
+test-c-tsan: $(foreach t,$(TSAN_TESTS),$(BUILD)/tests/$(firstword $(subst :, ,$(t))))
+	$(Q)for spec in $(TSAN_TESTS); do t=$(BUILD)/tests/$${spec%%:*}; filter=; \
+	  case $$spec in *:*) filter="--gtest_filter=$${spec#*:}";; esac; echo "== $$t (tsan) $$filter"; \
+	  TSAN_OPTIONS="$(TSAN_OPTIONS_RUN)" $$t --gtest_brief=1 $$filter || exit 1; done
 
 ## test-fuzz-long: the fuzz target at its long size (4000 configs, 1500 corrupt meshes, ~3 min)
 test-fuzz-long: pybind
@@ -260,7 +277,7 @@ test-sanitize-abi: deps-system
 	  $(VPY) tests/fuzz/fuzz_sgmgrasp.py --configs 300 --meshes 300 --generate-every 10 --timeout 600
 
 ## test-all: test plus the long fuzz run and the sanitizer runs
-test-all: test test-fuzz-long test-sanitize test-sanitize-abi
+test-all: test test-fuzz-long test-sanitize test-tsan test-sanitize-abi
 
 ## bench: per-stage benchmarks (not part of test)
 bench: lib pybind $(BENCH_BIN)

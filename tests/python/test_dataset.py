@@ -427,3 +427,35 @@ def test_a_resumed_stream_continues_where_its_loader_stood(workers):
     assert [next(resumed)['index'].tolist() for _ in range(4)] == whole[3:]
     with pytest.raises(ValueError, match='batch_size'):
         stream.resumed_at(3, 0)
+
+
+def _item_bytes(item):
+    """key -> (dtype, shape, raw bytes) of every field, to compare items bit for bit."""
+    out = {}
+    for key, value in item.items():
+        if isinstance(value, torch.Tensor):
+            value = value.contiguous().numpy()
+        value = np.asarray(value)
+        out[key] = (str(value.dtype), value.shape, value.tobytes())
+    return out
+
+
+def test_fork_workers_after_a_threaded_parent_give_the_parents_items():
+    # The parent generates on two threads first, so the worker pool (and Embree's threads)
+    # exist when the DataLoader forks its workers: each child must get a pool of its own and
+    # make the same bytes as the parent.
+    parent = sgmgrasp.Generator({**TINY_CONFIG, 'threads': 2})
+    try:
+        for seed in (1, 2):
+            parent.generate(seed)
+        dataset = small_dataset(length=4)
+        reference = {index: _item_bytes(dataset.get(index)) for index in range(len(dataset))}
+        loader = DataLoader(dataset, batch_size=None, num_workers=2, multiprocessing_context='fork',
+                            timeout=300)
+        forked = collect(loader)
+        parent.generate(3)                       # the parent's pool still works after the forks
+    finally:
+        parent.close()
+    assert sorted(forked) == sorted(reference)
+    for index, item in forked.items():
+        assert _item_bytes(item) == reference[index], index

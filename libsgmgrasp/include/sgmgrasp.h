@@ -410,6 +410,9 @@ SGG_API
 int sgg_ctx_generate_batch(sgg_ctx* ctx, const uint64_t* seeds, uint32_t count, sgg_sample* const* samples);
 
 /* ---- samples ---- */
+/* A sample owns everything it gives out (images, objects, grasps, warnings, and the
+ * view's geometry that sgg_sample_finger_test reads): it stays valid after the context
+ * that generated it is freed, and every accessor answers as it did before sgg_ctx_free. */
 SGG_API
 sgg_sample* sgg_sample_new(void);
 SGG_API

@@ -79,10 +79,9 @@ def _train(out, *extra, wait=True):
                             text=True)
 
 
-def _stop_after(out, step, signum):
-    """Start the tiny run in ``out``, send ``signum`` once its checkpoint reaches ``step``."""
-    process = _train(out, wait=False)
-    path = out / 'checkpoint.pt'
+def signal_at_step(process, path, step, signum):
+    """Send ``signum`` to ``process`` once its checkpoint at ``path`` reaches ``step``; its
+    (returncode, stderr) when it has ended."""
     deadline = time.monotonic() + 240
     while time.monotonic() < deadline and process.poll() is None:
         if path.exists() and load_checkpoint(str(path))['step'] >= step:
@@ -91,6 +90,11 @@ def _stop_after(out, step, signum):
         time.sleep(0.005)
     _, stderr = process.communicate(timeout=120)
     return process.returncode, stderr
+
+
+def _stop_after(out, step, signum):
+    """Start the tiny run in ``out``, send ``signum`` once its checkpoint reaches ``step``."""
+    return signal_at_step(_train(out, wait=False), out / 'checkpoint.pt', step, signum)
 
 
 def _final(out):

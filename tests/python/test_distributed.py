@@ -4,7 +4,6 @@ import shutil
 import signal
 import subprocess
 import sys
-import time
 
 import pytest
 
@@ -94,6 +93,7 @@ SMALL_RUN = ['--recipe', 'cpu', '--config', json.dumps(dist_worker.SMALL), '--cr
 
 @pytest.mark.skipif(TORCHRUN is None, reason="torchrun is not installed")
 def test_torchrun_training_resumes_to_the_uninterrupted_parameters(tmp_path):
+    from test_checkpoint import signal_at_step
     from torch_data.checkpoint import load_checkpoint
     whole = _torchrun('-m', 'torch_data.train', *SMALL_RUN, '--out', str(tmp_path / 'whole'))
     assert whole.returncode == 0, whole.stderr[-4000:]
@@ -104,14 +104,8 @@ def test_torchrun_training_resumes_to_the_uninterrupted_parameters(tmp_path):
     stopped = tmp_path / 'stopped'
     process = _torchrun('-m', 'torch_data.train', *SMALL_RUN, '--out', str(stopped), wait=False)
     path = stopped / 'checkpoint.pt'
-    deadline = time.monotonic() + 240
-    while time.monotonic() < deadline and process.poll() is None:
-        if path.exists() and load_checkpoint(str(path))['step'] >= 6:
-            process.send_signal(signal.SIGTERM)
-            break
-        time.sleep(0.005)
-    process.communicate(timeout=120)
-    assert process.returncode != 0, "the run ended before it could be stopped"
+    code, _ = signal_at_step(process, path, 6, signal.SIGTERM)
+    assert code != 0, "the run ended before it could be stopped"
     assert 6 <= load_checkpoint(str(path))['step'] < 12
     resumed = _torchrun('-m', 'torch_data.train', *SMALL_RUN, '--out', str(stopped))
     assert resumed.returncode == 0, resumed.stderr[-4000:]

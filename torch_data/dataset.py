@@ -26,7 +26,7 @@ import torch
 from torch.utils.data import IterableDataset
 
 from .sharding import (distributed_rank_world, shard_indices, shard_info, shard_length,
-                       worker_id_count)
+                       worker_role)
 from .sources import mesh_folders, parse_sources, sources_config
 from .items import CROP_MODES, MAX_ZOOM, check_zoom, convert, rectangles_from_grasps  # noqa: F401
 from .splits import SPLIT_TAGS, UINT64_MAX, family_split, sample_seed
@@ -191,10 +191,9 @@ class RcStreamDataset(IterableDataset):
 
     def __iter__(self):
         batches, batch_size = self._resume_point
-        worker, num_workers = worker_id_count()
-        global_id, num_shards = shard_info(self._inherited_rank_world, batches)
         # The original loader's worker whose shard this one continues (see resumed_at).
-        role = (worker + batches) % num_workers
+        role, num_workers = worker_role(batches)
+        global_id, num_shards = shard_info(self._inherited_rank_world, batches)
         skipped = len(range(role, batches, num_workers)) * batch_size
         for index in itertools.islice(shard_indices(global_id, num_shards, self.length),
                                       skipped, None):

@@ -39,13 +39,21 @@ def worker_id_count():
     return (info.id, info.num_workers) if info is not None else (0, 1)
 
 
-def shard_info(inherited=None, rotation=0):
-    """(global shard id, number of shards) of the calling process/worker. ``rotation`` k makes
-    worker ``w`` produce the shard of worker ``(w + k) % num_workers`` (a resumed loader whose
-    first batch is due from another worker than worker 0)."""
-    rank, world = distributed_rank_world(inherited)
+def worker_role(rotation=0):
+    """(role, number of workers): the worker whose shard the calling worker produces. Its own
+    without ``rotation``; with ``rotation`` k, worker ``w`` takes the role of worker
+    ``(w + k) % num_workers`` (a resumed loader whose first batch is due from another worker
+    than worker 0)."""
     worker, num_workers = worker_id_count()
-    return (worker + rotation) % num_workers * world + rank, world * num_workers
+    return (worker + rotation) % num_workers, num_workers
+
+
+def shard_info(inherited=None, rotation=0):
+    """(global shard id, number of shards) of the calling process/worker, in the role
+    ``worker_role(rotation)`` gives it."""
+    rank, world = distributed_rank_world(inherited)
+    role, num_workers = worker_role(rotation)
+    return role * world + rank, world * num_workers
 
 
 def shard_indices(global_id, num_shards, length=None):

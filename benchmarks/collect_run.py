@@ -22,18 +22,13 @@ import torch
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, ROOT)
 
+from benchmarks.machine import cpu_name  # noqa: E402
 from torch_data.checkpoint import load_checkpoint  # noqa: E402
 from torch_data.plots import save_curves  # noqa: E402
 
 CURVE_KEYS = ('steps', 'epoch', 'loss', 'correct', 'total', 'iou_success', 'detected',
               'q_max_positive', 'q_max_elsewhere', 'centre_error_px', 'angle_error_deg',
               'opening_ratio', 'train_seconds')
-
-
-def cpu_name():
-    with open('/proc/cpuinfo') as handle:
-        return next((line.split(':', 1)[1].strip() for line in handle
-                     if line.startswith('model name')), platform.processor())
 
 
 def collect(name, runs=os.path.join(ROOT, 'benchmarks', 'runs'),

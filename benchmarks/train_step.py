@@ -26,6 +26,7 @@ import torch
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, ROOT)
 
+from benchmarks.machine import cpu_name  # noqa: E402
 from torch_data.cache import CachedSamples  # noqa: E402
 from torch_data.evaluation import precision_autocast  # noqa: E402
 from torch_data.folders import collate_grasps  # noqa: E402
@@ -143,11 +144,8 @@ def main(argv=None):
         print(f"{recipe}: data path {1000 * seconds:.2f} ms a batch of {BATCH}")
     commit = subprocess.run(['git', 'rev-parse', '--short', 'HEAD'], cwd=ROOT,
                             capture_output=True, text=True).stdout.strip()
-    with open('/proc/cpuinfo') as handle:
-        cpu = next((line.split(':', 1)[1].strip() for line in handle
-                    if line.startswith('model name')), platform.processor())
     output = {'benchmark': 'train_step', 'commit': commit, 'machine': platform.node(),
-              'cpu': cpu, 'cores': os.cpu_count(), 'torch': torch.__version__,
+              'cpu': cpu_name(), 'cores': os.cpu_count(), 'torch': torch.__version__,
               'batch': BATCH, 'rounds': args.rounds, 'steps_per_round': args.steps,
               'default': 'channels_last, eager, fp32, all threads (what train uses)',
               'steps': results, 'data_path_s': data}

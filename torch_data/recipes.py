@@ -13,7 +13,8 @@ with GG-CNN's IoU rule (``torch_data.evaluation``), whatever the recipe.
 * ``paper_medium``: the same recipe in the sensor mode and crop of ``cpu``, so that a same-run
   comparison with ``cpu`` measures the training changes alone.
 * ``cpu``: what trains on a 2-core machine within minutes; its ``changes`` list every
-  difference from ``paper`` (docs/training.md, "Recipes", has the measured comparison).
+  difference from ``paper``, the one place of that prose (benchmarks/recipe_changes.py writes
+  them into docs/training.md, "Recipes", which has the measured comparison).
 """
 
 import inspect
@@ -79,6 +80,7 @@ class Recipe:
     cache: int = 12000
     # The network's six channel counts (encoder, then decoder); GG-CNN's by default.
     filter_sizes: tuple = FILTER_SIZES
+    # Every difference from ``paper``, in words, each with what ``paper`` does instead.
     changes: tuple = ()
 
     def native_config(self, training=True):

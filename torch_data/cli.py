@@ -11,26 +11,20 @@ these mains return their results).
     sgmgrasp-evaluate       python -m torch_data.evaluate
 """
 
-
-def train(argv=None):
-    from .train import main
-    main(argv)
-    return 0
+import importlib
 
 
-def export(argv=None):
-    from .export import main
-    main(argv)
-    return 0
+def _command(module):
+    """The console command of ``torch_data.<module>``: its main(argv), exiting 0. The module is
+    imported when the command runs, so that one command does not pay for another's imports."""
+    def command(argv=None):
+        importlib.import_module(f'.{module}', __package__).main(argv)
+        return 0
+    command.__name__ = module
+    return command
 
 
-def iou_benchmark(argv=None):
-    from .iou_benchmark import main
-    main(argv)
-    return 0
-
-
-def evaluate(argv=None):
-    from .evaluate import main
-    main(argv)
-    return 0
+train = _command('train')
+export = _command('export')
+iou_benchmark = _command('iou_benchmark')
+evaluate = _command('evaluate')

@@ -1,5 +1,5 @@
-// The renderer's row kernels (shade_rows.hpp): the AVX2 rows must give exactly the bits of
-// the scalar functions they vectorise, on inputs that reach every branch (outside the
+// The renderer's row kernels (shade_rows.hpp): the AVX2 and AVX-512 rows must give exactly the
+// bits of the scalar functions they vectorise, on inputs that reach every branch (outside the
 // projector's field, behind it, clamped albedo and sensor values, negative coordinates,
 // lengths that leave a scalar tail), and whole renders must not depend on which rows ran.
 #include <gtest/gtest.h>
@@ -23,26 +23,46 @@ bool bits_equal(const std::vector<float>& a, const std::vector<float>& b) {
     return a.size() == b.size() && std::memcmp(a.data(), b.data(), a.size() * sizeof(float)) == 0;
 }
 
-#define REQUIRE_AVX2() \
-    if (!cpu_supports(CpuIsa::kAvx2)) GTEST_SKIP() << "CPU without AVX2: the AVX2 rows were not compared"
+// The vector rows this CPU runs, each compared with the scalar rows.
+std::vector<ShadeIsa> vector_isas() {
+    std::vector<ShadeIsa> isas;
+    if (cpu_supports(CpuIsa::kAvx2)) isas.push_back(ShadeIsa::kAvx2);
+    if (cpu_supports(CpuIsa::kAvx512)) isas.push_back(ShadeIsa::kAvx512);
+    return isas;
+}
+
+const char* name(ShadeIsa isa) { return isa == ShadeIsa::kAvx2 ? "avx2" : isa == ShadeIsa::kAvx512 ? "avx512" : "scalar"; }
+
+#define REQUIRE_VECTOR_ROWS() \
+    if (vector_isas().empty()) GTEST_SKIP() << "CPU without AVX2: the vector rows were not compared"
 
 }  // namespace
 
-TEST(ShadeRows, SupportAlbedoRowMatchesTheTextureBitForBit) {
-    REQUIRE_AVX2();
+TEST(ShadeRows, AlbedoRowMatchesTheMaterialsAndTheTextureBitForBit) {
+    REQUIRE_VECTOR_ROWS();
     Rng rng(11);
+    // Four triangles: two with a material's albedo, two textured.
+    const std::vector<float> triangle_albedo = {0.3f, kTexturedAlbedo, 0.75f, kTexturedAlbedo};
     for (int t = 0; t < 6; ++t) {
         SupportTexture texture;
         texture.albedo = float(rng.uniform(0.05, 0.95));
         texture.contrast = t == 0 ? 2.5f : float(rng.uniform(0.0, 0.5));  // 2.5: the clamp at 0 and 1 is reached
         texture.cell_m = float(rng.uniform(0.005, 0.05));
         texture.set_seed(rng.next_u64());
+        // A camera looking down from 0.6 m, turned about its axis (t = 0: the identity).
+        Eigen::Affine3f world_from_camera = Eigen::Affine3f::Identity();
+        if (t > 0)
+            world_from_camera = Eigen::Translation3f(float(rng.uniform(-2, 2)), float(rng.uniform(-2, 2)), 0.6f) *
+                                Eigen::AngleAxisf(float(rng.uniform(0, 6.28)), Eigen::Vector3f::UnitZ()) *
+                                Eigen::AngleAxisf(3.14159f, Eigen::Vector3f::UnitX());
         const size_t n = 1000 + size_t(t);  // a tail of 0..5 after the 8-wide steps
-        std::vector<float> x(n), y(n);
+        std::vector<float> x(n), y(n), z(n, 0.6f);
+        std::vector<uint32_t> triangle(n);
         for (size_t i = 0; i < n; ++i) {
             const double reach = i % 3 == 0 ? 40.0 : 1.0;  // far from the origin: the lattice wraps
             x[i] = float(rng.uniform(-reach, reach));
             y[i] = float(rng.uniform(-reach, reach));
+            triangle[i] = uint32_t(i / 8 % 3 == 0 ? rng.uniform_int(0, 3) : (i / 8) % 4);  // runs and mixtures
         }
         if (t >= 3)  // an image row: neighbours mostly in one lattice cell, now and then across an edge
             for (size_t i = 0; i < n; ++i) {
@@ -51,21 +71,36 @@ TEST(ShadeRows, SupportAlbedoRowMatchesTheTextureBitForBit) {
             }
         x[0] = y[0] = 0.0f;
         x[1] = -0.0f;
+        triangle[0] = triangle[1] = 1;
         std::vector<float> scalar(n), vector(n);
-        support_albedo_row(texture, x.data(), y.data(), n, scalar.data(), ShadeIsa::kScalar);
-        support_albedo_row(texture, x.data(), y.data(), n, vector.data(), ShadeIsa::kAvx2);
-        EXPECT_EQ(scalar[5], texture.at(x[5], y[5]));
-        EXPECT_TRUE(bits_equal(scalar, vector)) << "texture " << t;
+        const AlbedoRow row{x.data(), y.data(), z.data(), triangle.data(), n, triangle_albedo.data(), &texture,
+                            world_from_camera};
+        albedo_row(row, scalar.data(), ShadeIsa::kScalar);
+        for (ShadeIsa isa : vector_isas()) {
+            albedo_row(row, vector.data(), isa);
+            EXPECT_TRUE(bits_equal(scalar, vector)) << "texture " << t << ", " << name(isa);
+        }
+        size_t clamped = 0;
+        for (size_t i = 0; i < n; ++i) {
+            if (triangle_albedo[triangle[i]] != kTexturedAlbedo) {
+                EXPECT_EQ(scalar[i], triangle_albedo[triangle[i]]) << i;
+                continue;
+            }
+            // The texture varies by at most its contrast around its albedo, clamped to [0, 1].
+            EXPECT_GE(scalar[i], std::max(0.0f, texture.albedo * (1 - texture.contrast) - 1e-6f)) << i;
+            EXPECT_LE(scalar[i], std::min(1.0f, texture.albedo * (1 + texture.contrast) + 1e-6f)) << i;
+            clamped += scalar[i] == 0.0f || scalar[i] == 1.0f;
+        }
         if (t == 0) {
-            size_t clamped = 0;
-            for (float a : scalar) clamped += a == 0.0f || a == 1.0f;
+            // The identity frame: the texture at the camera point's own x, y.
+            EXPECT_EQ(scalar[1], texture.at(x[1], y[1]));
             EXPECT_GT(clamped, 0u) << "the clamp was not reached";
         }
     }
 }
 
 TEST(ShadeRows, PatternRowMatchesThePatternBitForBit) {
-    REQUIRE_AVX2();
+    REQUIRE_VECTOR_ROWS();
     const Projector projector(0x5eed, 0.5, 2.5, Vec3d(0.03, 0, 0), 540.0, 640, 480, 1.0);
     Rng rng(12);
     const size_t n = 4003;
@@ -83,8 +118,10 @@ TEST(ShadeRows, PatternRowMatchesThePatternBitForBit) {
     x[10] = std::numeric_limits<float>::infinity();
     std::vector<float> scalar(n), vector(n);
     pattern_row(projector, x.data(), y.data(), z.data(), n, scalar.data(), ShadeIsa::kScalar);
-    pattern_row(projector, x.data(), y.data(), z.data(), n, vector.data(), ShadeIsa::kAvx2);
-    EXPECT_TRUE(bits_equal(scalar, vector));
+    for (ShadeIsa isa : vector_isas()) {
+        pattern_row(projector, x.data(), y.data(), z.data(), n, vector.data(), isa);
+        EXPECT_TRUE(bits_equal(scalar, vector)) << name(isa);
+    }
     size_t lit = 0, dark = 0, between = 0;
     for (float p : scalar) (p == 0 ? dark : p == 1 ? lit : between)++;
     EXPECT_GT(lit, 0u);
@@ -93,7 +130,7 @@ TEST(ShadeRows, PatternRowMatchesThePatternBitForBit) {
 }
 
 TEST(ShadeRows, DiffuseRadianceRowMatchesTheScalarShadingBitForBit) {
-    REQUIRE_AVX2();
+    REQUIRE_VECTOR_ROWS();
     const Projector projector(0x5eed, 0.5, 2.5, Vec3d(0.03, 0, 0), 540.0, 640, 480, 1.3);
     RenderSettings settings;
     settings.second_light_position = Vec3d(0.4, -0.3, -0.6);
@@ -117,7 +154,6 @@ TEST(ShadeRows, DiffuseRadianceRowMatchesTheScalarShadingBitForBit) {
                          pattern.data(), cosine.data(), albedo.data(), n};
     std::vector<float> scalar(n), vector(n);
     diffuse_radiance_row(row, projector, settings, scalar.data(), ShadeIsa::kScalar);
-    diffuse_radiance_row(row, projector, settings, vector.data(), ShadeIsa::kAvx2);
     SurfacePoint s;
     s.point = Vec3f(x[1], y[1], z[1]);
     s.normal = Vec3f(nx[1], ny[1], nz[1]);
@@ -125,11 +161,14 @@ TEST(ShadeRows, DiffuseRadianceRowMatchesTheScalarShadingBitForBit) {
     s.second_cosine = cosine[1];
     EXPECT_EQ(scalar[1], diffuse_radiance(s, albedo[1], projector, settings));
     EXPECT_GT(scalar[1], float(settings.ambient) * albedo[1]) << "point 1 must be lit";
-    EXPECT_TRUE(bits_equal(scalar, vector));
+    for (ShadeIsa isa : vector_isas()) {
+        diffuse_radiance_row(row, projector, settings, vector.data(), isa);
+        EXPECT_TRUE(bits_equal(scalar, vector)) << name(isa);
+    }
 }
 
 TEST(ShadeRows, ClearTexelsRowMatchesTheScalarTestBitForBit) {
-    REQUIRE_AVX2();
+    REQUIRE_VECTOR_ROWS();
     RasterView view;  // a light's map, offset and smaller than the points' spread
     view.origin = Vec3d(0.1, -0.05, -0.3);
     view.fx = view.fy = 150.0;
@@ -172,8 +211,10 @@ TEST(ShadeRows, ClearTexelsRowMatchesTheScalarTestBitForBit) {
     }
     std::vector<uint8_t> scalar(n), vector(n);
     clear_texels_row(view, map.data(), x.data(), y.data(), z.data(), own.data(), n, scalar.data(), ShadeIsa::kScalar);
-    clear_texels_row(view, map.data(), x.data(), y.data(), z.data(), own.data(), n, vector.data(), ShadeIsa::kAvx2);
-    EXPECT_EQ(scalar, vector);
+    for (ShadeIsa isa : vector_isas()) {
+        clear_texels_row(view, map.data(), x.data(), y.data(), z.data(), own.data(), n, vector.data(), isa);
+        EXPECT_EQ(scalar, vector) << name(isa);
+    }
     size_t clear = 0, inside = 0;
     for (size_t i = 0; i < n; ++i) {
         size_t x0, y0;
@@ -194,7 +235,7 @@ TEST(ShadeRows, ClearTexelsRowMatchesTheScalarTestBitForBit) {
 }
 
 TEST(ShadeRows, RayHitsRowMatchesTheScalarIntersectionBitForBit) {
-    REQUIRE_AVX2();
+    REQUIRE_VECTOR_ROWS();
     Rng rng(16);
     // Triangles' planes at random orientations (both sides towards the camera), a row of
     // columns with their rays, and the hits of a few of them.
@@ -239,11 +280,14 @@ TEST(ShadeRows, RayHitsRowMatchesTheScalarIntersectionBitForBit) {
         }
     } scalar(n), vector(n);
     ray_hits_row(rays, column.data(), triangle.data(), n, scalar.view(), ShadeIsa::kScalar);
-    ray_hits_row(rays, column.data(), triangle.data(), n, vector.view(), ShadeIsa::kAvx2);
-    for (int k = 0; k < 6; ++k)
-        EXPECT_EQ(std::memcmp(scalar.d[size_t(k)].data(), vector.d[size_t(k)].data(), n * sizeof(double)), 0) << k;
-    for (int k = 0; k < 7; ++k) EXPECT_TRUE(bits_equal(scalar.f[size_t(k)], vector.f[size_t(k)])) << k;
-    EXPECT_EQ(scalar.faces, vector.faces);
+    for (ShadeIsa isa : vector_isas()) {
+        ray_hits_row(rays, column.data(), triangle.data(), n, vector.view(), isa);
+        for (int k = 0; k < 6; ++k)
+            EXPECT_EQ(std::memcmp(scalar.d[size_t(k)].data(), vector.d[size_t(k)].data(), n * sizeof(double)), 0)
+                << k << ", " << name(isa);
+        for (int k = 0; k < 7; ++k) EXPECT_TRUE(bits_equal(scalar.f[size_t(k)], vector.f[size_t(k)])) << k << ", " << name(isa);
+        EXPECT_EQ(scalar.faces, vector.faces) << name(isa);
+    }
     // What the scalar row computes: the point on the ray and on the plane, the normal facing
     // the camera, the depth.
     size_t flipped = 0, facing_light = 0;
@@ -269,7 +313,7 @@ TEST(ShadeRows, RayHitsRowMatchesTheScalarIntersectionBitForBit) {
 }
 
 TEST(ShadeRows, SpecularRowMatchesTheHighlightBitForBit) {
-    REQUIRE_AVX2();
+    REQUIRE_VECTOR_ROWS();
     const Projector projector(0x5eed, 0.5, 2.5, Vec3d(0.03, 0, 0), 540.0, 640, 480, 1.3);
     Rng rng(17);
     const size_t n = 2005;  // a tail after the 8-wide steps
@@ -296,8 +340,10 @@ TEST(ShadeRows, SpecularRowMatchesTheHighlightBitForBit) {
                            pattern.data(), specular.data(), exponent.data(), n};
     std::vector<float> scalar(n), vector(n);
     specular_row(row, projector, scalar.data(), ShadeIsa::kScalar);
-    specular_row(row, projector, vector.data(), ShadeIsa::kAvx2);
-    EXPECT_TRUE(bits_equal(scalar, vector));
+    for (ShadeIsa isa : vector_isas()) {
+        specular_row(row, projector, vector.data(), isa);
+        EXPECT_TRUE(bits_equal(scalar, vector)) << name(isa);
+    }
     size_t zero = 0, bright = 0;
     for (size_t i = 0; i < n; ++i) {
         zero += scalar[i] == 0.0f;
@@ -322,7 +368,7 @@ TEST(ShadeRows, SpecularRowMatchesTheHighlightBitForBit) {
 }
 
 TEST(ShadeRows, SensorRowMatchesTheSensorResponseBitForBit) {
-    REQUIRE_AVX2();
+    REQUIRE_VECTOR_ROWS();
     Rng rng(13);
     const size_t n = 2051;
     std::vector<float> radiance(n);
@@ -340,9 +386,11 @@ TEST(ShadeRows, SensorRowMatchesTheSensorResponseBitForBit) {
         const uint64_t first = variant == 0 ? 0 : variant == 1 ? 12345 : (uint64_t(1) << 63) - 7;
         std::vector<uint8_t> scalar(n), vector(n);
         sensor_response_row(radiance.data(), first, n, settings, scalar.data(), ShadeIsa::kScalar);
-        sensor_response_row(radiance.data(), first, n, settings, vector.data(), ShadeIsa::kAvx2);
         EXPECT_EQ(scalar[100], sensor_response(radiance[100], first + 100, settings));
-        EXPECT_EQ(scalar, vector) << "variant " << variant;
+        for (ShadeIsa isa : vector_isas()) {
+            sensor_response_row(radiance.data(), first, n, settings, vector.data(), isa);
+            EXPECT_EQ(scalar, vector) << "variant " << variant << ", " << name(isa);
+        }
         size_t black = 0, white = 0;
         for (uint8_t v : scalar) {
             black += v == 0;
@@ -353,8 +401,8 @@ TEST(ShadeRows, SensorRowMatchesTheSensorResponseBitForBit) {
     }
 }
 
-TEST(ShadeRows, RendersAreIdenticalWithScalarAndAvx2Rows) {
-    REQUIRE_AVX2();
+TEST(ShadeRows, RendersAreIdenticalWithScalarAndVectorRows) {
+    REQUIRE_VECTOR_ROWS();
     EmbreeDevice device(2);
     for (uint64_t seed = 0; seed < 4; ++seed) {
         sgg_config c = medium_mode_config();
@@ -370,11 +418,13 @@ TEST(ShadeRows, RendersAreIdenticalWithScalarAndAvx2Rows) {
         StereoImages scalar, vector;
         settings.shade_isa = ShadeIsa::kScalar;
         render_stereo(view.rtc, view.materials, projector, settings, scalar);
-        settings.shade_isa = ShadeIsa::kAvx2;
-        render_stereo(view.rtc, view.materials, projector, settings, vector);
-        EXPECT_EQ(scalar.left, vector.left) << "seed " << seed;
-        EXPECT_EQ(scalar.right, vector.right) << "seed " << seed;
-        EXPECT_TRUE(bits_equal(scalar.depth_gt, vector.depth_gt)) << "seed " << seed;
-        EXPECT_EQ(scalar.mask, vector.mask) << "seed " << seed;
+        for (ShadeIsa isa : vector_isas()) {
+            settings.shade_isa = isa;
+            render_stereo(view.rtc, view.materials, projector, settings, vector);
+            EXPECT_EQ(scalar.left, vector.left) << "seed " << seed << ", " << name(isa);
+            EXPECT_EQ(scalar.right, vector.right) << "seed " << seed << ", " << name(isa);
+            EXPECT_TRUE(bits_equal(scalar.depth_gt, vector.depth_gt)) << "seed " << seed << ", " << name(isa);
+            EXPECT_EQ(scalar.mask, vector.mask) << "seed " << seed << ", " << name(isa);
+        }
     }
 }

@@ -53,7 +53,10 @@ CpuIsa native_cpu_isa() {
     return best;
 }
 
-ShadeIsa shade_isa_for(CpuIsa isa) { return isa >= CpuIsa::kAvx2 ? ShadeIsa::kAvx2 : ShadeIsa::kScalar; }
+ShadeIsa shade_isa_for(CpuIsa isa) {
+    if (isa >= CpuIsa::kAvx512) return ShadeIsa::kAvx512;
+    return isa >= CpuIsa::kAvx2 ? ShadeIsa::kAvx2 : ShadeIsa::kScalar;
+}
 
 IsaChoice isa_choice() {
     IsaChoice choice;

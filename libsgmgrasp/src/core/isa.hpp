@@ -17,10 +17,11 @@ namespace sgg::detail {
 enum class CpuIsa { kSse42, kAvx, kAvx2, kAvx512 };
 
 // Which code the renderer's per-pixel rows and the rasteriser's spans run (shade_rows.hpp,
-// raster.cpp): plain C++ or AVX2, bit-identical.
-enum class ShadeIsa { kScalar, kAvx2 };
+// raster.cpp): plain C++, AVX2, or AVX-512 (F, DQ, BW, VL) where a row has an AVX-512 form
+// and AVX2 where it has not; all bit-identical.
+enum class ShadeIsa { kScalar, kAvx2, kAvx512 };
 
-// The row kernels a CPU of this level runs (AVX2 from kAvx2 up).
+// The row kernels a CPU of this level runs (AVX2 from kAvx2 up, AVX-512 from kAvx512).
 ShadeIsa shade_isa_for(CpuIsa isa);
 
 struct IsaChoice {

@@ -199,7 +199,7 @@ void draw(const ScreenTriangle& t, int32_t row_begin, int32_t row_end, double of
         const double v = double(y) + offset_y;
         const size_t row = size_t(y) * size_t(out.width);
         int32_t x = t.x0 + int32_t(k_lo);
-        if (isa == ShadeIsa::kAvx2)
+        if (isa != ShadeIsa::kScalar)  // the AVX2 spans on AVX-512 too
             x = draw_span_avx2(t, x, x_last, e, dx_step, t.B * v, offset_x, out.inv_depth.data() + row,
                                out.triangle.data() + row);
         for (; x <= x_last; ++x) {

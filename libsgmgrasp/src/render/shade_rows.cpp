@@ -38,8 +38,16 @@ void ray_hits_scalar(const RowRays& rays, const int* column, const uint32_t* tri
     }
 }
 
-void support_albedo_scalar(const SupportTexture& texture, const float* x, const float* y, size_t n, float* out) {
-    for (size_t i = 0; i < n; ++i) out[i] = texture.at(x[i], y[i]);
+void albedo_scalar(const AlbedoRow& row, size_t begin, float* out) {
+    for (size_t i = begin; i < row.n; ++i) {
+        const float albedo = row.triangle_albedo[row.triangle[i]];
+        if (albedo != kTexturedAlbedo) {
+            out[i] = albedo;
+            continue;
+        }
+        const Vec3f w = row.world_from_camera * Vec3f(row.x[i], row.y[i], row.z[i]);
+        out[i] = row.texture->at(w.x(), w.y());
+    }
 }
 
 void pattern_scalar(const Projector& projector, const float* x, const float* y, const float* z, size_t n,
@@ -200,25 +208,51 @@ void ray_hits(const RowRays& rays, const int* column, const uint32_t* triangle, 
     ray_hits_scalar(rays, column, triangle, i, n, out);
 }
 
-void support_albedo(const SupportTexture& texture, const float* x, const float* y, size_t n, float* out) {
+// SupportTexture::at at the world points (wx, wy).
+inline __m256 support_texture(const SupportTexture& texture, __m256 wx, __m256 wy) {
     const float* lattice = texture.lattice.data();
     const __m256 cell = _mm256_set1_ps(texture.cell_m);
     const __m256 scale2 = _mm256_set1_ps(3.1f), offset_x = _mm256_set1_ps(17.3f), offset_y = _mm256_set1_ps(41.9f);
     const __m256 w1 = _mm256_set1_ps(0.65f), w2 = _mm256_set1_ps(0.35f), half = _mm256_set1_ps(0.5f);
     const __m256 albedo = _mm256_set1_ps(texture.albedo), contrast2 = _mm256_set1_ps(texture.contrast * 2.0f);
     const __m256 zero = _mm256_setzero_ps(), ones = _mm256_set1_ps(1.0f);
+    const __m256 u = _mm256_div_ps(wx, cell), v = _mm256_div_ps(wy, cell);
+    const __m256 first = octave(lattice, u, v);
+    const __m256 second = octave(lattice, _mm256_add_ps(_mm256_mul_ps(u, scale2), offset_x),
+                                 _mm256_add_ps(_mm256_mul_ps(v, scale2), offset_y));
+    const __m256 noise = _mm256_add_ps(_mm256_mul_ps(w1, first), _mm256_mul_ps(w2, second));
+    const __m256 relative = _mm256_add_ps(ones, _mm256_mul_ps(contrast2, _mm256_sub_ps(noise, half)));
+    return clamp(_mm256_mul_ps(albedo, relative), zero, ones);
+}
+
+// Row r of world_from_camera * (x, y, z): ((m(r,0) x + m(r,1) y) + m(r,2) z) + m(r,3), the
+// order of Eigen's product of the affine 4x4 matrix with (x, y, z, 1).
+inline __m256 affine_row(const Eigen::Affine3f& m, int r, __m256 x, __m256 y, __m256 z) {
+    const __m256 xy = _mm256_add_ps(_mm256_mul_ps(_mm256_set1_ps(m(r, 0)), x), _mm256_mul_ps(_mm256_set1_ps(m(r, 1)), y));
+    return _mm256_add_ps(_mm256_add_ps(xy, _mm256_mul_ps(_mm256_set1_ps(m(r, 2)), z)), _mm256_set1_ps(m(r, 3)));
+}
+
+void albedo(const AlbedoRow& row, float* out) {
+    const __m256 textured_albedo = _mm256_set1_ps(kTexturedAlbedo);
     size_t i = 0;
-    for (; i + 8 <= n; i += 8) {
-        const __m256 u = _mm256_div_ps(_mm256_loadu_ps(x + i), cell);
-        const __m256 v = _mm256_div_ps(_mm256_loadu_ps(y + i), cell);
-        const __m256 first = octave(lattice, u, v);
-        const __m256 second = octave(lattice, _mm256_add_ps(_mm256_mul_ps(u, scale2), offset_x),
-                                     _mm256_add_ps(_mm256_mul_ps(v, scale2), offset_y));
-        const __m256 noise = _mm256_add_ps(_mm256_mul_ps(w1, first), _mm256_mul_ps(w2, second));
-        const __m256 relative = _mm256_add_ps(ones, _mm256_mul_ps(contrast2, _mm256_sub_ps(noise, half)));
-        _mm256_storeu_ps(out + i, clamp(_mm256_mul_ps(albedo, relative), zero, ones));
+    for (; i + 8 <= row.n; i += 8) {
+        // Neighbouring hits mostly share a triangle: then a broadcast replaces the gather.
+        const __m256i t = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(row.triangle + i));
+        const __m256 material =
+            _mm256_movemask_epi8(_mm256_cmpeq_epi32(t, _mm256_set1_epi32(int(row.triangle[i])))) == -1
+                ? _mm256_set1_ps(row.triangle_albedo[row.triangle[i]])
+                : _mm256_i32gather_ps(row.triangle_albedo, t, 4);
+        const __m256 textured = _mm256_cmp_ps(material, textured_albedo, _CMP_EQ_OQ);
+        if (_mm256_movemask_ps(textured) == 0) {
+            _mm256_storeu_ps(out + i, material);
+            continue;
+        }
+        const __m256 x = _mm256_loadu_ps(row.x + i), y = _mm256_loadu_ps(row.y + i), z = _mm256_loadu_ps(row.z + i);
+        const __m256 texture = support_texture(*row.texture, affine_row(row.world_from_camera, 0, x, y, z),
+                                               affine_row(row.world_from_camera, 1, x, y, z));
+        _mm256_storeu_ps(out + i, _mm256_blendv_ps(material, texture, textured));
     }
-    support_albedo_scalar(texture, x + i, y + i, n - i, out + i);
+    albedo_scalar(row, i, out);
 }
 
 void pattern(const Projector& projector, const float* x, const float* y, const float* z, size_t n, float* out) {
@@ -507,42 +541,41 @@ void sensor_response(const float* radiance, uint64_t first_index, size_t n, cons
 
 void ray_hits_row(const RowRays& rays, const int* column, const uint32_t* triangle, size_t n, const RowPoints& out,
                   ShadeIsa isa) {
-    if (isa == ShadeIsa::kAvx2) avx2::ray_hits(rays, column, triangle, n, out);
+    if (isa != ShadeIsa::kScalar) avx2::ray_hits(rays, column, triangle, n, out);
     else ray_hits_scalar(rays, column, triangle, 0, n, out);
 }
 
-void support_albedo_row(const SupportTexture& texture, const float* x, const float* y, size_t n, float* out,
-                        ShadeIsa isa) {
-    if (isa == ShadeIsa::kAvx2) avx2::support_albedo(texture, x, y, n, out);
-    else support_albedo_scalar(texture, x, y, n, out);
+void albedo_row(const AlbedoRow& row, float* out, ShadeIsa isa) {
+    if (isa != ShadeIsa::kScalar) avx2::albedo(row, out);
+    else albedo_scalar(row, 0, out);
 }
 
 void pattern_row(const Projector& projector, const float* x, const float* y, const float* z, size_t n, float* out,
                  ShadeIsa isa) {
-    if (isa == ShadeIsa::kAvx2) avx2::pattern(projector, x, y, z, n, out);
+    if (isa != ShadeIsa::kScalar) avx2::pattern(projector, x, y, z, n, out);
     else pattern_scalar(projector, x, y, z, n, out);
 }
 
 void diffuse_radiance_row(const SurfaceRow& row, const Projector& projector, const RenderSettings& settings,
                           float* out, ShadeIsa isa) {
-    if (isa == ShadeIsa::kAvx2) avx2::diffuse_radiance(row, projector, settings, out);
+    if (isa != ShadeIsa::kScalar) avx2::diffuse_radiance(row, projector, settings, out);
     else diffuse_radiance_scalar(row, 0, projector, settings, out);
 }
 
 void specular_row(const HighlightRow& row, const Projector& projector, float* out, ShadeIsa isa) {
-    if (isa == ShadeIsa::kAvx2) avx2::specular(row, projector, out);
+    if (isa != ShadeIsa::kScalar) avx2::specular(row, projector, out);
     else specular_scalar(row, 0, projector, out);
 }
 
 void clear_texels_row(const RasterView& view, const uint32_t* map, const double* x, const double* y, const double* z,
                       const uint32_t* own, size_t n, uint8_t* clear, ShadeIsa isa) {
-    if (isa == ShadeIsa::kAvx2) avx2::clear_texels(view, map, x, y, z, own, n, clear);
+    if (isa != ShadeIsa::kScalar) avx2::clear_texels(view, map, x, y, z, own, n, clear);
     else clear_texels_scalar(view, map, x, y, z, own, 0, n, clear);
 }
 
 void sensor_response_row(const float* radiance, uint64_t first_index, size_t n, const RenderSettings& settings,
                          uint8_t* out, ShadeIsa isa) {
-    if (isa == ShadeIsa::kAvx2) avx2::sensor_response(radiance, first_index, n, settings, out);
+    if (isa != ShadeIsa::kScalar) avx2::sensor_response(radiance, first_index, n, settings, out);
     else sensor_response_scalar(radiance, first_index, n, settings, out);
 }
 

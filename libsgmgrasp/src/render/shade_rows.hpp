@@ -3,9 +3,10 @@
 // case, the diffuse radiance, the highlight and the sensor's response. Each exists as a plain
 // loop over the scalar arithmetic (Eigen's, SupportTexture::at, Projector::pattern_at,
 // texel_of, diffuse_radiance, specular_highlight, sensor_response) and in AVX2, four or
-// eight pixels a step (with gathers). The AVX2 code performs the same IEEE operations in the same
-// order (no fused multiply-add: the library builds with -ffp-contract=off), so both give
-// bit-identical results (tested) and the images do not depend on the CPU; only speed does.
+// eight pixels a step (with gathers); the rows where 16 lanes pay also in AVX-512. The vector
+// code performs the same IEEE operations in the same order (no fused multiply-add: the
+// library builds with -ffp-contract=off), so all give bit-identical results (tested) and the
+// images do not depend on the CPU; only speed does.
 #pragma once
 
 #include <cstddef>
@@ -46,9 +47,24 @@ struct RowPoints {
 void ray_hits_row(const RowRays& rays, const int* column, const uint32_t* triangle, size_t n, const RowPoints& out,
                   ShadeIsa isa);
 
-// out[i] = texture.at(x[i], y[i]) for i < n (world coordinates in metres).
-void support_albedo_row(const SupportTexture& texture, const float* x, const float* y, size_t n, float* out,
-                        ShadeIsa isa);
+// A triangle's entry in the albedo table of albedo_row where its material takes the
+// support's texture instead of a constant albedo (those are in [0, 1]).
+constexpr float kTexturedAlbedo = -1.0f;
+
+// n hits of one row (left camera frame) and what gives their albedo: per triangle its
+// material's albedo, or kTexturedAlbedo for the support's texture at the point's world x, y.
+struct AlbedoRow {
+    const float *x, *y, *z;
+    const uint32_t* triangle;
+    size_t n;
+    const float* triangle_albedo;       // per triangle
+    const SupportTexture* texture;      // for the textured ones
+    Eigen::Affine3f world_from_camera;  // the texture's frame
+};
+
+// out[i] = triangle_albedo[triangle[i]], or where that is kTexturedAlbedo,
+// texture.at(w.x, w.y) with w = world_from_camera * (x[i], y[i], z[i]) as Eigen computes it.
+void albedo_row(const AlbedoRow& row, float* out, ShadeIsa isa);
 
 // out[i] = projector.pattern_at((x[i], y[i], z[i])) for i < n (left camera frame).
 void pattern_row(const Projector& projector, const float* x, const float* y, const float* z, size_t n, float* out,

@@ -1,6 +1,7 @@
 #include "render/stereo_render.hpp"
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <limits>
 #include <memory>
@@ -126,6 +127,51 @@ private:
 
 }  // namespace
 
+// One row's pixels that see a triangle, gathered so that each shading step below runs as a
+// short loop over them: the divisions and lookups of neighbouring pixels then overlap, which
+// one long per-pixel body with its branches did not allow. A shading worker's scratch, kept
+// in RenderBuffers between renders.
+struct ShadeScratch {
+    void resize(int width) {
+        const size_t w = size_t(width);
+        if (x.size() == w) return;
+        x.resize(w);
+        triangle.resize(w);
+        for (auto* v : {&point_xd, &point_yd, &point_zd, &normal_xd, &normal_yd, &normal_zd}) v->resize(w);
+        for (auto* v : {&point_x, &point_y, &point_z, &normal_x, &normal_y, &normal_z, &depth, &pattern,
+                        &second_cosine, &albedo, &radiance})
+            v->resize(w);
+        for (auto* v : {&faces_projector, &clear}) v->resize(w);
+        for (auto* v : {&shiny_x, &shiny_y, &shiny_z, &shiny_nx, &shiny_ny, &shiny_nz, &shiny_pattern,
+                        &shiny_specular, &shiny_exponent, &highlight})
+            v->resize(w);
+        shiny_ray_x.resize(w);
+        shiny_hit.resize(w);
+    }
+    std::vector<int> x;
+    std::vector<uint32_t> triangle;
+    // The point and its unit normal facing the camera, in double for the shadow tests...
+    std::vector<double> point_xd, point_yd, point_zd, normal_xd, normal_yd, normal_zd;
+    // ... and in float for the shading; the depth.
+    std::vector<float> point_x, point_y, point_z, normal_x, normal_y, normal_z, depth;
+    std::vector<float> pattern, second_cosine, albedo, radiance;
+    // The lit hits on specular materials (HighlightRow) and their highlights.
+    std::vector<float> shiny_x, shiny_y, shiny_z, shiny_nx, shiny_ny, shiny_nz, shiny_pattern, shiny_specular,
+        shiny_exponent, highlight;
+    std::vector<double> shiny_ray_x;
+    std::vector<size_t> shiny_hit;
+    std::vector<uint8_t> faces_projector;  // the point's normal faces the projector
+    std::vector<uint8_t> clear;  // a light's shadow map shows the hit clear (ShadowMap::clear_row)
+
+    Vec3d point(size_t i) const { return Vec3d(point_xd[i], point_yd[i], point_zd[i]); }
+    Vec3d normal(size_t i) const { return Vec3d(normal_xd[i], normal_yd[i], normal_zd[i]); }
+    RowPoints points() {
+        return {point_xd.data(), point_yd.data(), point_zd.data(), normal_xd.data(), normal_yd.data(),
+                normal_zd.data(), point_x.data(), point_y.data(), point_z.data(), normal_x.data(),
+                normal_y.data(), normal_z.data(), depth.data(), faces_projector.data()};
+    }
+};
+
 // The render of one view (StereoRender, render_stereo).
 class StereoRenderer {
 public:
@@ -145,13 +191,16 @@ public:
         }
         unit_normals_.resize(triangles_.size());
         instances_.resize(triangles_.size());
-        surfaces_.resize(triangles_.size());
+        triangle_albedo_.resize(triangles_.size());
+        highlight_.resize(triangles_.size());
         for (auto& numerators : plane_numerators_) numerators.resize(triangles_.size());
         for (size_t t = 0; t < triangles_.size(); ++t) {
             const unsigned g = triangles_.geometry[t];
+            const Material& material = materials_.by_geometry[g];
             instances_[t] = uint8_t(scene_.instance_of(g));
-            surfaces_[t] = {materials_.by_geometry[g].albedo, bool(materials_.textured_support[g]),
-                            materials_.by_geometry[g].specular > kMinSpecular};
+            triangle_albedo_[t] = materials_.textured_support[g] ? kTexturedAlbedo : material.albedo;
+            highlight_[t] = material.specular > kMinSpecular;
+            any_highlight_ = any_highlight_ || highlight_[t];
             const Vec3d& n = triangles_.normal[t];
             unit_normals_[t] = n / n.norm();  // the rasteriser drew no degenerate triangle
             const double plane_offset = unit_normals_[t].dot(triangles_.a[t]);
@@ -256,53 +305,6 @@ private:
                                                       s_.shade_isa, buffers_.second_map);
     }
 
-    // One row's pixels that see a triangle, gathered so that each shading step below runs as
-    // a short loop over them: the divisions and lookups of neighbouring pixels then overlap,
-    // which one long per-pixel body with its branches did not allow.
-    struct RowSurfaces {
-        explicit RowSurfaces(int width) {
-            const size_t w = size_t(width);
-            x.resize(w);
-            triangle.resize(w);
-            for (auto* v : {&point_xd, &point_yd, &point_zd, &normal_xd, &normal_yd, &normal_zd}) v->resize(w);
-            for (auto* v : {&point_x, &point_y, &point_z, &normal_x, &normal_y, &normal_z, &depth, &pattern,
-                            &second_cosine, &albedo, &radiance, &texture_x, &texture_y, &texture_albedo})
-                v->resize(w);
-            for (auto* v : {&faces_projector, &clear}) v->resize(w);
-            texture_hit.resize(w);
-            for (auto* v : {&shiny_x, &shiny_y, &shiny_z, &shiny_nx, &shiny_ny, &shiny_nz, &shiny_pattern,
-                            &shiny_specular, &shiny_exponent, &highlight})
-                v->resize(w);
-            shiny_ray_x.resize(w);
-            shiny_hit.resize(w);
-        }
-        std::vector<int> x;
-        std::vector<uint32_t> triangle;
-        // The point and its unit normal facing the camera, in double for the shadow tests...
-        std::vector<double> point_xd, point_yd, point_zd, normal_xd, normal_yd, normal_zd;
-        // ... and in float for the shading; the depth.
-        std::vector<float> point_x, point_y, point_z, normal_x, normal_y, normal_z, depth;
-        std::vector<float> pattern, second_cosine, albedo, radiance;
-        // The hits on the textured support: their world x, y and texture albedo.
-        std::vector<float> texture_x, texture_y, texture_albedo;
-        std::vector<size_t> texture_hit;
-        // The lit hits on specular materials (HighlightRow) and their highlights.
-        std::vector<float> shiny_x, shiny_y, shiny_z, shiny_nx, shiny_ny, shiny_nz, shiny_pattern, shiny_specular,
-            shiny_exponent, highlight;
-        std::vector<double> shiny_ray_x;
-        std::vector<size_t> shiny_hit;
-        std::vector<uint8_t> faces_projector;  // the point's normal faces the projector
-        std::vector<uint8_t> clear;  // a light's shadow map shows the hit clear (ShadowMap::clear_row)
-
-        Vec3d point(size_t i) const { return Vec3d(point_xd[i], point_yd[i], point_zd[i]); }
-        Vec3d normal(size_t i) const { return Vec3d(normal_xd[i], normal_yd[i], normal_zd[i]); }
-        RowPoints points() {
-            return {point_xd.data(), point_yd.data(), point_zd.data(), normal_xd.data(), normal_yd.data(),
-                    normal_zd.data(), point_x.data(), point_y.data(), point_z.data(), normal_x.data(),
-                    normal_y.data(), normal_z.data(), depth.data(), faces_projector.data()};
-        }
-    };
-
     // Adds the radiance of every sample of one rasterised pass of camera c to `radiance`
     // (where given), and writes the left camera's depth and mask (with `out`). The first
     // pass into the zeroed buffer stores instead of adding (0 + r is r for these
@@ -317,117 +319,114 @@ private:
         for (int x = 0; x < K.width; ++x) ray_x[size_t(x)] = view.direction(double(x) + ox, 0.0).x();
         RowRays rays{view.origin, ray_x.data(), 0.0, unit_normals_.data(), plane_numerators_[c].data(),
                      projector_.position().cast<double>()};
+        // Each worker takes the next band when it is free and shades it in its own scratch. A
+        // band's pixels depend on nothing but the band, so which worker shades it changes no bit.
         const int bands = (K.height + kBandRows - 1) / kBandRows;
-        parallel_for(bands, s_.threads, [&](int band) {
-            RowSurfaces row(K.width);
+        const int workers = std::max(1, std::min(s_.threads, bands));
+        while (buffers_.shade_scratch.size() < size_t(workers))
+            buffers_.shade_scratch.push_back(std::make_unique<ShadeScratch>());
+        std::atomic<int> next_band{0};
+        parallel_for(workers, workers, [&](int worker) {
+            ShadeScratch& row = *buffers_.shade_scratch[size_t(worker)];
+            row.resize(K.width);
             RowRays row_rays = rays;
-            const int y_end = std::min(K.height, (band + 1) * kBandRows);
-            for (int y = band * kBandRows; y < y_end; ++y) {
-                row_rays.ray_y = view.direction(0.0, double(y) + oy).y();
-                const size_t row_start = size_t(y) * size_t(K.width);
-                // The pixels whose ray hits a triangle (nothing hit: black, depth 0, mask 0),
-                // and where each ray meets its triangle.
-                size_t hits = 0;
-                for (int x = 0; x < K.width; ++x) {
-                    const uint32_t t = vis.triangle[row_start + size_t(x)];
-                    row.x[hits] = x;  // hits <= x: inside the row, overwritten unless t is a hit
-                    row.triangle[hits] = t;
-                    hits += t != kNoTriangle;
-                }
-                ray_hits_row(row_rays, row.x.data(), row.triangle.data(), hits, row.points(), s_.shade_isa);
-                if (out) {
-                    float* depth = out->depth_gt.data() + row_start;
-                    uint8_t* mask = out->mask.data() + row_start;
+            for (int band = next_band++; band < bands; band = next_band++) {
+                const int y_end = std::min(K.height, (band + 1) * kBandRows);
+                for (int y = band * kBandRows; y < y_end; ++y) {
+                    row_rays.ray_y = view.direction(0.0, double(y) + oy).y();
+                    const size_t row_start = size_t(y) * size_t(K.width);
+                    // The pixels whose ray hits a triangle (nothing hit: black, depth 0, mask 0),
+                    // and where each ray meets its triangle.
+                    size_t hits = 0;
+                    for (int x = 0; x < K.width; ++x) {
+                        const uint32_t t = vis.triangle[row_start + size_t(x)];
+                        row.x[hits] = x;  // hits <= x: inside the row, overwritten unless t is a hit
+                        row.triangle[hits] = t;
+                        hits += t != kNoTriangle;
+                    }
+                    ray_hits_row(row_rays, row.x.data(), row.triangle.data(), hits, row.points(), s_.shade_isa);
+                    if (out) {
+                        float* depth = out->depth_gt.data() + row_start;
+                        uint8_t* mask = out->mask.data() + row_start;
+                        const int* x = row.x.data();
+                        const uint32_t* triangle = row.triangle.data();
+                        const uint8_t* instances = instances_.data();
+                        for (size_t i = 0; i < hits; ++i) {
+                            depth[x[i]] = row.depth[i];
+                            mask[x[i]] = instances[triangle[i]];
+                        }
+                    }
+                    if (!radiance) continue;
+                    // The projector's pattern at each point, then where the point faces away from
+                    // the projector or lies in the shadow of something nearer to it.
+                    pattern_row(projector_, row.point_x.data(), row.point_y.data(), row.point_z.data(), hits,
+                                row.pattern.data(), s_.shade_isa);
+                    if (projector_map_)
+                        projector_map_->clear_row(row.point_xd.data(), row.point_yd.data(), row.point_zd.data(),
+                                                  row.triangle.data(), hits, row.clear.data(), s_.shade_isa);
+                    for (size_t i = 0; i < hits; ++i)
+                        if (row.pattern[i] > 0 && (!row.faces_projector[i] || !projector_map_ ||
+                                                   !(row.clear[i] ||
+                                                     projector_map_->lit(row.point(i), row.normal(i), row.triangle[i]))))
+                            row.pattern[i] = 0.0f;
+                    // The room light's cosine where it reaches the point.
+                    std::fill_n(row.second_cosine.begin(), hits, 0.0f);
+                    if (s_.second_light) {
+                        if (second_map_)
+                            second_map_->clear_row(row.point_xd.data(), row.point_yd.data(), row.point_zd.data(),
+                                                   row.triangle.data(), hits, row.clear.data(), s_.shade_isa);
+                        for (size_t i = 0; i < hits; ++i) {
+                            const Vec3d p = row.point(i), n = row.normal(i);
+                            const Vec3d to_light = s_.second_light_position - p;
+                            const double cosine = n.dot(to_light) / to_light.norm();
+                            if (cosine > 0 && second_map_ && (row.clear[i] || second_map_->lit(p, n, row.triangle[i])))
+                                row.second_cosine[i] = float(cosine);
+                        }
+                    }
+                    // The albedo: the material's, or the support's texture at the point's world x, y.
+                    const AlbedoRow albedos{row.point_x.data(), row.point_y.data(), row.point_z.data(), row.triangle.data(),
+                                            hits, triangle_albedo_.data(), &materials_.support,
+                                            materials_.world_from_camera};
+                    albedo_row(albedos, row.albedo.data(), s_.shade_isa);
+                    const SurfaceRow surfaces{row.point_x.data(), row.point_y.data(), row.point_z.data(),
+                                              row.normal_x.data(), row.normal_y.data(), row.normal_z.data(),
+                                              row.pattern.data(), row.second_cosine.data(), row.albedo.data(), hits};
+                    diffuse_radiance_row(surfaces, projector_, s_, row.radiance.data(), s_.shade_isa);
+                    // Only specular materials have a highlight, and only where the dots reach.
+                    size_t shiny = 0;
+                    for (size_t i = 0; i < hits && any_highlight_; ++i) {
+                        if (!highlight_[row.triangle[i]] || !(row.pattern[i] > 0)) continue;
+                        const Material& m = materials_.by_geometry[triangles_.geometry[row.triangle[i]]];
+                        row.shiny_x[shiny] = row.point_x[i];
+                        row.shiny_y[shiny] = row.point_y[i];
+                        row.shiny_z[shiny] = row.point_z[i];
+                        row.shiny_nx[shiny] = row.normal_x[i];
+                        row.shiny_ny[shiny] = row.normal_y[i];
+                        row.shiny_nz[shiny] = row.normal_z[i];
+                        row.shiny_ray_x[shiny] = ray_x[size_t(row.x[i])];
+                        row.shiny_pattern[shiny] = row.pattern[i];
+                        row.shiny_specular[shiny] = m.specular;
+                        row.shiny_exponent[shiny] = m.specular_exponent;
+                        row.shiny_hit[shiny++] = i;
+                    }
+                    if (shiny) {
+                        const HighlightRow highlights{row.shiny_x.data(),       row.shiny_y.data(),
+                                                      row.shiny_z.data(),       row.shiny_nx.data(),
+                                                      row.shiny_ny.data(),      row.shiny_nz.data(),
+                                                      row.shiny_ray_x.data(),   row_rays.ray_y,
+                                                      row.shiny_pattern.data(), row.shiny_specular.data(),
+                                                      row.shiny_exponent.data(), shiny};
+                        specular_row(highlights, projector_, row.highlight.data(), s_.shade_isa);
+                        for (size_t k = 0; k < shiny; ++k) row.radiance[row.shiny_hit[k]] += row.highlight[k];
+                    }
+                    float* pixels = radiance + row_start;
                     const int* x = row.x.data();
-                    const uint32_t* triangle = row.triangle.data();
-                    const uint8_t* instances = instances_.data();
-                    for (size_t i = 0; i < hits; ++i) {
-                        depth[x[i]] = row.depth[i];
-                        mask[x[i]] = instances[triangle[i]];
-                    }
+                    const float* hit_radiance = row.radiance.data();
+                    if (first_pass)
+                        for (size_t i = 0; i < hits; ++i) pixels[x[i]] = hit_radiance[i];
+                    else
+                        for (size_t i = 0; i < hits; ++i) pixels[x[i]] += hit_radiance[i];
                 }
-                if (!radiance) continue;
-                // The projector's pattern at each point, then where the point faces away from
-                // the projector or lies in the shadow of something nearer to it.
-                pattern_row(projector_, row.point_x.data(), row.point_y.data(), row.point_z.data(), hits,
-                            row.pattern.data(), s_.shade_isa);
-                if (projector_map_)
-                    projector_map_->clear_row(row.point_xd.data(), row.point_yd.data(), row.point_zd.data(),
-                                              row.triangle.data(), hits, row.clear.data(), s_.shade_isa);
-                for (size_t i = 0; i < hits; ++i)
-                    if (row.pattern[i] > 0 && (!row.faces_projector[i] || !projector_map_ ||
-                                               !(row.clear[i] ||
-                                                 projector_map_->lit(row.point(i), row.normal(i), row.triangle[i]))))
-                        row.pattern[i] = 0.0f;
-                // The room light's cosine where it reaches the point.
-                std::fill_n(row.second_cosine.begin(), hits, 0.0f);
-                if (s_.second_light) {
-                    if (second_map_)
-                        second_map_->clear_row(row.point_xd.data(), row.point_yd.data(), row.point_zd.data(),
-                                               row.triangle.data(), hits, row.clear.data(), s_.shade_isa);
-                    for (size_t i = 0; i < hits; ++i) {
-                        const Vec3d p = row.point(i), n = row.normal(i);
-                        const Vec3d to_light = s_.second_light_position - p;
-                        const double cosine = n.dot(to_light) / to_light.norm();
-                        if (cosine > 0 && second_map_ && (row.clear[i] || second_map_->lit(p, n, row.triangle[i])))
-                            row.second_cosine[i] = float(cosine);
-                    }
-                }
-                // The albedo: the material's, or the support's texture at the point's world x, y.
-                size_t textured = 0;
-                for (size_t i = 0; i < hits; ++i) {
-                    const TriangleSurface& surface = surfaces_[row.triangle[i]];
-                    if (!surface.textured) {
-                        row.albedo[i] = surface.albedo;
-                        continue;
-                    }
-                    const Vec3f w = materials_.world_from_camera * Vec3f(row.point_x[i], row.point_y[i], row.point_z[i]);
-                    row.texture_x[textured] = w.x();
-                    row.texture_y[textured] = w.y();
-                    row.texture_hit[textured++] = i;
-                }
-                if (textured)
-                    support_albedo_row(materials_.support, row.texture_x.data(), row.texture_y.data(), textured,
-                                       row.texture_albedo.data(), s_.shade_isa);
-                for (size_t k = 0; k < textured; ++k) row.albedo[row.texture_hit[k]] = row.texture_albedo[k];
-                const SurfaceRow surfaces{row.point_x.data(), row.point_y.data(), row.point_z.data(),
-                                          row.normal_x.data(), row.normal_y.data(), row.normal_z.data(),
-                                          row.pattern.data(), row.second_cosine.data(), row.albedo.data(), hits};
-                diffuse_radiance_row(surfaces, projector_, s_, row.radiance.data(), s_.shade_isa);
-                // Only specular materials have a highlight, and only where the dots reach.
-                size_t shiny = 0;
-                for (size_t i = 0; i < hits; ++i) {
-                    if (!surfaces_[row.triangle[i]].highlight || !(row.pattern[i] > 0)) continue;
-                    const Material& m = materials_.by_geometry[triangles_.geometry[row.triangle[i]]];
-                    row.shiny_x[shiny] = row.point_x[i];
-                    row.shiny_y[shiny] = row.point_y[i];
-                    row.shiny_z[shiny] = row.point_z[i];
-                    row.shiny_nx[shiny] = row.normal_x[i];
-                    row.shiny_ny[shiny] = row.normal_y[i];
-                    row.shiny_nz[shiny] = row.normal_z[i];
-                    row.shiny_ray_x[shiny] = ray_x[size_t(row.x[i])];
-                    row.shiny_pattern[shiny] = row.pattern[i];
-                    row.shiny_specular[shiny] = m.specular;
-                    row.shiny_exponent[shiny] = m.specular_exponent;
-                    row.shiny_hit[shiny++] = i;
-                }
-                if (shiny) {
-                    const HighlightRow highlights{row.shiny_x.data(),       row.shiny_y.data(),
-                                                  row.shiny_z.data(),       row.shiny_nx.data(),
-                                                  row.shiny_ny.data(),      row.shiny_nz.data(),
-                                                  row.shiny_ray_x.data(),   row_rays.ray_y,
-                                                  row.shiny_pattern.data(), row.shiny_specular.data(),
-                                                  row.shiny_exponent.data(), shiny};
-                    specular_row(highlights, projector_, row.highlight.data(), s_.shade_isa);
-                    for (size_t k = 0; k < shiny; ++k) row.radiance[row.shiny_hit[k]] += row.highlight[k];
-                }
-                float* pixels = radiance + row_start;
-                const int* x = row.x.data();
-                const float* hit_radiance = row.radiance.data();
-                if (first_pass)
-                    for (size_t i = 0; i < hits; ++i) pixels[x[i]] = hit_radiance[i];
-                else
-                    for (size_t i = 0; i < hits; ++i) pixels[x[i]] += hit_radiance[i];
             }
         });
     }
@@ -439,18 +438,20 @@ private:
     SceneTriangles triangles_;
     std::vector<Vec3d> unit_normals_;             // per triangle
     std::vector<uint8_t> instances_;              // per triangle: its object's mask label
-    // What the shading needs of each triangle's material, looked up once per triangle.
-    struct TriangleSurface {
-        float albedo;    // the material's (unless textured)
-        bool textured;   // it takes the support's texture instead
-        bool highlight;  // its material is specular (above kMinSpecular)
-    };
-    std::vector<TriangleSurface> surfaces_;
+    // What the shading needs of each triangle's material, looked up once per triangle: its
+    // albedo (kTexturedAlbedo: the support's texture), whether it is specular (above
+    // kMinSpecular), and whether any is.
+    std::vector<float> triangle_albedo_;
+    std::vector<uint8_t> highlight_;
+    bool any_highlight_ = false;
     std::vector<double> plane_numerators_[2];     // per camera and triangle: n.a - n.origin, a a vertex
     RasterView views_[2];
     RenderBuffers& buffers_;
     std::unique_ptr<ShadowMap> projector_map_, second_map_;
 };
+
+RenderBuffers::RenderBuffers() = default;
+RenderBuffers::~RenderBuffers() = default;
 
 void render_stereo(const EmbreeScene& scene, const SurfaceMaterials& materials, const Projector& projector,
                    const RenderSettings& settings, RenderBuffers& buffers, StereoImages& out) {

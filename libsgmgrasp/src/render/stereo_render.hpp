@@ -34,9 +34,14 @@ struct StereoImages {
 // it to every render: allocated afresh each time, these few megabytes went back to the
 // kernel on every free and came back as page faults on every sample. Their contents
 // between renders mean nothing; every render overwrites what it reads.
+struct ShadeScratch;  // a shading worker's rows (stereo_render.cpp)
+
 struct RenderBuffers {
+    RenderBuffers();
+    ~RenderBuffers();
     VisibilityBuffer centre[2], supersample, projector_map, second_map;
     std::vector<float> radiance[2];
+    std::vector<std::unique_ptr<ShadeScratch>> shade_scratch;  // one per shading worker
 };
 
 void render_stereo(const EmbreeScene& scene, const SurfaceMaterials& materials, const Projector& projector,

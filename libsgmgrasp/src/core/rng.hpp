@@ -8,11 +8,14 @@
 
 namespace sgg::detail {
 
-// SplitMix64 finaliser: a bijective 64-bit mix with full avalanche.
+// SplitMix64 finaliser: a bijective 64-bit mix with full avalanche. (The render's vector rows,
+// shade_rows.cpp, repeat its steps with these constants.)
+constexpr uint64_t kMix64Increment = 0x9E3779B97F4A7C15ull;
+constexpr uint64_t kMix64Multiplier1 = 0xBF58476D1CE4E5B9ull, kMix64Multiplier2 = 0x94D049BB133111EBull;
 inline uint64_t mix64(uint64_t x) {
-    x += 0x9E3779B97F4A7C15ull;
-    x = (x ^ (x >> 30)) * 0xBF58476D1CE4E5B9ull;
-    x = (x ^ (x >> 27)) * 0x94D049BB133111EBull;
+    x += kMix64Increment;
+    x = (x ^ (x >> 30)) * kMix64Multiplier1;
+    x = (x ^ (x >> 27)) * kMix64Multiplier2;
     return x ^ (x >> 31);
 }
 
@@ -45,7 +48,7 @@ public:
     explicit Rng(uint64_t seed) {
         uint64_t s = seed;
         for (auto& word : state_) {
-            s += 0x9E3779B97F4A7C15ull;
+            s += kMix64Increment;
             word = mix64(s);
         }
     }

@@ -478,10 +478,10 @@ inline __m256i mul64(__m256i a, __m256i b_low, __m256i b_high) {
 
 // mix64 (rng.hpp) in four lanes.
 inline __m256i mix64(__m256i x) {
-    constexpr uint64_t kC1 = 0xBF58476D1CE4E5B9ull, kC2 = 0x94D049BB133111EBull;
+    constexpr uint64_t kC1 = kMix64Multiplier1, kC2 = kMix64Multiplier2;
     const __m256i c1_low = _mm256_set1_epi64x(int64_t(kC1 & 0xFFFFFFFFu)), c1_high = _mm256_set1_epi64x(int64_t(kC1 >> 32));
     const __m256i c2_low = _mm256_set1_epi64x(int64_t(kC2 & 0xFFFFFFFFu)), c2_high = _mm256_set1_epi64x(int64_t(kC2 >> 32));
-    x = _mm256_add_epi64(x, _mm256_set1_epi64x(int64_t(0x9E3779B97F4A7C15ull)));
+    x = _mm256_add_epi64(x, _mm256_set1_epi64x(int64_t(kMix64Increment)));
     x = mul64(_mm256_xor_si256(x, _mm256_srli_epi64(x, 30)), c1_low, c1_high);
     x = mul64(_mm256_xor_si256(x, _mm256_srli_epi64(x, 27)), c2_low, c2_high);
     return _mm256_xor_si256(x, _mm256_srli_epi64(x, 31));
@@ -539,6 +539,74 @@ void sensor_response(const float* radiance, uint64_t first_index, size_t n, cons
 }  // namespace avx2
 #pragma GCC pop_options
 
+// The AVX-512 rows (F, DQ, BW, VL), where 16 lanes pay: the same steps as their AVX2 forms.
+#pragma GCC push_options
+#pragma GCC target("avx2,avx512f,avx512dq,avx512bw,avx512vl")
+// GCC 12's AVX-512 shift intrinsics start from _mm512_undefined_*() and trip a false
+// -Wmaybe-uninitialized (as in stereo/sgm_isa_avx512.cpp).
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+namespace avx512 {
+namespace {
+
+// mix64 (rng.hpp) in eight lanes: AVX-512DQ multiplies 64-bit lanes in one instruction.
+inline __m512i mix64(__m512i x) {
+    x = _mm512_add_epi64(x, _mm512_set1_epi64(int64_t(kMix64Increment)));
+    x = _mm512_mullo_epi64(_mm512_xor_si512(x, _mm512_srli_epi64(x, 30)), _mm512_set1_epi64(int64_t(kMix64Multiplier1)));
+    x = _mm512_mullo_epi64(_mm512_xor_si512(x, _mm512_srli_epi64(x, 27)), _mm512_set1_epi64(int64_t(kMix64Multiplier2)));
+    return _mm512_xor_si512(x, _mm512_srli_epi64(x, 31));
+}
+
+// hash_normal's sums of the four 16-bit fields of mix64(seed ^ mix64(index)), eight indices,
+// as 32-bit integers.
+inline __m256i hash_sums(__m512i seed, __m512i index) {
+    const __m512i h = mix64(_mm512_xor_si512(seed, mix64(index)));
+    const __m512i fields = _mm512_set1_epi64(0x0000FFFF0000FFFFll);
+    const __m512i pairs = _mm512_add_epi64(_mm512_and_si512(h, fields), _mm512_and_si512(_mm512_srli_epi64(h, 16), fields));
+    return _mm512_cvtepi64_epi32(_mm512_add_epi64(pairs, _mm512_srli_epi64(pairs, 32)));  // the low 32 bits: the sum
+}
+
+// hash_normal(seed, index + 2 k) for the sixteen lanes k.
+inline __m512 hash_normals(__m512i seed, uint64_t index) {
+    const __m512i first = _mm512_add_epi64(_mm512_set1_epi64(int64_t(index)), _mm512_setr_epi64(0, 2, 4, 6, 8, 10, 12, 14));
+    const __m512i second = _mm512_add_epi64(first, _mm512_set1_epi64(16));
+    const __m512i sums = _mm512_inserti64x4(_mm512_castsi256_si512(hash_sums(seed, first)), hash_sums(seed, second), 1);
+    return _mm512_mul_ps(_mm512_sub_ps(_mm512_cvtepi32_ps(sums), _mm512_set1_ps(kHashNormalMean)),
+                         _mm512_set1_ps(kHashNormalScale));
+}
+
+void sensor_response(const float* radiance, uint64_t first_index, size_t n, const RenderSettings& settings,
+                     uint8_t* out) {
+    const __m512 exposure = _mm512_set1_ps(float(settings.exposure) * 255.0f);
+    const __m512 shot = _mm512_set1_ps(float(settings.shot_noise)), gain = _mm512_set1_ps(float(settings.gain));
+    const __m512 read = _mm512_set1_ps(float(settings.read_noise));
+    const __m512 zero = _mm512_setzero_ps(), half = _mm512_set1_ps(0.5f), full = _mm512_set1_ps(255.0f);
+    const __m512i seed = _mm512_set1_epi64(int64_t(settings.noise_seed));
+    size_t i = 0;
+    for (; i + 16 <= n; i += 16) {
+        const uint64_t index = 2 * (first_index + i);  // shot noise at 2 j, read noise at 2 j + 1
+        const __m512 signal = _mm512_mul_ps(exposure, _mm512_loadu_ps(radiance + i));
+        __m512 dn = signal;
+        if (settings.shot_noise > 0)
+            dn = _mm512_add_ps(dn, _mm512_mul_ps(_mm512_mul_ps(shot, _mm512_sqrt_ps(_mm512_max_ps(signal, zero))),
+                                                 hash_normals(seed, index)));
+        dn = _mm512_mul_ps(dn, gain);
+        if (settings.read_noise > 0) dn = _mm512_add_ps(dn, _mm512_mul_ps(read, hash_normals(seed, index + 1)));
+        // std::clamp's selections, in its order: hi where hi < v, then lo where v < lo.
+        const __m512 v = _mm512_add_ps(dn, half);
+        const __m512 upper = _mm512_mask_blend_ps(_mm512_cmp_ps_mask(full, v, _CMP_LT_OQ), v, full);
+        const __m512 value = _mm512_mask_blend_ps(_mm512_cmp_ps_mask(v, zero, _CMP_LT_OQ), upper, zero);
+        // In [0, 255] (or NaN: 0x80000000, whose low byte 0 is what the AVX2 row's saturation gives).
+        _mm_storeu_si128(reinterpret_cast<__m128i*>(out + i), _mm512_cvtepi32_epi8(_mm512_cvttps_epi32(value)));
+    }
+    avx2::sensor_response(radiance + i, first_index + i, n - i, settings, out + i);
+}
+
+}  // namespace
+}  // namespace avx512
+#pragma GCC diagnostic pop
+#pragma GCC pop_options
+
 void ray_hits_row(const RowRays& rays, const int* column, const uint32_t* triangle, size_t n, const RowPoints& out,
                   ShadeIsa isa) {
     if (isa != ShadeIsa::kScalar) avx2::ray_hits(rays, column, triangle, n, out);
@@ -575,7 +643,8 @@ void clear_texels_row(const RasterView& view, const uint32_t* map, const double*
 
 void sensor_response_row(const float* radiance, uint64_t first_index, size_t n, const RenderSettings& settings,
                          uint8_t* out, ShadeIsa isa) {
-    if (isa != ShadeIsa::kScalar) avx2::sensor_response(radiance, first_index, n, settings, out);
+    if (isa == ShadeIsa::kAvx512) avx512::sensor_response(radiance, first_index, n, settings, out);
+    else if (isa == ShadeIsa::kAvx2) avx2::sensor_response(radiance, first_index, n, settings, out);
     else sensor_response_scalar(radiance, first_index, n, settings, out);
 }
 

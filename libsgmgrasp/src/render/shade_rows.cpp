@@ -125,11 +125,39 @@ inline __m256 octave(const float* lattice, __m256 px, __m256 py) {
     const __m256i jx = _mm256_and_si256(_mm256_add_epi32(ix, one), wrap);
     const __m256i jy = _mm256_and_si256(_mm256_add_epi32(iy, one), wrap);
     static_assert(SupportTexture::kLattice == 256, "the row offset is a shift by 8");
-    const __m256i row0 = _mm256_slli_epi32(iy, 8), row1 = _mm256_slli_epi32(jy, 8);
-    const __m256 v00 = _mm256_i32gather_ps(lattice, _mm256_add_epi32(row0, ix), 4);
-    const __m256 v01 = _mm256_i32gather_ps(lattice, _mm256_add_epi32(row0, jx), 4);
-    const __m256 v10 = _mm256_i32gather_ps(lattice, _mm256_add_epi32(row1, ix), 4);
-    const __m256 v11 = _mm256_i32gather_ps(lattice, _mm256_add_epi32(row1, jx), 4);
+    __m256 v00, v01, v10, v11;
+    // Neighbouring pixels mostly fall in one or two cells of the lattice: where the eight lie
+    // within 7 columns and 2 rows of the smallest (and neither wraps), three rows of 8 values
+    // loaded and permuted replace the four gathers; the values are the same.
+    __m256i x0 = _mm256_min_epi32(ix, _mm256_shuffle_epi32(ix, _MM_SHUFFLE(1, 0, 3, 2)));
+    __m256i y0 = _mm256_min_epi32(iy, _mm256_shuffle_epi32(iy, _MM_SHUFFLE(1, 0, 3, 2)));
+    x0 = _mm256_min_epi32(x0, _mm256_shuffle_epi32(x0, _MM_SHUFFLE(2, 3, 0, 1)));
+    y0 = _mm256_min_epi32(y0, _mm256_shuffle_epi32(y0, _MM_SHUFFLE(2, 3, 0, 1)));
+    x0 = _mm256_min_epi32(x0, _mm256_permute2x128_si256(x0, x0, 1));
+    y0 = _mm256_min_epi32(y0, _mm256_permute2x128_si256(y0, y0, 1));
+    const __m256i dx = _mm256_sub_epi32(ix, x0), dy = _mm256_sub_epi32(iy, y0);
+    const int first_x = _mm256_cvtsi256_si32(x0), first_y = _mm256_cvtsi256_si32(y0);
+    const bool window = first_x <= SupportTexture::kLattice - 8 && first_y <= SupportTexture::kLattice - 3 &&
+                        _mm256_testz_si256(_mm256_or_si256(_mm256_cmpgt_epi32(dx, _mm256_set1_epi32(6)),
+                                                           _mm256_cmpgt_epi32(dy, one)),
+                                           _mm256_set1_epi32(-1));
+    if (window) {
+        const float* at = lattice + size_t(first_y) * SupportTexture::kLattice + size_t(first_x);
+        const __m256 r0 = _mm256_loadu_ps(at), r1 = _mm256_loadu_ps(at + SupportTexture::kLattice),
+                     r2 = _mm256_loadu_ps(at + 2 * SupportTexture::kLattice);
+        const __m256i dx1 = _mm256_add_epi32(dx, one);
+        const __m256 lower = _mm256_castsi256_ps(_mm256_cmpeq_epi32(dy, one));  // the lane's row is first_y + 1
+        v00 = _mm256_blendv_ps(_mm256_permutevar8x32_ps(r0, dx), _mm256_permutevar8x32_ps(r1, dx), lower);
+        v01 = _mm256_blendv_ps(_mm256_permutevar8x32_ps(r0, dx1), _mm256_permutevar8x32_ps(r1, dx1), lower);
+        v10 = _mm256_blendv_ps(_mm256_permutevar8x32_ps(r1, dx), _mm256_permutevar8x32_ps(r2, dx), lower);
+        v11 = _mm256_blendv_ps(_mm256_permutevar8x32_ps(r1, dx1), _mm256_permutevar8x32_ps(r2, dx1), lower);
+    } else {
+        const __m256i row0 = _mm256_slli_epi32(iy, 8), row1 = _mm256_slli_epi32(jy, 8);
+        v00 = _mm256_i32gather_ps(lattice, _mm256_add_epi32(row0, ix), 4);
+        v01 = _mm256_i32gather_ps(lattice, _mm256_add_epi32(row0, jx), 4);
+        v10 = _mm256_i32gather_ps(lattice, _mm256_add_epi32(row1, ix), 4);
+        v11 = _mm256_i32gather_ps(lattice, _mm256_add_epi32(row1, jx), 4);
+    }
     const __m256 ones = _mm256_set1_ps(1.0f);
     const __m256 tx = _mm256_sub_ps(px, fx), ty = _mm256_sub_ps(py, fy);
     const __m256 sx = _mm256_sub_ps(ones, tx), sy = _mm256_sub_ps(ones, ty);

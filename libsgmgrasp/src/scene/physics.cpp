@@ -188,12 +188,6 @@ double support_penetration(const Scene& scene) {
 
 namespace {
 
-Mesh world_mesh(const SceneObject& obj) {
-    Mesh m = *obj.mesh;
-    m.transform(Eigen::Affine3d(obj.pose_world.matrix()));
-    return m;
-}
-
 double lowest_point(const SceneObject& obj) {
     double lowest = std::numeric_limits<double>::infinity();
     for (const auto& v : obj.mesh->vertices) lowest = std::min(lowest, (obj.pose_world * v.cast<double>()).z());

@@ -59,6 +59,12 @@ Mesh make_box_mesh(const Vec3d& half, const Vec3d& centre) {
     return m;
 }
 
+Mesh world_mesh(const SceneObject& obj) {
+    Mesh m = *obj.mesh;
+    m.transform(Eigen::Affine3d(obj.pose_world.matrix()));
+    return m;
+}
+
 std::vector<Bin::Box> Bin::boxes() const {
     if (!present) return {};
     const double hx = inner_x / 2, hy = inner_y / 2, t = wall;

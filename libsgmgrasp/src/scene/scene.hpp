@@ -70,6 +70,11 @@ struct Scene {
 // Closed box mesh centred at `centre` with half extents `half`.
 Mesh make_box_mesh(const Vec3d& half, const Vec3d& centre = Vec3d::Zero());
 
+// The object's mesh moved into the world frame by its pose (world_from_object): the one
+// form in which every stage that meets the objects in the world (the drop, its support
+// gaps, the view) takes them, so that all of them see the same float vertices.
+Mesh world_mesh(const SceneObject& obj);
+
 // What build_scene draws a scene from (config.cpp fills it from sgg_config; these
 // defaults are sgg_config_init's).
 struct SceneParams {

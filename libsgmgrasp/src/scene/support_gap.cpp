@@ -32,12 +32,6 @@ double vertical_hit(const EmbreeScene& scene, const Vec3d& origin, bool up) {
                : std::numeric_limits<double>::infinity();
 }
 
-Mesh posed(const SceneObject& obj) {
-    Mesh m = *obj.mesh;
-    m.transform(Eigen::Affine3d(obj.pose_world.matrix()));
-    return m;
-}
-
 // Calls f(point) on a barycentric grid over the triangle, points at most `spacing` apart
 // along each edge (coarser for triangles longer than kMaxSubdivisions * spacing), until f
 // returns false; returns false if it did.
@@ -190,7 +184,7 @@ std::vector<double> support_gaps(const Scene& scene, const EmbreeDevice& device,
     const size_t count = scene.objects.size();
     std::vector<Mesh> world;
     world.reserve(count);
-    for (const auto& obj : scene.objects) world.push_back(posed(obj));
+    for (const auto& obj : scene.objects) world.push_back(world_mesh(obj));
     const std::vector<Mesh> bin_parts = scene.bin.parts();
     std::vector<double> gaps(count, std::numeric_limits<double>::infinity());
     for (size_t i = 0; i < count; ++i) {

@@ -160,37 +160,59 @@ void Context::generate(uint64_t seed, Sample& out) {
 
     auto view = std::make_shared<ViewScene>(device_);
     RenderSettings settings;              // read by `render` until the images are shaded
-    std::optional<StereoRender> render;   // the images' step, where they may be skipped
+    // The images in a step of their own where they may be skipped or shaded beside the
+    // annotation; else in one pass with the geometry, which saves a pass over the left view.
+    std::optional<StereoRender> render;
     {
-        StageTimer timer(out.times.render);  // the view, its scene and the stereo pair
+        StageTimer timer(out.times.render);  // the view, its scene and the stereo pair (or its geometry)
         out.world_from_camera = sample_camera_pose(viewpoint_params_, scene, derive_seed(seed, kStreamView));
         assemble_view(scene, out.world_from_camera, *view);
         out.objects = sample_objects(scene, out.world_from_camera);
         settings = view_render_settings(seed, scene, out.world_from_camera);
-        if (skip_views_without_grasps_) {
+        if (skip_views_without_grasps_ || threads_ > 1) {
             render.emplace(view->rtc, view->materials, projector_, settings, render_buffers_);
             render->geometry(out.images);
         } else {
             render_stereo(view->rtc, view->materials, projector_, settings, render_buffers_, out.images);
         }
     }
-    {
+    double images_ms = 0;
+    bool matched = false;
+    out.view_skipped = false;
+    const auto annotate_view = [&] {
         StageTimer timer(out.times.annotate);  // reads the view and the mask, not the images
         annotate(seed, *view, out);
+    };
+    const auto shade = [&] {
+        if (!render) return;  // shaded with the geometry
+        StageTimer timer(images_ms);
+        render->images(out.images);
+    };
+    if (threads_ > 1) {
+        // The annotation runs on one thread beside the images' shading and, unless a view
+        // without grasps is to be skipped (which waits for the annotation), the match; those
+        // take the annotation's thread too once it is done. Where views are skipped, the
+        // images of a skipped view are shaded for nothing: the cost of keeping both busy.
+        parallel_pair(
+            [&] {
+                shade();
+                if (skip_views_without_grasps_) return;
+                StageTimer timer(out.times.match);
+                match(out);
+                matched = true;
+            },
+            annotate_view, threads_);
+    } else {
+        annotate_view();
+        if (!(skip_views_without_grasps_ && out.grasps.empty())) shade();
     }
+    out.times.render += images_ms;
     out.view_skipped = skip_views_without_grasps_ && out.grasps.empty();
     if (out.view_skipped) {
         out.images.left.clear();
         out.images.right.clear();
-    } else if (render) {
-        double images_ms = 0;
-        {
-            StageTimer timer(images_ms);
-            render->images(out.images);
-        }
-        out.times.render += images_ms;
     }
-    {
+    if (!matched) {
         StageTimer timer(out.times.match);
         match(out);
     }

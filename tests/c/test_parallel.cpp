@@ -13,6 +13,7 @@
 #include <mutex>
 #include <set>
 #include <stdexcept>
+#include <string>
 #include <thread>
 #include <vector>
 
@@ -137,6 +138,56 @@ TEST(Parallel, NestedAndConcurrentCallsFinish) {
         });
     for (auto& t : callers) t.join();
     EXPECT_EQ(sum.load(), 4L * (127L * 128L / 2));
+}
+
+TEST(Parallel, APairRunsMainOnTheCallerAndEachPartOnce) {
+    for (int threads : {1, 2, 4}) {
+        const std::thread::id caller = std::this_thread::get_id();
+        std::vector<std::string> order;
+        std::mutex lock;
+        std::thread::id main_thread;
+        parallel_pair(
+            [&] {
+                main_thread = std::this_thread::get_id();
+                std::lock_guard<std::mutex> hold(lock);
+                order.push_back("main");
+            },
+            [&] {
+                std::lock_guard<std::mutex> hold(lock);
+                order.push_back("side");
+            },
+            threads);
+        EXPECT_EQ(main_thread, caller) << threads;
+        ASSERT_EQ(order.size(), 2u) << threads;
+        EXPECT_NE(order[0], order[1]) << threads;
+        if (threads == 1) EXPECT_EQ(order, (std::vector<std::string>{"main", "side"}));
+    }
+    EXPECT_THROW(parallel_pair([] {}, [] { throw std::runtime_error("side"); }, 2), std::runtime_error);
+}
+
+TEST(Parallel, APairsWorkerJoinsMainsLoopOnceItsSideIsDone) {
+    // Task 0 of main's loop waits for task 1 to start: one thread alone would wait forever
+    // (here: 20 s), so both start only where the worker that ran side, free again, joins.
+    std::mutex lock;
+    std::condition_variable started;
+    bool second_started = false, joined = false;
+    std::thread::id task_thread[2];
+    parallel_pair(
+        [&] {
+            parallel_for(2, 2, [&](int task) {
+                std::unique_lock<std::mutex> hold(lock);
+                task_thread[task] = std::this_thread::get_id();
+                if (task == 1) {
+                    second_started = true;
+                    started.notify_all();
+                    return;
+                }
+                joined = started.wait_for(hold, std::chrono::seconds(20), [&] { return second_started; });
+            });
+        },
+        [] { std::this_thread::sleep_for(std::chrono::milliseconds(20)); }, 2);
+    EXPECT_TRUE(joined) << "no worker joined main's parallel_for after side";
+    EXPECT_NE(task_thread[0], task_thread[1]);
 }
 
 TEST(Parallel, AForkChildGetsAWorkingPool) {

@@ -14,6 +14,7 @@
 #include "context.hpp"
 #include "core/ray_scene.hpp"
 #include "core/error.hpp"
+#include "expect_error.hpp"
 #include "scene/mesh_io.hpp"
 #include "scene/physics.hpp"
 #include "scene/procedural.hpp"
@@ -23,6 +24,7 @@
 #include "scene/scene.hpp"
 
 using namespace sgg::detail;
+using sgg::test::expect_error;
 using namespace sgg::render_fixtures;
 
 namespace {
@@ -65,6 +67,35 @@ TEST(Pipeline, SameSeedSameBytesAndThreadCountDoesNotMatter) {
         EXPECT_TRUE(same_images(a, many)) << "seed " << seed << ": 1 vs 16 threads differ";
         EXPECT_TRUE(same_images(a, again)) << "seed " << seed << ": repeat differs";
     }
+}
+
+TEST(Pipeline, SkippingViewsWithoutGraspsGivesTheSameBytesOnOneAndTwoThreads) {
+    // On two threads the images are shaded beside the annotation, before it is known whether
+    // the view is kept: a skipped view must still come out without images or depth, and a
+    // kept one as on one thread.
+    sgg_config c = small_config();
+    c.max_objects = 3;
+    c.skip_views_without_grasps = 1;
+    Context one(c);
+    c.threads = 2;
+    Context two(c);
+    int skipped = 0, kept = 0;
+    for (uint64_t seed = 0; seed < 40 && (skipped == 0 || kept < 2); ++seed) {
+        Sample a, b;
+        one.generate(seed, a);
+        two.generate(seed, b);
+        ASSERT_EQ(a.view_skipped, b.view_skipped) << "seed " << seed;
+        EXPECT_TRUE(same_images(a, b)) << "seed " << seed << ": 1 vs 2 threads differ";
+        if (a.view_skipped) {
+            ++skipped;
+            EXPECT_TRUE(b.images.left.empty() && b.images.right.empty() && b.depth.empty()) << "seed " << seed;
+        } else {
+            ++kept;
+            EXPECT_FALSE(b.images.left.empty() || b.depth.empty()) << "seed " << seed;
+        }
+    }
+    EXPECT_GT(skipped, 0) << "no view without grasps in 40 seeds: the check needs one";
+    EXPECT_GE(kept, 2);
 }
 
 TEST(Pipeline, ASampleOutlivesItsContextThroughEveryAccessor) {
@@ -417,24 +448,14 @@ TEST(MeshIo, BadFilesGiveErrorsNamingTheFile) {
             EXPECT_TRUE(e.status() == kIo || e.status() == kBadMesh) << e.what();
         }
     }
-    try {
-        load_mesh_file((dir / "missing.stl").string(), 1.0, 0.0);
-        ADD_FAILURE() << "missing file loaded";
-    } catch (const Error& e) {
-        EXPECT_EQ(e.status(), kIo);
-    }
+    expect_error(kIo, "missing.stl", [&] { load_mesh_file((dir / "missing.stl").string(), 1.0, 0.0); });
     const auto empty_dir = scratch_dir("empty_dir");
     EXPECT_THROW(list_mesh_files(empty_dir.string()), Error);
     sgg_config c = small_config();
     c.object_source = SGG_OBJECTS_MESH_DIR;
     const std::string bad_dir = dir.string();
     c.mesh_dir = bad_dir.c_str();
-    try {
-        Context ctx(c);
-        ADD_FAILURE() << "context accepted a directory of broken meshes";
-    } catch (const Error& e) {
-        EXPECT_NE(std::string(e.what()).find(".ply"), std::string::npos) << e.what();
-    }
+    expect_error(kBadMesh, ".ply", [&] { Context ctx(c); });  // a directory of broken meshes
 }
 
 TEST(MeshIo, MeshDirectoryDrivesTheScene) {
@@ -547,14 +568,7 @@ TEST(Config, EveryRangeErrorNamesItsField) {
     for (const auto& tc : cases) {
         sgg_config c = default_config();
         tc.set(c);
-        try {
-            validate_config(c);
-            ADD_FAILURE() << tc.field << ": accepted";
-        } catch (const Error& e) {
-            EXPECT_EQ(e.status(), kInvalidArgument);
-            EXPECT_NE(std::string(e.what()).find(tc.field), std::string::npos)
-                << "message for " << tc.field << ": " << e.what();
-        }
+        expect_error(kInvalidArgument, tc.field, [&] { validate_config(c); });
     }
     EXPECT_NO_THROW(validate_config(default_config()));
 }

@@ -44,8 +44,12 @@ void work_on(Job& job) {
 
 class Pool {
 public:
-    void run(Job& job, int helpers) {
+    // Runs the job's tasks on the caller and up to `helpers` workers. With `caller_first`, the
+    // caller runs that first, while the workers start on the job's tasks; an exception it
+    // throws is the job's failure once the job's tasks have ended.
+    void run(Job& job, int helpers, const std::function<void()>* caller_first = nullptr) {
         if (helpers <= 0) {  // nothing to share: never queued, so no worker can take it
+            run_caller_first(job, caller_first);
             work_on(job);
             return;
         }
@@ -56,6 +60,7 @@ public:
             queue_.push_back(&job);
         }
         for (int i = 0; i < helpers; ++i) work_ready_.notify_one();
+        run_caller_first(job, caller_first);
         work_on(job);
         std::unique_lock<std::mutex> lock(mutex_);
         // Every task is claimed: no worker may join any more; wait for those inside.
@@ -73,6 +78,15 @@ public:
     }
 
 private:
+    static void run_caller_first(Job& job, const std::function<void()>* caller_first) {
+        if (!caller_first) return;
+        try {
+            (*caller_first)();
+        } catch (...) {
+            if (!job.failed.exchange(true)) job.failure = std::current_exception();
+        }
+    }
+
     void work() {
         std::unique_lock<std::mutex> lock(mutex_);
         for (;;) {
@@ -109,6 +123,17 @@ void parallel_for_tasks(int num_tasks, int threads, const std::function<void(int
     job.fn = &fn;
     job.num_tasks = num_tasks;
     g_pool.get().run(job, pool_helpers(num_tasks, threads));
+    if (job.failure) std::rethrow_exception(job.failure);
+}
+
+void parallel_pair(const std::function<void()>& main, const std::function<void()>& side, int threads) {
+    // side is a job of one task that a worker takes while the caller runs main; the caller
+    // runs it itself if no worker has taken it by then.
+    const std::function<void(int)> side_task = [&](int) { side(); };
+    Job job;
+    job.fn = &side_task;
+    job.num_tasks = 1;
+    g_pool.get().run(job, threads > 1 ? 1 : 0, &main);
     if (job.failure) std::rethrow_exception(job.failure);
 }
 

@@ -27,6 +27,12 @@ void parallel_for(int num_tasks, int threads, Fn&& fn) {
     parallel_for_tasks(num_tasks, threads, std::function<void(int)>(std::ref(fn)));
 }
 
+// Runs main() on the calling thread and side() beside it on a pool worker (threads >= 2; 1:
+// main, then side, inline). Once side is done its worker is free again, so a parallel_for
+// inside main gets it for the rest of main's work. Both have run when this returns, unless
+// one threw: the first exception is rethrown (and the other part may not have run).
+void parallel_pair(const std::function<void()>& main, const std::function<void()>& side, int threads);
+
 // The pool's current number of worker threads (for tests).
 int pool_worker_count();
 // How many pool workers a call of parallel_for_tasks asks for: threads - 1, at most

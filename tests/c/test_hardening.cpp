@@ -14,6 +14,7 @@
 
 #include "config.hpp"
 #include "drop_meshes.hpp"
+#include "expect_error.hpp"
 #include "context.hpp"
 #include "core/error.hpp"
 #include "scene/mesh_io.hpp"
@@ -21,6 +22,7 @@
 #include "stereo/sgbm_opencv.hpp"
 
 using namespace sgg::detail;
+using sgg::test::expect_error;
 
 namespace {
 
@@ -130,13 +132,7 @@ TEST(Hardening, BadIndexPlyAloneInItsDirectoryIsRefusedBySggCtxNew) {
     c.object_source = SGG_OBJECTS_MESH_DIR;
     const std::string d = dir.string();
     c.mesh_dir = d.c_str();
-    try {
-        Context ctx(c);
-        ADD_FAILURE() << "accepted";
-    } catch (const Error& e) {
-        EXPECT_EQ(e.status(), kBadMesh) << e.what();
-        EXPECT_NE(std::string(e.what()).find("bad.ply"), std::string::npos) << e.what();
-    }
+    expect_error(kBadMesh, "bad.ply", [&] { Context ctx(c); });
 }
 
 TEST(Hardening, LongSingleLineObjIsEMeshWithAReason) {
@@ -153,13 +149,7 @@ TEST(Hardening, SymlinkLoopIsEIoNotInternal) {
     std::filesystem::create_symlink(dir / "a.obj", dir / "b.obj");
     std::string message;
     EXPECT_EQ(load_status(dir / "a.obj", &message), kIo) << message;
-    try {
-        list_mesh_files(dir.string());
-        ADD_FAILURE() << "listed";
-    } catch (const Error& e) {
-        EXPECT_EQ(e.status(), kIo) << e.what();
-        EXPECT_NE(std::string(e.what()).find(".obj"), std::string::npos) << e.what();
-    }
+    expect_error(kIo, ".obj", [&] { list_mesh_files(dir.string()); });
 }
 
 TEST(Hardening, LargeAndFlatMeshesLoadWithAWarning) {
@@ -319,13 +309,7 @@ TEST(Hardening, FlagsDocumentedAsZeroOrOneAreChecked) {
     for (const auto& tc : cases) {
         sgg_config c = default_config();
         tc.set(c);
-        try {
-            validate_config(c);
-            ADD_FAILURE() << tc.field << " accepted";
-        } catch (const Error& e) {
-            EXPECT_EQ(e.status(), kInvalidArgument);
-            EXPECT_NE(std::string(e.what()).find(tc.field), std::string::npos) << e.what();
-        }
+        expect_error(kInvalidArgument, tc.field, [&] { validate_config(c); });
     }
     sgg_config c = default_config();
     c.matcher = SGG_MATCHER_OPENCV_SGBM;
@@ -335,12 +319,7 @@ TEST(Hardening, FlagsDocumentedAsZeroOrOneAreChecked) {
     c.bin_inner_z = 0.05;  // documented [0.02, 2]
     EXPECT_NO_THROW(validate_config(c));
     c.mesh_scale = 1e-7;
-    try {
-        validate_config(c);
-        ADD_FAILURE();
-    } catch (const Error& e) {
-        EXPECT_NE(std::string(e.what()).find("1e-07"), std::string::npos) << e.what();  // not 0.000000
-    }
+    expect_error(kInvalidArgument, "1e-07", [&] { validate_config(c); });  // not 0.000000
 }
 
 TEST(Hardening, NarrowImagesWithOpenCvSgbmAreRefusedByTheConfig) {
@@ -355,13 +334,7 @@ TEST(Hardening, NarrowImagesWithOpenCvSgbmAreRefusedByTheConfig) {
     c.height = 231;
     c.cx = 35;
     c.cy = 115;
-    try {
-        validate_config(c);
-        ADD_FAILURE();
-    } catch (const Error& e) {
-        EXPECT_EQ(e.status(), kInvalidArgument);
-        EXPECT_NE(std::string(e.what()).find("width"), std::string::npos) << e.what();
-    }
+    expect_error(kInvalidArgument, "width", [&] { validate_config(c); });
 }
 
 TEST(Hardening, Disp12MaxDiffMinusOneSwitchesOpenCvsLeftRightCheckOff) {

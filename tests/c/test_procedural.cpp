@@ -6,10 +6,13 @@
 #include <string>
 
 #include "core/error.hpp"
+#include "expect_error.hpp"
 #include "scene/procedural.hpp"
 
 namespace sgg::detail {
 namespace {
+
+using sgg::test::expect_error;
 
 constexpr double kPi = 3.14159265358979323846;
 
@@ -202,25 +205,13 @@ TEST(Procedural, CategoriesCoverAllSevenKinds) {
 
 TEST(Procedural, RejectsOutOfRangeFamilyAndDetail) {
     for (int32_t bad : {-1, kFamilyCount}) {
-        try {
-            family_info(bad);
-            ADD_FAILURE() << "family_info(" << bad << ") did not throw";
-        } catch (const Error& e) {
-            EXPECT_EQ(e.status(), kInvalidArgument);
-            EXPECT_NE(std::string(e.what()).find("family_id"), std::string::npos) << e.what();
-        }
+        expect_error(kInvalidArgument, "family_id", [&] { family_info(bad); });
         Rng rng(1);
         EXPECT_THROW(make_procedural_object(bad, rng), Error);
     }
     for (int32_t bad : {kMinDetail - 1, kMaxDetail + 1}) {
         Rng rng(1);
-        try {
-            make_procedural_object(0, rng, bad);
-            ADD_FAILURE() << "detail " << bad << " did not throw";
-        } catch (const Error& e) {
-            EXPECT_EQ(e.status(), kInvalidArgument);
-            EXPECT_NE(std::string(e.what()).find("detail"), std::string::npos) << e.what();
-        }
+        expect_error(kInvalidArgument, "detail", [&] { make_procedural_object(0, rng, bad); });
     }
 }
 

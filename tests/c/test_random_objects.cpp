@@ -10,12 +10,15 @@
 #include <string>
 
 #include "core/error.hpp"
+#include "expect_error.hpp"
 #include "scene/procedural.hpp"
 #include "scene/random_objects.hpp"
 #include "scene/scene.hpp"
 
 namespace sgg::detail {
 namespace {
+
+using sgg::test::expect_error;
 
 // Every vertex of `hull` lies on or behind the plane of every face (convex, outward), and
 // so does every point of `points`.
@@ -82,12 +85,7 @@ TEST(ConvexHull, FlatOrTooFewPointsAreRefused) {
     EXPECT_THROW(convex_hull({{0, 0, 0}, {1, 0, 0}, {0, 1, 0}}), Error);
     std::vector<Vec3d> flat;
     for (int i = 0; i < 10; ++i) flat.push_back({double(i % 3), double(i / 3), 0.0});
-    try {
-        convex_hull(flat);
-        ADD_FAILURE() << "flat points gave a hull";
-    } catch (const Error& e) {
-        EXPECT_NE(std::string(e.what()).find("no volume"), std::string::npos) << e.what();
-    }
+    expect_error(kInternal, "no volume", [&] { convex_hull(flat); });
 }
 
 TEST(RandomObjects, PiecesKindsAndSizesFollowTheirRanges) {

@@ -11,11 +11,13 @@
 
 #include "core/error.hpp"
 #include "core/rng.hpp"
+#include "expect_error.hpp"
 #include "stereo/sgbm_opencv.hpp"
 #include "stereo/sgm.hpp"
 #include "stereo/sgm_kernels.hpp"
 
 using namespace sgg::detail;
+using sgg::test::expect_error;
 
 namespace {
 
@@ -894,13 +896,7 @@ TEST(Sgm, BadParametersNameTheField) {
     for (const auto& c : cases) {
         SgmParams p;
         c.spoil(p);
-        try {
-            SgmMatcher matcher(p);
-            ADD_FAILURE() << "no error for " << c.field;
-        } catch (const Error& e) {
-            EXPECT_EQ(e.status(), kInvalidArgument);
-            EXPECT_NE(std::string(e.what()).find(c.field), std::string::npos) << e.what();
-        }
+        expect_error(kInvalidArgument, c.field, [&] { SgmMatcher matcher(p); });
     }
 }
 
@@ -908,15 +904,6 @@ TEST(Sgm, BadBuffersAndSizes) {
     SgmMatcher matcher(test_params());
     std::vector<uint8_t> img(64 * 32, 100);
     std::vector<float> disp(64 * 32);
-    auto expect_error = [&](Status status, const char* words, auto&& call) {
-        try {
-            call();
-            ADD_FAILURE() << "no error for " << words;
-        } catch (const Error& e) {
-            EXPECT_EQ(e.status(), status) << e.what();
-            EXPECT_NE(std::string(e.what()).find(words), std::string::npos) << e.what();
-        }
-    };
     expect_error(kInvalidArgument, "sgm.width", [&] {
         matcher.match(img.data(), 64, img.data(), 64, 0, 32, disp.data(), 64, nullptr, 0);
     });
@@ -1008,12 +995,8 @@ TEST(SgbmOpenCv, BadParametersNameTheField) {
     std::vector<float> disp(64 * 32);
     SgbmParams p;
     p.num_disparities = 24;
-    try {
-        sgbm_match(img.data(), 64, img.data(), 64, 64, 32, p, disp.data(), 64);
-        ADD_FAILURE() << "no error";
-    } catch (const Error& e) {
-        EXPECT_NE(std::string(e.what()).find("sgbm.num_disparities"), std::string::npos);
-    }
+    expect_error(kInvalidArgument, "sgbm.num_disparities",
+                 [&] { sgbm_match(img.data(), 64, img.data(), 64, 64, 32, p, disp.data(), 64); });
     p = SgbmParams{};
     p.p2 = p.p1 - 1;
     EXPECT_THROW(sgbm_match(img.data(), 64, img.data(), 64, 64, 32, p, disp.data(), 64), Error);

@@ -24,6 +24,7 @@
 #include "scene/scene.hpp"
 
 using namespace sgg::detail;
+using namespace sgg::drop_meshes;
 
 namespace {
 
@@ -32,31 +33,6 @@ struct Case {
     sgg_config config;
     ObjectSource source;
 };
-
-ObjectSource procedural(std::vector<int32_t> families = {}) {
-    ObjectSource s;
-    if (families.empty())
-        for (int f = 0; f < kShapeFamilyCount; ++f) s.families.push_back(f);
-    else
-        s.families = std::move(families);
-    return s;
-}
-
-ObjectSource from_dir(const std::string& dir, double scale) {
-    ObjectSource s;
-    s.kind = ObjectSource::Kind::kMeshes;
-    for (const auto& file : list_mesh_files(dir))
-        s.meshes.push_back(std::make_shared<const Mesh>(load_mesh_file(file, scale, 0.0, nullptr)));
-    return s;
-}
-
-sgg_config objects(int lo, int hi, bool bin) {
-    sgg_config c = default_config();
-    c.min_objects = lo;
-    c.max_objects = hi;
-    c.use_bin = bin;
-    return c;
-}
 
 }  // namespace
 
@@ -77,21 +53,21 @@ int main(int argc, char** argv) {
         else
             seeds = std::max(1, std::atoi(argv[i]));
     }
-    const auto parts_dir = std::filesystem::temp_directory_path() / "sgmgrasp_bench_drop_meshes";
-    std::filesystem::create_directories(parts_dir);
-    for (const auto& [name, mesh] : sgg::drop_meshes::multipart_meshes())
-        sgg::drop_meshes::write_obj((parts_dir / (name + ".obj")).string(), mesh);
+    const ObjectSource parts = multipart_source(std::filesystem::temp_directory_path() / "sgmgrasp_bench_drop_meshes");
+    ObjectSource ball;
+    ball.families = {9};
 
     std::vector<Case> cases = {
-        {"plane", objects(1, 5, false), procedural()},
-        {"bin", objects(1, 5, true), procedural()},
-        {"bin_ball", objects(1, 1, true), procedural({9})},
-        {"parts_plane", objects(1, 4, false), from_dir(parts_dir.string(), 1.0)},
-        {"parts_bin", objects(1, 4, true), from_dir(parts_dir.string(), 1.0)},
+        {"plane", drop_config(1, 5, false), all_families()},
+        {"bin", drop_config(1, 5, true), all_families()},
+        {"bin_ball", drop_config(1, 1, true), ball},
+        {"parts_plane", drop_config(1, 4, false), parts},
+        {"parts_bin", drop_config(1, 4, true), parts},
     };
     if (!mesh_dir.empty()) {
-        cases.push_back({"dir_plane", objects(1, 4, false), from_dir(mesh_dir, mesh_scale)});
-        cases.push_back({"dir_bin", objects(1, 4, true), from_dir(mesh_dir, mesh_scale)});
+        const ObjectSource own = mesh_dir_source(mesh_dir, mesh_scale);
+        cases.push_back({"dir_plane", drop_config(1, 4, false), own});
+        cases.push_back({"dir_bin", drop_config(1, 4, true), own});
     }
     std::printf("drop outcome over %d scene seeds per case (gap: vertical distance to what is below)\n", seeds);
     std::printf("%-12s %7s %8s %8s %8s %9s %9s %10s\n", "case", "objects", ">1mm", ">3mm", "settled", "max mm",

@@ -1,24 +1,56 @@
-// Multi-part meshes with the features that broke the drop's penetration test:
-// convex parts that touch along coincident faces (with and without shared
-// vertices), partial coincident faces with T-junctions, overlapping parts, coplanar faces
-// of the same orientation, and concave unions. Each part is a closed, outward box or
-// cylinder; the parts are appended into one mesh, as a loader returns a multi-part file.
-// Used by the physics tests and by benchmarks/bench_drop.cpp, which writes them as OBJ
-// files and loads them through the library's loader.
+// What the physics tests and benchmarks/bench_drop.cpp drop, so that the benchmark measures
+// the cases the tests check: their config, the procedural families, and multi-part meshes
+// with the features that broke the drop's penetration test: convex parts that touch along
+// coincident faces (with and without shared vertices), partial coincident faces with
+// T-junctions, overlapping parts, coplanar faces of the same orientation, and concave
+// unions. Each part is a closed, outward box or cylinder; the parts are appended into one
+// mesh, as a loader returns a multi-part file, and both write them as OBJ files and load
+// them through the library's loader (multipart_source).
 #pragma once
 
+#include <filesystem>
 #include <fstream>
+#include <memory>
 #include <string>
 #include <utility>
 #include <vector>
 
+#include "config.hpp"
 #include "core/mesh.hpp"
+#include "scene/mesh_io.hpp"
 #include "scene/procedural.hpp"
+#include "scene/scene.hpp"
 
 namespace sgg::drop_meshes {
 
 using detail::Mesh;
+using detail::ObjectSource;
 using detail::Vec3d;
+
+// The library's defaults with lo..hi objects, on the plane or in the bin.
+inline sgg_config drop_config(int lo, int hi, bool bin) {
+    sgg_config c = detail::default_config();
+    c.min_objects = lo;
+    c.max_objects = hi;
+    c.use_bin = bin;
+    return c;
+}
+
+// Every procedural shape family (random objects excluded).
+inline ObjectSource all_families() {
+    ObjectSource s;
+    for (int f = 0; f < detail::kShapeFamilyCount; ++f) s.families.push_back(f);
+    return s;
+}
+
+// Every mesh file of `dir`, loaded by the library's loader as a mesh directory is.
+inline ObjectSource mesh_dir_source(const std::string& dir, double scale) {
+    ObjectSource s;
+    s.kind = ObjectSource::Kind::kMeshes;
+    for (const auto& file : detail::list_mesh_files(dir))
+        s.meshes.push_back(std::make_shared<const Mesh>(detail::load_mesh_file(file, scale, 0.0, nullptr)));
+    return s;
+}
 
 // Box of full extents `size` whose minimum corner is at `lo` (metres).
 inline Mesh box_from(const Vec3d& lo, const Vec3d& size) {
@@ -76,6 +108,14 @@ inline void write_obj(const std::string& path, const Mesh& m) {
     f.precision(9);
     for (const auto& v : m.vertices) f << "v " << v.x() << " " << v.y() << " " << v.z() << "\n";
     for (const auto& t : m.triangles) f << "f " << t[0] + 1 << " " << t[1] + 1 << " " << t[2] + 1 << "\n";
+}
+
+// multipart_meshes() written as OBJ files into `dir` (emptied first) and loaded back.
+inline ObjectSource multipart_source(const std::filesystem::path& dir) {
+    std::filesystem::remove_all(dir);
+    std::filesystem::create_directories(dir);
+    for (const auto& [name, mesh] : multipart_meshes()) write_obj((dir / (name + ".obj")).string(), mesh);
+    return mesh_dir_source(dir.string(), 1.0);
 }
 
 }  // namespace sgg::drop_meshes

@@ -15,6 +15,7 @@
 #include "config.hpp"
 #include "core/error.hpp"
 #include "drop_meshes.hpp"
+#include "expect_error.hpp"
 #include "core/ray_scene.hpp"
 #include "scene/mesh_io.hpp"
 #include "scene/physics.hpp"
@@ -24,7 +25,10 @@
 #include "scene/trimesh_plane.hpp"
 
 using namespace sgg::detail;
+using sgg::drop_meshes::all_families;
 using sgg::drop_meshes::box_from;
+using sgg::drop_meshes::drop_config;
+using sgg::test::expect_error;
 
 namespace {
 
@@ -76,33 +80,6 @@ void expect_inside_matches(const std::vector<Box>& boxes, const char* what, int*
     EXPECT_GT(checked, n * n * n / 2) << what;
     EXPECT_EQ(mismatches, 0) << what << ": " << mismatches << " of " << checked << " points misclassified";
     if (mismatches_out) *mismatches_out = mismatches;
-}
-
-sgg_config drop_config(int lo, int hi, bool bin) {
-    sgg_config c = default_config();
-    c.min_objects = lo;
-    c.max_objects = hi;
-    c.use_bin = bin;
-    return c;
-}
-
-ObjectSource all_families() {
-    ObjectSource s;
-    for (int f = 0; f < kShapeFamilyCount; ++f) s.families.push_back(f);
-    return s;
-}
-
-ObjectSource multipart_source() {
-    const auto dir = std::filesystem::temp_directory_path() / "sgmgrasp_test_drop_meshes";
-    std::filesystem::remove_all(dir);
-    std::filesystem::create_directories(dir);
-    for (const auto& [name, mesh] : sgg::drop_meshes::multipart_meshes())
-        sgg::drop_meshes::write_obj((dir / (name + ".obj")).string(), mesh);
-    ObjectSource s;
-    s.kind = ObjectSource::Kind::kMeshes;
-    for (const auto& file : list_mesh_files(dir.string()))
-        s.meshes.push_back(std::make_shared<const Mesh>(load_mesh_file(file, 1.0, 0.0, nullptr)));
-    return s;
 }
 
 // Drops `seeds` scenes; every object of a settled scene must be within kMaxSupportGap of
@@ -282,7 +259,8 @@ TEST(Drop, RandomObjectsRestOnTheirSupport) {
 }
 
 TEST(Drop, MultiPartMeshesRestOnTheirSupport) {
-    const ObjectSource parts = multipart_source();
+    const ObjectSource parts =
+        sgg::drop_meshes::multipart_source(std::filesystem::temp_directory_path() / "sgmgrasp_test_drop_meshes");
     ASSERT_EQ(parts.meshes.size(), sgg::drop_meshes::multipart_meshes().size());
     expect_supported("parts on plane", drop_config(1, 4, false), parts, 25, 1);
     expect_supported("parts in bin", drop_config(1, 4, true), parts, 25, 2);
@@ -422,16 +400,10 @@ TEST(Drop, WhatWouldMakeOdeFailIsRefusedBeforeTheDropNamingTheObject) {
     };
     for (const auto& k : cases) {
         Scene scene = k.scene;
-        try {
-            simulate_drop(scene, physics_params_of(c), device);
-            ADD_FAILURE() << k.name << ": dropped";
-        } catch (const Error& e) {
-            const std::string what = e.what();
-            EXPECT_EQ(e.status(), kPhysics) << k.name;
-            EXPECT_NE(what.find("object 2"), std::string::npos) << k.name << ": " << what;
-            EXPECT_NE(what.find(k.reason), std::string::npos) << k.name << ": " << what;
-            EXPECT_EQ(what.find("inside ODE"), std::string::npos) << k.name << ": " << what;
-        }
+        const std::string what =
+            expect_error(kPhysics, "object 2", [&] { simulate_drop(scene, physics_params_of(c), device); });
+        EXPECT_NE(what.find(k.reason), std::string::npos) << k.name << ": " << what;
+        EXPECT_EQ(what.find("inside ODE"), std::string::npos) << k.name << ": " << what;
     }
     Scene fine = good;
     EXPECT_NO_THROW(simulate_drop(fine, physics_params_of(c), device)) << "the checks refuse a normal scene";

@@ -13,11 +13,13 @@
 #include "annotate/annotate.hpp"
 #include "annotate/annotate_fingers.hpp"
 #include "core/error.hpp"
+#include "expect_error.hpp"
 #include "scene/procedural.hpp"
 #include "core/rng.hpp"
 #include "test_scenes.hpp"
 
 using namespace sgg::detail;
+using sgg::test::expect_error;
 using namespace sgg::test_scenes;
 
 namespace {
@@ -118,6 +120,15 @@ void expect_valid_grasps(const AnnotateInput& in, const std::vector<Grasp>& gras
     }
 }
 
+// The annotator's defaults on 64 x 48 tiles, 10 px on the 640 x 480 test image (the default
+// is 16 x 12): more rectangles per object, so more grasps to check.
+AnnotateParams fine_tiles() {
+    AnnotateParams p;
+    p.tiles_x = 64;
+    p.tiles_y = 48;
+    return p;
+}
+
 // Local coordinates of a point in a mesh's pose.
 Vec3f to_local(const Eigen::Affine3d& t, const Vec3f& p) {
     return (t.inverse() * p.cast<double>()).cast<float>();
@@ -190,9 +201,7 @@ TEST(Annotate, BoxContactDistanceFollowsFrictionAngle) {
     TestScene s;
     s.add_object(box_at(half, pose({0, 0, kSupportZ - half.z()}, -0.4)), 1);
     const AnnotateInput& in = s.build();
-    AnnotateParams p;
-    p.tiles_x = 64;  // 10 px tiles: more grasps to check
-    p.tiles_y = 48;
+    const AnnotateParams p = fine_tiles();
     const auto grasps = annotate_grasps(in, p, 3);
     ASSERT_GE(grasps.size(), 3u);
     expect_valid_grasps(in, grasps, p);
@@ -215,10 +224,8 @@ TEST(Annotate, CylindersAndSphereAreGraspedAcrossTheirDiameter) {
     cases.push_back({"standing cylinder", cylinder_at(r, 0.04f, 48, standing), r, standing});
     cases.push_back({"lying cylinder", cylinder_at(r, 0.06f, 48, lying), r, lying});
     cases.push_back({"sphere", sphere_at(0.03f, 48, ball.translation()), 0.03f, ball});
-    AnnotateParams p;
+    AnnotateParams p = fine_tiles();  // diameter grasps all centre near the axis: small tiles keep several
     p.friction = 0.15f;
-    p.tiles_x = 64;  // diameter grasps all centre near the axis: small tiles keep several
-    p.tiles_y = 48;
     for (auto& c : cases) {
         SCOPED_TRACE(c.name);
         TestScene s;
@@ -384,9 +391,7 @@ TEST(Annotate, JawsMustNotCoverAnotherObjectsPixels) {
     s.add_object(box_at(box_half, pose({-0.02, 0.0, kSupportZ - box_half.z()})), 1);
     s.add_object(box_at(plate_half, pose({0.042, 0.0, kSupportZ - plate_half.z()})), 2);
     const AnnotateInput& in = s.build();
-    AnnotateParams p;
-    p.tiles_x = 64;
-    p.tiles_y = 48;
+    const AnnotateParams p = fine_tiles();
     const auto grasps = annotate_grasps(in, p, 13);
     ASSERT_FALSE(grasps.empty());
     expect_valid_grasps(in, grasps, p);
@@ -406,9 +411,7 @@ TEST(Annotate, NeverGraspsTheInsideOfAU) {
     TestScene s;
     s.add_object(u, 1);
     const AnnotateInput& in = s.build();
-    AnnotateParams p;
-    p.tiles_x = 64;
-    p.tiles_y = 48;
+    const AnnotateParams p = fine_tiles();
     const auto grasps = annotate_grasps(in, p, 17);
     ASSERT_FALSE(grasps.empty());
     expect_valid_grasps(in, grasps, p);  // signed test: inward normals along the contact line
@@ -430,11 +433,9 @@ TEST(Annotate, NoGraspNarrowerThanMinOpening) {
     TestScene s;
     s.add_object(tube, 1);
     const AnnotateInput& in = s.build();
-    AnnotateParams p;
+    AnnotateParams p = fine_tiles();
     p.candidates_per_object = 1000;  // a pair across the wall needs two candidates ~1 mm apart
     p.finger_width = 0.01f;          // fits inside the 84 mm bore beside the wall
-    p.tiles_x = 64;
-    p.tiles_y = 48;
     auto across_the_wall = [&](const std::vector<Grasp>& grasps) {
         int count = 0;
         for (const Grasp& g : grasps) count += (contact_b(g) - contact_a(g)).norm() < 0.005f;
@@ -664,31 +665,14 @@ TEST(Annotate, RejectsBadParametersNamingTheField) {
     for (const auto& [field, spoil] : bad) {
         AnnotateParams p;
         spoil(p);
-        try {
-            annotate_grasps(in, p, 0);
-            ADD_FAILURE() << field << " accepted";
-        } catch (const Error& e) {
-            EXPECT_EQ(e.status(), kInvalidArgument);
-            EXPECT_NE(std::string(e.what()).find("annotation." + field), std::string::npos) << e.what();
-        }
+        expect_error(kInvalidArgument, "annotation." + field, [&] { annotate_grasps(in, p, 0); });
     }
     AnnotateInput no_scene = in;
     no_scene.scene = nullptr;
-    try {
-        annotate_grasps(no_scene, AnnotateParams{}, 0);
-        ADD_FAILURE() << "NULL scene accepted";
-    } catch (const Error& e) {
-        EXPECT_EQ(e.status(), kNullPointer);
-    }
+    expect_error(kNullPointer, "scene", [&] { annotate_grasps(no_scene, AnnotateParams{}, 0); });
     AnnotateInput bad_id = in;
     bad_id.objects[0].instance_id = kBinInstance;
-    try {
-        annotate_grasps(bad_id, AnnotateParams{}, 0);
-        ADD_FAILURE() << "instance id 255 accepted";
-    } catch (const Error& e) {
-        EXPECT_EQ(e.status(), kInvalidArgument);
-        EXPECT_NE(std::string(e.what()).find("instance_id"), std::string::npos) << e.what();
-    }
+    expect_error(kInvalidArgument, "instance_id", [&] { annotate_grasps(bad_id, AnnotateParams{}, 0); });
 }
 
 // Contacts 99.9 mm apart once gave a 119.8 mm rectangle for a 100 mm gripper.
@@ -696,10 +680,8 @@ TEST(Annotate, RejectsBadParametersNamingTheField) {
 // projected finger gap scaled back by the contact distance) stays within 5 cm, and contacts
 // with no room for the 1 mm finger clearance inside it are no grasp.
 TEST(Annotate, RectangleNeverWiderThanTheGripper) {
-    AnnotateParams p;
+    AnnotateParams p = fine_tiles();  // many rectangles per box
     p.gripper_max_opening = 0.05f;
-    p.tiles_x = 64;  // fine tiles: many rectangles per box
-    p.tiles_y = 48;
     int grasps_seen = 0;
     for (float width : {0.035f, 0.040f, 0.045f, 0.047f, 0.0485f, 0.049f}) {
         const Vec3f half(0.5f * width, 0.03f, 0.012f);
@@ -733,7 +715,8 @@ TEST(Annotate, FingersNeverEnterAThinFinAboveTheContact) {
     const float half_x = 0.02f, half_y = 0.04f, half_z = 0.012f;
     const float fin_half_y = 0.0006f, fin_half_x = half_x + 0.008f, fin_half_z = 0.003f;
     const float top = kSupportZ - 2 * half_z;  // camera z of the block's top face
-    AnnotateParams p;
+    AnnotateParams p = fine_tiles();
+    p.candidates_per_object = 600;
     int checked = 0;
     for (float fin_y : {0.0f, 0.0013f, 0.0027f, 0.0041f}) {
         Mesh block = box_at(Vec3f(half_x, half_y, half_z), pose({0, 0, kSupportZ - half_z}));
@@ -741,9 +724,6 @@ TEST(Annotate, FingersNeverEnterAThinFinAboveTheContact) {
         TestScene s;
         s.add_object(block, 1);
         const AnnotateInput& in = s.build();
-        p.candidates_per_object = 600;
-        p.tiles_x = 64;
-        p.tiles_y = 48;
         const auto grasps = annotate_grasps(in, p, 3);
         ASSERT_FALSE(grasps.empty()) << "fin at y = " << fin_y;
         for (const Grasp& g : grasps) {

@@ -6,7 +6,10 @@
  * sgg_sample_info layout.
  *
  *   cc -std=c99 -O2 -Ilibsgmgrasp/include benchmarks/ab_stages.c -ldl -o build/ab_stages
- *   build/ab_stages [--rounds N] [--threads N] [--objects N] [--bin] [--medium] LIB.so LIB.so ...
+ *   build/ab_stages [--rounds N] [--threads N] [--objects N] [--bin] [--medium] [--batch] LIB.so ...
+ *
+ * To compare with a build whose sgg_config or sgg_sample_info layout differs, compile this
+ * file against that build's header and run the two binaries in turn.
  *
  * --medium: the rc_visard's 320 x 240 mode (what the `cpu` training recipe streams). Prints
  * per build and stage the sum over the seeds of their fastest times, and the ratio to the
@@ -17,6 +20,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <time.h>
 
 #include "sgmgrasp.h"
 
@@ -33,9 +37,12 @@ typedef struct {
     sgg_sample* (*sample_new)(void);
     int (*sample_info_get)(const sgg_sample*, sgg_sample_info*);
     void (*sample_free)(sgg_sample*);
+    int (*ctx_generate_batch)(sgg_ctx*, const uint64_t*, uint32_t, sgg_sample* const*);  /* NULL: none */
     sgg_ctx* ctx;
     sgg_sample* sample;
+    sgg_sample* batch[kSeeds];
     double fastest[kStages][kSeeds];
+    double fastest_batch_ms;
 } Build;
 
 static void* symbol(void* lib, const char* path, const char* name) {
@@ -64,6 +71,7 @@ static void open_build(Build* b, const char* path, int threads, int objects, int
     *(void**)&b->sample_new = symbol(lib, path, "sgg_sample_new");
     *(void**)&b->sample_info_get = symbol(lib, path, "sgg_sample_info_get");
     *(void**)&b->sample_free = symbol(lib, path, "sgg_sample_free");
+    *(void**)&b->ctx_generate_batch = dlsym(lib, "sgg_ctx_generate_batch");
     b->config_init(&config);
     config.min_objects = config.max_objects = objects;
     config.threads = threads;
@@ -83,6 +91,31 @@ static void open_build(Build* b, const char* path, int threads, int objects, int
         exit(1);
     }
     b->sample = b->sample_new();
+    b->fastest_batch_ms = 0;
+}
+
+static double now_ms(void) {
+    struct timespec t;
+    clock_gettime(CLOCK_MONOTONIC, &t);
+    return (double)t.tv_sec * 1e3 + (double)t.tv_nsec / 1e6;
+}
+
+static void time_batch(Build* b, int round) {
+    uint64_t seeds[kSeeds];
+    double start, ms;
+    int i;
+    if (!b->ctx_generate_batch) return;
+    for (i = 0; i < kSeeds; ++i) {
+        seeds[i] = (uint64_t)i;
+        if (!b->batch[i]) b->batch[i] = b->sample_new();
+    }
+    start = now_ms();
+    if (b->ctx_generate_batch(b->ctx, seeds, kSeeds, b->batch) != SGG_OK) {
+        fprintf(stderr, "%s: batch generation failed\n", b->path);
+        exit(1);
+    }
+    ms = now_ms() - start;
+    if (round == 0 || ms < b->fastest_batch_ms) b->fastest_batch_ms = ms;
 }
 
 static void time_seed(Build* b, int round, int seed) {
@@ -112,23 +145,27 @@ static double stage_sum(const Build* b, int stage) {
 
 int main(int argc, char** argv) {
     static Build builds[kMaxBuilds];
-    int rounds = 3, threads = 1, objects = 3, bin = 0, medium = 0, count = 0, a, round, seed, stage, k;
+    int rounds = 3, threads = 1, objects = 3, bin = 0, medium = 0, batch = 0, count = 0, a, round, seed, stage, k;
     for (a = 1; a < argc; ++a) {
         if (strcmp(argv[a], "--rounds") == 0 && a + 1 < argc) rounds = atoi(argv[++a]);
         else if (strcmp(argv[a], "--threads") == 0 && a + 1 < argc) threads = atoi(argv[++a]);
         else if (strcmp(argv[a], "--objects") == 0 && a + 1 < argc) objects = atoi(argv[++a]);
         else if (strcmp(argv[a], "--bin") == 0) bin = 1;
         else if (strcmp(argv[a], "--medium") == 0) medium = 1;
+        else if (strcmp(argv[a], "--batch") == 0) batch = 1;
         else if (count < kMaxBuilds) open_build(&builds[count++], argv[a], threads, objects, bin, medium);
     }
     if (count < 1 || rounds < 1) {
-        fprintf(stderr, "usage: ab_stages [--rounds N] [--threads N] [--objects N] [--bin] [--medium] LIB.so ...\n");
+        fprintf(stderr, "usage: ab_stages [--rounds N] [--threads N] [--objects N] [--bin] [--medium] [--batch] LIB.so ...\n");
         return 2;
     }
     for (k = 0; k < count; ++k) time_seed(&builds[k], 0, 0);  /* warm-up: page in buffers */
-    for (round = 0; round < rounds; ++round)
+    for (round = 0; round < rounds; ++round) {
         for (seed = 0; seed < kSeeds; ++seed)
             for (k = 0; k < count; ++k) time_seed(&builds[k], round, seed);
+        if (batch)
+            for (k = 0; k < count; ++k) time_batch(&builds[k], round);
+    }
     printf("%s, %d x %d, %d objects, %d thread(s), %d seeds, fastest of %d (sum ms, ratio to the first)\n",
            bin ? "bin" : "plane", medium ? 320 : 640, medium ? 240 : 480, objects, threads, kSeeds, rounds);
     for (k = 0; k < count; ++k) {
@@ -136,6 +173,11 @@ int main(int argc, char** argv) {
         for (stage = 0; stage < kStages; ++stage)
             printf("  %-8s %8.1f  x%.3f\n", kStageNames[stage], stage_sum(&builds[k], stage),
                    stage_sum(&builds[k], stage) / stage_sum(&builds[0], stage));
+        printf("  samples/s one at a time %.2f", 1000.0 * kSeeds / stage_sum(&builds[k], kStages - 1));
+        if (batch && builds[k].ctx_generate_batch) printf(", as one batch %.2f", 1000.0 * kSeeds / builds[k].fastest_batch_ms);
+        printf("\n");
+        for (seed = 0; seed < kSeeds; ++seed)
+            if (builds[k].batch[seed]) builds[k].sample_free(builds[k].batch[seed]);
         builds[k].sample_free(builds[k].sample);
         builds[k].ctx_free(builds[k].ctx);
     }

@@ -428,3 +428,98 @@ TEST(ShadeRows, RendersAreIdenticalWithScalarAndVectorRows) {
         }
     }
 }
+
+// The rows against values worked out from the shading model's definitions, not from the
+// functions the rows vectorise: a change to the model's arithmetic fails here even where the
+// scalar and vector rows still agree with each other.
+
+TEST(ShadeRows, TheSensorReadsExposureTimesRadianceAndItsNoiseHasTheModelsSpread) {
+    RenderSettings settings;
+    settings.exposure = 0.8;
+    settings.gain = 1.0;
+    settings.shot_noise = 0.0;
+    settings.read_noise = 0.0;
+    // Without noise: round(0.8 * 255 * r), clamped to [0, 255].
+    const std::vector<float> radiance = {0.5f, 0.25f, 2.0f, -0.1f, 0.0f, 1.0f / 204.0f * 10.6f};
+    const std::vector<uint8_t> expected = {102, 51, 255, 0, 0, 11};
+    std::vector<uint8_t> out(radiance.size());
+    sensor_response_row(radiance.data(), 0, radiance.size(), settings, out.data(), ShadeIsa::kScalar);
+    EXPECT_EQ(out, expected);
+    // With shot and read noise at a constant 0.5: mean 102, standard deviation
+    // sqrt(0.3^2 * 102 + 1.5^2) = 3.38 DN, and neighbouring pixels uncorrelated.
+    settings.shot_noise = 0.3;
+    settings.read_noise = 1.5;
+    settings.noise_seed = 99;
+    const size_t n = 40000;
+    const std::vector<float> flat(n, 0.5f);
+    std::vector<uint8_t> noisy(n);
+    sensor_response_row(flat.data(), 7, n, settings, noisy.data(), ShadeIsa::kScalar);
+    double sum = 0, sum2 = 0, lag = 0;
+    for (size_t i = 0; i < n; ++i) {
+        sum += noisy[i];
+        sum2 += double(noisy[i]) * noisy[i];
+        if (i > 0) lag += (double(noisy[i]) - 102.0) * (double(noisy[i - 1]) - 102.0);
+    }
+    const double mean = sum / double(n), variance = sum2 / double(n) - mean * mean;
+    EXPECT_NEAR(mean, 102.0, 0.1);
+    EXPECT_NEAR(std::sqrt(variance), std::sqrt(0.09 * 102.0 + 2.25), 0.1);
+    EXPECT_LT(std::abs(lag / double(n - 1)) / variance, 0.03);
+}
+
+TEST(ShadeRows, ADotFacingTheProjectorAtTheReferenceDistanceGetsItsPower) {
+    // The projector 3 cm right of the camera; the point 0.5 m (kReferenceDistanceM) in front
+    // of it, facing it: albedo (ambient + power). The room light at distance d with cosine c
+    // adds albedo power2 c (0.5 / d)^2.
+    const double power = 1.3;
+    const Projector projector(0x5eed, 0.5, 2.5, Vec3d(0.03, 0, 0), 540.0, 640, 480, power);
+    RenderSettings settings;
+    settings.ambient = 0.08;
+    settings.second_light_power = 0.7;
+    settings.second_light_position = Vec3d(0.03, 0, -0.5);  // 1 m behind the point
+    const float x[2] = {0.03f, 0.03f}, y[2] = {0, 0}, z[2] = {0.5f, 0.5f};
+    const float nx[2] = {0, 0}, ny[2] = {0, 0}, nz[2] = {-1, -1};
+    const float pattern[2] = {1.0f, 0.0f}, cosine[2] = {0.0f, 0.6f}, albedo[2] = {0.5f, 0.4f};
+    const SurfaceRow row{x, y, z, nx, ny, nz, pattern, cosine, albedo, 2};
+    float out[2];
+    diffuse_radiance_row(row, projector, settings, out, ShadeIsa::kScalar);
+    EXPECT_NEAR(out[0], 0.5 * (0.08 + power), 1e-6);
+    EXPECT_NEAR(out[1], 0.4 * (0.08 + 0.7 * 0.6 * 0.25), 1e-6);
+}
+
+TEST(ShadeRows, TheHighlightPeaksAtTheMirrorDirection) {
+    // A normal halfway between the directions to the projector and to the camera: the
+    // highlight is specular x irradiance (power at 0.5 m), whatever the exponent; turned
+    // away from that, it falls.
+    const double power = 1.3;
+    const Projector projector(0x5eed, 0.5, 2.5, Vec3d(0.03, 0, 0), 540.0, 640, 480, power);
+    const Vec3d p(0.03, 0, 0.5), to_light = Vec3d(0, 0, -1), to_camera = -p.normalized();
+    const Vec3d mirror = (to_light + to_camera).normalized(), tilted = (mirror + Vec3d(0.2, 0.1, 0)).normalized();
+    const float x[2] = {float(p.x()), float(p.x())}, y[2] = {0, 0}, z[2] = {float(p.z()), float(p.z())};
+    const float nx[2] = {float(mirror.x()), float(tilted.x())}, ny[2] = {float(mirror.y()), float(tilted.y())},
+                nz[2] = {float(mirror.z()), float(tilted.z())};
+    const double ray_x[2] = {p.x() / p.z(), p.x() / p.z()};
+    const float pattern[2] = {1, 1}, specular[2] = {0.6f, 0.6f}, exponent[2] = {80, 80};
+    const HighlightRow row{x, y, z, nx, ny, nz, ray_x, 0.0, pattern, specular, exponent, 2};
+    float out[2];
+    specular_row(row, projector, out, ShadeIsa::kScalar);
+    EXPECT_NEAR(out[0], 0.6 * power, 1e-4);
+    EXPECT_LT(out[1], 0.5f * out[0]);
+}
+
+TEST(ShadeRows, TheProjectedPatternLightsItsFillFraction) {
+    // Points spread over the projector's field at 0.8 m: the pattern's mean is its fill.
+    for (double fill : {0.3, 0.5}) {
+        const Projector projector(0x5eed, fill, 2.5, Vec3d(0.03, 0, 0), 540.0, 640, 480, 1.0);
+        Rng rng(21);
+        const size_t n = 20000;
+        std::vector<float> x(n), y(n), z(n, 0.8f), out(n);
+        for (size_t i = 0; i < n; ++i) {
+            x[i] = float(0.03 + rng.uniform(-0.3, 0.3));
+            y[i] = float(rng.uniform(-0.2, 0.2));
+        }
+        pattern_row(projector, x.data(), y.data(), z.data(), n, out.data(), ShadeIsa::kScalar);
+        double mean = 0;
+        for (float v : out) mean += v;
+        EXPECT_NEAR(mean / double(n), fill, 0.04) << fill;
+    }
+}

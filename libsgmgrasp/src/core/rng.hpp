@@ -35,7 +35,9 @@ inline float hash_uniform(uint64_t seed, uint64_t index) {
 // needs the right variance, not exact tails, and this is 5x cheaper than
 // Box-Muller's log and cos. (The render's vector rows, shade_rows.cpp, repeat these steps.)
 constexpr float kHashNormalMean = 4 * 32767.5f;
-constexpr float kHashNormalScale = 1.7320508f / 32768.0f;  // sqrt(12 / 4) per 65536 units
+// A 16-bit uniform has variance 65536^2 / 12, the sum of four 65536^2 / 3: sqrt(3) / 65536
+// scales it to unit variance.
+constexpr float kHashNormalScale = 1.7320508f / 65536.0f;
 inline float hash_normal(uint64_t seed, uint64_t index) {
     const uint64_t h = mix64(seed ^ mix64(index));
     const float sum = float(h & 0xFFFF) + float((h >> 16) & 0xFFFF) + float((h >> 32) & 0xFFFF) + float(h >> 48);

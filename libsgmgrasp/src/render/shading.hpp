@@ -31,8 +31,8 @@ struct RenderSettings {
     Vec3d second_light_position = Vec3d::Zero();  // left camera frame
     double exposure = 0.8;     // radiance -> digital numbers (x 255), at this view's height
     double gain = 1.0;
-    double shot_noise = 0.3;   // std = shot_noise * sqrt(signal in DN)
-    double read_noise = 1.0;   // std in DN
+    double shot_noise = 0.6;   // std = shot_noise * sqrt(signal in DN)
+    double read_noise = 2.0;   // std in DN
     int supersampling = 1;     // rays per pixel side
     int threads = 1;
     uint64_t noise_seed = 0;

@@ -49,9 +49,7 @@ void assemble_view(const Scene& scene, const Iso3d& world_from_camera, ViewScene
     view.object_meshes.reserve(scene.objects.size());
     for (size_t i = 0; i < scene.objects.size(); ++i) {
         const SceneObject& obj = scene.objects[i];
-        Mesh world = *obj.mesh;
-        world.transform(Eigen::Affine3d(obj.pose_world.matrix()));
-        view.object_meshes.push_back(add(world, int32_t(i + 1), obj.material, false));
+        view.object_meshes.push_back(add(world_mesh(obj), int32_t(i + 1), obj.material, false));
     }
     view.rtc.commit();
 }

@@ -111,7 +111,7 @@ TEST(ShadeRows, PatternRowMatchesThePatternBitForBit) {
         y[i] = float(rng.uniform(-0.8, 0.8)) * std::abs(z[i]);
     }
     // The edges of the tests: on the projector's plane, exactly at its centre, NaN.
-    z[7] = projector.position().z() + 1e-6f;
+    z[7] = projector.position().z() + Projector::kNearZ;
     x[8] = projector.position().x();
     y[8] = projector.position().y();
     z[9] = std::numeric_limits<float>::quiet_NaN();

@@ -23,7 +23,7 @@ Projector::Projector(uint64_t pattern_seed, double fill, double dot_px, const Ve
 
 float Projector::pattern_at(const Vec3f& p) const {
     const Vec3f q = p - position_;
-    if (q.z() <= 1e-6f) return 0.0f;
+    if (q.z() <= kNearZ) return 0.0f;
     const float u = focal_ * q.x() / q.z() + cx_;
     const float v = focal_ * q.y() / q.z() + cy_;
     if (!(u >= 0 && v >= 0 && u < float(width_ - 1) && v < float(height_ - 1))) return 0.0f;

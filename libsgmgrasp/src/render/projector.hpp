@@ -27,7 +27,9 @@ public:
               double camera_fx, int camera_width, int camera_height, double power);
 
     // Pattern intensity in [0, 1] reaching the point p (left camera frame),
-    // ignoring occlusion; 0 outside the projector's field of view.
+    // ignoring occlusion; 0 outside the projector's field of view and for points less than
+    // kNearZ in front of it.
+    static constexpr float kNearZ = 1e-6f;
     float pattern_at(const Vec3f& p) const;
     const Vec3f& position() const { return position_; }
     double power() const { return power_; }

@@ -240,8 +240,11 @@ void ray_hits(const RowRays& rays, const int* column, const uint32_t* triangle, 
 inline __m256 support_texture(const SupportTexture& texture, __m256 wx, __m256 wy) {
     const float* lattice = texture.lattice.data();
     const __m256 cell = _mm256_set1_ps(texture.cell_m);
-    const __m256 scale2 = _mm256_set1_ps(3.1f), offset_x = _mm256_set1_ps(17.3f), offset_y = _mm256_set1_ps(41.9f);
-    const __m256 w1 = _mm256_set1_ps(0.65f), w2 = _mm256_set1_ps(0.35f), half = _mm256_set1_ps(0.5f);
+    const __m256 scale2 = _mm256_set1_ps(SupportTexture::kSecondScale),
+                 offset_x = _mm256_set1_ps(SupportTexture::kSecondOffsetX),
+                 offset_y = _mm256_set1_ps(SupportTexture::kSecondOffsetY);
+    const __m256 w1 = _mm256_set1_ps(SupportTexture::kFirstWeight), w2 = _mm256_set1_ps(SupportTexture::kSecondWeight),
+                 half = _mm256_set1_ps(0.5f);
     const __m256 albedo = _mm256_set1_ps(texture.albedo), contrast2 = _mm256_set1_ps(texture.contrast * 2.0f);
     const __m256 zero = _mm256_setzero_ps(), ones = _mm256_set1_ps(1.0f);
     const __m256 u = _mm256_div_ps(wx, cell), v = _mm256_div_ps(wy, cell);
@@ -290,7 +293,7 @@ void pattern(const Projector& projector, const float* x, const float* y, const f
                  cy = _mm256_set1_ps(projector.cy());
     const __m256 u_end = _mm256_set1_ps(float(projector.pattern_width() - 1)),
                  v_end = _mm256_set1_ps(float(projector.pattern_height() - 1));
-    const __m256 near = _mm256_set1_ps(1e-6f), zero = _mm256_setzero_ps(), ones = _mm256_set1_ps(1.0f);
+    const __m256 near = _mm256_set1_ps(Projector::kNearZ), zero = _mm256_setzero_ps(), ones = _mm256_set1_ps(1.0f);
     const __m256i width = _mm256_set1_epi32(projector.pattern_width()), byte = _mm256_set1_epi32(0xFF);
     const int* dots = reinterpret_cast<const int*>(projector.dots());  // read as bytes through 4-byte loads
     size_t i = 0;

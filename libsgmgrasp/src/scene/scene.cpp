@@ -48,8 +48,8 @@ float SupportTexture::at(float x, float y) const {
         return (row0[ix] * (1 - tx) + row0[jx] * tx) * (1 - ty) + (row1[ix] * (1 - tx) + row1[jx] * tx) * ty;
     };
     const float u = x / cell_m, v = y / cell_m;
-    // The second octave is offset so that its lattice does not align with the first.
-    const float n = 0.65f * octave(u, v) + 0.35f * octave(u * 3.1f + 17.3f, v * 3.1f + 41.9f);
+    const float n = kFirstWeight * octave(u, v) +
+                    kSecondWeight * octave(u * kSecondScale + kSecondOffsetX, v * kSecondScale + kSecondOffsetY);
     return std::clamp(albedo * (1.0f + contrast * 2.0f * (n - 0.5f)), 0.0f, 1.0f);
 }
 

@@ -36,6 +36,11 @@ struct SceneObject {
 // than hashing the lattice corners.
 struct SupportTexture {
     static constexpr int kLattice = 256;
+    // at(): two octaves of value noise, the second kSecondScale times finer and offset by
+    // (kSecondOffsetX, kSecondOffsetY) cells so that its lattice does not align with the
+    // first, mixed with these weights. (The render's vector row, shade_rows.cpp, reads them too.)
+    static constexpr float kFirstWeight = 0.65f, kSecondWeight = 0.35f;
+    static constexpr float kSecondScale = 3.1f, kSecondOffsetX = 17.3f, kSecondOffsetY = 41.9f;
     float albedo = 0.5f;
     float contrast = 0.2f;     // relative amplitude of the texture
     float cell_m = 0.02f;      // size of one noise cell

@@ -538,33 +538,35 @@ inline __m256 hash_normals(__m256i seed, uint64_t index) {
                          _mm256_set1_ps(kHashNormalScale));
 }
 
-void sensor_response(const float* radiance, uint64_t first_index, size_t n, const RenderSettings& settings,
-                     uint8_t* out) {
-    const __m256 exposure = _mm256_set1_ps(float(settings.exposure) * 255.0f);
-    const __m256 shot = _mm256_set1_ps(float(settings.shot_noise)), gain = _mm256_set1_ps(float(settings.gain));
-    const __m256 read = _mm256_set1_ps(float(settings.read_noise));
-    const __m256 zero = _mm256_setzero_ps(), half = _mm256_set1_ps(0.5f), full = _mm256_set1_ps(255.0f);
-    const __m256i seed = _mm256_set1_epi64x(int64_t(settings.noise_seed));
-    size_t i = 0;
-    for (; i + 8 <= n; i += 8) {
-        const uint64_t index = 2 * (first_index + i);  // shot noise at 2 j, read noise at 2 j + 1
-        const __m256 signal = _mm256_mul_ps(exposure, _mm256_loadu_ps(radiance + i));
-        __m256 dn = signal;
-        if (settings.shot_noise > 0)
-            dn = _mm256_add_ps(dn, _mm256_mul_ps(_mm256_mul_ps(shot, _mm256_sqrt_ps(_mm256_max_ps(signal, zero))),
-                                                 hash_normals(seed, index)));
-        dn = _mm256_mul_ps(dn, gain);
-        if (settings.read_noise > 0) dn = _mm256_add_ps(dn, _mm256_mul_ps(read, hash_normals(seed, index + 1)));
-        const __m256i value = _mm256_cvttps_epi32(clamp(_mm256_add_ps(dn, half), zero, full));
+// The lane traits of sensor_kernel.hpp: eight floats.
+struct SensorLanes {
+    static constexpr size_t kLanes = 8;
+    using F = __m256;
+    static F set1(float v) { return _mm256_set1_ps(v); }
+    static F load(const float* p) { return _mm256_loadu_ps(p); }
+    static F add(F a, F b) { return _mm256_add_ps(a, b); }
+    static F mul(F a, F b) { return _mm256_mul_ps(a, b); }
+    static F max(F a, F b) { return _mm256_max_ps(a, b); }
+    static F sqrt(F a) { return _mm256_sqrt_ps(a); }
+    static F clamp(F v, F lo, F hi) { return avx2::clamp(v, lo, hi); }
+    static F hash_normals(uint64_t seed, uint64_t index) { return avx2::hash_normals(_mm256_set1_epi64x(int64_t(seed)), index); }
+    // Values in [0, 255] (NaN: 0x80000000, which the saturating packs make 0) to bytes.
+    static void store_bytes(uint8_t* out, F v) {
+        const __m256i value = _mm256_cvttps_epi32(v);
         const __m256i words = _mm256_packus_epi32(value, value);  // per 128-bit half: 4 values twice
         const __m256i bytes = _mm256_packus_epi16(words, words);
         const uint32_t low = uint32_t(_mm_cvtsi128_si32(_mm256_castsi256_si128(bytes)));
         const uint32_t high = uint32_t(_mm_cvtsi128_si32(_mm256_extracti128_si256(bytes, 1)));
-        std::memcpy(out + i, &low, 4);
-        std::memcpy(out + i + 4, &high, 4);
+        std::memcpy(out, &low, 4);
+        std::memcpy(out + 4, &high, 4);
     }
-    sensor_response_scalar(radiance + i, first_index + i, n - i, settings, out + i);
-}
+    static void tail(const float* radiance, uint64_t first_index, size_t n, const RenderSettings& settings,
+                     uint8_t* out) {
+        sensor_response_scalar(radiance, first_index, n, settings, out);
+    }
+};
+
+#include "render/sensor_kernel.hpp"
 
 }  // namespace
 }  // namespace avx2
@@ -606,32 +608,33 @@ inline __m512 hash_normals(__m512i seed, uint64_t index) {
                          _mm512_set1_ps(kHashNormalScale));
 }
 
-void sensor_response(const float* radiance, uint64_t first_index, size_t n, const RenderSettings& settings,
-                     uint8_t* out) {
-    const __m512 exposure = _mm512_set1_ps(float(settings.exposure) * 255.0f);
-    const __m512 shot = _mm512_set1_ps(float(settings.shot_noise)), gain = _mm512_set1_ps(float(settings.gain));
-    const __m512 read = _mm512_set1_ps(float(settings.read_noise));
-    const __m512 zero = _mm512_setzero_ps(), half = _mm512_set1_ps(0.5f), full = _mm512_set1_ps(255.0f);
-    const __m512i seed = _mm512_set1_epi64(int64_t(settings.noise_seed));
-    size_t i = 0;
-    for (; i + 16 <= n; i += 16) {
-        const uint64_t index = 2 * (first_index + i);  // shot noise at 2 j, read noise at 2 j + 1
-        const __m512 signal = _mm512_mul_ps(exposure, _mm512_loadu_ps(radiance + i));
-        __m512 dn = signal;
-        if (settings.shot_noise > 0)
-            dn = _mm512_add_ps(dn, _mm512_mul_ps(_mm512_mul_ps(shot, _mm512_sqrt_ps(_mm512_max_ps(signal, zero))),
-                                                 hash_normals(seed, index)));
-        dn = _mm512_mul_ps(dn, gain);
-        if (settings.read_noise > 0) dn = _mm512_add_ps(dn, _mm512_mul_ps(read, hash_normals(seed, index + 1)));
-        // std::clamp's selections, in its order: hi where hi < v, then lo where v < lo.
-        const __m512 v = _mm512_add_ps(dn, half);
-        const __m512 upper = _mm512_mask_blend_ps(_mm512_cmp_ps_mask(full, v, _CMP_LT_OQ), v, full);
-        const __m512 value = _mm512_mask_blend_ps(_mm512_cmp_ps_mask(v, zero, _CMP_LT_OQ), upper, zero);
-        // In [0, 255] (or NaN: 0x80000000, whose low byte 0 is what the AVX2 row's saturation gives).
-        _mm_storeu_si128(reinterpret_cast<__m128i*>(out + i), _mm512_cvtepi32_epi8(_mm512_cvttps_epi32(value)));
+// The lane traits of sensor_kernel.hpp: sixteen floats.
+struct SensorLanes {
+    static constexpr size_t kLanes = 16;
+    using F = __m512;
+    static F set1(float v) { return _mm512_set1_ps(v); }
+    static F load(const float* p) { return _mm512_loadu_ps(p); }
+    static F add(F a, F b) { return _mm512_add_ps(a, b); }
+    static F mul(F a, F b) { return _mm512_mul_ps(a, b); }
+    static F max(F a, F b) { return _mm512_max_ps(a, b); }
+    static F sqrt(F a) { return _mm512_sqrt_ps(a); }
+    // std::clamp's selections, in its order: hi where hi < v, then lo where v < lo.
+    static F clamp(F v, F lo, F hi) {
+        const F upper = _mm512_mask_blend_ps(_mm512_cmp_ps_mask(hi, v, _CMP_LT_OQ), v, hi);
+        return _mm512_mask_blend_ps(_mm512_cmp_ps_mask(v, lo, _CMP_LT_OQ), upper, lo);
     }
-    avx2::sensor_response(radiance + i, first_index + i, n - i, settings, out + i);
-}
+    static F hash_normals(uint64_t seed, uint64_t index) { return avx512::hash_normals(_mm512_set1_epi64(int64_t(seed)), index); }
+    // Values in [0, 255] to bytes (NaN: 0x80000000, whose low byte 0 the AVX2 packs give too).
+    static void store_bytes(uint8_t* out, F v) {
+        _mm_storeu_si128(reinterpret_cast<__m128i*>(out), _mm512_cvtepi32_epi8(_mm512_cvttps_epi32(v)));
+    }
+    static void tail(const float* radiance, uint64_t first_index, size_t n, const RenderSettings& settings,
+                     uint8_t* out) {
+        avx2::sensor_response(radiance, first_index, n, settings, out);
+    }
+};
+
+#include "render/sensor_kernel.hpp"
 
 }  // namespace
 }  // namespace avx512

@@ -300,7 +300,9 @@ typedef struct sgg_sample_info {
     uint32_t grasp_count;
     int32_t physics_settled;       /* 1 if at rest before the time limit and no object left
                                       more than 1 mm above what supports it (docs/drop.md) */
-    /* per-stage wall times of the last generation, milliseconds (physics 0 when the scene was reused) */
+    /* per-stage wall times of the last generation, milliseconds (physics 0 when the scene was reused,
+       or dropped ahead on another thread while the previous sample was made; with 2+ threads the
+       annotation overlaps the render's shading and the match) */
     double ms_scene, ms_physics, ms_render, ms_match, ms_annotate, ms_total;
 } sgg_sample_info;
 

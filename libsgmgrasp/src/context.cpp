@@ -83,24 +83,51 @@ Context::Context(const sgg_config& config, const ObjectSource* shared_source)
 
 Context::~Context() = default;
 
-const Scene& Context::scene_for(uint64_t scene_index, double& physics_ms, double& scene_ms) {
+Context::PreparedScene Context::prepare_scene(uint64_t index) const {
+    PreparedScene prepared;
+    prepared.index = index;
+    try {
+        {
+            StageTimer timer(prepared.scene_ms);
+            prepared.scene = build_scene(scene_params_, source_, derive_seed(index, kStreamScene));
+        }
+        StageTimer timer(prepared.physics_ms);
+        simulate_drop(prepared.scene, physics_params_, device_);
+        for (const auto& m : physics_messages()) prepared.warnings += m + "\n";
+    } catch (...) {
+        prepared.failure = std::current_exception();
+    }
+    return prepared;
+}
+
+const Context::PreparedScene& Context::scene_for(uint64_t scene_index, double& physics_ms, double& scene_ms) {
     physics_ms = scene_ms = 0;
-    if (cached_scene_index_ && *cached_scene_index_ == scene_index) return cached_scene_;
-    cached_scene_index_.reset();
-    Scene scene;
-    {
-        StageTimer timer(scene_ms);
-        scene = build_scene(scene_params_, source_, derive_seed(scene_index, kStreamScene));
+    if (!(cached_scene_ && cached_scene_->index == scene_index)) {
+        if (scene_ahead_ && scene_ahead_->index == scene_index) {
+            cached_scene_ = std::move(scene_ahead_);  // dropped beside the last generation
+        } else {
+            cached_scene_.reset();
+            PreparedScene prepared = prepare_scene(scene_index);
+            physics_ms = prepared.physics_ms;
+            scene_ms = prepared.scene_ms;
+            cached_scene_ = std::move(prepared);
+        }
+        scene_ahead_.reset();
     }
-    {
-        StageTimer timer(physics_ms);
-        cached_scene_warnings_.clear();
-        simulate_drop(scene, physics_params_, device_);
-        for (const auto& m : physics_messages()) cached_scene_warnings_ += m + "\n";
+    if (cached_scene_->failure) {
+        const std::exception_ptr failure = cached_scene_->failure;
+        cached_scene_.reset();  // asked again, it is tried again
+        std::rethrow_exception(failure);
     }
-    cached_scene_ = std::move(scene);
-    cached_scene_index_ = scene_index;
-    return cached_scene_;
+    return *cached_scene_;
+}
+
+std::optional<uint64_t> Context::scene_ahead(uint64_t seed) const {
+    if (threads_ < 2) return std::nullopt;
+    const uint64_t step = last_seed_ && seed > *last_seed_ ? seed - *last_seed_ : 1;
+    const uint64_t next = seed + step;
+    if (next < seed || next / views_per_scene_ == seed / views_per_scene_) return std::nullopt;
+    return next / views_per_scene_;
 }
 
 // What the renderer needs of this view beyond the shared settings.
@@ -154,9 +181,24 @@ void Context::generate(uint64_t seed, Sample& out) {
     out.intrinsics = intrinsics_;
     out.warnings.clear();
 
-    const Scene& scene = scene_for(out.scene_index, out.times.physics, out.times.scene);
+    const PreparedScene& prepared = scene_for(out.scene_index, out.times.physics, out.times.scene);
+    const Scene& scene = prepared.scene;
     out.physics_settled = scene.settled;
-    out.warnings = cached_scene_warnings_;
+    out.warnings = prepared.warnings;
+    const std::optional<uint64_t> next_scene = scene_ahead(seed);
+    last_seed_ = seed;
+    if (!next_scene) {
+        generate_view(seed, scene, out);
+        return;
+    }
+    // The next scene's drop on one thread beside this view, which the others share: the
+    // drop is serial, so one sample at a time would otherwise leave a core idle for it.
+    std::optional<PreparedScene> ahead;
+    parallel_pair([&] { generate_view(seed, scene, out); }, [&] { ahead = prepare_scene(*next_scene); }, threads_);
+    scene_ahead_ = std::move(ahead);
+}
+
+void Context::generate_view(uint64_t seed, const Scene& scene, Sample& out) {
 
     auto view = std::make_shared<ViewScene>(device_);
     RenderSettings settings;              // read by `render` until the images are shaded

@@ -6,6 +6,7 @@
 // dropped scene (reused by the other views of the same scene).
 #pragma once
 
+#include <exception>
 #include <memory>
 #include <optional>
 #include <string>
@@ -86,7 +87,26 @@ private:
     // annotate are stages of their own files). The annotation needs only the view's
     // geometry, so it runs before the stereo pair is shaded and matched, which a view
     // without grasps skips where the config asks.
-    const Scene& scene_for(uint64_t scene_index, double& physics_ms, double& scene_ms);  // scene, drop
+    // A scene built and dropped, with what its drop reported; or the error that stopped it.
+    struct PreparedScene {
+        uint64_t index = 0;
+        Scene scene;
+        std::string warnings;  // physics messages of its drop, one per line
+        double scene_ms = 0, physics_ms = 0;
+        std::exception_ptr failure;
+    };
+    // Builds and drops scene `index`. Reads only what no generation changes, and the drop's
+    // messages are per thread, so a pool worker may run it beside a generation.
+    PreparedScene prepare_scene(uint64_t index) const;
+    // The scene of scene_index: the cached one, the one dropped ahead, or a new drop (its
+    // times in physics_ms and scene_ms, else 0).
+    const PreparedScene& scene_for(uint64_t scene_index, double& physics_ms, double& scene_ms);
+    // The scene the next call will most likely ask for, with more than one thread: the
+    // seeds are usually asked in steps of one size (a DataLoader worker's stride), so the
+    // next seed is this one plus the last step. None where that seed's scene is this one's.
+    std::optional<uint64_t> scene_ahead(uint64_t seed) const;
+    // Everything of generate after the scene: the view, its stereo pair, grasps and match.
+    void generate_view(uint64_t seed, const Scene& scene, Sample& out);
     RenderSettings view_render_settings(uint64_t seed, const Scene& scene,
                                         const Iso3d& world_from_camera) const;
     void annotate(uint64_t seed, const ViewScene& view, Sample& out) const;
@@ -106,9 +126,9 @@ private:
     Projector projector_;
     std::unique_ptr<StereoMatcher> matcher_;  // none without a matcher
     RenderBuffers render_buffers_;            // kept from sample to sample
-    std::optional<uint64_t> cached_scene_index_;
-    Scene cached_scene_;
-    std::string cached_scene_warnings_;  // physics messages of the cached scene's drop
+    std::optional<PreparedScene> cached_scene_;  // the last scene used
+    std::optional<PreparedScene> scene_ahead_;   // dropped beside the last generation
+    std::optional<uint64_t> last_seed_;
     int threads_;
     sgg_config lane_config_;  // the config of a batch lane: 1 thread, no mesh_dir (source_ is shared)
     std::vector<std::unique_ptr<Context>> lanes_;

@@ -98,6 +98,33 @@ TEST(Pipeline, SkippingViewsWithoutGraspsGivesTheSameBytesOnOneAndTwoThreads) {
     EXPECT_GE(kept, 2);
 }
 
+TEST(Pipeline, DroppingTheNextSceneAheadChangesNoByte) {
+    // On two threads each generation drops the scene of the seed one step on (the step of
+    // the last two seeds) beside its own view; a jump elsewhere wastes that drop. Whatever
+    // the order, every sample is the one-thread sample of its seed.
+    for (int views : {1, 2}) {
+        sgg_config c = small_config();
+        c.max_objects = 2;
+        c.views_per_scene = views;
+        Context one(c);
+        c.threads = 2;
+        Context two(c);
+        const uint64_t seeds[] = {0, 1, 2, 5, 8, 11, 7, 7, 3, 4};
+        for (size_t k = 0; k < std::size(seeds); ++k) {
+            Sample a, b;
+            one.generate(seeds[k], a);
+            two.generate(seeds[k], b);
+            EXPECT_TRUE(same_images(a, b)) << "views " << views << ", seed " << seeds[k];
+            EXPECT_EQ(a.physics_settled, b.physics_settled);
+            EXPECT_EQ(a.warnings, b.warnings);
+            // Seeds 1 (one view a scene) and 2 after steps of 1, 8 and 11 after steps of 3: their
+            // scenes were dropped while the seed before was made.
+            const bool ahead = (views == 1 && k == 1) || k == 2 || k == 4 || k == 5;
+            if (ahead) EXPECT_EQ(b.times.physics, 0.0) << "views " << views << ", seed " << seeds[k];
+        }
+    }
+}
+
 TEST(Pipeline, ASampleOutlivesItsContextThroughEveryAccessor) {
     // The C API lets a sample outlive the context that generated it (sgmgrasp.h). Every
     // accessor, the finger test included, must then answer what it answered before

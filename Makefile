@@ -246,7 +246,7 @@ test-c-san: $(TEST_BIN)
 ## fork while generating through the C ABI, the pipeline's thread counts and batches) with
 ## ThreadSanitizer in $(BUILD)/tsan and run them
 # Each test binary and its gtest filter (all of it where none is given).
-TSAN_TESTS := test_parallel test_threads test_pipeline:Pipeline.SameSeed*:Pipeline.Batch*
+TSAN_TESTS := test_parallel test_threads test_pipeline:Pipeline.SameSeed*:Pipeline.Batch*:Pipeline.Skipping*:Pipeline.Dropping*
 # die_after_fork=0: the fork tests start threads in a child of a threaded parent, which the
 # library supports (core/process_local.hpp); tsan.supp: races inside the libraries that are
 # not built with TSan (Embree, TBB, OpenCV, ODE), each entry says why.

@@ -116,56 +116,6 @@ inline __m256 clamp(__m256 v, __m256 lo, __m256 hi) {
     return _mm256_blendv_ps(upper, lo, _mm256_cmp_ps(v, lo, _CMP_LT_OQ));
 }
 
-// One octave of SupportTexture::at's value noise at (px, py), in lattice cells.
-inline __m256 octave(const float* lattice, __m256 px, __m256 py) {
-    const __m256 fx = _mm256_floor_ps(px), fy = _mm256_floor_ps(py);
-    const __m256i wrap = _mm256_set1_epi32(SupportTexture::kLattice - 1), one = _mm256_set1_epi32(1);
-    const __m256i ix = _mm256_and_si256(_mm256_cvttps_epi32(fx), wrap);
-    const __m256i iy = _mm256_and_si256(_mm256_cvttps_epi32(fy), wrap);
-    const __m256i jx = _mm256_and_si256(_mm256_add_epi32(ix, one), wrap);
-    const __m256i jy = _mm256_and_si256(_mm256_add_epi32(iy, one), wrap);
-    static_assert(SupportTexture::kLattice == 256, "the row offset is a shift by 8");
-    __m256 v00, v01, v10, v11;
-    // Neighbouring pixels mostly fall in one or two cells of the lattice: where the eight lie
-    // within 7 columns and 2 rows of the smallest (and neither wraps), three rows of 8 values
-    // loaded and permuted replace the four gathers; the values are the same.
-    __m256i x0 = _mm256_min_epi32(ix, _mm256_shuffle_epi32(ix, _MM_SHUFFLE(1, 0, 3, 2)));
-    __m256i y0 = _mm256_min_epi32(iy, _mm256_shuffle_epi32(iy, _MM_SHUFFLE(1, 0, 3, 2)));
-    x0 = _mm256_min_epi32(x0, _mm256_shuffle_epi32(x0, _MM_SHUFFLE(2, 3, 0, 1)));
-    y0 = _mm256_min_epi32(y0, _mm256_shuffle_epi32(y0, _MM_SHUFFLE(2, 3, 0, 1)));
-    x0 = _mm256_min_epi32(x0, _mm256_permute2x128_si256(x0, x0, 1));
-    y0 = _mm256_min_epi32(y0, _mm256_permute2x128_si256(y0, y0, 1));
-    const __m256i dx = _mm256_sub_epi32(ix, x0), dy = _mm256_sub_epi32(iy, y0);
-    const int first_x = _mm256_cvtsi256_si32(x0), first_y = _mm256_cvtsi256_si32(y0);
-    const bool window = first_x <= SupportTexture::kLattice - 8 && first_y <= SupportTexture::kLattice - 3 &&
-                        _mm256_testz_si256(_mm256_or_si256(_mm256_cmpgt_epi32(dx, _mm256_set1_epi32(6)),
-                                                           _mm256_cmpgt_epi32(dy, one)),
-                                           _mm256_set1_epi32(-1));
-    if (window) {
-        const float* at = lattice + size_t(first_y) * SupportTexture::kLattice + size_t(first_x);
-        const __m256 r0 = _mm256_loadu_ps(at), r1 = _mm256_loadu_ps(at + SupportTexture::kLattice),
-                     r2 = _mm256_loadu_ps(at + 2 * SupportTexture::kLattice);
-        const __m256i dx1 = _mm256_add_epi32(dx, one);
-        const __m256 lower = _mm256_castsi256_ps(_mm256_cmpeq_epi32(dy, one));  // the lane's row is first_y + 1
-        v00 = _mm256_blendv_ps(_mm256_permutevar8x32_ps(r0, dx), _mm256_permutevar8x32_ps(r1, dx), lower);
-        v01 = _mm256_blendv_ps(_mm256_permutevar8x32_ps(r0, dx1), _mm256_permutevar8x32_ps(r1, dx1), lower);
-        v10 = _mm256_blendv_ps(_mm256_permutevar8x32_ps(r1, dx), _mm256_permutevar8x32_ps(r2, dx), lower);
-        v11 = _mm256_blendv_ps(_mm256_permutevar8x32_ps(r1, dx1), _mm256_permutevar8x32_ps(r2, dx1), lower);
-    } else {
-        const __m256i row0 = _mm256_slli_epi32(iy, 8), row1 = _mm256_slli_epi32(jy, 8);
-        v00 = _mm256_i32gather_ps(lattice, _mm256_add_epi32(row0, ix), 4);
-        v01 = _mm256_i32gather_ps(lattice, _mm256_add_epi32(row0, jx), 4);
-        v10 = _mm256_i32gather_ps(lattice, _mm256_add_epi32(row1, ix), 4);
-        v11 = _mm256_i32gather_ps(lattice, _mm256_add_epi32(row1, jx), 4);
-    }
-    const __m256 ones = _mm256_set1_ps(1.0f);
-    const __m256 tx = _mm256_sub_ps(px, fx), ty = _mm256_sub_ps(py, fy);
-    const __m256 sx = _mm256_sub_ps(ones, tx), sy = _mm256_sub_ps(ones, ty);
-    const __m256 top = _mm256_add_ps(_mm256_mul_ps(v00, sx), _mm256_mul_ps(v01, tx));
-    const __m256 bottom = _mm256_add_ps(_mm256_mul_ps(v10, sx), _mm256_mul_ps(v11, tx));
-    return _mm256_add_ps(_mm256_mul_ps(top, sy), _mm256_mul_ps(bottom, ty));
-}
-
 // (x0 * y0 + x1 * y1) + x2 * y2: the order in which Eigen sums the dot product of double
 // 3-vectors (unlike float ones, see the float dot3 below).
 inline __m256d dot3(__m256d x0, __m256d x1, __m256d x2, __m256d y0, __m256d y1, __m256d y2) {
@@ -236,156 +186,108 @@ void ray_hits(const RowRays& rays, const int* column, const uint32_t* triangle, 
     ray_hits_scalar(rays, column, triangle, i, n, out);
 }
 
-// SupportTexture::at at the world points (wx, wy).
-inline __m256 support_texture(const SupportTexture& texture, __m256 wx, __m256 wy) {
-    const float* lattice = texture.lattice.data();
-    const __m256 cell = _mm256_set1_ps(texture.cell_m);
-    const __m256 scale2 = _mm256_set1_ps(SupportTexture::kSecondScale),
-                 offset_x = _mm256_set1_ps(SupportTexture::kSecondOffsetX),
-                 offset_y = _mm256_set1_ps(SupportTexture::kSecondOffsetY);
-    const __m256 w1 = _mm256_set1_ps(SupportTexture::kFirstWeight), w2 = _mm256_set1_ps(SupportTexture::kSecondWeight),
-                 half = _mm256_set1_ps(0.5f);
-    const __m256 albedo = _mm256_set1_ps(texture.albedo), contrast2 = _mm256_set1_ps(texture.contrast * 2.0f);
-    const __m256 zero = _mm256_setzero_ps(), ones = _mm256_set1_ps(1.0f);
-    const __m256 u = _mm256_div_ps(wx, cell), v = _mm256_div_ps(wy, cell);
-    const __m256 first = octave(lattice, u, v);
-    const __m256 second = octave(lattice, _mm256_add_ps(_mm256_mul_ps(u, scale2), offset_x),
-                                 _mm256_add_ps(_mm256_mul_ps(v, scale2), offset_y));
-    const __m256 noise = _mm256_add_ps(_mm256_mul_ps(w1, first), _mm256_mul_ps(w2, second));
-    const __m256 relative = _mm256_add_ps(ones, _mm256_mul_ps(contrast2, _mm256_sub_ps(noise, half)));
-    return clamp(_mm256_mul_ps(albedo, relative), zero, ones);
+// The low 64 bits of a * b in each lane, b given as its low and high 32-bit halves.
+inline __m256i mul64(__m256i a, __m256i b_low, __m256i b_high) {
+    const __m256i cross = _mm256_add_epi64(_mm256_mul_epu32(_mm256_srli_epi64(a, 32), b_low), _mm256_mul_epu32(a, b_high));
+    return _mm256_add_epi64(_mm256_mul_epu32(a, b_low), _mm256_slli_epi64(cross, 32));
 }
 
-// Row r of world_from_camera * (x, y, z): ((m(r,0) x + m(r,1) y) + m(r,2) z) + m(r,3), the
-// order of Eigen's product of the affine 4x4 matrix with (x, y, z, 1).
-inline __m256 affine_row(const Eigen::Affine3f& m, int r, __m256 x, __m256 y, __m256 z) {
-    const __m256 xy = _mm256_add_ps(_mm256_mul_ps(_mm256_set1_ps(m(r, 0)), x), _mm256_mul_ps(_mm256_set1_ps(m(r, 1)), y));
-    return _mm256_add_ps(_mm256_add_ps(xy, _mm256_mul_ps(_mm256_set1_ps(m(r, 2)), z)), _mm256_set1_ps(m(r, 3)));
+// mix64 (rng.hpp) in four lanes.
+inline __m256i mix64(__m256i x) {
+    constexpr uint64_t kC1 = kMix64Multiplier1, kC2 = kMix64Multiplier2;
+    const __m256i c1_low = _mm256_set1_epi64x(int64_t(kC1 & 0xFFFFFFFFu)), c1_high = _mm256_set1_epi64x(int64_t(kC1 >> 32));
+    const __m256i c2_low = _mm256_set1_epi64x(int64_t(kC2 & 0xFFFFFFFFu)), c2_high = _mm256_set1_epi64x(int64_t(kC2 >> 32));
+    x = _mm256_add_epi64(x, _mm256_set1_epi64x(int64_t(kMix64Increment)));
+    x = mul64(_mm256_xor_si256(x, _mm256_srli_epi64(x, 30)), c1_low, c1_high);
+    x = mul64(_mm256_xor_si256(x, _mm256_srli_epi64(x, 27)), c2_low, c2_high);
+    return _mm256_xor_si256(x, _mm256_srli_epi64(x, 31));
 }
 
-void albedo(const AlbedoRow& row, float* out) {
-    const __m256 textured_albedo = _mm256_set1_ps(kTexturedAlbedo);
-    size_t i = 0;
-    for (; i + 8 <= row.n; i += 8) {
-        // Neighbouring hits mostly share a triangle: then a broadcast replaces the gather.
-        const __m256i t = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(row.triangle + i));
-        const __m256 material =
-            _mm256_movemask_epi8(_mm256_cmpeq_epi32(t, _mm256_set1_epi32(int(row.triangle[i])))) == -1
-                ? _mm256_set1_ps(row.triangle_albedo[row.triangle[i]])
-                : _mm256_i32gather_ps(row.triangle_albedo, t, 4);
-        const __m256 textured = _mm256_cmp_ps(material, textured_albedo, _CMP_EQ_OQ);
-        if (_mm256_movemask_ps(textured) == 0) {
-            _mm256_storeu_ps(out + i, material);
-            continue;
-        }
-        const __m256 x = _mm256_loadu_ps(row.x + i), y = _mm256_loadu_ps(row.y + i), z = _mm256_loadu_ps(row.z + i);
-        const __m256 texture = support_texture(*row.texture, affine_row(row.world_from_camera, 0, x, y, z),
-                                               affine_row(row.world_from_camera, 1, x, y, z));
-        _mm256_storeu_ps(out + i, _mm256_blendv_ps(material, texture, textured));
+// The sums of the four 16-bit fields of mix64(seed ^ mix64(index)) for four indices, in the
+// low 128 bits as four 32-bit integers (hash_normal's sum, exact in float).
+inline __m128i hash_sums(__m256i seed, __m256i index) {
+    const __m256i h = mix64(_mm256_xor_si256(seed, mix64(index)));
+    const __m256i fields = _mm256_set1_epi64x(0x0000FFFF0000FFFFll);
+    const __m256i pairs = _mm256_add_epi64(_mm256_and_si256(h, fields), _mm256_and_si256(_mm256_srli_epi64(h, 16), fields));
+    const __m256i sums = _mm256_add_epi64(pairs, _mm256_srli_epi64(pairs, 32));
+    return _mm256_castsi256_si128(_mm256_permutevar8x32_epi32(sums, _mm256_setr_epi32(0, 2, 4, 6, 1, 3, 5, 7)));
+}
+
+// hash_normal(seed, index + 2 k) for the eight lanes k (index: the first pixel's).
+inline __m256 hash_normals(__m256i seed, uint64_t index) {
+    const __m256i steps = _mm256_setr_epi64x(0, 2, 4, 6);
+    const __m256i first = _mm256_add_epi64(_mm256_set1_epi64x(int64_t(index)), steps);
+    const __m256i second = _mm256_add_epi64(first, _mm256_set1_epi64x(8));
+    const __m256i sums = _mm256_set_m128i(hash_sums(seed, second), hash_sums(seed, first));
+    return _mm256_mul_ps(_mm256_sub_ps(_mm256_cvtepi32_ps(sums), _mm256_set1_ps(kHashNormalMean)),
+                         _mm256_set1_ps(kHashNormalScale));
+}
+
+// The lane traits of shade_kernels.hpp: eight floats.
+struct Lanes {
+    static constexpr size_t kLanes = 8;
+    using F = __m256;
+    using I = __m256i;
+    using M = __m256;  // all ones or zero per lane
+    static F set1(float v) { return _mm256_set1_ps(v); }
+    static F load(const float* p) { return _mm256_loadu_ps(p); }
+    static void store(float* p, F v) { _mm256_storeu_ps(p, v); }
+    static F add(F a, F b) { return _mm256_add_ps(a, b); }
+    static F sub(F a, F b) { return _mm256_sub_ps(a, b); }
+    static F mul(F a, F b) { return _mm256_mul_ps(a, b); }
+    static F div(F a, F b) { return _mm256_div_ps(a, b); }
+    static F max(F a, F b) { return _mm256_max_ps(a, b); }
+    static F sqrt(F a) { return _mm256_sqrt_ps(a); }
+    static F floor(F a) { return _mm256_floor_ps(a); }
+    static F clamp(F v, F lo, F hi) { return avx2::clamp(v, lo, hi); }
+    static M lt(F a, F b) { return _mm256_cmp_ps(a, b, _CMP_LT_OQ); }
+    static M gt(F a, F b) { return _mm256_cmp_ps(a, b, _CMP_GT_OQ); }
+    static M ge(F a, F b) { return _mm256_cmp_ps(a, b, _CMP_GE_OQ); }
+    static M eq(F a, F b) { return _mm256_cmp_ps(a, b, _CMP_EQ_OQ); }
+    static M both(M a, M b) { return _mm256_and_ps(a, b); }
+    static bool any(M m) { return _mm256_movemask_ps(m) != 0; }
+    static F keep(F v, M m) { return _mm256_and_ps(v, m); }               // v where m, else +0
+    static F select(M m, F a, F b) { return _mm256_blendv_ps(a, b, m); }  // b where m, else a
+    static I set1i(int v) { return _mm256_set1_epi32(v); }
+    static I loadi(const uint32_t* p) { return _mm256_loadu_si256(reinterpret_cast<const __m256i*>(p)); }
+    static I truncate(F a) { return _mm256_cvttps_epi32(a); }
+    static F to_float(I a) { return _mm256_cvtepi32_ps(a); }
+    static I addi(I a, I b) { return _mm256_add_epi32(a, b); }
+    static I subi(I a, I b) { return _mm256_sub_epi32(a, b); }
+    static I andi(I a, I b) { return _mm256_and_si256(a, b); }
+    static I mullo(I a, I b) { return _mm256_mullo_epi32(a, b); }
+    template <int kBits> static I shl(I a) { return _mm256_slli_epi32(a, kBits); }
+    template <int kBits> static I shr(I a) { return _mm256_srli_epi32(a, kBits); }
+    static M eqi(I a, I b) { return _mm256_castsi256_ps(_mm256_cmpeq_epi32(a, b)); }
+    static bool all_at_most(I a, int v) {
+        return _mm256_testz_si256(_mm256_cmpgt_epi32(a, set1i(v)), _mm256_set1_epi32(-1));
     }
-    albedo_scalar(row, i, out);
-}
-
-void pattern(const Projector& projector, const float* x, const float* y, const float* z, size_t n, float* out) {
-    const Vec3f& position = projector.position();
-    const __m256 px = _mm256_set1_ps(position.x()), py = _mm256_set1_ps(position.y()), pz = _mm256_set1_ps(position.z());
-    const __m256 focal = _mm256_set1_ps(projector.focal()), cx = _mm256_set1_ps(projector.cx()),
-                 cy = _mm256_set1_ps(projector.cy());
-    const __m256 u_end = _mm256_set1_ps(float(projector.pattern_width() - 1)),
-                 v_end = _mm256_set1_ps(float(projector.pattern_height() - 1));
-    const __m256 near = _mm256_set1_ps(Projector::kNearZ), zero = _mm256_setzero_ps(), ones = _mm256_set1_ps(1.0f);
-    const __m256i width = _mm256_set1_epi32(projector.pattern_width()), byte = _mm256_set1_epi32(0xFF);
-    const int* dots = reinterpret_cast<const int*>(projector.dots());  // read as bytes through 4-byte loads
-    size_t i = 0;
-    for (; i + 8 <= n; i += 8) {
-        const __m256 qx = _mm256_sub_ps(_mm256_loadu_ps(x + i), px);
-        const __m256 qy = _mm256_sub_ps(_mm256_loadu_ps(y + i), py);
-        const __m256 qz = _mm256_sub_ps(_mm256_loadu_ps(z + i), pz);
-        const __m256 u = _mm256_add_ps(_mm256_div_ps(_mm256_mul_ps(focal, qx), qz), cx);
-        const __m256 v = _mm256_add_ps(_mm256_div_ps(_mm256_mul_ps(focal, qy), qz), cy);
-        // pattern_at's tests: in front of the projector, inside the pattern (false for NaN).
-        __m256 inside = _mm256_cmp_ps(qz, near, _CMP_GT_OQ);
-        inside = _mm256_and_ps(inside, _mm256_cmp_ps(u, zero, _CMP_GE_OQ));
-        inside = _mm256_and_ps(inside, _mm256_cmp_ps(v, zero, _CMP_GE_OQ));
-        inside = _mm256_and_ps(inside, _mm256_cmp_ps(u, u_end, _CMP_LT_OQ));
-        inside = _mm256_and_ps(inside, _mm256_cmp_ps(v, v_end, _CMP_LT_OQ));
-        if (_mm256_movemask_ps(inside) == 0) {
-            _mm256_storeu_ps(out + i, zero);
-            continue;
-        }
-        // Outside lanes look up dot 0 and are zeroed at the end.
-        const __m256 us = _mm256_and_ps(u, inside), vs = _mm256_and_ps(v, inside);
-        const __m256i iu = _mm256_cvttps_epi32(us), iv = _mm256_cvttps_epi32(vs);
-        const __m256 tu = _mm256_sub_ps(us, _mm256_cvtepi32_ps(iu)), tv = _mm256_sub_ps(vs, _mm256_cvtepi32_ps(iv));
-        const __m256i at0 = _mm256_add_epi32(_mm256_mullo_epi32(iv, width), iu);
-        const __m256i row0 = _mm256_i32gather_epi32(dots, at0, 1);
-        const __m256i row1 = _mm256_i32gather_epi32(dots, _mm256_add_epi32(at0, width), 1);
-        const __m256 d00 = _mm256_cvtepi32_ps(_mm256_and_si256(row0, byte));
-        const __m256 d01 = _mm256_cvtepi32_ps(_mm256_and_si256(_mm256_srli_epi32(row0, 8), byte));
-        const __m256 d10 = _mm256_cvtepi32_ps(_mm256_and_si256(row1, byte));
-        const __m256 d11 = _mm256_cvtepi32_ps(_mm256_and_si256(_mm256_srli_epi32(row1, 8), byte));
-        const __m256 su = _mm256_sub_ps(ones, tu), sv = _mm256_sub_ps(ones, tv);
-        const __m256 top = _mm256_add_ps(_mm256_mul_ps(d00, su), _mm256_mul_ps(d01, tu));
-        const __m256 bottom = _mm256_add_ps(_mm256_mul_ps(d10, su), _mm256_mul_ps(d11, tu));
-        const __m256 value = _mm256_add_ps(_mm256_mul_ps(top, sv), _mm256_mul_ps(bottom, tv));
-        _mm256_storeu_ps(out + i, _mm256_and_ps(value, inside));
+    static bool all_equal(I a, int v) { return _mm256_movemask_epi8(_mm256_cmpeq_epi32(a, set1i(v))) == -1; }
+    static int hmin(I a) {
+        a = _mm256_min_epi32(a, _mm256_shuffle_epi32(a, _MM_SHUFFLE(1, 0, 3, 2)));
+        a = _mm256_min_epi32(a, _mm256_shuffle_epi32(a, _MM_SHUFFLE(2, 3, 0, 1)));
+        return _mm256_cvtsi256_si32(_mm256_min_epi32(a, _mm256_permute2x128_si256(a, a, 1)));
     }
-    pattern_scalar(projector, x + i, y + i, z + i, n - i, out + i);
-}
-
-// x0 * y0 + (x1 * y1 + x2 * y2): the order in which Eigen sums the dot product and the
-// squared norm of 3-vectors (its reduction pairs the last two terms).
-inline __m256 dot3(__m256 x0, __m256 x1, __m256 x2, __m256 y0, __m256 y1, __m256 y2) {
-    return _mm256_add_ps(_mm256_mul_ps(x0, y0), _mm256_add_ps(_mm256_mul_ps(x1, y1), _mm256_mul_ps(x2, y2)));
-}
-
-// projector_light (shading.cpp) for eight points: the unit direction to the projector and
-// the irradiance of a dot of strength `pattern`, normalised to kReferenceDistanceM.
-struct ProjectorLights {
-    __m256 x, y, z, irradiance;
+    static F gather(const float* base, I index) { return _mm256_i32gather_ps(base, index, 4); }
+    // The 4 bytes at base + offset in each lane.
+    static I gather_bytes4(const uint8_t* base, I offset) {
+        return _mm256_i32gather_epi32(reinterpret_cast<const int*>(base), offset, 1);
+    }
+    static F permute(F table, I index) { return _mm256_permutevar8x32_ps(table, index); }  // table[index]
+    static F hash_normals(uint64_t seed, uint64_t index) { return avx2::hash_normals(_mm256_set1_epi64x(int64_t(seed)), index); }
+    // Values in [0, 255] (NaN: 0x80000000, which the saturating packs make 0) to bytes.
+    static void store_bytes(uint8_t* out, F v) {
+        const __m256i value = _mm256_cvttps_epi32(v);
+        const __m256i words = _mm256_packus_epi32(value, value);  // per 128-bit half: 4 values twice
+        const __m256i bytes = _mm256_packus_epi16(words, words);
+        const uint32_t low = uint32_t(_mm_cvtsi128_si32(_mm256_castsi256_si128(bytes)));
+        const uint32_t high = uint32_t(_mm_cvtsi128_si32(_mm256_extracti128_si256(bytes, 1)));
+        std::memcpy(out, &low, 4);
+        std::memcpy(out + 4, &high, 4);
+    }
 };
 
-inline ProjectorLights projector_lights(const Projector& projector, __m256 px, __m256 py, __m256 pz,
-                                        __m256 pattern) {
-    const Vec3f& position = projector.position();
-    const __m256 tx = _mm256_sub_ps(_mm256_set1_ps(position.x()), px);
-    const __m256 ty = _mm256_sub_ps(_mm256_set1_ps(position.y()), py);
-    const __m256 tz = _mm256_sub_ps(_mm256_set1_ps(position.z()), pz);
-    const __m256 dist2 = dot3(tx, ty, tz, tx, ty, tz);
-    const __m256 root = _mm256_sqrt_ps(dist2);
-    const __m256 power = _mm256_set1_ps(float(projector.power())), reference2 = _mm256_set1_ps(kReferenceDistance2);
-    return {_mm256_div_ps(tx, root), _mm256_div_ps(ty, root), _mm256_div_ps(tz, root),
-            _mm256_div_ps(_mm256_mul_ps(_mm256_mul_ps(power, pattern), reference2), dist2)};
-}
-
-void diffuse_radiance(const SurfaceRow& row, const Projector& projector, const RenderSettings& settings, float* out) {
-    const Vec3f room_light = settings.second_light_position.cast<float>();
-    const __m256 rx = _mm256_set1_ps(room_light.x()), ry = _mm256_set1_ps(room_light.y()),
-                 rz = _mm256_set1_ps(room_light.z());
-    const __m256 room_power = _mm256_set1_ps(float(settings.second_light_power));
-    const __m256 reference2 = _mm256_set1_ps(kReferenceDistance2), ambient = _mm256_set1_ps(float(settings.ambient));
-    const __m256 zero = _mm256_setzero_ps();
-    size_t i = 0;
-    for (; i + 8 <= row.n; i += 8) {
-        const __m256 px = _mm256_loadu_ps(row.x + i), py = _mm256_loadu_ps(row.y + i), pz = _mm256_loadu_ps(row.z + i);
-        const __m256 nx = _mm256_loadu_ps(row.nx + i), ny = _mm256_loadu_ps(row.ny + i), nz = _mm256_loadu_ps(row.nz + i);
-        const __m256 pattern = _mm256_loadu_ps(row.pattern + i), cosine = _mm256_loadu_ps(row.second_cosine + i);
-        // The projector term (lanes without the pattern: 0).
-        const ProjectorLights light = projector_lights(projector, px, py, pz, pattern);
-        const __m256 facing = _mm256_max_ps(dot3(nx, ny, nz, light.x, light.y, light.z), zero);
-        const __m256 projector_term =
-            _mm256_and_ps(_mm256_mul_ps(light.irradiance, facing), _mm256_cmp_ps(pattern, zero, _CMP_GT_OQ));
-        // The room light (lanes it does not reach: 0).
-        const __m256 sx = _mm256_sub_ps(rx, px), sy = _mm256_sub_ps(ry, py), sz = _mm256_sub_ps(rz, pz);
-        const __m256 room2 = dot3(sx, sy, sz, sx, sy, sz);
-        const __m256 second = _mm256_and_ps(
-            _mm256_div_ps(_mm256_mul_ps(_mm256_mul_ps(room_power, cosine), reference2), room2),
-            _mm256_cmp_ps(cosine, zero, _CMP_GT_OQ));
-        const __m256 lighting = _mm256_add_ps(_mm256_add_ps(ambient, projector_term), second);
-        _mm256_storeu_ps(out + i, _mm256_mul_ps(_mm256_loadu_ps(row.albedo + i), lighting));
-    }
-    diffuse_radiance_scalar(row, i, projector, settings, out);
-}
+#include "render/shade_kernels.hpp"
 
 // v / sqrt(v.v) where v.v > 0, else v: Eigen's normalized() for float 3-vectors.
 inline void normalise3(__m256& x, __m256& y, __m256& z) {
@@ -501,78 +403,11 @@ void clear_texels(const RasterView& view, const uint32_t* map, const double* x, 
     clear_texels_scalar(view, map, x, y, z, own, i, n, clear);
 }
 
-// The low 64 bits of a * b in each lane, b given as its low and high 32-bit halves.
-inline __m256i mul64(__m256i a, __m256i b_low, __m256i b_high) {
-    const __m256i cross = _mm256_add_epi64(_mm256_mul_epu32(_mm256_srli_epi64(a, 32), b_low), _mm256_mul_epu32(a, b_high));
-    return _mm256_add_epi64(_mm256_mul_epu32(a, b_low), _mm256_slli_epi64(cross, 32));
-}
-
-// mix64 (rng.hpp) in four lanes.
-inline __m256i mix64(__m256i x) {
-    constexpr uint64_t kC1 = kMix64Multiplier1, kC2 = kMix64Multiplier2;
-    const __m256i c1_low = _mm256_set1_epi64x(int64_t(kC1 & 0xFFFFFFFFu)), c1_high = _mm256_set1_epi64x(int64_t(kC1 >> 32));
-    const __m256i c2_low = _mm256_set1_epi64x(int64_t(kC2 & 0xFFFFFFFFu)), c2_high = _mm256_set1_epi64x(int64_t(kC2 >> 32));
-    x = _mm256_add_epi64(x, _mm256_set1_epi64x(int64_t(kMix64Increment)));
-    x = mul64(_mm256_xor_si256(x, _mm256_srli_epi64(x, 30)), c1_low, c1_high);
-    x = mul64(_mm256_xor_si256(x, _mm256_srli_epi64(x, 27)), c2_low, c2_high);
-    return _mm256_xor_si256(x, _mm256_srli_epi64(x, 31));
-}
-
-// The sums of the four 16-bit fields of mix64(seed ^ mix64(index)) for four indices, in the
-// low 128 bits as four 32-bit integers (hash_normal's sum, exact in float).
-inline __m128i hash_sums(__m256i seed, __m256i index) {
-    const __m256i h = mix64(_mm256_xor_si256(seed, mix64(index)));
-    const __m256i fields = _mm256_set1_epi64x(0x0000FFFF0000FFFFll);
-    const __m256i pairs = _mm256_add_epi64(_mm256_and_si256(h, fields), _mm256_and_si256(_mm256_srli_epi64(h, 16), fields));
-    const __m256i sums = _mm256_add_epi64(pairs, _mm256_srli_epi64(pairs, 32));
-    return _mm256_castsi256_si128(_mm256_permutevar8x32_epi32(sums, _mm256_setr_epi32(0, 2, 4, 6, 1, 3, 5, 7)));
-}
-
-// hash_normal(seed, index + 2 k) for the eight lanes k (index: the first pixel's).
-inline __m256 hash_normals(__m256i seed, uint64_t index) {
-    const __m256i steps = _mm256_setr_epi64x(0, 2, 4, 6);
-    const __m256i first = _mm256_add_epi64(_mm256_set1_epi64x(int64_t(index)), steps);
-    const __m256i second = _mm256_add_epi64(first, _mm256_set1_epi64x(8));
-    const __m256i sums = _mm256_set_m128i(hash_sums(seed, second), hash_sums(seed, first));
-    return _mm256_mul_ps(_mm256_sub_ps(_mm256_cvtepi32_ps(sums), _mm256_set1_ps(kHashNormalMean)),
-                         _mm256_set1_ps(kHashNormalScale));
-}
-
-// The lane traits of sensor_kernel.hpp: eight floats.
-struct SensorLanes {
-    static constexpr size_t kLanes = 8;
-    using F = __m256;
-    static F set1(float v) { return _mm256_set1_ps(v); }
-    static F load(const float* p) { return _mm256_loadu_ps(p); }
-    static F add(F a, F b) { return _mm256_add_ps(a, b); }
-    static F mul(F a, F b) { return _mm256_mul_ps(a, b); }
-    static F max(F a, F b) { return _mm256_max_ps(a, b); }
-    static F sqrt(F a) { return _mm256_sqrt_ps(a); }
-    static F clamp(F v, F lo, F hi) { return avx2::clamp(v, lo, hi); }
-    static F hash_normals(uint64_t seed, uint64_t index) { return avx2::hash_normals(_mm256_set1_epi64x(int64_t(seed)), index); }
-    // Values in [0, 255] (NaN: 0x80000000, which the saturating packs make 0) to bytes.
-    static void store_bytes(uint8_t* out, F v) {
-        const __m256i value = _mm256_cvttps_epi32(v);
-        const __m256i words = _mm256_packus_epi32(value, value);  // per 128-bit half: 4 values twice
-        const __m256i bytes = _mm256_packus_epi16(words, words);
-        const uint32_t low = uint32_t(_mm_cvtsi128_si32(_mm256_castsi256_si128(bytes)));
-        const uint32_t high = uint32_t(_mm_cvtsi128_si32(_mm256_extracti128_si256(bytes, 1)));
-        std::memcpy(out, &low, 4);
-        std::memcpy(out + 4, &high, 4);
-    }
-    static void tail(const float* radiance, uint64_t first_index, size_t n, const RenderSettings& settings,
-                     uint8_t* out) {
-        sensor_response_scalar(radiance, first_index, n, settings, out);
-    }
-};
-
-#include "render/sensor_kernel.hpp"
-
 }  // namespace
 }  // namespace avx2
 #pragma GCC pop_options
 
-// The AVX-512 rows (F, DQ, BW, VL), where 16 lanes pay: the same steps as their AVX2 forms.
+// The AVX-512 rows (F, DQ, BW, VL): the float rows of shade_kernels.hpp in sixteen lanes.
 #pragma GCC push_options
 #pragma GCC target("avx2,avx512f,avx512dq,avx512bw,avx512vl")
 // GCC 12's AVX-512 shift intrinsics start from _mm512_undefined_*() and trip a false
@@ -608,33 +443,57 @@ inline __m512 hash_normals(__m512i seed, uint64_t index) {
                          _mm512_set1_ps(kHashNormalScale));
 }
 
-// The lane traits of sensor_kernel.hpp: sixteen floats.
-struct SensorLanes {
+// The lane traits of shade_kernels.hpp: sixteen floats, with mask registers.
+struct Lanes {
     static constexpr size_t kLanes = 16;
     using F = __m512;
+    using I = __m512i;
+    using M = __mmask16;
     static F set1(float v) { return _mm512_set1_ps(v); }
     static F load(const float* p) { return _mm512_loadu_ps(p); }
+    static void store(float* p, F v) { _mm512_storeu_ps(p, v); }
     static F add(F a, F b) { return _mm512_add_ps(a, b); }
+    static F sub(F a, F b) { return _mm512_sub_ps(a, b); }
     static F mul(F a, F b) { return _mm512_mul_ps(a, b); }
+    static F div(F a, F b) { return _mm512_div_ps(a, b); }
     static F max(F a, F b) { return _mm512_max_ps(a, b); }
     static F sqrt(F a) { return _mm512_sqrt_ps(a); }
+    static F floor(F a) { return _mm512_roundscale_ps(a, _MM_FROUND_TO_NEG_INF | _MM_FROUND_NO_EXC); }
     // std::clamp's selections, in its order: hi where hi < v, then lo where v < lo.
-    static F clamp(F v, F lo, F hi) {
-        const F upper = _mm512_mask_blend_ps(_mm512_cmp_ps_mask(hi, v, _CMP_LT_OQ), v, hi);
-        return _mm512_mask_blend_ps(_mm512_cmp_ps_mask(v, lo, _CMP_LT_OQ), upper, lo);
-    }
+    static F clamp(F v, F lo, F hi) { return select(lt(v, lo), select(lt(hi, v), v, hi), lo); }
+    static M lt(F a, F b) { return _mm512_cmp_ps_mask(a, b, _CMP_LT_OQ); }
+    static M gt(F a, F b) { return _mm512_cmp_ps_mask(a, b, _CMP_GT_OQ); }
+    static M ge(F a, F b) { return _mm512_cmp_ps_mask(a, b, _CMP_GE_OQ); }
+    static M eq(F a, F b) { return _mm512_cmp_ps_mask(a, b, _CMP_EQ_OQ); }
+    static M both(M a, M b) { return M(a & b); }
+    static bool any(M m) { return m != 0; }
+    static F keep(F v, M m) { return _mm512_maskz_mov_ps(m, v); }          // v where m, else +0
+    static F select(M m, F a, F b) { return _mm512_mask_blend_ps(m, a, b); }  // b where m, else a
+    static I set1i(int v) { return _mm512_set1_epi32(v); }
+    static I loadi(const uint32_t* p) { return _mm512_loadu_si512(p); }
+    static I truncate(F a) { return _mm512_cvttps_epi32(a); }
+    static F to_float(I a) { return _mm512_cvtepi32_ps(a); }
+    static I addi(I a, I b) { return _mm512_add_epi32(a, b); }
+    static I subi(I a, I b) { return _mm512_sub_epi32(a, b); }
+    static I andi(I a, I b) { return _mm512_and_si512(a, b); }
+    static I mullo(I a, I b) { return _mm512_mullo_epi32(a, b); }
+    template <int kBits> static I shl(I a) { return _mm512_slli_epi32(a, kBits); }
+    template <int kBits> static I shr(I a) { return _mm512_srli_epi32(a, kBits); }
+    static M eqi(I a, I b) { return _mm512_cmpeq_epi32_mask(a, b); }
+    static bool all_at_most(I a, int v) { return _mm512_cmpgt_epi32_mask(a, set1i(v)) == 0; }
+    static bool all_equal(I a, int v) { return _mm512_cmpeq_epi32_mask(a, set1i(v)) == 0xFFFF; }
+    static int hmin(I a) { return _mm512_reduce_min_epi32(a); }
+    static F gather(const float* base, I index) { return _mm512_i32gather_ps(index, base, 4); }
+    static I gather_bytes4(const uint8_t* base, I offset) { return _mm512_i32gather_epi32(offset, base, 1); }
+    static F permute(F table, I index) { return _mm512_permutexvar_ps(index, table); }  // table[index]
     static F hash_normals(uint64_t seed, uint64_t index) { return avx512::hash_normals(_mm512_set1_epi64(int64_t(seed)), index); }
     // Values in [0, 255] to bytes (NaN: 0x80000000, whose low byte 0 the AVX2 packs give too).
     static void store_bytes(uint8_t* out, F v) {
         _mm_storeu_si128(reinterpret_cast<__m128i*>(out), _mm512_cvtepi32_epi8(_mm512_cvttps_epi32(v)));
     }
-    static void tail(const float* radiance, uint64_t first_index, size_t n, const RenderSettings& settings,
-                     uint8_t* out) {
-        avx2::sensor_response(radiance, first_index, n, settings, out);
-    }
 };
 
-#include "render/sensor_kernel.hpp"
+#include "render/shade_kernels.hpp"
 
 }  // namespace
 }  // namespace avx512
@@ -648,19 +507,22 @@ void ray_hits_row(const RowRays& rays, const int* column, const uint32_t* triang
 }
 
 void albedo_row(const AlbedoRow& row, float* out, ShadeIsa isa) {
-    if (isa != ShadeIsa::kScalar) avx2::albedo(row, out);
+    if (isa == ShadeIsa::kAvx512) avx512::albedo(row, out);
+    else if (isa == ShadeIsa::kAvx2) avx2::albedo(row, out);
     else albedo_scalar(row, 0, out);
 }
 
 void pattern_row(const Projector& projector, const float* x, const float* y, const float* z, size_t n, float* out,
                  ShadeIsa isa) {
-    if (isa != ShadeIsa::kScalar) avx2::pattern(projector, x, y, z, n, out);
+    if (isa == ShadeIsa::kAvx512) avx512::pattern(projector, x, y, z, n, out);
+    else if (isa == ShadeIsa::kAvx2) avx2::pattern(projector, x, y, z, n, out);
     else pattern_scalar(projector, x, y, z, n, out);
 }
 
 void diffuse_radiance_row(const SurfaceRow& row, const Projector& projector, const RenderSettings& settings,
                           float* out, ShadeIsa isa) {
-    if (isa != ShadeIsa::kScalar) avx2::diffuse_radiance(row, projector, settings, out);
+    if (isa == ShadeIsa::kAvx512) avx512::diffuse_radiance(row, projector, settings, out);
+    else if (isa == ShadeIsa::kAvx2) avx2::diffuse_radiance(row, projector, settings, out);
     else diffuse_radiance_scalar(row, 0, projector, settings, out);
 }
 

@@ -23,6 +23,7 @@
 #include <time.h>
 
 #include "sgmgrasp.h"
+#include "../tests/c/test_configs.h" /* the camera modes the tests share */
 
 enum { kSeeds = 40, kStages = 5, kMaxBuilds = 8 };
 static const char* const kStageNames[kStages] = {"physics", "render", "match", "annotate", "total"};
@@ -76,15 +77,7 @@ static void open_build(Build* b, const char* path, int threads, int objects, int
     config.min_objects = config.max_objects = objects;
     config.threads = threads;
     config.use_bin = bin;
-    if (medium) {  /* torch_data/recipes.py's MEDIUM_MODE */
-        config.width = 320;
-        config.height = 240;
-        config.focal_px = 271.5;
-        config.cx = 159.5;
-        config.cy = 119.5;
-        config.sgm.num_disparities = 64;
-        config.sgm.paths = 8;
-    }
+    if (medium) sgg_test_set_medium_recipe(&config);
     b->ctx = b->ctx_new(&config, &status);
     if (!b->ctx) {
         fprintf(stderr, "%s: status %d: %s\n", path, status, b->last_error());

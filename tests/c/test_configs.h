@@ -21,6 +21,17 @@ static inline void sgg_test_set_medium_mode(sgg_config* config) {
     config->cy = SGG_TEST_MEDIUM_CY;
 }
 
+/* The matcher the cpu recipe runs in that mode (MEDIUM_MODE in torch_data/recipes.py; test_c_configs
+ * checks that the two agree). */
+#define SGG_TEST_MEDIUM_NUM_DISPARITIES 64
+#define SGG_TEST_MEDIUM_SGM_PATHS 8
+
+static inline void sgg_test_set_medium_recipe(sgg_config* config) {
+    sgg_test_set_medium_mode(config);
+    config->sgm.num_disparities = SGG_TEST_MEDIUM_NUM_DISPARITIES;
+    config->sgm.paths = SGG_TEST_MEDIUM_SGM_PATHS;
+}
+
 /* The 160 x 120 camera of the Python tests' TINY_CONFIG (tests/python/conftest.py). */
 static inline void sgg_test_set_tiny_camera(sgg_config* config) {
     config->width = 160;

@@ -11,7 +11,8 @@ from torch.utils.data import DataLoader
 
 from torch_data.dataset import RcStreamDataset
 
-SMALL = {'width': 160, 'height': 120, 'focal_px': 136.0, 'cx': 79.5, 'cy': 59.5}
+from conftest import TINY_CONFIG  # this script's folder is on sys.path
+
 LENGTH = 10
 
 
@@ -22,7 +23,7 @@ def checksum(item):
 
 def main(out_path):
     dist.init_process_group('gloo')
-    dataset = RcStreamDataset(3, length=LENGTH, crop=96, config=SMALL)
+    dataset = RcStreamDataset(3, length=LENGTH, crop=96, config=TINY_CONFIG)
     loader = DataLoader(dataset, batch_size=None, num_workers=2)
     seen = [(int(item['index']), checksum(item)) for item in loader]
     gathered = [None] * dist.get_world_size()

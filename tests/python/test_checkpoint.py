@@ -10,14 +10,15 @@ import time
 import pytest
 import torch
 
+from conftest import TINY_CONFIG
+
 from torch_data.checkpoint import (CheckpointMismatch, atomic_save, check_identity,
                                    load_checkpoint)
 from torch_data.order import StepBatchSampler
 
-SMALL = {'width': 160, 'height': 120, 'focal_px': 136.0, 'cx': 79.5, 'cy': 59.5}
 STEPS = 40
 # A tiny cached run of the cpu recipe: 16 training scenes, 4 held-out, batches of 2.
-TINY_RUN = ['--recipe', 'cpu', '--config', json.dumps(SMALL), '--crop', '96', '--cache', '16',
+TINY_RUN = ['--recipe', 'cpu', '--config', json.dumps(TINY_CONFIG), '--crop', '96', '--cache', '16',
             '--val-samples', '4', '--batch-size', '2', '--steps', str(STEPS), '--eval-every',
             '10', '--checkpoint-every', '1', '--workers', '0', '--threads', '1',
             '--no-progress']

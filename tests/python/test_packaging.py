@@ -20,14 +20,15 @@ import zipfile
 import numpy as np
 import pytest
 
+from conftest import TINY_CONFIG
+
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 # What an sdist carries (MANIFEST.in): enough to build the wheel.
 SOURCES = ["Makefile", "pyproject.toml", "setup.py", "MANIFEST.in", "README.md", "requirements.txt",
            "libsgmgrasp", "pybind/build_sgmgrasp.py", "pybind/sgmgrasp", "torch_data"]
 BUILD_OUTPUTS = ("_sgmgrasp_cffi", "libsgmgrasp.so", ".built", "__pycache__")
 
-DATASET = ("RcStreamDataset(11, length=4, crop=96, config={'width': 160, 'height': 120, "
-           "'focal_px': 136.0, 'cx': 79.5, 'cy': 59.5})")
+DATASET = f"RcStreamDataset(11, length=4, crop=96, config={TINY_CONFIG!r})"
 # Run by a fresh venv's python from a folder outside the clone: argv = workers, output .npz.
 OUTSIDE_SCRIPT = f"""\
 import json, os, sys
@@ -240,7 +241,7 @@ def test_export_command_writes_what_the_module_writes(installed, tmp_path):
     torch_data.export write byte-identical datasets."""
     python, _ = installed
     options = ["--count", "2", "--seed", "3", "--no-progress", "--config",
-               json.dumps({"width": 160, "height": 120, "focal_px": 136.0, "cx": 79.5, "cy": 59.5})]
+               json.dumps(TINY_CONFIG)]
     run([os.path.join(os.path.dirname(python), "sgmgrasp-export"), "--out", "wheel", *options],
         cwd=str(tmp_path), timeout=300)
     run([sys.executable, "-m", "torch_data.export", "--out", "tree", *options], cwd=str(tmp_path),

@@ -13,6 +13,7 @@ import torch
 HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path.insert(0, HERE)
 import dist_worker  # noqa: E402
+from conftest import TINY_CONFIG  # noqa: E402
 TORCHRUN = shutil.which('torchrun', path=os.path.dirname(sys.executable)) or \
     shutil.which('torchrun')
 
@@ -34,7 +35,7 @@ def test_two_ranks_two_workers_union_equals_single_process(tmp_path):
     assert [r['len'] for r in ranks] == [len(r['seen']) for r in ranks]
 
     from torch_data.dataset import RcStreamDataset
-    single = RcStreamDataset(3, length=dist_worker.LENGTH, crop=96, config=dist_worker.SMALL)
+    single = RcStreamDataset(3, length=dist_worker.LENGTH, crop=96, config=TINY_CONFIG)
     expected = {index: dist_worker.checksum(single.get(index)) for index in range(len(single))}
     assert {index: value for r in ranks for index, value in r['seen']} == expected
 
@@ -85,7 +86,7 @@ def test_ddp_training_matches_one_process_on_the_union_of_the_ranks_batches(tmp_
                                atol=1e-5)
 
 
-SMALL_RUN = ['--recipe', 'cpu', '--config', json.dumps(dist_worker.SMALL), '--crop', '96',
+SMALL_RUN = ['--recipe', 'cpu', '--config', json.dumps(TINY_CONFIG), '--crop', '96',
              '--cache', '16', '--val-samples', '6', '--batch-size', '2', '--steps', '12',
              '--eval-every', '6', '--checkpoint-every', '1', '--workers', '0', '--threads', '1',
              '--no-progress']

@@ -7,7 +7,8 @@ import pytest
 import torch
 
 from conftest import load_benchmark
-from test_checkpoint import SMALL, STEPS, _train
+from conftest import TINY_CONFIG
+from test_checkpoint import STEPS, _train
 from torch_data.evaluate import main as evaluate
 from torch_data.models import GGCNN
 from torch_data.pretrained import load_pretrained, shipped_models
@@ -19,7 +20,7 @@ def test_a_training_checkpoint_scores_as_its_run_scored_it(tmp_path):
     assert trained.returncode == 0, trained.stderr[-3000:]
     final = json.loads((out / 'history.json').read_text())['final']
     for source in (str(out / 'checkpoint.pt'), str(out / 'final_statedict.pt')):
-        result = evaluate([source, '--recipe', 'cpu', '--config', json.dumps(SMALL),
+        result = evaluate([source, '--recipe', 'cpu', '--config', json.dumps(TINY_CONFIG),
                            '--crop', '96', '--val-samples', '4', '--outside-scenes', '0', '--workers', '0',
                            '--no-progress', '--json', str(tmp_path / 'score.json')])
         assert (result['held_out']['correct'], result['held_out']['total']) == \

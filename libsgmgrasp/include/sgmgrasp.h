@@ -73,7 +73,15 @@ enum sgg_status {
 };
 
 /* ---- enumerations (passed as int32_t) ---- */
-enum sgg_sensor { SGG_SENSOR_RC_VISARD65 = 0, SGG_SENSOR_RC_VISARD160 = 1 };
+/* Sensor presets (sgg_config_set_sensor; values and their sources in docs/sensor.md): Roboception
+ * rc_visard 65 and 160 at 640 x 480; Intel RealSense D415 at 1280 x 720 and D435 at its default
+ * 848 x 480, their infrared stereo pairs. */
+enum sgg_sensor {
+    SGG_SENSOR_RC_VISARD65 = 0,
+    SGG_SENSOR_RC_VISARD160 = 1,
+    SGG_SENSOR_REALSENSE_D415 = 2,
+    SGG_SENSOR_REALSENSE_D435 = 3
+};
 /* Where objects come from: procedural families (family_mask), the meshes of mesh_dir, or
  * a mix in which each object draws one of families, random objects and meshes with the
  * source_weight_* fields. */
@@ -344,7 +352,9 @@ int sgg_config_init_sized(sgg_config* config, size_t struct_size);
 SGG_API
 int sgg_config_init(sgg_config* config);
 #define sgg_config_init(config) sgg_config_init_sized((config), sizeof(sgg_config))
-/* Applies a sensor preset (image size, focal length, principal point, baseline). */
+/* Applies a sensor preset (enum sgg_sensor): image size, focal length, principal point, baseline
+ * and projector position; a RealSense preset also sets the projector's dots and the matcher to
+ * the device's (census 7 x 7). SGG_EINVAL, naming the value, for one that is not a preset. */
 SGG_API
 int sgg_config_set_sensor(sgg_config* config, int32_t sensor);
 /* Checks every field; on failure the message is in sgg_last_error(). */

@@ -111,16 +111,50 @@ void check_min_max(const char* min_field, double lo, const char* max_field, doub
 }  // namespace
 
 void apply_sensor_preset(sgg_config& c, int32_t sensor) {
-    check_range<int32_t>("sensor", sensor, SGG_SENSOR_RC_VISARD65, SGG_SENSOR_RC_VISARD160);
-    // rc_visard 65 and 160: 640x480 at full resolution, horizontal FOV 61 deg
-    // (f = 320 / tan(30.5 deg) = 543 px); baselines 0.065 m and 0.16 m.
-    c.width = 640;
-    c.height = 480;
-    c.focal_px = 543.0;
-    c.cx = 319.5;
-    c.cy = 239.5;
-    c.baseline_m = sensor == SGG_SENSOR_RC_VISARD65 ? 0.065 : 0.16;
-    c.projector_offset_m = c.baseline_m / 2;
+    check_range<int32_t>("sensor", sensor, SGG_SENSOR_RC_VISARD65, SGG_SENSOR_REALSENSE_D435);
+    // The values and their sources: docs/sensor.md ("Presets").
+    switch (sensor) {
+        case SGG_SENSOR_RC_VISARD65:
+        case SGG_SENSOR_RC_VISARD160:
+            // 640x480 at full resolution, horizontal FOV 61 deg (f = 320 / tan(30.5 deg) = 543 px);
+            // baselines 0.065 m and 0.16 m; the projector midway.
+            c.width = 640;
+            c.height = 480;
+            c.focal_px = 543.0;
+            c.baseline_m = sensor == SGG_SENSOR_RC_VISARD65 ? 0.065 : 0.16;
+            c.projector_offset_m = c.baseline_m / 2;
+            break;
+        case SGG_SENSOR_REALSENSE_D415:
+            // 1280x720, 65 x 40 deg (f = 640 / tan(32.5 deg) = 1005 px), 55 mm baseline; the
+            // emitter between the imagers, nearer the left one (an estimate).
+            c.width = 1280;
+            c.height = 720;
+            c.focal_px = 1005.0;
+            c.baseline_m = 0.055;
+            c.projector_offset_m = 0.0275;
+            c.projector_dot_px = 3.0;
+            break;
+        case SGG_SENSOR_REALSENSE_D435:
+            // 848x480 (the default depth mode), f = 430.14 px (86 x 58 deg), 50 mm baseline; the
+            // emitter 29 mm right of the left imager.
+            c.width = 848;
+            c.height = 480;
+            c.focal_px = 430.14;
+            c.baseline_m = 0.050;
+            c.projector_offset_m = 0.029;
+            c.projector_dot_px = 2.0;
+            break;
+    }
+    c.cx = 0.5 * double(c.width) - 0.5;
+    c.cy = 0.5 * double(c.height) - 0.5;
+    if (sensor == SGG_SENSOR_REALSENSE_D415 || sensor == SGG_SENSOR_REALSENSE_D435) {
+        // The D4 processor's documented matcher: a 7x7-class census, semi-global aggregation,
+        // 128 disparities, a left-right check.
+        c.sgm.census_width = 7;
+        c.sgm.census_height = 7;
+        c.sgm.num_disparities = 128;
+        c.sgm.lr_check = 1;
+    }
 }
 
 sgg_config default_config() {

@@ -24,7 +24,8 @@ MASK_SUPPORT = int(lib.SGG_MASK_SUPPORT)
 MASK_BIN = int(lib.SGG_MASK_BIN)
 
 _ENUMS = {
-    "sensor": {"rc_visard65": lib.SGG_SENSOR_RC_VISARD65, "rc_visard160": lib.SGG_SENSOR_RC_VISARD160},
+    "sensor": {"rc_visard65": lib.SGG_SENSOR_RC_VISARD65, "rc_visard160": lib.SGG_SENSOR_RC_VISARD160,
+               "realsense_d415": lib.SGG_SENSOR_REALSENSE_D415, "realsense_d435": lib.SGG_SENSOR_REALSENSE_D435},
     "object_source": {"procedural": lib.SGG_OBJECTS_PROCEDURAL, "mesh_dir": lib.SGG_OBJECTS_MESH_DIR,
                       "mixed": lib.SGG_OBJECTS_MIXED},
     "matcher": {"none": lib.SGG_MATCHER_NONE, "sgm": lib.SGG_MATCHER_SGM, "opencv_sgbm": lib.SGG_MATCHER_OPENCV_SGBM},
@@ -134,9 +135,14 @@ def config_fields():
 
 
 def validate_config(config):
-    """Raises the library's error for a config dict that sgg_ctx_new would refuse (no mesh is loaded)."""
+    """Raises the library's error for a config dict that sgg_ctx_new would refuse (no mesh is
+    loaded); else returns the whole config it checked, as default_config() spells it: what a
+    sensor preset set, and every field left at its default."""
     cfg, _keepalive = _make_config(config)
     _check(lib.sgg_config_validate(cfg), lib.sgg_last_error)
+    resolved = _struct_to_dict(cfg[0], "sgg_config")
+    del resolved["struct_size"]
+    return resolved
 
 
 def default_config():

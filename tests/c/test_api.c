@@ -72,8 +72,17 @@ static void test_config_errors(void) {
     CHECK(fabs(config.baseline_m - 0.065) < 1e-12);
     CHECK(sgg_config_set_sensor(&config, SGG_SENSOR_RC_VISARD160) == SGG_OK);
     CHECK(fabs(config.baseline_m - 0.16) < 1e-12);
+    CHECK(sgg_config_set_sensor(&config, SGG_SENSOR_REALSENSE_D435) == SGG_OK);
+    CHECK(config.width == 848 && config.height == 480 && fabs(config.baseline_m - 0.050) < 1e-12);
+    CHECK(config.sgm.census_width == 7 && config.sgm.census_height == 7 && config.sgm.num_disparities == 128);
+    CHECK(sgg_config_validate(&config) == SGG_OK);
+    CHECK(sgg_config_set_sensor(&config, SGG_SENSOR_REALSENSE_D415) == SGG_OK);
+    CHECK(config.width == 1280 && config.height == 720 && fabs(config.baseline_m - 0.055) < 1e-12);
+    CHECK(sgg_config_validate(&config) == SGG_OK);
     CHECK(sgg_config_set_sensor(&config, 7) == SGG_EINVAL);
     CHECK(strstr(sgg_last_error(), "sensor") != NULL);
+    CHECK(sgg_config_set_sensor(&config, -1) == SGG_EINVAL);
+    CHECK(sgg_config_set_sensor(&config, SGG_SENSOR_REALSENSE_D435 + 1) == SGG_EINVAL);
 
     config.width = 100000;
     ctx = sgg_ctx_new(&config, &status);

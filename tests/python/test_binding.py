@@ -26,16 +26,44 @@ def test_version_and_families():
     assert categories[sgmgrasp.RANDOM_FAMILY] == "random"
 
 
+# Each preset's stereo head as its maker states it (docs/sensor.md, "Presets"): image size,
+# baseline, and the horizontal field of view, which the datasheets give within a tolerance.
+PRESETS = {
+    "rc_visard65": ((640, 480), 0.065, (59.0, 63.0)),
+    "rc_visard160": ((640, 480), 0.16, (59.0, 63.0)),
+    "realsense_d415": ((1280, 720), 0.055, (63.0, 67.0)),
+    "realsense_d435": ((848, 480), 0.050, (84.0, 90.0)),
+}
+
+
 def test_sensor_names_are_the_presets_the_generator_accepts():
-    # Each name selects its own stereo head (the baseline its name gives in millimetres), the
-    # dataset's default is one of them, and another name is refused.
+    # Each name selects its own stereo head, the dataset's default is one of them, and another
+    # name is refused with the names allowed.
     from torch_data.dataset import DEFAULT_SENSOR
-    assert DEFAULT_SENSOR in sgmgrasp.SENSORS and len(set(sgmgrasp.SENSORS)) == len(sgmgrasp.SENSORS) >= 2
-    for name in sgmgrasp.SENSORS:
-        with sgmgrasp.Generator({**SMALL_CONFIG, "sensor": name, "annotate": 0, "matcher": "none"}) as g:
-            assert g.generate(0).intrinsics["baseline"] == pytest.approx(int(name.removeprefix("rc_visard")) / 1000)
-    with pytest.raises(ValueError, match="sensor"):
+    assert DEFAULT_SENSOR in sgmgrasp.SENSORS and set(sgmgrasp.SENSORS) == set(PRESETS)
+    for name, ((width, height), baseline, (fov_lo, fov_hi)) in PRESETS.items():
+        with sgmgrasp.Generator({"sensor": name, "annotate": 0, "matcher": "none"}) as g:
+            sample = g.generate(0)
+        k = sample.intrinsics
+        assert sample.left.shape == (height, width) and k["baseline"] == pytest.approx(baseline)
+        assert (k["cx"], k["cy"]) == ((width - 1) / 2, (height - 1) / 2)
+        assert fov_lo <= 2 * np.degrees(np.arctan(width / 2 / k["fx"])) <= fov_hi, name
+    with pytest.raises(ValueError, match="sensor.*realsense_d435"):
         sgmgrasp.validate_config({"sensor": "rc_visard"})
+
+
+def test_a_realsense_preset_sets_the_devices_matcher_and_its_minimum_depth():
+    # A 7 x 7 census over 128 disparities: the nearest depth it can match is b f / 128, about
+    # 0.17 m for the D435 at 848 x 480 and 0.43 m for the D415 at 1280 x 720 (the datasheets'
+    # minimum depths are about 0.2 m and 0.45 m).
+    for name, nearest in (("realsense_d435", (0.15, 0.21)), ("realsense_d415", (0.40, 0.46))):
+        config = sgmgrasp.validate_config({"sensor": name})
+        assert (config["sgm"]["census_width"], config["sgm"]["census_height"]) == (7, 7)
+        assert config["sgm"]["num_disparities"] == 128 and config["sgm"]["lr_check"] == 1
+        assert nearest[0] <= config["baseline_m"] * config["focal_px"] / 128 <= nearest[1], name
+    assert sgmgrasp.validate_config({}) == sgmgrasp.default_config()
+    rc = sgmgrasp.validate_config({"sensor": "rc_visard65"})
+    assert (rc["sgm"]["census_width"], rc["sgm"]["census_height"]) == (9, 7)  # the library's own default
 
 
 def test_default_config_round_trips():

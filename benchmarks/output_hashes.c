@@ -199,6 +199,13 @@ int main(void) {
     c.sgm.num_disparities = 64;
     hash_samples("medium", &c, 700, 3);
 
+    c = base;  /* the RealSense presets: their image sizes, focal lengths and 7 x 7 census */
+    if (sgg_config_set_sensor(&c, SGG_SENSOR_REALSENSE_D435) != SGG_OK) fail("realsense_d435", -1, sgg_last_error());
+    hash_samples("realsense_d435", &c, 750, 2);
+    c = base;
+    if (sgg_config_set_sensor(&c, SGG_SENSOR_REALSENSE_D415) != SGG_OK) fail("realsense_d415", -1, sgg_last_error());
+    hash_samples("realsense_d415", &c, 760, 1);
+
     c = base;  /* the room light's shadows and supersampled radiance */
     c.second_light = 1;
     c.supersampling = 2;

@@ -120,7 +120,9 @@ TEST(Pipeline, DroppingTheNextSceneAheadChangesNoByte) {
             // Seeds 1 (one view a scene) and 2 after steps of 1, 8 and 11 after steps of 3: their
             // scenes were dropped while the seed before was made.
             const bool ahead = (views == 1 && k == 1) || k == 2 || k == 4 || k == 5;
-            if (ahead) EXPECT_EQ(b.times.physics, 0.0) << "views " << views << ", seed " << seeds[k];
+            if (ahead) {
+                EXPECT_EQ(b.times.physics, 0.0) << "views " << views << ", seed " << seeds[k];
+            }
         }
     }
 }

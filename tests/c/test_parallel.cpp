@@ -160,7 +160,9 @@ TEST(Parallel, APairRunsMainOnTheCallerAndEachPartOnce) {
         EXPECT_EQ(main_thread, caller) << threads;
         ASSERT_EQ(order.size(), 2u) << threads;
         EXPECT_NE(order[0], order[1]) << threads;
-        if (threads == 1) EXPECT_EQ(order, (std::vector<std::string>{"main", "side"}));
+        if (threads == 1) {
+            EXPECT_EQ(order, (std::vector<std::string>{"main", "side"}));
+        }
     }
     EXPECT_THROW(parallel_pair([] {}, [] { throw std::runtime_error("side"); }, 2), std::runtime_error);
 }

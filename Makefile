@@ -238,9 +238,15 @@ test-sanitize: deps-system
 	$(Q)$(MAKE) --no-print-directory BUILD=$(BUILD)/asan OPT=-O1 \
 	  SAN="-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined" test-c-san
 
+# The fork-while-generating test runs in `make test` and `make test-tsan`, not here: GCC 12's ASan
+# allocator is not fork-safe while another thread allocates (a child can inherit one of its
+# size-class locks held, and hangs in its first allocation), which glibc's malloc is.
+ASAN_SKIP := test_threads:-Threads.AChildForked*
 test-c-san: $(TEST_BIN)
-	$(Q)for t in $(TEST_BIN); do echo "== $$t (asan+ubsan)"; \
-	  ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 $$t --gtest_brief=1 || exit 1; done
+	$(Q)for t in $(TEST_BIN); do filter=; for skip in $(ASAN_SKIP); do \
+	    case $$t in */$${skip%%:*}) filter="--gtest_filter=$${skip#*:}";; esac; done; \
+	  echo "== $$t (asan+ubsan) $$filter"; \
+	  ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 $$t --gtest_brief=1 $$filter || exit 1; done
 
 ## test-tsan: rebuild the tests that use threads (the pool, two contexts on two threads and a
 ## fork while generating through the C ABI, the pipeline's thread counts and batches) with

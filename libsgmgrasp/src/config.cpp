@@ -3,6 +3,7 @@
 #include <cmath>
 #include <cstddef>
 #include <cstring>
+#include <iterator>
 #include <string>
 #include <type_traits>
 #include <vector>
@@ -110,46 +111,45 @@ void check_min_max(const char* min_field, double lo, const char* max_field, doub
 
 }  // namespace
 
+namespace {
+
+// One stereo head: its image, focal length, baseline and projector position; the RealSense
+// ones also their emitter's dots and the device's matcher. Values and sources: docs/sensor.md
+// ("Presets").
+struct SensorPreset {
+    int32_t width, height;
+    double focal_px, baseline_m, projector_offset_m;
+    double projector_dot_px;  // 0: the library's default stays
+    bool device_matcher;      // census 7 x 7, 128 disparities, left-right check (SAPIEN's model)
+};
+
+// Indexed by enum sgg_sensor.
+constexpr SensorPreset kSensorPresets[] = {
+    // rc_visard 65 and 160: horizontal FOV 61 deg (f = 320 / tan(30.5 deg)); the projector midway.
+    {640, 480, 543.0, 0.065, 0.0325, 0.0, false},
+    {640, 480, 543.0, 0.16, 0.08, 0.0, false},
+    // D415: 65 x 39 deg (f = 640 / tan(32.5 deg)); the emitter midway (an estimate).
+    {1280, 720, 1005.0, 0.055, 0.0275, 3.0, true},
+    // D435 in its default mode: SAPIEN's focal length (89 x 58 deg); the emitter 29 mm right of
+    // the left imager.
+    {848, 480, 430.14, 0.050, 0.029, 2.0, true},
+};
+static_assert(std::size(kSensorPresets) == SGG_SENSOR_REALSENSE_D435 + 1, "one preset per enum sgg_sensor value");
+
+}  // namespace
+
 void apply_sensor_preset(sgg_config& c, int32_t sensor) {
     check_range<int32_t>("sensor", sensor, SGG_SENSOR_RC_VISARD65, SGG_SENSOR_REALSENSE_D435);
-    // The values and their sources: docs/sensor.md ("Presets").
-    switch (sensor) {
-        case SGG_SENSOR_RC_VISARD65:
-        case SGG_SENSOR_RC_VISARD160:
-            // 640x480 at full resolution, horizontal FOV 61 deg (f = 320 / tan(30.5 deg) = 543 px);
-            // baselines 0.065 m and 0.16 m; the projector midway.
-            c.width = 640;
-            c.height = 480;
-            c.focal_px = 543.0;
-            c.baseline_m = sensor == SGG_SENSOR_RC_VISARD65 ? 0.065 : 0.16;
-            c.projector_offset_m = c.baseline_m / 2;
-            break;
-        case SGG_SENSOR_REALSENSE_D415:
-            // 1280x720, 65 x 40 deg (f = 640 / tan(32.5 deg) = 1005 px), 55 mm baseline; the
-            // emitter between the imagers, nearer the left one (an estimate).
-            c.width = 1280;
-            c.height = 720;
-            c.focal_px = 1005.0;
-            c.baseline_m = 0.055;
-            c.projector_offset_m = 0.0275;
-            c.projector_dot_px = 3.0;
-            break;
-        case SGG_SENSOR_REALSENSE_D435:
-            // 848x480 (the default depth mode), f = 430.14 px (86 x 58 deg), 50 mm baseline; the
-            // emitter 29 mm right of the left imager.
-            c.width = 848;
-            c.height = 480;
-            c.focal_px = 430.14;
-            c.baseline_m = 0.050;
-            c.projector_offset_m = 0.029;
-            c.projector_dot_px = 2.0;
-            break;
-    }
-    c.cx = 0.5 * double(c.width) - 0.5;
-    c.cy = 0.5 * double(c.height) - 0.5;
-    if (sensor == SGG_SENSOR_REALSENSE_D415 || sensor == SGG_SENSOR_REALSENSE_D435) {
-        // The D4 processor's documented matcher: a 7x7-class census, semi-global aggregation,
-        // 128 disparities, a left-right check.
+    const SensorPreset& p = kSensorPresets[sensor];
+    c.width = p.width;
+    c.height = p.height;
+    c.focal_px = p.focal_px;
+    c.cx = 0.5 * double(p.width) - 0.5;
+    c.cy = 0.5 * double(p.height) - 0.5;
+    c.baseline_m = p.baseline_m;
+    c.projector_offset_m = p.projector_offset_m;
+    if (p.projector_dot_px > 0) c.projector_dot_px = p.projector_dot_px;
+    if (p.device_matcher) {
         c.sgm.census_width = 7;
         c.sgm.census_height = 7;
         c.sgm.num_disparities = 128;

@@ -199,7 +199,6 @@ void Context::generate(uint64_t seed, Sample& out) {
 }
 
 void Context::generate_view(uint64_t seed, const Scene& scene, Sample& out) {
-
     auto view = std::make_shared<ViewScene>(device_);
     RenderSettings settings;              // read by `render` until the images are shaded
     // The images in a step of their own where they may be skipped or shaded beside the

@@ -100,7 +100,7 @@ void specular_row(const HighlightRow& row, const Projector& projector, float* ou
 
 // Where p (left camera frame) projects into `view`'s texels: false behind the view or where
 // the four texels around the projection are not all inside; else (x0, y0), the top left of
-// the four. The shadow map's test (stereo_render.cpp) and clear_texels_row share it.
+// the four. The shadow map's test (shadow_map.cpp) and clear_texels_row share it.
 inline bool texel_of(const RasterView& view, const Vec3d& p, size_t& x0, size_t& y0) {
     const Vec3d q = p - view.origin;
     const double u = view.fx * q.x() / q.z() + view.cx, v = view.fy * q.y() / q.z() + view.cy;

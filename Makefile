@@ -190,7 +190,8 @@ test-abi: lib
 
 # The ABI of the last release under this SONAME (0.1.0), written by abidw: see tests/abi/README.md.
 ABI_DUMP := tests/abi/libsgmgrasp.so.$(MAJOR).abi
-ABIDIFF_FLAGS := --no-added-syms --exported-interfaces-only --headers-dir2 libsgmgrasp/include
+ABIDIFF_FLAGS := --no-added-syms --exported-interfaces-only --headers-dir2 libsgmgrasp/include \
+                 --suppressions tests/abi/sgg_config.suppr
 
 ## test-abidiff: abidiff of the library against tests/abi's dump: a removed or changed symbol, type or layout fails
 test-abidiff: lib

@@ -21,11 +21,12 @@ from sgmgrasp._core import ffi
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 HEADER = os.path.join(ROOT, "libsgmgrasp", "include", "sgmgrasp.h")
 STRUCTS = (("", "sgg_config"), ("sgm.", "sgg_sgm_params"), ("sgbm.", "sgg_sgbm_params"),
-           ("annotation.", "sgg_annotate_params"))
+           ("annotation.", "sgg_annotate_params"), ("colour.", "sgg_colour_params"))
 SUBSTRUCT_TITLES = {
     "sgm.": "Semi-Global Matching (`sgm.*`, with `matcher = SGG_MATCHER_SGM`)",
     "sgbm.": "OpenCV StereoSGBM (`sgbm.*`, with `matcher = SGG_MATCHER_OPENCV_SGBM`)",
     "annotation.": "Grasp annotation (`annotation.*`, with `annotate = 1`)",
+    "colour.": "The colour camera (`colour.*`, checked with `colour.enabled = 1`)",
 }
 
 

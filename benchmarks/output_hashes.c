@@ -1,5 +1,5 @@
 /* Output hashes: one line per sample and output (left, right, ground-truth depth, mask,
- * disparity, depth, confidence, grasps, objects) over a fixed set of configurations and
+ * disparity, depth, confidence, the colour camera's images, grasps, objects) over a fixed set of configurations and
  * seeds, and the standalone sgg_matcher on one pair. A change that must leave the output
  * unchanged leaves this listing unchanged, byte for byte.
  *
@@ -30,7 +30,7 @@ static uint64_t fnv1a(uint64_t h, const void* data, size_t size) {
 static const uint64_t kFnvOffset = 14695981039346656037ull;
 
 static uint64_t hash_image(const sgg_image* image) {
-    const size_t pixel = image->format == SGG_FORMAT_F32 ? 4 : 1;
+    const size_t pixel = image->format == SGG_FORMAT_F32 ? 4 : image->format == SGG_FORMAT_U8 ? 1 : 3;
     uint64_t h = kFnvOffset;
     int32_t y;
     for (y = 0; y < image->height; ++y)
@@ -64,8 +64,15 @@ static uint64_t hash_object(uint64_t h, const sgg_object_info* o) {
     return fnv1a(h, &o->specular_exponent, sizeof o->specular_exponent);
 }
 
-static const char* const kImageNames[] = {"left", "right", "depth_gt", "mask",
-                                          "disparity", "depth", "confidence"};
+/* The colour camera's images came with 0.3.0: a listing from an earlier build has none. */
+#if SGG_VERSION_NUMBER >= 300
+#define LAST_IMAGE SGG_IMAGE_DEPTH_REGISTERED
+#else
+#define LAST_IMAGE SGG_IMAGE_CONFIDENCE
+#endif
+static const char* const kImageNames[] = {"left",       "right",  "depth_gt",        "mask",
+                                          "disparity",  "depth",  "confidence",      "colour",
+                                          "colour_depth_gt", "depth_registered"};
 
 static void hash_samples(const char* name, const sgg_config* config, uint64_t first_seed, int count) {
     int status = 0, i;
@@ -82,7 +89,7 @@ static void hash_samples(const char* name, const sgg_config* config, uint64_t fi
         int32_t kind;
         status = sgg_ctx_generate(ctx, seed, sample);
         if (status != SGG_OK) fail(name, status, sgg_ctx_last_error(ctx));
-        for (kind = SGG_IMAGE_LEFT; kind <= SGG_IMAGE_CONFIDENCE; ++kind) {
+        for (kind = SGG_IMAGE_LEFT; kind <= LAST_IMAGE; ++kind) {
             sgg_image image;
             if (sgg_sample_image(sample, kind, &image) != SGG_OK) continue;  /* not produced */
             printf("%s seed %llu %s %016llx\n", name, (unsigned long long)seed, kImageNames[kind],
@@ -211,6 +218,22 @@ int main(void) {
     c.supersampling = 2;
     c.use_bin = 1;
     hash_samples("light_ss2", &c, 800, 2);
+
+#if SGG_VERSION_NUMBER >= 300
+    c = base;  /* the colour cameras: the D435's RGB sensor beside the left imager, 3 objects */
+    if (sgg_config_set_sensor(&c, SGG_SENSOR_REALSENSE_D435) != SGG_OK) fail("colour_d435", -1, sgg_last_error());
+    c.colour.enabled = 1;
+    c.min_objects = c.max_objects = 3;
+    hash_samples("colour_d435", &c, 770, 1);
+    c = base;  /* an rc_visard's left camera in colour, in the bin, Medium mode, shiny objects */
+    sgg_test_set_medium_mode(&c);
+    c.sgm.num_disparities = 64;
+    c.colour.enabled = 1;
+    c.use_bin = 1;
+    c.min_objects = c.max_objects = 3;
+    c.shiny_probability = 1.0;
+    hash_samples("colour_rc65_bin", &c, 780, 2);
+#endif
 
 #ifdef SGG_FAMILY_RANDOM_CONVEX
     c = base;  /* each object a shape family or a random object, half and half */

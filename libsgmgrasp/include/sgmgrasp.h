@@ -47,10 +47,10 @@ extern "C" {
 #endif
 
 #define SGG_VERSION_MAJOR 0
-#define SGG_VERSION_MINOR 2
+#define SGG_VERSION_MINOR 3
 #define SGG_VERSION_PATCH 0
 #define SGG_VERSION_NUMBER (SGG_VERSION_MAJOR * 10000 + SGG_VERSION_MINOR * 100 + SGG_VERSION_PATCH)
-#define SGG_VERSION_STRING "0.2.0"
+#define SGG_VERSION_STRING "0.3.0"
 
 /* Largest accepted image side and pixel count (documented limits). */
 #define SGG_MAX_IMAGE_SIDE 4096
@@ -95,14 +95,24 @@ enum sgg_image_kind {
     SGG_IMAGE_MASK = 3,      /* uint8 instance mask: SGG_MASK_SUPPORT, 1..K object, SGG_MASK_BIN */
     SGG_IMAGE_DISPARITY = 4, /* float32 pixels, 0 = invalid (only with a matcher) */
     SGG_IMAGE_DEPTH = 5,     /* float32 metres, z = b*f/D, 0 where unmatched (only with a matcher) */
-    SGG_IMAGE_CONFIDENCE = 6 /* float32 in [0, 1], 0 where invalid (only with SGG_MATCHER_SGM) */
+    SGG_IMAGE_CONFIDENCE = 6, /* float32 in [0, 1], 0 where invalid (only with SGG_MATCHER_SGM) */
+    /* The colour camera's (only with colour.enabled = 1), colour.width x colour.height: */
+    SGG_IMAGE_COLOUR = 7,     /* SGG_FORMAT_RGB8: the colour image, lit by the room light, without the dots */
+    SGG_IMAGE_COLOUR_DEPTH_GT = 8, /* float32 metres along the colour camera's axis, 0 where nothing is hit */
+    SGG_IMAGE_DEPTH_REGISTERED = 9 /* float32 metres: SGG_IMAGE_DEPTH registered to the colour camera
+                                      (librealsense's align to colour), 0 where no matched pixel lands
+                                      (only with a matcher) */
 };
 /* Values of SGG_IMAGE_MASK besides the object instances 1..K (K <= SGG_MAX_OBJECTS). */
 enum sgg_mask_value {
     SGG_MASK_SUPPORT = 0,    /* the support: the plane, or the bin floor */
     SGG_MASK_BIN = 255       /* the bin walls, which grasps keep their jaws clear of */
 };
-enum sgg_pixel_format { SGG_FORMAT_U8 = 0, SGG_FORMAT_F32 = 1 };
+enum sgg_pixel_format {
+    SGG_FORMAT_U8 = 0,
+    SGG_FORMAT_F32 = 1,
+    SGG_FORMAT_RGB8 = 2      /* 3 bytes a pixel, red first (sRGB-like: the square root of the linear value) */
+};
 enum sgg_shape_category {
     SGG_SHAPE_THIN = 0, SGG_SHAPE_SPHERICAL = 1, SGG_SHAPE_CYLINDRICAL = 2,
     SGG_SHAPE_POLYHEDRAL = 3, SGG_SHAPE_BULKY = 4, SGG_SHAPE_TOOL = 5,
@@ -177,11 +187,37 @@ typedef struct sgg_annotate_params {
     float min_opening;             /* metres, [0, gripper_max_opening): closer contacts are no grasp */
 } sgg_annotate_params;
 
+/* ---- the colour camera (sgg_config.colour) ----
+ * A separate RGB camera, as on a RealSense, or the left camera itself in colour, as on an
+ * rc_visard colour model: the same scene from its own pose and intrinsics, behind an IR-cut
+ * filter (the projector's dots do not reach it), lit by the room light and the ambient light,
+ * with each object's and the support's colour drawn from the seed (dark and shiny materials
+ * stay dark and shiny). Its axes are those of the left camera (a rectified head; a device's
+ * calibrated rotation of a fraction of a degree is not modelled). Off, it costs nothing and
+ * every other image keeps its bytes. Values and sources of the presets: docs/sensor.md. */
+typedef struct sgg_colour_params {
+    int32_t enabled;            /* 0/1: render SGG_IMAGE_COLOUR and register the depth to it */
+    int32_t width, height;      /* [16, SGG_MAX_IMAGE_SIDE], or both 0: the left camera's image
+                                   (width, height, focal_px, cx and cy of the config) */
+    double focal_px;            /* fx = fy, [1, 100000] (with width = 0: not read) */
+    double cx, cy;              /* principal point, pixels, inside the image (with width = 0: not read) */
+    double offset_x_m, offset_y_m, offset_z_m; /* its centre in the left camera frame, [-1, 1] (with
+                                   width = 0: not read, the centre is the left camera's) */
+    double ambient;             /* [0, 10]: the room's diffuse light (the IR images' is `ambient`) */
+    double room_light_power;    /* [0, 100]: irradiance of the room light (the one above and beside
+                                   the camera, as second_light's) at 0.5 m, relative */
+    double exposure;            /* [0.01, 100]: linear radiance to full scale (255); the shot and read
+                                   noise are the config's, in linear digital numbers */
+} sgg_colour_params;
+
 /*
  * Configuration: a sized struct. Always fill it with sgg_config_init() (which
  * sets struct_size and every default), then change fields. Every field is
  * range-checked by sgg_ctx_new / sgg_config_validate; a bad value gives
  * SGG_EINVAL with a message naming the field and its range.
+ * The struct only grows at its end, and struct_size says how much of it the caller has:
+ * every function that takes an sgg_config reads (and sgg_config_set_sensor writes) only
+ * those bytes, and gives the fields after them their defaults.
  */
 typedef struct sgg_config {
     size_t struct_size;            /* sizeof(sgg_config), set by sgg_config_init */
@@ -261,6 +297,10 @@ typedef struct sgg_config {
                                       neither shaded nor matched (left, right, disparity, depth and confidence are
                                       SGG_ESTATE), for streams that discard such views; every other view keeps its
                                       bytes. Default 0 */
+
+    /* added in 0.3.0; a caller built against 0.1.0's or 0.2.0's header holds the struct up
+       to here (struct_size = offsetof(sgg_config, colour)), and gets these defaults */
+    sgg_colour_params colour;      /* the colour camera: off by default */
 } sgg_config;
 
 /* A borrowed view of one sample image. */
@@ -338,23 +378,25 @@ const char* sgg_last_error(void);
 
 /* ---- configuration ---- */
 /* Fills *config with every default, struct_size included. `struct_size` is sizeof(sgg_config)
- * as the caller was compiled: where it is not the library's own (a caller built against another
- * version's header, whose struct is smaller or larger) nothing is written and the result is
- * SGG_EINVAL, so no call writes past the caller's struct. C and C++ call it through the
- * sgg_config_init macro below; bindings that cannot expand macros (cffi, cgo, bindgen) pass
- * their own sizeof. */
+ * as the caller was compiled: this library's, or an earlier version's (0.1.0 and 0.2.0:
+ * offsetof(sgg_config, colour)), of which only that many bytes are written. Any other size (a
+ * caller built against a later header) writes nothing and gives SGG_EINVAL, so no call writes
+ * past the caller's struct. C and C++ call it through the sgg_config_init macro below;
+ * bindings that cannot expand macros (cffi, cgo, bindgen) pass their own sizeof. */
 SGG_API
 int sgg_config_init_sized(sgg_config* config, size_t struct_size);
-/* The 0.1.0 entry point, kept exported for binaries linked against it: fills *config as
- * sgg_config_init_sized(config, sizeof(sgg_config)) does. It cannot learn the caller's size,
- * so sgg_config keeps 0.1.0's layout under this SONAME (tests/abi checks it). Sources reach
- * it only as (sgg_config_init)(&config); the macro below is the call to write. */
+/* The 0.1.0 entry point, kept exported for binaries linked against it: it cannot learn the
+ * caller's size, and only a binary built against 0.1.0's header calls it (this header's
+ * sgg_config_init is the macro below), so it fills 0.1.0's struct: as
+ * sgg_config_init_sized(config, offsetof(sgg_config, colour)). Sources reach it only as
+ * (sgg_config_init)(&config); the macro is the call to write. */
 SGG_API
 int sgg_config_init(sgg_config* config);
 #define sgg_config_init(config) sgg_config_init_sized((config), sizeof(sgg_config))
 /* Applies a sensor preset (enum sgg_sensor): image size, focal length, principal point, baseline
- * and projector position; a RealSense preset also sets the projector's dots and the matcher to
- * the device's (census 7 x 7). SGG_EINVAL, naming the value, for one that is not a preset. */
+ * and projector position, and the colour camera's intrinsics and position (colour.enabled is
+ * left as it is); a RealSense preset also sets the projector's dots and the matcher to the
+ * device's (census 7 x 7). SGG_EINVAL, naming the value, for one that is not a preset. */
 SGG_API
 int sgg_config_set_sensor(sgg_config* config, int32_t sensor);
 /* Checks every field; on failure the message is in sgg_last_error(). */
@@ -443,6 +485,12 @@ SGG_API
 int sgg_sample_image(const sgg_sample* sample, int32_t kind, sgg_image* image);
 SGG_API
 int sgg_sample_object(const sgg_sample* sample, uint32_t index, sgg_object_info* info);
+/* The colour camera of the sample (with colour.enabled, else SGG_ESTATE): its image size,
+ * intrinsics (fx, fy, cx, cy, pixels) and its centre in the left camera frame (metres; its
+ * axes are the left camera's). Any pointer may be NULL. */
+SGG_API
+int sgg_sample_colour_camera(const sgg_sample* sample, int32_t* width, int32_t* height, double intrinsics[4],
+                             double position_m[3]);
 /* *grasps points to *count contiguous sgg_grasp, owned by the sample. */
 SGG_API
 int sgg_sample_grasps(const sgg_sample* sample, const sgg_grasp** grasps, uint32_t* count);

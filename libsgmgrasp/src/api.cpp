@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstddef>
 #include <cstring>
 #include <new>
 #include <string>
@@ -88,7 +89,7 @@ void set_image(sgg_image* image, const void* data, const Intrinsics& K, int32_t 
     image->width = K.width;
     image->height = K.height;
     image->format = format;
-    image->stride_bytes = int64_t(K.width) * (format == SGG_FORMAT_U8 ? 1 : 4);
+    image->stride_bytes = int64_t(K.width) * (format == SGG_FORMAT_U8 ? 1 : format == SGG_FORMAT_RGB8 ? 3 : 4);
 }
 
 }  // namespace
@@ -119,32 +120,31 @@ SGG_API const char* sgg_last_error(void) { return g_thread_error.c_str(); }
 SGG_API int sgg_config_init_sized(sgg_config* config, size_t struct_size) {
     return guarded(g_thread_error, [&] {
         require(config, "config");
-        if (struct_size != sizeof(sgg_config))
-            throw Error(kInvalidArgument, "struct_size = " + std::to_string(struct_size) +
-                                              " but this library's sizeof(sgg_config) = " +
-                                              std::to_string(sizeof(sgg_config)) +
-                                              ": the caller was built against another version's sgmgrasp.h (rebuild it)");
-        *config = default_config();
+        write_config(*config, default_config(), struct_size);
     });
 }
 
 // The exported function of 0.1.0 beside the macro of the same name (the parentheses keep the
-// macro from expanding). 0.1.0's callers hold a struct of 0.1.0's size, which this one writes:
-// the ABI dump of 0.1.0 (tests/abi/libsgmgrasp.so.0.abi, `make test-abi`) fails on any change
-// of sgg_config's layout.
-SGG_API int(sgg_config_init)(sgg_config* config) { return sgg_config_init_sized(config, sizeof(sgg_config)); }
+// macro from expanding). Only a binary built against 0.1.0's header calls it, with a struct of
+// 0.1.0's size, which is all it writes: the ABI dump of 0.1.0 (tests/abi, `make test-abi`)
+// holds that struct's layout up to `colour`.
+SGG_API int(sgg_config_init)(sgg_config* config) {
+    return sgg_config_init_sized(config, offsetof(sgg_config, colour));
+}
 
 SGG_API int sgg_config_set_sensor(sgg_config* config, int32_t sensor) {
     return guarded(g_thread_error, [&] {
         require(config, "config");
-        apply_sensor_preset(*config, sensor);
+        sgg_config full = complete_config(*config);
+        apply_sensor_preset(full, sensor);
+        write_config(*config, full, config->struct_size);
     });
 }
 
 SGG_API int sgg_config_validate(const sgg_config* config) {
     return guarded(g_thread_error, [&] {
         require(config, "config");
-        validate_config(*config);
+        validate_config(complete_config(*config));
     });
 }
 
@@ -182,7 +182,7 @@ SGG_API sgg_ctx* sgg_ctx_new(const sgg_config* config, int* status) {
     sgg_ctx* ctx = nullptr;
     const int rc = guarded(g_thread_error, [&] {
         require(config, "config");
-        ctx = new sgg_ctx(*config);
+        ctx = new sgg_ctx(complete_config(*config));
     });
     if (status) *status = rc;
     return ctx;
@@ -299,9 +299,41 @@ SGG_API int sgg_sample_image(const sgg_sample* sample, int32_t kind, sgg_image* 
             case SGG_IMAGE_DISPARITY: set_image(image, need(s.disparity, "disparity"), K, SGG_FORMAT_F32); break;
             case SGG_IMAGE_DEPTH: set_image(image, need(s.depth, "depth"), K, SGG_FORMAT_F32); break;
             case SGG_IMAGE_CONFIDENCE: set_image(image, need(s.confidence, "confidence"), K, SGG_FORMAT_F32); break;
+            case SGG_IMAGE_COLOUR:
+            case SGG_IMAGE_COLOUR_DEPTH_GT:
+            case SGG_IMAGE_DEPTH_REGISTERED: {
+                if (!s.colour_enabled)
+                    throw Error(kBadState, "the colour images were not computed (config.colour.enabled is 0)");
+                const Intrinsics& C = s.colour_intrinsics;
+                if (kind == SGG_IMAGE_COLOUR) set_image(image, need(s.colour.rgb, "colour"), C, SGG_FORMAT_RGB8);
+                else if (kind == SGG_IMAGE_COLOUR_DEPTH_GT)
+                    set_image(image, need(s.colour.depth_gt, "colour_depth_gt"), C, SGG_FORMAT_F32);
+                else set_image(image, need(s.depth_registered, "depth_registered"), C, SGG_FORMAT_F32);
+                break;
+            }
             default:
-                throw Error(kInvalidArgument, "image kind = " + std::to_string(kind) + " is out of range [0, 6]");
+                throw Error(kInvalidArgument, "image kind = " + std::to_string(kind) + " is out of range [0, 9]");
         }
+    });
+}
+
+SGG_API int sgg_sample_colour_camera(const sgg_sample* sample, int32_t* width, int32_t* height, double intrinsics[4],
+                                     double position_m[3]) {
+    if (!sample) return SGG_ENULL;
+    return guarded(sample->impl.last_error, [&] {
+        const Sample& s = generated(sample);
+        if (!s.colour_enabled) throw Error(kBadState, "the sample has no colour camera (config.colour.enabled is 0)");
+        const Intrinsics& C = s.colour_intrinsics;
+        if (width) *width = C.width;
+        if (height) *height = C.height;
+        if (intrinsics) {
+            intrinsics[0] = C.fx;
+            intrinsics[1] = C.fy;
+            intrinsics[2] = C.cx;
+            intrinsics[3] = C.cy;
+        }
+        if (position_m)
+            for (int i = 0; i < 3; ++i) position_m[i] = s.colour_position[i];
     });
 }
 
@@ -382,10 +414,11 @@ SGG_API sgg_matcher* sgg_matcher_new(const sgg_config* config, int* status) {
     sgg_matcher* m = nullptr;
     const int rc = guarded(g_thread_error, [&] {
         require(config, "config");
-        validate_config(*config);
-        if (config->matcher == SGG_MATCHER_NONE)
+        const sgg_config full = complete_config(*config);
+        validate_config(full);
+        if (full.matcher == SGG_MATCHER_NONE)
             throw Error(kInvalidArgument, "matcher = SGG_MATCHER_NONE: choose SGG_MATCHER_SGM or SGG_MATCHER_OPENCV_SGBM");
-        m = new sgg_matcher(matcher_params_of(*config));
+        m = new sgg_matcher(matcher_params_of(full));
     });
     if (status) *status = rc;
     return m;

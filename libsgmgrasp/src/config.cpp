@@ -121,18 +121,25 @@ struct SensorPreset {
     double focal_px, baseline_m, projector_offset_m;
     double projector_dot_px;  // 0: the library's default stays
     bool device_matcher;      // census 7 x 7, 128 disparities, left-right check (SAPIEN's model)
+    // The colour camera: width 0 is the left camera itself; else its image, focal length and
+    // its centre's x in the left camera frame.
+    int32_t colour_width, colour_height;
+    double colour_focal_px, colour_offset_x_m;
 };
 
 // Indexed by enum sgg_sensor.
 constexpr SensorPreset kSensorPresets[] = {
-    // rc_visard 65 and 160: horizontal FOV 61 deg (f = 320 / tan(30.5 deg)); the projector midway.
-    {640, 480, 543.0, 0.065, 0.0325, 0.0, false},
-    {640, 480, 543.0, 0.16, 0.08, 0.0, false},
-    // D415: 65 x 39 deg (f = 640 / tan(32.5 deg)); the emitter midway (an estimate).
-    {1280, 720, 1005.0, 0.055, 0.0275, 3.0, true},
+    // rc_visard 65 and 160: horizontal FOV 61 deg (f = 320 / tan(30.5 deg)); the projector
+    // midway; the colour models' left camera gives the colour image.
+    {640, 480, 543.0, 0.065, 0.0325, 0.0, false, 0, 0, 0.0, 0.0},
+    {640, 480, 543.0, 0.16, 0.08, 0.0, false, 0, 0, 0.0, 0.0},
+    // D415: 65 x 39 deg (f = 640 / tan(32.5 deg)); the emitter midway (an estimate). Its RGB
+    // sensor: 1920 x 1080, 69 x 42 deg (f = 960 / tan(34.5 deg)), 15 mm from the left imager on
+    // the side away from the right one (x = -15 mm, as the devices' calibrations report).
+    {1280, 720, 1005.0, 0.055, 0.0275, 3.0, true, 1920, 1080, 1396.8, -0.015},
     // D435 in its default mode: SAPIEN's focal length (89 x 58 deg); the emitter 29 mm right of
-    // the left imager.
-    {848, 480, 430.14, 0.050, 0.029, 2.0, true},
+    // the left imager; its RGB sensor as the D415's.
+    {848, 480, 430.14, 0.050, 0.029, 2.0, true, 1920, 1080, 1396.8, -0.015},
 };
 static_assert(std::size(kSensorPresets) == SGG_SENSOR_REALSENSE_D435 + 1, "one preset per enum sgg_sensor value");
 
@@ -155,6 +162,40 @@ void apply_sensor_preset(sgg_config& c, int32_t sensor) {
         c.sgm.num_disparities = 128;
         c.sgm.lr_check = 1;
     }
+    sgg_colour_params& colour = c.colour;
+    const bool own_image = p.colour_width > 0;
+    colour.width = p.colour_width;
+    colour.height = p.colour_height;
+    colour.focal_px = own_image ? p.colour_focal_px : c.focal_px;
+    colour.cx = own_image ? 0.5 * double(p.colour_width) - 0.5 : c.cx;
+    colour.cy = own_image ? 0.5 * double(p.colour_height) - 0.5 : c.cy;
+    colour.offset_x_m = p.colour_offset_x_m;
+    colour.offset_y_m = colour.offset_z_m = 0.0;
+}
+
+// The size of sgg_config in 0.1.0 and 0.2.0: everything before `colour`.
+constexpr size_t kConfigSizeBeforeColour = offsetof(sgg_config, colour);
+
+size_t known_config_size(size_t struct_size) {
+    if (struct_size == sizeof(sgg_config) || struct_size == kConfigSizeBeforeColour) return struct_size;
+    throw Error(kInvalidArgument, "struct_size = " + std::to_string(struct_size) + " is neither this library's sizeof(sgg_config) = " +
+                                      std::to_string(sizeof(sgg_config)) + " nor 0.1.0's and 0.2.0's " +
+                                      std::to_string(kConfigSizeBeforeColour) +
+                                      ": the caller was built against a later sgmgrasp.h (rebuild it), or did not call sgg_config_init()");
+}
+
+sgg_config complete_config(const sgg_config& caller) {
+    const size_t size = known_config_size(caller.struct_size);
+    sgg_config c = default_config();
+    std::memcpy(static_cast<void*>(&c), &caller, size);
+    c.struct_size = sizeof(sgg_config);
+    return c;
+}
+
+void write_config(sgg_config& caller, const sgg_config& full, size_t struct_size) {
+    const size_t size = known_config_size(struct_size);
+    std::memcpy(static_cast<void*>(&caller), &full, size);
+    caller.struct_size = size;
 }
 
 sgg_config default_config() {
@@ -199,6 +240,13 @@ sgg_config default_config() {
     c.annotate = 1;
     c.annotation = to_c(AnnotateParams{});
     c.skip_views_without_grasps = 0;
+    {
+        const ColourCamera stage;
+        c.colour.enabled = 0;
+        c.colour.ambient = stage.ambient;
+        c.colour.room_light_power = stage.room_light_power;
+        c.colour.exposure = stage.exposure;
+    }
     return c;
 }
 
@@ -269,12 +317,26 @@ namespace {
     X(sgm.lr_check, 0, 1, kSgm)                                     \
     X(sgm.median3, 0, 1, kSgm)                                      \
     X(sgm.subpixel, 0, 1, kSgm)                                     \
-    X(sgm.match_left_strip, 0, 1, kSgm)
+    X(sgm.match_left_strip, 0, 1, kSgm)                             \
+    X(colour.enabled, 0, 1, kAlways)                                \
+    X(colour.width, 0, SGG_MAX_IMAGE_SIDE, kColour)                 \
+    X(colour.height, 0, SGG_MAX_IMAGE_SIDE, kColour)                \
+    X(colour.focal_px, 1.0, 100000.0, kColourImage)                 \
+    X(colour.cx, 0.0, SGG_MAX_IMAGE_SIDE - 1, kColourImage)         \
+    X(colour.cy, 0.0, SGG_MAX_IMAGE_SIDE - 1, kColourImage)         \
+    X(colour.offset_x_m, -1.0, 1.0, kColourImage)                      \
+    X(colour.offset_y_m, -1.0, 1.0, kColourImage)                      \
+    X(colour.offset_z_m, -1.0, 1.0, kColourImage)                      \
+    X(colour.ambient, 0.0, 10.0, kColour)                           \
+    X(colour.room_light_power, 0.0, 100.0, kColour)                 \
+    X(colour.exposure, 0.01, 100.0, kColour)
 // ... then the stages' interval fields, from their own bounds lists (SGG_SGM_BOUNDS in
 // sgm.hpp, SGG_SGBM_BOUNDS in sgbm_opencv.hpp, SGG_ANNOTATE_BOUNDS in annotate.hpp), which
 // their validators expand too: each range is written once.
 
-enum FieldGroup { kAlways, kSgm, kSgbm, kAnnotate };
+// kColour: with the colour camera on; kColourImage: with it on and an image of its own
+// (colour.width > 0; with 0 it is the left camera's).
+enum FieldGroup { kAlways, kSgm, kSgbm, kAnnotate, kColour, kColourImage };
 
 bool group_active(const sgg_config& c, FieldGroup g) {
     switch (g) {
@@ -282,6 +344,8 @@ bool group_active(const sgg_config& c, FieldGroup g) {
         case kSgm: return c.matcher == SGG_MATCHER_SGM;
         case kSgbm: return c.matcher == SGG_MATCHER_OPENCV_SGBM;
         case kAnnotate: return c.annotate != 0;
+        case kColour: return c.colour.enabled != 0;
+        case kColourImage: return c.colour.enabled != 0 && c.colour.width != 0;
     }
     return true;
 }
@@ -355,7 +419,7 @@ void validate_config(const sgg_config& c) {
     if (c.struct_size != sizeof(sgg_config))
         throw Error(kInvalidArgument, "struct_size = " + std::to_string(c.struct_size) + " but sizeof(sgg_config) = " +
                                           std::to_string(sizeof(sgg_config)) +
-                                          " in this library: call sgg_config_init() first");
+                                          " in this library: call sgg_config_init() first, or complete_config()");
     check_table(c);  // every static range; what follows needs two fields or more than a range
     check_range<int64_t>("width*height", int64_t(c.width) * c.height, 256, SGG_MAX_IMAGE_PIXELS);
     check_range("cx", c.cx, 0.0, double(c.width - 1));
@@ -383,6 +447,17 @@ void validate_config(const sgg_config& c) {
     if (c.annotate) validate_annotate_params(annotate_params_of(c));
     if (c.skip_views_without_grasps && !c.annotate)
         throw Error(kInvalidArgument, "skip_views_without_grasps = 1 needs annotate = 1 (the grasps decide which views are skipped)");
+    if (c.colour.enabled && c.colour.width != 0) {
+        check_range<int32_t>("colour.width", c.colour.width, 16, SGG_MAX_IMAGE_SIDE);
+        check_range<int32_t>("colour.height", c.colour.height, 16, SGG_MAX_IMAGE_SIDE);
+        check_range<int64_t>("colour.width*colour.height", int64_t(c.colour.width) * c.colour.height, 256,
+                             SGG_MAX_IMAGE_PIXELS);
+        check_range("colour.cx", c.colour.cx, 0.0, double(c.colour.width - 1));
+        check_range("colour.cy", c.colour.cy, 0.0, double(c.colour.height - 1));
+    } else if (c.colour.enabled && c.colour.height != 0) {
+        throw Error(kInvalidArgument, "colour.width = 0 (the left camera's image) needs colour.height = 0, not " +
+                                          std::to_string(c.colour.height));
+    }
 }
 
 Intrinsics intrinsics_of(const sgg_config& c) {
@@ -454,6 +529,24 @@ RenderSettings render_settings_of(const sgg_config& c) {
     p.threads = c.threads;
     p.shade_isa = shade_isa_for(isa_choice().embree);
     return p;
+}
+
+ColourCamera colour_camera_of(const sgg_config& c) {
+    ColourCamera camera;
+    const sgg_colour_params& p = c.colour;
+    camera.intrinsics = intrinsics_of(c);
+    if (p.width != 0) {
+        camera.intrinsics.width = p.width;
+        camera.intrinsics.height = p.height;
+        camera.intrinsics.fx = camera.intrinsics.fy = p.focal_px;
+        camera.intrinsics.cx = p.cx;
+        camera.intrinsics.cy = p.cy;
+        camera.position = Vec3d(p.offset_x_m, p.offset_y_m, p.offset_z_m);
+    }
+    camera.ambient = p.ambient;
+    camera.room_light_power = p.room_light_power;
+    camera.exposure = p.exposure;
+    return camera;
 }
 
 Projector projector_of(const sgg_config& c) {

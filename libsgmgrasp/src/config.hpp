@@ -9,6 +9,7 @@
 #include "annotate/annotate.hpp"
 #include "core/camera.hpp"
 #include "scene/physics.hpp"
+#include "render/colour_render.hpp"
 #include "render/projector.hpp"
 #include "render/stereo_render.hpp"
 #include "scene/scene.hpp"
@@ -22,6 +23,13 @@ namespace sgg::detail {
 
 sgg_config default_config();
 void apply_sensor_preset(sgg_config& config, int32_t sensor);
+// The struct_size a caller's config may have: this library's sizeof(sgg_config) or an earlier
+// version's (0.1.0's and 0.2.0's, without `colour`); throws Error(kInvalidArgument) for another.
+size_t known_config_size(size_t struct_size);
+// A caller's config of any known size as this library's: the fields it lacks get their defaults.
+sgg_config complete_config(const sgg_config& caller);
+// Writes the first struct_size bytes of `full` (a known size) into the caller's struct.
+void write_config(sgg_config& caller, const sgg_config& full, size_t struct_size);
 // Throws Error(kInvalidArgument) naming the first bad field and its range.
 void validate_config(const sgg_config& config);
 
@@ -52,6 +60,8 @@ ViewpointParams viewpoint_params_of(const sgg_config& config);
 // light's position, the exposure at its height and its noise seed).
 RenderSettings render_settings_of(const sgg_config& config);
 Projector projector_of(const sgg_config& config);
+// The colour camera's intrinsics, position and light (read only with colour.enabled).
+ColourCamera colour_camera_of(const sgg_config& config);
 // The families to draw from, or the meshes of mesh_dir loaded (throws on a bad file); each
 // loader warning is appended to `warnings` as a line.
 ObjectSource object_source_of(const sgg_config& config, std::string& warnings);

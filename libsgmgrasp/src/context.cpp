@@ -9,12 +9,15 @@
 #include "core/error.hpp"
 #include "core/parallel.hpp"
 #include "core/rng.hpp"
+#include "stereo/register_depth.hpp"
 
 namespace sgg::detail {
 
 namespace {
 
-enum SampleStream : uint64_t { kStreamScene = 11, kStreamView = 12, kStreamNoise = 13, kStreamGrasps = 14 };
+enum SampleStream : uint64_t {
+    kStreamScene = 11, kStreamView = 12, kStreamNoise = 13, kStreamGrasps = 14, kStreamColourNoise = 15
+};
 
 // Writes the milliseconds from its construction to the end of its scope into `into`.
 class StageTimer {
@@ -77,6 +80,7 @@ Context::Context(const sgg_config& config, const ObjectSource* shared_source)
       lane_config_(config) {
     sgm_isa_choice();  // a bad SGMGRASP_SGM_ISA is an error whatever the matcher, as a bad SGMGRASP_ISA is
     if (config.matcher != SGG_MATCHER_NONE) matcher_ = std::make_unique<StereoMatcher>(matcher_params_of(config));
+    if (config.colour.enabled) colour_camera_ = colour_camera_of(config);
     lane_config_.threads = 1;
     lane_config_.mesh_dir = nullptr;
 }
@@ -162,6 +166,17 @@ void Context::match(Sample& out) {
                     out.confidence.empty() ? nullptr : out.confidence.data(), size_t(K.width));
     out.depth.assign(n, 0.0f);
     K.depth_from_disparity(out.disparity.data(), n, out.depth.data());
+    if (!colour_camera_) return;
+    const Intrinsics& colour = out.colour_intrinsics;
+    out.depth_registered.assign(size_t(colour.width) * size_t(colour.height), 0.0f);
+    register_depth(K, out.depth.data(), colour, colour_camera_->position, out.depth_registered.data());
+}
+
+void Context::render_colour_view(uint64_t seed, const ViewScene& view, const RenderSettings& settings, Sample& out) {
+    if (!colour_camera_) return;
+    RenderSettings colour = settings;
+    colour.noise_seed = derive_seed(seed, kStreamColourNoise);
+    render_colour(view.rtc, view.materials, *colour_camera_, colour, colour_buffers_, out.colour);
 }
 
 void Context::annotate(uint64_t seed, const ViewScene& view, Sample& out) const {
@@ -179,6 +194,11 @@ void Context::generate(uint64_t seed, Sample& out) {
     out.scene_index = seed / uint64_t(views_per_scene_);
     out.view_index = uint32_t(seed % uint64_t(views_per_scene_));
     out.intrinsics = intrinsics_;
+    out.colour_enabled = colour_camera_.has_value();
+    out.colour_intrinsics = colour_camera_ ? colour_camera_->intrinsics : Intrinsics{};
+    out.colour_position = colour_camera_ ? colour_camera_->position : Vec3d::Zero();
+    out.colour = ColourImages{};
+    out.depth_registered.clear();
     out.warnings.clear();
 
     const PreparedScene& prepared = scene_for(out.scene_index, out.times.physics, out.times.scene);
@@ -225,9 +245,9 @@ void Context::generate_view(uint64_t seed, const Scene& scene, Sample& out) {
         annotate(seed, *view, out);
     };
     const auto shade = [&] {
-        if (!render) return;  // shaded with the geometry
         StageTimer timer(images_ms);
-        render->images(out.images);
+        if (render) render->images(out.images);  // (else shaded with the geometry)
+        render_colour_view(seed, *view, settings, out);
     };
     if (threads_ > 1) {
         // The annotation runs on one thread beside the images' shading and, unless a view
@@ -252,6 +272,7 @@ void Context::generate_view(uint64_t seed, const Scene& scene, Sample& out) {
     if (out.view_skipped) {
         out.images.left.clear();
         out.images.right.clear();
+        out.colour = ColourImages{};
     }
     if (!matched) {
         StageTimer timer(out.times.match);

@@ -16,6 +16,7 @@
 #include "core/camera.hpp"
 #include "core/ray_scene.hpp"
 #include "scene/physics.hpp"
+#include "render/colour_render.hpp"
 #include "render/projector.hpp"
 #include "render/stereo_render.hpp"
 #include "scene/scene.hpp"
@@ -50,6 +51,13 @@ struct Sample {
     Iso3d world_from_camera = Iso3d::Identity();
     StereoImages images;
     std::vector<float> disparity, depth, confidence;  // empty when not computed
+    // With the colour camera on: its intrinsics, image and ground-truth depth, and the depth
+    // registered to it (empty where depth is); else all empty.
+    bool colour_enabled = false;
+    Intrinsics colour_intrinsics;
+    Vec3d colour_position = Vec3d::Zero();  // its centre in the left camera frame
+    ColourImages colour;
+    std::vector<float> depth_registered;
     // No grasps and config.skip_views_without_grasps: the stereo pair was neither shaded
     // nor matched (left, right, disparity, depth and confidence are empty).
     bool view_skipped = false;
@@ -111,6 +119,8 @@ private:
                                         const Iso3d& world_from_camera) const;
     void annotate(uint64_t seed, const ViewScene& view, Sample& out) const;
     void match(Sample& out);
+    // The colour camera's image and depth (nothing without one).
+    void render_colour_view(uint64_t seed, const ViewScene& view, const RenderSettings& settings, Sample& out);
 
     uint32_t views_per_scene_;
     Intrinsics intrinsics_;
@@ -126,6 +136,8 @@ private:
     Projector projector_;
     std::unique_ptr<StereoMatcher> matcher_;  // none without a matcher
     RenderBuffers render_buffers_;            // kept from sample to sample
+    std::optional<ColourCamera> colour_camera_;  // with colour.enabled
+    ColourBuffers colour_buffers_;
     std::optional<PreparedScene> cached_scene_;  // the last scene used
     std::optional<PreparedScene> scene_ahead_;   // dropped beside the last generation
     std::optional<uint64_t> last_seed_;

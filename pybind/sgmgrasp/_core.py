@@ -1,5 +1,6 @@
 """Thin wrappers over the C handles: construction, error checks, zero-copy views."""
 import contextlib
+import difflib
 import threading
 import warnings
 
@@ -34,7 +35,6 @@ _ENUMS = {
 }
 # The sensor presets a config's "sensor" names (enum sgg_sensor), in the enum's order.
 SENSORS = tuple(_ENUMS["sensor"])
-_NESTED = ("sgm", "sgbm", "annotation")
 _CATEGORIES = ["thin", "spherical", "cylindrical", "polyhedral", "bulky", "tool", "random"]
 
 GRASP_DTYPE = np.dtype(
@@ -157,7 +157,9 @@ def default_config():
 def _set_field(target, key, value, keepalive):
     fields = dict(ffi.typeof(target).item.fields) if ffi.typeof(target).kind == "pointer" else None
     if key not in fields:
-        raise _InvalidArgument(lib.SGG_EINVAL, f"unknown config key '{key}'")
+        close = difflib.get_close_matches(key, fields, n=1)
+        hint = f" (did you mean '{close[0]}'?)" if close else ""
+        raise _InvalidArgument(lib.SGG_EINVAL, f"unknown config key '{key}'{hint}")
     ftype = fields[key].type
     if ftype.kind == "struct":
         if not isinstance(value, dict):
@@ -240,7 +242,8 @@ class Sample:
     _IMAGES = {
         "left": lib.SGG_IMAGE_LEFT, "right": lib.SGG_IMAGE_RIGHT, "depth_gt": lib.SGG_IMAGE_DEPTH_GT,
         "mask": lib.SGG_IMAGE_MASK, "disparity": lib.SGG_IMAGE_DISPARITY, "depth": lib.SGG_IMAGE_DEPTH,
-        "confidence": lib.SGG_IMAGE_CONFIDENCE,
+        "confidence": lib.SGG_IMAGE_CONFIDENCE, "colour": lib.SGG_IMAGE_COLOUR,
+        "colour_depth_gt": lib.SGG_IMAGE_COLOUR_DEPTH_GT, "depth_registered": lib.SGG_IMAGE_DEPTH_REGISTERED,
     }
 
     def __init__(self):
@@ -264,6 +267,9 @@ class Sample:
     def image(self, name):
         img = ffi.new("sgg_image*")
         self._check(lib.sgg_sample_image(self._ptr, self._IMAGES[name], img))
+        if img.format == lib.SGG_FORMAT_RGB8:  # (H, W, 3), red first
+            view = _View(self, img.data, (img.height, img.width, 3), (img.stride_bytes, 3, 1), "|u1")
+            return np.asarray(view)
         typestr = "|u1" if img.format == lib.SGG_FORMAT_U8 else "<f4"
         itemsize = 1 if img.format == lib.SGG_FORMAT_U8 else 4
         view = _View(self, img.data, (img.height, img.width), (img.stride_bytes, itemsize), typestr)
@@ -276,6 +282,11 @@ class Sample:
     disparity = property(lambda self: self.image("disparity"))
     depth = property(lambda self: self.image("depth"))
     confidence = property(lambda self: self.image("confidence"))
+    # The colour camera's (config colour.enabled = 1): uint8 (H, W, 3), its ground-truth depth,
+    # and the sensor's depth registered to it.
+    colour = property(lambda self: self.image("colour"))
+    colour_depth_gt = property(lambda self: self.image("colour_depth_gt"))
+    depth_registered = property(lambda self: self.image("depth_registered"))
 
     def object_pixels(self):
         """Boolean (H, W) array: True where the mask shows an object (neither support nor bin)."""
@@ -291,6 +302,16 @@ class Sample:
         i = self.info
         return {"width": i.width, "height": i.height, "fx": i.fx, "fy": i.fy, "cx": i.cx, "cy": i.cy,
                 "baseline": i.baseline_m}
+
+    @property
+    def colour_camera(self):
+        """The colour camera (config colour.enabled = 1): its intrinsics as ``intrinsics`` gives
+        them (no baseline) and ``position``, its centre in the left camera frame (metres)."""
+        width, height = ffi.new("int32_t*"), ffi.new("int32_t*")
+        k, position = ffi.new("double[4]"), ffi.new("double[3]")
+        self._check(lib.sgg_sample_colour_camera(self._ptr, width, height, k, position))
+        return {"width": width[0], "height": height[0], "fx": k[0], "fy": k[1], "cx": k[2], "cy": k[3],
+                "position": np.array(list(position), dtype=np.float64)}
 
     @property
     def camera_pose(self):

@@ -1,7 +1,9 @@
 """Preview of seeded samples: left, right, GT depth, SGM depth and mask, with
-the grasp rectangles drawn on the left image, plus per-stage timings.
+the grasp rectangles drawn on the left image, plus per-stage timings. With --colour, the
+colour camera's image and the depth registered to it lead each row.
 
     python -m sgmgrasp.preview --out out/preview.png --seeds 0 1 2 --objects 1 3
+    python -m sgmgrasp.preview --sensor realsense_d435 --colour --out out/preview_colour.png
 """
 import argparse
 import os
@@ -35,6 +37,7 @@ def main(argv=None):
     ap.add_argument("--bin", action="store_true", help="drop into a load carrier")
     ap.add_argument("--threads", type=int, default=os.cpu_count() or 1)
     ap.add_argument("--sensor", default="rc_visard65")
+    ap.add_argument("--colour", action="store_true", help="the colour camera too: its image and the registered depth")
     args = ap.parse_args(argv)
 
     import matplotlib
@@ -44,7 +47,7 @@ def main(argv=None):
     from tqdm import tqdm
 
     config = {"sensor": args.sensor, "min_objects": args.objects[0], "max_objects": args.objects[1],
-              "use_bin": args.bin, "threads": args.threads}
+              "use_bin": args.bin, "threads": args.threads, "colour": {"enabled": int(args.colour)}}
     rows = []
     t0 = time.perf_counter()
     with Generator(config) as gen:
@@ -52,17 +55,26 @@ def main(argv=None):
             rows.append(gen.generate(seed))
     elapsed = time.perf_counter() - t0
 
-    cols = ["left + grasps", "right", "GT depth", "SGM depth", "mask"]
-    fig, axes = plt.subplots(len(rows), len(cols), figsize=(3.2 * len(cols), 2.6 * len(rows)), squeeze=False)
+    # (title, image of a sample, how it is drawn): 8-bit grey or colour, depth, or the mask.
+    panels = [("left + grasps", lambda s: s.left, "grey"), ("right", lambda s: s.right, "grey"),
+              ("GT depth", lambda s: s.depth_gt, "depth"), ("SGM depth", lambda s: s.depth, "depth"),
+              ("mask", lambda s: s.mask, "mask")]
+    if args.colour:
+        panels[:0] = [("colour", lambda s: s.colour, "colour"),
+                      ("SGM depth, registered", lambda s: s.depth_registered, "depth")]
+    left_column = [title for title, _, _ in panels].index("left + grasps")
+    fig, axes = plt.subplots(len(rows), len(panels), figsize=(3.2 * len(panels), 2.6 * len(rows)), squeeze=False)
     for r, s in enumerate(rows):
         gt = s.depth_gt
         valid = gt[gt > 0]
         lo, hi = (np.percentile(valid, 1), np.percentile(valid, 99)) if valid.size else (0, 1)
-        images = [s.left, s.right, gt, s.depth, s.mask]
-        for c, (ax, img) in enumerate(zip(axes[r], images)):
-            if c < 2:
+        for c, (ax, (title, image, kind)) in enumerate(zip(axes[r], panels)):
+            img = image(s)
+            if kind == "grey":
                 ax.imshow(img, cmap="gray", vmin=0, vmax=255)
-            elif c < 4:
+            elif kind == "colour":
+                ax.imshow(img)
+            elif kind == "depth":
                 shown = np.ma.masked_where(img <= 0, img)
                 ax.imshow(shown, cmap="viridis", vmin=lo, vmax=hi)
             else:
@@ -70,12 +82,12 @@ def main(argv=None):
             ax.set_xticks([])
             ax.set_yticks([])
             if r == 0:
-                ax.set_title(cols[c], fontsize=9)
+                ax.set_title(title, fontsize=9)
         for g in s.grasps:
             corners = rectangle_corners(g)
             closed = np.vstack([corners, corners[:1]])
-            axes[r][0].plot(closed[:2, 0], closed[:2, 1], color="red", lw=1.2)       # opening axis edge
-            axes[r][0].plot(closed[1:, 0], closed[1:, 1], color="lime", lw=0.8)
+            axes[r][left_column].plot(closed[:2, 0], closed[:2, 1], color="red", lw=1.2)  # opening axis edge
+            axes[r][left_column].plot(closed[1:, 0], closed[1:, 1], color="lime", lw=0.8)
         valid_frac = float((s.depth > 0).mean())
         axes[r][0].set_ylabel(f"seed {s.seed}\n{len(s.grasps)} grasps\n{valid_frac:.0%} matched", fontsize=8)
     fig.tight_layout()

@@ -119,7 +119,7 @@ static int same_image(const sgg_sample* a, const sgg_sample* b, int32_t kind) {
     size_t row, bytes;
     if (sgg_sample_image(a, kind, &x) != SGG_OK || sgg_sample_image(b, kind, &y) != SGG_OK) return 0;
     if (x.width != y.width || x.height != y.height || x.format != y.format) return 0;
-    bytes = (size_t)x.width * (x.format == SGG_FORMAT_U8 ? 1u : 4u);
+    bytes = (size_t)x.width * (x.format == SGG_FORMAT_U8 ? 1u : x.format == SGG_FORMAT_RGB8 ? 3u : 4u);
     for (row = 0; row < (size_t)x.height; ++row)
         if (memcmp((const uint8_t*)x.data + row * (size_t)x.stride_bytes,
                    (const uint8_t*)y.data + row * (size_t)y.stride_bytes, bytes) != 0)
@@ -445,6 +445,62 @@ static void test_hardening(void) {
     sgg_matcher_free(m);
 }
 
+/* The colour camera through the ABI: off, its images and camera are SGG_ESTATE with a reason;
+ * on as the left camera itself (colour.width = 0, an rc_visard colour model), its ground-truth
+ * depth is the left camera's and the registered depth the depth, byte for byte, and the image
+ * is RGB8 with a stride of 3 bytes a pixel. */
+static void test_colour(void) {
+    sgg_config config;
+    sgg_ctx* ctx;
+    sgg_sample* sample = sgg_sample_new();
+    sgg_image image;
+    int status = 0;
+    int32_t width = 0, height = 0;
+    double intrinsics[4] = {0, 0, 0, 0}, position[3] = {1, 1, 1};
+    small_config(&config);
+    config.sgm.num_disparities = 64;
+    ctx = sgg_ctx_new(&config, &status);
+    CHECK(ctx != NULL && sgg_ctx_generate(ctx, 8, sample) == SGG_OK);
+    CHECK(sgg_sample_image(sample, SGG_IMAGE_COLOUR, &image) == SGG_ESTATE);
+    CHECK(strstr(sgg_sample_last_error(sample), "colour.enabled") != NULL);
+    CHECK(sgg_sample_image(sample, SGG_IMAGE_DEPTH_REGISTERED, &image) == SGG_ESTATE);
+    CHECK(sgg_sample_colour_camera(sample, &width, &height, intrinsics, position) == SGG_ESTATE);
+    CHECK(sgg_sample_image(sample, SGG_IMAGE_DEPTH_REGISTERED + 1, &image) == SGG_EINVAL);
+    sgg_ctx_free(ctx);
+
+    config.colour.enabled = 1;
+    ctx = sgg_ctx_new(&config, &status);
+    CHECK(ctx != NULL && status == SGG_OK);
+    CHECK(sgg_ctx_generate(ctx, 8, sample) == SGG_OK);
+    CHECK(sgg_sample_image(sample, SGG_IMAGE_COLOUR, &image) == SGG_OK);
+    CHECK(image.format == SGG_FORMAT_RGB8 && image.width == config.width && image.height == config.height);
+    CHECK(image.stride_bytes == 3 * (int64_t)config.width);
+    CHECK(sgg_sample_colour_camera(sample, &width, &height, intrinsics, position) == SGG_OK);
+    CHECK(width == config.width && height == config.height && intrinsics[0] == config.focal_px &&
+          intrinsics[2] == config.cx && intrinsics[3] == config.cy);
+    CHECK(position[0] == 0 && position[1] == 0 && position[2] == 0);
+    CHECK(sgg_sample_colour_camera(sample, NULL, NULL, NULL, NULL) == SGG_OK);
+    {
+        sgg_image a, b;
+        size_t i, n = (size_t)config.width * (size_t)config.height;
+        int same_gt = 1, same_depth = 1;
+        CHECK(sgg_sample_image(sample, SGG_IMAGE_DEPTH_GT, &a) == SGG_OK);
+        CHECK(sgg_sample_image(sample, SGG_IMAGE_COLOUR_DEPTH_GT, &b) == SGG_OK);
+        for (i = 0; i < n; ++i) same_gt &= ((const float*)a.data)[i] == ((const float*)b.data)[i];
+        CHECK(sgg_sample_image(sample, SGG_IMAGE_DEPTH, &a) == SGG_OK);
+        CHECK(sgg_sample_image(sample, SGG_IMAGE_DEPTH_REGISTERED, &b) == SGG_OK);
+        for (i = 0; i < n; ++i) same_depth &= ((const float*)a.data)[i] == ((const float*)b.data)[i];
+        CHECK(same_gt && same_depth);
+    }
+    sgg_ctx_free(ctx);
+
+    config.colour.width = 8; /* too small an image of its own */
+    config.colour.height = 8;
+    ctx = sgg_ctx_new(&config, &status);
+    CHECK(ctx == NULL && status == SGG_EINVAL && strstr(sgg_last_error(), "colour.width") != NULL);
+    sgg_sample_free(sample);
+}
+
 int main(void) {
     test_version_and_status();
     test_free_null_and_null_handles();
@@ -453,6 +509,7 @@ int main(void) {
     test_generate();
     test_skip_views_without_grasps();
     test_generate_batch();
+    test_colour();
     test_finger_test();
     test_matcher();
     test_hardening();

@@ -6,6 +6,7 @@
  * it is undefined here), and through dlopen/dlsym of the library named on the command line. */
 #define _POSIX_C_SOURCE 200809L
 #include <dlfcn.h>
+#include <stddef.h>
 #include <stdio.h>
 #include <string.h>
 
@@ -22,8 +23,19 @@ static int failures = 0;
 
 typedef int (*config_init_fn)(sgg_config*);
 
-/* What the old function promised: every default, struct_size = sizeof(sgg_config), a config
- * that validates and makes a context; the same field values as the macro's call. */
+/* What the old function promised a 0.1.0 binary: every default of its struct, which ends
+ * where 0.3.0 appended `colour` (struct_size = offsetof(sgg_config, colour)), and not a byte
+ * past it; a config that validates and makes a context at that size, the fields after it
+ * taking their defaults; the same field values as the macro's call. A sensor preset applied
+ * to it writes nothing past it either. */
+static int untouched_after_prefix(const sgg_config* config, unsigned char fill) {
+    const unsigned char* bytes = (const unsigned char*)config;
+    size_t i;
+    for (i = offsetof(sgg_config, colour); i < sizeof(sgg_config); ++i)
+        if (bytes[i] != fill) return 0;
+    return 1;
+}
+
 static void check_filled_by(config_init_fn init, const char* how) {
     sgg_config old_way, new_way;
     int status = 0;
@@ -33,16 +45,40 @@ static void check_filled_by(config_init_fn init, const char* how) {
     fprintf(stderr, "sgg_config_init %s\n", how);
     CHECK(init(&old_way) == SGG_OK);
     CHECK(sgg_config_init(&new_way) == SGG_OK);
-    CHECK(old_way.struct_size == sizeof(sgg_config));
+    CHECK(old_way.struct_size == offsetof(sgg_config, colour));
+    CHECK(new_way.struct_size == sizeof(sgg_config));
+    CHECK(untouched_after_prefix(&old_way, 0xa5));
     CHECK(old_way.width == new_way.width && old_way.height == new_way.height);
     CHECK(old_way.focal_px == new_way.focal_px && old_way.baseline_m == new_way.baseline_m);
     CHECK(old_way.family_mask == new_way.family_mask && old_way.threads == new_way.threads);
     CHECK(old_way.sgm.num_disparities == new_way.sgm.num_disparities);
     CHECK(old_way.skip_views_without_grasps == new_way.skip_views_without_grasps);
     CHECK(sgg_config_validate(&old_way) == SGG_OK);
+    CHECK(sgg_config_set_sensor(&old_way, SGG_SENSOR_REALSENSE_D435) == SGG_OK);
+    CHECK(old_way.width == 848 && old_way.struct_size == offsetof(sgg_config, colour));
+    CHECK(untouched_after_prefix(&old_way, 0xa5));
+    CHECK(sgg_config_set_sensor(&old_way, SGG_SENSOR_RC_VISARD65) == SGG_OK);
+    old_way.width = 160; /* a small view: the context generates a sample quickly */
+    old_way.height = 120;
+    old_way.focal_px = 135.75;
+    old_way.cx = 79.5;
+    old_way.cy = 59.5;
+    old_way.sgm.num_disparities = 32;
     ctx = sgg_ctx_new(&old_way, &status);
     CHECK(ctx != NULL && status == SGG_OK);
+    if (ctx) {
+        sgg_sample* sample = sgg_sample_new();
+        sgg_image image;
+        CHECK(sgg_ctx_generate(ctx, 3, sample) == SGG_OK);
+        CHECK(sgg_sample_image(sample, SGG_IMAGE_DEPTH, &image) == SGG_OK && image.width == 160);
+        /* the colour camera is off at its default */
+        CHECK(sgg_sample_image(sample, SGG_IMAGE_COLOUR, &image) == SGG_ESTATE);
+        sgg_sample_free(sample);
+    }
     sgg_ctx_free(ctx);
+    old_way.struct_size = offsetof(sgg_config, colour) + 8; /* a size no version had */
+    CHECK(sgg_config_validate(&old_way) == SGG_EINVAL);
+    CHECK(sgg_config_init_sized(&new_way, offsetof(sgg_config, colour) - 8) == SGG_EINVAL);
     CHECK(init(NULL) == SGG_ENULL);
 }
 

@@ -66,6 +66,56 @@ def test_a_realsense_preset_sets_the_devices_matcher_and_its_minimum_depth():
     assert (rc["sgm"]["census_width"], rc["sgm"]["census_height"]) == (9, 7)  # the library's own default
 
 
+def test_the_colour_camera_of_each_preset():
+    # The RealSense RGB sensor: 1920 x 1080 at 69 x 42 deg, 15 mm beside the left imager, away
+    # from the right one; an rc_visard's is its left camera (width 0: the left camera's image).
+    for name in ("realsense_d415", "realsense_d435"):
+        colour = sgmgrasp.validate_config({"sensor": name, "colour.enabled": 1})["colour"]
+        assert (colour["width"], colour["height"]) == (1920, 1080)
+        assert 68.0 <= 2 * np.degrees(np.arctan(960 / colour["focal_px"])) <= 70.0
+        assert 41.0 <= 2 * np.degrees(np.arctan(540 / colour["focal_px"])) <= 43.0
+        assert colour["offset_x_m"] == pytest.approx(-0.015)
+    assert sgmgrasp.validate_config({"sensor": "rc_visard160"})["colour"]["width"] == 0
+
+
+def test_colour_images_zero_copy_and_registered_to_the_left_camera():
+    # As an rc_visard colour model: the colour camera is the left camera, so its ground truth is
+    # the left camera's and the registered depth the depth, value for value; RGB8 arrives as
+    # (H, W, 3) uint8 without a copy.
+    with sgmgrasp.Generator(dict(SMALL_CONFIG, colour={"enabled": 1})) as g:
+        s = g.generate(6)
+    colour = s.colour
+    assert colour.shape == (240, 320, 3) and colour.dtype == np.uint8 and not colour.flags.owndata
+    np.testing.assert_array_equal(s.colour_depth_gt, s.depth_gt)
+    np.testing.assert_array_equal(s.depth_registered, s.depth)
+    camera = s.colour_camera
+    assert (camera["width"], camera["height"], camera["fx"]) == (320, 240, SMALL_CONFIG["focal_px"])
+    assert not camera["position"].any()
+    # Off, the same seed gives the same other images, and the colour ones are refused by name.
+    with sgmgrasp.Generator(SMALL_CONFIG) as g:
+        off = g.generate(6)
+    np.testing.assert_array_equal(off.left, s.left)
+    with pytest.raises(sgmgrasp.SgmGraspError, match="colour.enabled"):
+        off.colour
+    with pytest.raises(sgmgrasp.SgmGraspError, match="colour camera"):
+        off.colour_camera
+
+
+def test_a_separate_colour_camera_sees_from_its_own_place():
+    # A colour camera of its own 15 mm to the left of the left camera, at twice its resolution:
+    # the registered ground truth lands where the colour camera's own ground truth is (the
+    # depth differs at occlusion edges only), and a point seen by both moves by f b / z pixels.
+    config = dict(SMALL_CONFIG, colour={"enabled": 1, "width": 640, "height": 480, "focal_px": 543.0,
+                                        "cx": 319.5, "cy": 239.5, "offset_x_m": -0.015})
+    with sgmgrasp.Generator(config) as g:
+        s = g.generate(6)
+    assert s.colour.shape == (480, 640, 3)
+    gt, registered = s.colour_depth_gt, s.depth_registered
+    both = (gt > 0) & (registered > 0)
+    assert both.mean() > 0.5
+    assert np.median(np.abs(registered[both] - gt[both]) / gt[both]) < 0.02
+
+
 def test_default_config_round_trips():
     d = sgmgrasp.default_config()
     assert "struct_size" not in d
@@ -167,7 +217,9 @@ def test_bad_config_raises_value_error_naming_the_field():
     assert isinstance(e.value, sgmgrasp.SgmGraspError) and e.value.code == -1
     with pytest.raises(ValueError, match="p2"):
         sgmgrasp.Generator({"sgm.p2": 1, "sgm.p1": 10})
-    with pytest.raises(ValueError, match="unknown config key 'colour'"):
+    with pytest.raises(ValueError, match=r"unknown config key 'color' \(did you mean 'colour'\?\)"):
+        sgmgrasp.Generator({"color": {"enabled": 1}})
+    with pytest.raises(ValueError, match="config key 'colour' takes a dict"):
         sgmgrasp.Generator({"colour": 1})
     with pytest.raises(ValueError, match="sensor"):
         sgmgrasp.Generator({"sensor": "kinect"})

@@ -15,7 +15,7 @@ ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__)
 HEADER = os.path.join(ROOT, "libsgmgrasp", "include", "sgmgrasp.h")
 FIELDS = sgmgrasp.config_fields()
 STRUCTS = {"": "sgg_config", "sgm.": "sgg_sgm_params", "sgbm.": "sgg_sgbm_params",
-           "annotation.": "sgg_annotate_params"}
+           "annotation.": "sgg_annotate_params", "colour.": "sgg_colour_params"}
 
 
 def c_type(name):
@@ -46,6 +46,17 @@ def stage_config(name, value):
         cfg["annotation.min_opening"] = 0.0
     if name == "object_source":
         cfg["mesh_dir"] = "/nonexistent"      # validation does not look at the directory
+    if name.startswith("colour.") and name != "colour.enabled":
+        cfg["colour.enabled"] = 1             # its fields are checked with the camera on
+        # An image of its own (width and height both 0 or both >= 16), the principal point inside.
+        own = {"colour.width": 4096, "colour.height": 4096, "colour.cx": 4096, "colour.cy": 4096}
+        if name in ("colour.width", "colour.height"):
+            other = "colour.height" if name == "colour.width" else "colour.width"
+            cfg[other] = 0 if value == 0 else min(4096, max(16, value))
+        else:
+            cfg.update({"colour.width": 2048, "colour.height": 2048, "colour.cx": 1000.0, "colour.cy": 1000.0})
+            if name in ("colour.cx", "colour.cy"):
+                cfg["colour.width" if name == "colour.cx" else "colour.height"] = own[name]
     cfg[name] = value
     return cfg
 
@@ -139,7 +150,9 @@ def test_header_range_comments_match_the_table():
         enums[name] = [int(v) for v in re.findall(r"= (-?\d+)", body)]
     # Fields whose comment states the rule in words; the table holds its static bounds.
     in_words = {"cx": "inside the image", "cy": "inside the image",
-                "sgm.paths": "3 (SGBM_3WAY's set), 4, 5 (SGBM's set), 8 or 16"}
+                "sgm.paths": "3 (SGBM_3WAY's set), 4, 5 (SGBM's set), 8 or 16",
+                "colour.width": "or both 0", "colour.height": "or both 0",
+                "colour.cx": "inside the image", "colour.cy": "inside the image"}
     mismatches = []
     for name, (lo, hi, _) in FIELDS.items():
         assert name in comments, f"{name}: no comment in sgmgrasp.h"

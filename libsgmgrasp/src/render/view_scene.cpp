@@ -39,6 +39,7 @@ void assemble_view(const Scene& scene, const Iso3d& world_from_camera, ViewScene
     bin_material.albedo = 0.35f;
     bin_material.specular = 0.1f;
     bin_material.specular_exponent = 20.0f;
+    bin_material.colour = colour_of(bin_material.albedo, 0.6f, 0.7f);  // a blue plastic load carrier
     // The bin floor is a support surface (mask 0, like the plane); the walls are
     // the bin (mask 255), which grasps must keep their jaws clear of.
     const std::vector<Mesh> bin_parts = scene.bin.parts();

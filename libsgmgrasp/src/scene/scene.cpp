@@ -11,7 +11,14 @@ namespace sgg::detail {
 
 namespace {
 
-enum SceneStream : uint64_t { kStreamObjects = 1, kStreamMaterials = 2, kStreamPoses = 3, kStreamSupport = 4 };
+// kStreamColours is drawn after the others' draws were fixed: a stream of its own, so the
+// colours changed nothing that the IR images and the labels had drawn before.
+enum SceneStream : uint64_t {
+    kStreamObjects = 1, kStreamMaterials = 2, kStreamPoses = 3, kStreamSupport = 4, kStreamColours = 5
+};
+// Saturation ranges of the colours: objects anything from grey to strong, supports (tables,
+// cardboard, trays) muted.
+constexpr double kObjectSaturationMax = 0.9, kSupportSaturationMax = 0.35;
 
 Material random_material(const SceneParams& params, Rng& rng) {
     Material m;
@@ -29,6 +36,24 @@ Material random_material(const SceneParams& params, Rng& rng) {
 }
 
 }  // namespace
+
+Vec3f colour_of(float albedo, float hue, float saturation) {
+    // HSV with value 1: the six sectors of the hue circle.
+    const float h = 6.0f * (hue - std::floor(hue));
+    const float sector = std::floor(h), f = h - sector;
+    const float lo = 1.0f - saturation, falling = 1.0f - saturation * f, rising = 1.0f - saturation * (1.0f - f);
+    Vec3f rgb;
+    switch (int(sector) % 6) {
+        case 0: rgb = Vec3f(1.0f, rising, lo); break;
+        case 1: rgb = Vec3f(falling, 1.0f, lo); break;
+        case 2: rgb = Vec3f(lo, 1.0f, rising); break;
+        case 3: rgb = Vec3f(lo, falling, 1.0f); break;
+        case 4: rgb = Vec3f(rising, lo, 1.0f); break;
+        default: rgb = Vec3f(1.0f, lo, falling); break;
+    }
+    const float luminance = 0.2126f * rgb.x() + 0.7152f * rgb.y() + 0.0722f * rgb.z();
+    return (rgb * (albedo / luminance)).cwiseMin(1.0f);
+}
 
 void SupportTexture::set_seed(uint64_t seed) {
     Rng rng(seed);
@@ -134,6 +159,16 @@ Scene build_scene(const SceneParams& params, const ObjectSource& source, uint64_
     scene.support.contrast = float(support_rng.uniform(0.0, 0.5));
     scene.support.cell_m = float(support_rng.uniform(0.005, 0.05));
     scene.support.set_seed(support_rng.next_u64());
+
+    Rng colour_rng(derive_seed(scene_seed, kStreamColours));
+    for (auto& obj : scene.objects) {
+        const float hue = float(colour_rng.uniform()), saturation = float(colour_rng.uniform(0.0, kObjectSaturationMax));
+        obj.material.colour = colour_of(obj.material.albedo, hue, saturation);
+    }
+    {
+        const float hue = float(colour_rng.uniform()), saturation = float(colour_rng.uniform(0.0, kSupportSaturationMax));
+        scene.support.tint = colour_of(1.0f, hue, saturation);
+    }
 
     // Initial poses: random orientation, stacked in height so no two objects
     // overlap before the drop; spread over the bin floor or a disc on the plane.

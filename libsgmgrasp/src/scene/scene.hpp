@@ -14,12 +14,19 @@
 namespace sgg::detail {
 
 struct Material {
-    float albedo = 0.5f;             // diffuse reflectance
+    float albedo = 0.5f;             // diffuse reflectance in the projector's near infrared
     float specular = 0.0f;           // Blinn-Phong lobe strength
     float specular_exponent = 10.0f;
     bool dark = false;
     bool shiny = false;
+    // The colour camera's diffuse reflectance, linear RGB: a hue and saturation of the seed's
+    // at the luminance of `albedo` (so dark stays dark), clamped to 1 per channel.
+    Vec3f colour = Vec3f::Constant(0.5f);
 };
+
+// A colour of luminance `albedo` (Rec. 709 weights) with the given hue in [0, 1) and
+// saturation in [0, 1] (HSV's), each channel clamped to 1.
+Vec3f colour_of(float albedo, float hue, float saturation);
 
 struct SceneObject {
     std::shared_ptr<const Mesh> mesh;  // object frame, centred; shared with the mesh cache
@@ -42,6 +49,9 @@ struct SupportTexture {
     static constexpr float kFirstWeight = 0.65f, kSecondWeight = 0.35f;
     static constexpr float kSecondScale = 3.1f, kSecondOffsetX = 17.3f, kSecondOffsetY = 41.9f;
     float albedo = 0.5f;
+    // The colour camera's reflectance is at(x, y) times this tint (colour_of(1, ...): of
+    // luminance 1 where no channel clips).
+    Vec3f tint = Vec3f::Ones();
     float contrast = 0.2f;     // relative amplitude of the texture
     float cell_m = 0.02f;      // size of one noise cell
     std::vector<float> lattice; // kLattice^2 values in [0, 1)

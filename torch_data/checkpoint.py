@@ -105,11 +105,17 @@ def _flatten(value, prefix=''):
 # decide whether a checkpoint's data is still the data (a release that leaves the bytes alone
 # resumes; one that changes them is refused by the pool hashes).
 INFORMATIONAL = ('library_version',)
+# Fields added to the identity after runs had begun, with the value every run before them had:
+# a checkpoint without one is of a run with that value (so it resumes where the value still is).
+ADDED_FIELDS = {'recipe.inputs': 'depth', 'training_set.inputs': 'depth', 'held_out_set.inputs': 'depth'}
 
 
 def identity_differences(saved, current):
     """Human-readable lines for every field in which two run identities differ."""
     old, new = _flatten(saved), _flatten(current)
+    for key, value in ADDED_FIELDS.items():
+        if key in new:
+            old.setdefault(key, value)
     lines = []
     for key in sorted((set(old) | set(new)) - set(INFORMATIONAL)):
         if old.get(key, '<absent>') != new.get(key, '<absent>'):

@@ -28,7 +28,8 @@ from torch.utils.data import IterableDataset
 from .sharding import (distributed_rank_world, shard_indices, shard_info, shard_length,
                        worker_role)
 from .sources import mesh_folders, parse_sources, sources_config
-from .items import CROP_MODES, MAX_ZOOM, check_zoom, convert, rectangles_from_grasps  # noqa: F401
+from .items import (CROP_MODES, INPUT_CHANNELS, INPUTS, MAX_ZOOM, check_zoom, convert,  # noqa: F401
+                    rectangles_from_grasps)
 from .splits import SPLIT_TAGS, UINT64_MAX, family_split, sample_seed
 from .targets import check_quality_floor
 
@@ -82,9 +83,17 @@ class RcStreamDataset(IterableDataset):
         sources: None (the split's families only) or weights per object over 'families',
             'random' (random objects, training only) and 'meshes' (``torch_data.sources``).
         mesh_dirs: a folder or a list of folders of mesh files, for ``sources['meshes']``.
+        inputs: what ``x`` holds: 'depth' (GG-CNN's input), 'rgb' (the colour camera's image)
+            or 'rgbd' (both, depth first, GG-CNN's RGB-D order). With the colour image the
+            native colour camera is on and the item is the colour camera's: the depth
+            registered to it (``depth_registered``), the rectangles moved into its image
+            (``items.ColourFrame``; the identity for an rc_visard, whose colour camera is its
+            left camera), the crop window cut from it.
         config: extra native configuration keys (e.g. width/height).
 
-    Each item is a dict of tensors: ``x`` (1, crop, crop) normalised depth; ``pos``, ``cos``,
+    Each item is a dict of tensors: ``x`` (C, crop, crop), C = ``INPUT_CHANNELS[inputs]``: the
+    normalised depth (valid pixels minus their mean) and/or the colour image (scaled to [0, 1]
+    minus its mean, GG-CNN's ``Image.normalise``); ``pos``, ``cos``,
     ``sin``, ``width`` (1, crop, crop) GG-CNN targets; ``grasps`` (max_grasps, 4, 2) corners
     (row, col) in crop pixels, zero padded, with ``num_grasps`` valid; ``index``; ``crop_offset``
     (top, left) of the crop in the image.
@@ -94,7 +103,7 @@ class RcStreamDataset(IterableDataset):
                  crop_mode='center', output='ggcnn', split='train', test_families=None,
                  bin=False, views_per_scene=1, max_grasps=64, require_grasps=True,
                  best_last=False, quality_floor=1.0, zoom=(1.0, 1.0), sources=None, mesh_dirs=None,
-                 config=None):
+                 inputs='depth', config=None):
         super().__init__()
         if not 0 <= int(seed) <= UINT64_MAX:
             raise ValueError(f"seed must lie in [0, 2**64), got {seed}")
@@ -104,6 +113,8 @@ class RcStreamDataset(IterableDataset):
             raise ValueError(f"crop_mode must be one of {CROP_MODES}, got {crop_mode!r}")
         if output not in OUTPUTS:
             raise ValueError(f"output must be one of {OUTPUTS}, got {output!r}")
+        if inputs not in INPUTS:
+            raise ValueError(f"inputs must be one of {INPUTS}, got {inputs!r}")
         min_objects, max_objects = (int(n) for n in objects)
         if not 1 <= min_objects <= max_objects:
             raise ValueError(f"objects must be (min, max) with 1 <= min <= max, got {objects}")
@@ -147,7 +158,10 @@ class RcStreamDataset(IterableDataset):
         self.best_last = bool(best_last)
         self.quality_floor = quality_floor
         self.zoom = zoom
+        self.inputs = inputs
         self.native_config = dict(config or {})
+        if inputs != 'depth':
+            self.native_config['colour'] = {**self.native_config.get('colour', {}), 'enabled': 1}
         self.native_config.update({
             'sensor': sensor, 'min_objects': min_objects, 'max_objects': max_objects,
             'family_mask': sum(1 << f for f in families), 'use_bin': int(self.bin),
@@ -258,7 +272,8 @@ class RcStreamDataset(IterableDataset):
                  f"views_per_scene={self.views_per_scene},",
                  f"    crop={self.crop}, crop_mode={self.crop_mode!r}, output={self.output!r}, "
                  f"max_grasps={self.max_grasps}, best_last={self.best_last}, "
-                 f"quality_floor={self.quality_floor}, zoom={self.zoom},",
+                 f"quality_floor={self.quality_floor}, zoom={self.zoom}"
+                 f"{f', inputs={self.inputs!r}' if self.inputs != 'depth' else ''},",
                  f"    test_families={list(self.test_families)},"]
         if self.sources is not None:
             lines.append(f"    sources={self.sources}, mesh_dirs={list(self.mesh_dirs)},")

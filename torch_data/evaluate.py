@@ -18,6 +18,7 @@ import os
 import torch
 
 from .cache import CachedSamples, make_loader
+from .items import INPUT_CHANNELS
 from .evaluation import evaluate_held_out
 from .models import load_ggcnn
 from .outside import OUTSIDE_SETS, format_outside, score_outside
@@ -31,7 +32,7 @@ def held_out_dataset(recipe, seed, *, sensor='rc_visard65', objects=(1, 1), crop
     from .dataset import RcStreamDataset
     return RcStreamDataset(seed, split='test', sensor=sensor, objects=tuple(objects),
                            crop=recipe.crop, crop_mode=crop_mode, bin=bin,
-                           test_families=test_families,
+                           test_families=test_families, inputs=recipe.inputs,
                            config={**recipe.native_config(training=False), **(config or {})})
 
 
@@ -42,11 +43,22 @@ def recipe_of_identity(identity):
     return Recipe(**fields)
 
 
+def inputs_of(model):
+    """What a GG-CNN sees ('depth', 'rgb' or 'rgbd'), from its input channel count."""
+    channels = model.conv1.in_channels
+    for inputs, count in INPUT_CHANNELS.items():
+        if count == channels:
+            return inputs
+    raise SystemExit(f"a GG-CNN of {channels} input channels takes none of the stream's inputs "
+                     f"({', '.join(f'{k}: {v}' for k, v in INPUT_CHANNELS.items())})")
+
+
 def load_model(source, recipe_name=None):
-    """(GG-CNN, its Recipe) from a checkpoint path or a shipped model's name."""
+    """(GG-CNN, its Recipe) from a checkpoint path or a shipped model's name; a state dict's or
+    shipped model's recipe sees what its network takes (its input channels)."""
     if source in PRETRAINED and not os.path.exists(source):
         model, card = load_pretrained(source)
-        return model, RECIPES[card['recipe']]
+        return model, RECIPES[card['recipe']].with_changes(inputs=inputs_of(model))
     if not os.path.exists(source):
         raise SystemExit(f"{source}: no such file, nor a shipped model "
                          f"({', '.join(sorted(PRETRAINED)) or 'none shipped'})")
@@ -59,7 +71,8 @@ def load_model(source, recipe_name=None):
         return load_ggcnn(state['model']), recipe
     if recipe_name is None:
         raise SystemExit(f"{source} is a plain state dict: name its recipe with --recipe")
-    return load_ggcnn(state), RECIPES[recipe_name]
+    model = load_ggcnn(state)
+    return model, RECIPES[recipe_name].with_changes(inputs=inputs_of(model))
 
 
 def score(model, recipe, *, val_seed=1, val_samples=1000, outside_scenes=500, workers=2,

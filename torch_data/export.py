@@ -2,7 +2,7 @@
 loaders (and ``torch_data.folders``) read them unchanged::
 
     python -m torch_data.export --out DIR --count N --seed S --format cornell|jacquard \\
-        [--depth sgm|gt] [--objects MIN MAX] [--bin] [--split train|test] [--side PX]
+        [--depth sgm|gt] [--objects MIN MAX] [--bin] [--split train|test] [--side PX] [--colour]
 
 Sample ``i`` is item ``i`` of ``RcStreamDataset(S, split=..., objects=..., bin=...)`` (same
 seeds, same retry of scenes without grasps), so an export is reproducible from its command line;
@@ -14,7 +14,8 @@ where unmatched) or ``gt`` (rendered ground truth).
 Cornell (ggcnn.md 1.2): ``DIR/NN/pcdIIIIcpos.txt`` holds 4 lines "x y" (column row) per
 rectangle, p0->p1 along the jaw opening as GG-CNN's ``Grasp.as_gr`` writes it, corners as exact
 floats (17 significant digits) which the loaders round to integers; ``pcdIIIId.tiff`` is float32
-depth in metres at full resolution; ``pcdIIIIr.png`` the left image as RGB. Unlike Cornell's
+depth in metres at full resolution; ``pcdIIIIr.png`` the left image as RGB (with ``--colour``, the
+colour camera's image, every other file then in its frame too: see below). Unlike Cornell's
 inpainted depth, SGM depth keeps its holes (0): upstream GG-CNN subtracts the plain mean, so its
 inputs differ from ours there. Upstream crops hard-code 640x480: use the rc_visard65 preset
 (the default) for files meant for them.
@@ -35,6 +36,12 @@ hole), the image bilinearly. Files per sample: ``_perfect_depth.tiff`` (float32 
 GG-CNN and GR-ConvNet read, so it holds the ``--depth`` choice), ``_stereo_depth.tiff`` (always
 the SGM depth, as Jacquard's simulated stereo depth), ``_RGB.png`` and ``_mask.png`` (255 on the
 objects, 0 on support and bin).
+
+``--colour`` turns the sensor's colour camera on and writes every file in its frame, as RGB-D
+loaders expect one camera for all: the RGB files are its image, the depth files the depth
+registered to it (``--depth gt``: its ground truth), the mask the left mask as it sees it, the
+grasps moved into it (``items.ColourFrame``). For an rc_visard, whose colour camera is its left
+camera, only the RGB files change.
 """
 
 import argparse
@@ -47,6 +54,7 @@ from PIL import Image
 from tqdm import tqdm
 
 from .dataset import DEFAULT_SENSOR, RcStreamDataset
+from .items import ColourFrame
 from .targets import grasp_to_rectangle
 
 IMAGES_PER_FOLDER = 100
@@ -95,12 +103,6 @@ def resample_nearest(image, side):
     return image[np.ix_(source, source)]
 
 
-def _selected_depth(sample, depth):
-    if depth not in DEPTHS:
-        raise ValueError(f"depth must be one of {DEPTHS}, got {depth!r}")
-    return np.array(sample.depth if depth == 'sgm' else sample.depth_gt, dtype=np.float32)
-
-
 def _save_depth(path, depth):
     Image.fromarray(np.ascontiguousarray(depth, dtype=np.float32), mode='F').save(path)
 
@@ -111,23 +113,50 @@ def _folder(out_dir, index):
     return folder
 
 
-def write_cornell_sample(sample, out_dir, index, depth='sgm'):
+class ExportFrame:
+    """The images and grasps of one sample in the camera an export is written in: the left
+    camera's (its image grey as RGB), or with ``colour`` the colour camera's (the colour image,
+    the depth registered to it, the mask and the grasps moved into it, ``items.ColourFrame``;
+    the binding raises where the sample was generated without it)."""
+
+    def __init__(self, sample, depth='sgm', colour=False):
+        if depth not in DEPTHS:
+            raise ValueError(f"depth must be one of {DEPTHS}, got {depth!r}")
+        if not colour:
+            self.rgb = np.stack([np.asarray(sample.left)] * 3, axis=-1)
+            self.stereo_depth = np.array(sample.depth, dtype=np.float32)
+            self.gt_depth = np.array(sample.depth_gt, dtype=np.float32)
+            self.mask = np.array(sample.mask)
+            self.grasps = sample.grasps
+        else:
+            frame = ColourFrame(sample)
+            self.rgb = np.array(sample.colour)
+            self.stereo_depth = np.array(sample.depth_registered, dtype=np.float32)
+            self.gt_depth = np.array(sample.colour_depth_gt, dtype=np.float32)
+            self.mask = frame.from_left(sample.mask, self.gt_depth)
+            self.grasps = frame.grasps(sample.grasps)
+        self.depth = self.stereo_depth if depth == 'sgm' else self.gt_depth
+
+
+def write_cornell_sample(sample, out_dir, index, depth='sgm', colour=False):
     """Write one sample as ``pcdIIII{cpos.txt,d.tiff,r.png}``; returns the cpos.txt path."""
+    frame = ExportFrame(sample, depth, colour)
     stem = os.path.join(_folder(out_dir, index), f"pcd{index:04d}")
-    _save_depth(stem + 'd.tiff', _selected_depth(sample, depth))
-    Image.fromarray(np.array(sample.left)).convert('RGB').save(stem + 'r.png')
+    _save_depth(stem + 'd.tiff', frame.depth)
+    Image.fromarray(frame.rgb).save(stem + 'r.png')
     with open(stem + 'cpos.txt', 'w') as handle:
-        handle.writelines(line + '\n' for line in cornell_lines(sample.grasps))
+        handle.writelines(line + '\n' for line in cornell_lines(frame.grasps))
     return stem + 'cpos.txt'
 
 
-def write_jacquard_sample(sample, out_dir, index, depth='sgm', side=JACQUARD_SIDE):
+def write_jacquard_sample(sample, out_dir, index, depth='sgm', side=JACQUARD_SIDE, colour=False):
     """Write one sample as ``IIII_<seed>_{grasps.txt,perfect_depth.tiff,stereo_depth.tiff,
     RGB.png,mask.png}`` (centred square, resampled to ``side``, 0 = keep); returns the
     grasps.txt path."""
     if int(side) < 0:
         raise ValueError(f"side must be >= 0 (0 = the square's own side), got {side}")
-    top, left, square = centred_square(sample.left.shape)
+    frame = ExportFrame(sample, depth, colour)
+    top, left, square = centred_square(frame.depth.shape)
     side = int(side) or square
     scale = side / square
     window = (slice(top, top + square), slice(left, left + square))
@@ -136,16 +165,15 @@ def write_jacquard_sample(sample, out_dir, index, depth='sgm', side=JACQUARD_SID
         cut = image[window]
         return np.ascontiguousarray(cut if side == square else resample_nearest(cut, side))
 
-    grasps = sample.grasps
+    grasps = frame.grasps
     inside = ((grasps['center_x'] >= left) & (grasps['center_x'] < left + square) &
               (grasps['center_y'] >= top) & (grasps['center_y'] < top + square))
     stem = os.path.join(_folder(out_dir, index), f"{index:04d}_{sample.seed:016x}_")
-    _save_depth(stem + 'perfect_depth.tiff', fit(_selected_depth(sample, depth)))
-    _save_depth(stem + 'stereo_depth.tiff', fit(np.array(sample.depth, dtype=np.float32)))
-    mask = np.array(sample.mask)
-    objects = np.where((mask > 0) & (mask < 255), 255, 0).astype(np.uint8)
+    _save_depth(stem + 'perfect_depth.tiff', fit(frame.depth))
+    _save_depth(stem + 'stereo_depth.tiff', fit(frame.stereo_depth))
+    objects = np.where((frame.mask > 0) & (frame.mask < 255), 255, 0).astype(np.uint8)
     Image.fromarray(fit(objects)).save(stem + 'mask.png')
-    rgb = Image.fromarray(np.ascontiguousarray(sample.left[window])).convert('RGB')
+    rgb = Image.fromarray(np.ascontiguousarray(frame.rgb[window]))
     if side != square:
         rgb = rgb.resize((side, side), Image.BILINEAR)
     rgb.save(stem + 'RGB.png')
@@ -156,9 +184,10 @@ def write_jacquard_sample(sample, out_dir, index, depth='sgm', side=JACQUARD_SID
 
 
 def export(dataset, out_dir, count, fmt='cornell', depth='sgm', side=JACQUARD_SIDE,
-           progress=False):
+           progress=False, colour=False):
     """Write samples 0..count-1 of ``dataset`` (an RcStreamDataset) below ``out_dir`` in layout
-    ``fmt``; returns (grasp-file paths, native seeds)."""
+    ``fmt``, in the colour camera's frame with ``colour`` (its colour camera on); returns
+    (grasp-file paths, native seeds)."""
     if int(count) < 1:
         raise ValueError(f"count must be >= 1, got {count}")
     if fmt not in FORMATS:
@@ -170,9 +199,9 @@ def export(dataset, out_dir, count, fmt='cornell', depth='sgm', side=JACQUARD_SI
                       disable=not progress):
         sample, seed = dataset.native_sample(index)
         if fmt == 'cornell':
-            written.append(write_cornell_sample(sample, out_dir, index, depth))
+            written.append(write_cornell_sample(sample, out_dir, index, depth, colour))
         else:
-            written.append(write_jacquard_sample(sample, out_dir, index, depth, side))
+            written.append(write_jacquard_sample(sample, out_dir, index, depth, side, colour))
         seeds.append(seed)
     return written, seeds
 
@@ -203,20 +232,26 @@ def main(argv=None):
     parser.add_argument('--sensor', default=DEFAULT_SENSOR, choices=sgmgrasp.SENSORS)
     parser.add_argument('--config', type=json.loads, default=None,
                         help='extra native config keys as JSON, e.g. \'{"width": 320}\'')
+    parser.add_argument('--colour', action='store_true',
+                        help="the colour camera on, and every file in its frame: its RGB image, "
+                             "the depth registered to it, the mask and grasps moved into it")
     parser.add_argument('--no-progress', action='store_true', help='hide the progress bar')
     args = parser.parse_args(argv)
     if args.count < 1:
         parser.error(f"--count must be >= 1, got {args.count}")
     if args.side < 0:
         parser.error(f"--side must be >= 0, got {args.side}")
+    config = dict(args.config or {})
+    if args.colour:
+        config['colour'] = {**config.get('colour', {}), 'enabled': 1}
     try:
         dataset = RcStreamDataset(args.seed, split=args.split, objects=tuple(args.objects),
                                   bin=args.bin, sensor=args.sensor, length=args.count,
-                                  config=args.config)
+                                  config=config)
     except ValueError as error:
         parser.error(str(error))
     files, seeds = export(dataset, args.out, args.count, args.format, args.depth, args.side,
-                          progress=not args.no_progress)
+                          progress=not args.no_progress, colour=args.colour)
     options = {key: value for key, value in vars(args).items() if key not in ('out', 'no_progress')}
     options['objects'] = list(args.objects)
     with open(os.path.join(args.out, 'export.json'), 'w') as handle:

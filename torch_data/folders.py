@@ -15,6 +15,10 @@
 
 Depth is normalised by ``normalise_depth`` (mean of non-zero pixels, clip to [-1, 1]); for these
 inpainted/perfect depth images, which have no zeros, that is GG-CNN's normalisation.
+
+``inputs`` ('depth', 'rgb' or 'rgbd', as ``RcStreamDataset``'s) adds the RGB image
+(``pcdXXXXr.png``, ``*_RGB.png``) as GG-CNN's ``include_rgb`` does: cut and resized as the depth,
+then scaled to [0, 1] minus its mean, behind the depth channel.
 """
 
 import glob
@@ -26,6 +30,7 @@ import torch
 from PIL import Image
 from torch.utils.data import Dataset, default_collate
 
+from .items import INPUTS, normalise_rgb
 from .targets import TARGET_MAPS, crop_window, draw_targets, grasp_to_rectangle, normalise_depth
 
 
@@ -69,10 +74,16 @@ def load_jacquard_rectangles(path, scale):
     return np.trunc(rects)
 
 
-def _item(depth_input, rects, index, offset):
-    size = depth_input.shape
-    maps = draw_targets(rects, size)
-    item = {'x': torch.from_numpy(depth_input[None].astype(np.float32))}
+def read_rgb(path):
+    """An image file as uint8 (H, W, 3)."""
+    with Image.open(path) as image:
+        return np.array(image.convert('RGB'))
+
+
+def _item(channels, rects, index, offset):
+    """The item of input ``channels`` (C, H, W) and corners ``rects`` in its pixels."""
+    maps = draw_targets(rects, channels.shape[1:])
+    item = {'x': torch.from_numpy(np.ascontiguousarray(channels, dtype=np.float32))}
     for name, values in zip(TARGET_MAPS, maps):
         item[name] = torch.from_numpy(values[None])
     item.update(grasps=torch.from_numpy(rects.astype(np.float32)),
@@ -84,9 +95,12 @@ def _item(depth_input, rects, index, offset):
 class _FolderDataset(Dataset):
     pattern = None
 
-    def __init__(self, root, output_size=300, limit=None):
+    def __init__(self, root, output_size=300, limit=None, inputs='depth'):
+        if inputs not in INPUTS:
+            raise ValueError(f"inputs must be one of {INPUTS}, got {inputs!r}")
         self.root = root
         self.output_size = int(output_size)
+        self.inputs = inputs
         files = sorted(glob.glob(os.path.join(root, '*', self.pattern)))
         if not files:
             raise FileNotFoundError(f"no '*/{self.pattern}' files under {root!r} (the layout "
@@ -99,8 +113,20 @@ class _FolderDataset(Dataset):
         return len(self.grasp_files)
 
     def __repr__(self):
+        inputs = f", inputs={self.inputs!r}" if self.inputs != 'depth' else ''
         return (f"{type(self).__name__}(root={self.root!r}, output_size={self.output_size}, "
-                f"samples={len(self)})")
+                f"samples={len(self)}{inputs})")
+
+    def _channels(self, depth_input, rgb_image):
+        """The item's input, depth first: ``depth_input()`` the network's depth square and
+        ``rgb_image()`` the RGB file's, each cut as GG-CNN's loader cuts it (called only where
+        ``inputs`` takes it)."""
+        channels = []
+        if self.inputs in ('depth', 'rgbd'):
+            channels.append(depth_input()[None])
+        if self.inputs in ('rgb', 'rgbd'):
+            channels.append(normalise_rgb(rgb_image()))
+        return np.concatenate(channels)
 
 
 class CornellDataset(_FolderDataset):
@@ -116,8 +142,10 @@ class CornellDataset(_FolderDataset):
         else:
             center = np.array(depth.shape) // 2
         top, left = crop_window(center[0], center[1], depth.shape, self.output_size)
-        crop = depth[top:top + self.output_size, left:left + self.output_size]
-        return _item(normalise_depth(crop), rects - [top, left], index, [top, left])
+        window = (slice(top, top + self.output_size), slice(left, left + self.output_size))
+        channels = self._channels(lambda: normalise_depth(depth[window]),
+                                  lambda: read_rgb(grasp_file.replace('cpos.txt', 'r.png'))[window])
+        return _item(channels, rects - [top, left], index, [top, left])
 
 
 class JacquardDataset(_FolderDataset):
@@ -130,11 +158,19 @@ class JacquardDataset(_FolderDataset):
         if depth.shape[0] != depth.shape[1]:
             raise ValueError(f"{grasp_file}: Jacquard depth must be square, got {depth.shape}")
         rects = load_jacquard_rectangles(grasp_file, self.output_size / depth.shape[0])
-        normalised = torch.from_numpy(normalise_depth(depth))[None, None]
-        resized = torch.nn.functional.interpolate(
-            normalised, size=(self.output_size, self.output_size), mode='bilinear',
-            align_corners=False, antialias=True)[0, 0].numpy()
-        return _item(resized, rects, index, [0, 0])
+        side = self.output_size
+
+        def resize(image):
+            planes = torch.from_numpy(np.asarray(image, dtype=np.float32).reshape(
+                image.shape[:2] + (-1,))).permute(2, 0, 1)[None]
+            resized = torch.nn.functional.interpolate(planes, size=(side, side), mode='bilinear',
+                                                      align_corners=False, antialias=True)
+            return resized[0].permute(1, 2, 0).reshape((side, side) + image.shape[2:]).numpy()
+
+        # GG-CNN normalises Jacquard's depth before resizing it, its RGB image after
+        channels = self._channels(lambda: resize(normalise_depth(depth)),
+                                  lambda: resize(read_rgb(grasp_file.replace('grasps.txt', 'RGB.png'))))
+        return _item(channels, rects, index, [0, 0])
 
 
 def collate_grasps(items):
@@ -149,9 +185,9 @@ def collate_grasps(items):
     return default_collate(padded)
 
 
-def open_folder(root, fmt, output_size=300, limit=None):
+def open_folder(root, fmt, output_size=300, limit=None, inputs='depth'):
     """CornellDataset or JacquardDataset by name ('cornell' | 'jacquard')."""
     readers = {'cornell': CornellDataset, 'jacquard': JacquardDataset}
     if fmt not in readers:
         raise ValueError(f"format must be one of {sorted(readers)}, got {fmt!r}")
-    return readers[fmt](root, output_size=output_size, limit=limit)
+    return readers[fmt](root, output_size=output_size, limit=limit, inputs=inputs)

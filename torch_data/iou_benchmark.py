@@ -36,8 +36,10 @@ import torch
 
 from .dataset import RcStreamDataset
 from .splits import family_split
+from .evaluate import inputs_of
 from .evaluation import evaluate_held_out
 from .folders import open_folder
+from .items import INPUTS
 from .models import load_ggcnn
 from .recipes import RECIPES
 from .cache import CachedSamples, make_loader
@@ -75,6 +77,9 @@ def build_parser():
     parser.add_argument('--test-limit', type=int, default=None,
                         help='first N images of --test-dir (Table III used 100)')
     parser.add_argument('--crop', type=int, help="network input (default: the recipe's)")
+    parser.add_argument('--inputs', choices=INPUTS,
+                        help="what the network sees (default: the recipe's depth; with --load, "
+                             "what the loaded network takes): depth, rgb or rgbd")
     parser.add_argument('--batch-size', type=int)
     parser.add_argument('--val-samples', type=int, default=20,
                         help='with --train-dir and --test-dir: validation images of the folder')
@@ -99,7 +104,7 @@ def resolve(args):
 
 
 def recipe_of(args, name):
-    overrides = {key: getattr(args, key) for key in ('crop', 'cache', 'batch_size')
+    overrides = {key: getattr(args, key) for key in ('crop', 'cache', 'batch_size', 'inputs')
                  if getattr(args, key) is not None}
     return RECIPES[name].with_changes(**overrides)
 
@@ -118,28 +123,33 @@ def run_once(args, run, recipe):
     test_ids = family_split(run)[1] if (generated_test or generated_train) else None
     extra = args.config or {}
     common = dict(crop=recipe.crop, test_families=test_ids)
+    model = None
+    if args.load:
+        model = load_ggcnn(torch.load(args.load, map_location='cpu'))
+        recipe = recipe.with_changes(inputs=inputs_of(model))
     started = time.perf_counter()
     if generated_test:
         test_set = CachedSamples(
-            RcStreamDataset(10_000 + run, split='test', config={
+            RcStreamDataset(10_000 + run, split='test', inputs=recipe.inputs, config={
                 **recipe.native_config(training=False), **extra}, **common),
             args.test_samples, args.workers, f'run {run + 1}: held-out set', progress)
     else:
-        test_set = open_folder(args.test_dir, args.format, recipe.crop, args.test_limit)
+        test_set = open_folder(args.test_dir, args.format, recipe.crop, args.test_limit,
+                               recipe.inputs)
     test_loader = make_loader(test_set, 16, 0)
     torch.manual_seed(run)
     history, seconds = [], 0.0
-    if args.load:
-        model = load_ggcnn(torch.load(args.load, map_location='cpu'))
+    if model is not None:
         model.to(args.device, memory_format=torch.channels_last)
         final = evaluate_held_out(model, test_loader, args.device, args.precision)
     else:
         model = recipe.model()
         if args.train_dir:
-            train_set = open_folder(args.train_dir, args.format, recipe.crop)
+            train_set = open_folder(args.train_dir, args.format, recipe.crop, inputs=recipe.inputs)
             loader = make_loader(train_set, recipe.batch_size, args.workers, shuffle=True)
             val_loader = test_loader if generated_test else make_loader(
-                open_folder(args.train_dir, args.format, recipe.crop, args.val_samples), 16, 0)
+                open_folder(args.train_dir, args.format, recipe.crop, args.val_samples,
+                            recipe.inputs), 16, 0)
         else:
             stream = RcStreamDataset(run, split='train', **recipe.stream_options(), config={
                 **recipe.native_config(training=True), **extra}, **common)

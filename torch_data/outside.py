@@ -63,7 +63,8 @@ def outside_dataset(name, recipe, seed, root, crop_mode='center'):
     from .dataset import RcStreamDataset
     config = {**recipe.native_config(training=False), 'mesh_normalize_size': OUTSIDE_SETS[name]['size_m']}
     return RcStreamDataset(seed, split='test', objects=(1, 1), crop=recipe.crop, crop_mode=crop_mode,
-                           sources={'meshes': 1.0}, mesh_dirs=mesh_folder(name, root), config=config)
+                           sources={'meshes': 1.0}, mesh_dirs=mesh_folder(name, root), inputs=recipe.inputs,
+                           config=config)
 
 
 def score_scenes(model, dataset, scenes, workers=2, device='cpu', desc='scenes', progress=True):

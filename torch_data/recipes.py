@@ -20,7 +20,7 @@ with GG-CNN's IoU rule (``torch_data.evaluation``), whatever the recipe.
 import inspect
 from dataclasses import dataclass, field, replace
 
-from .dataset import RcStreamDataset
+from .dataset import INPUT_CHANNELS, RcStreamDataset
 from .models import FILTER_SIZES, GGCNN
 from .training import train
 
@@ -80,6 +80,10 @@ class Recipe:
     cache: int = 12000
     # The network's six channel counts (encoder, then decoder); GG-CNN's by default.
     filter_sizes: tuple = FILTER_SIZES
+    # What the network sees, in training and in every evaluation (RcStreamDataset inputs):
+    # 'depth' (GG-CNN, the paper), 'rgb' or 'rgbd' (the colour camera's image, and its
+    # registered depth).
+    inputs: str = _STREAM['inputs']
     # Every difference from ``paper``, in words, each with what ``paper`` does instead.
     changes: tuple = ()
 
@@ -99,7 +103,7 @@ class Recipe:
         if self.random_fraction > 0:
             sources = {'families': 1.0 - self.random_fraction, 'random': self.random_fraction}
         return {'best_last': self.best_last, 'quality_floor': self.quality_floor,
-                'zoom': self.zoom, 'sources': sources}
+                'zoom': self.zoom, 'sources': sources, 'inputs': self.inputs}
 
     def training_options(self):
         """The keyword arguments of ``torch_data.train.train`` this recipe sets."""
@@ -109,8 +113,8 @@ class Recipe:
                 'lr_schedule': self.lr_schedule}
 
     def model(self):
-        """A freshly initialised GG-CNN of this recipe's filter sizes."""
-        return GGCNN(filter_sizes=self.filter_sizes)
+        """A freshly initialised GG-CNN of this recipe's inputs and filter sizes."""
+        return GGCNN(input_channels=INPUT_CHANNELS[self.inputs], filter_sizes=self.filter_sizes)
 
     def with_changes(self, **overrides):
         """This recipe with some fields replaced (e.g. from command-line options)."""

@@ -54,7 +54,7 @@ __all__ = ['train', 'run', 'main', 'build_parser', 'resolve_recipe']
 DATASET_FIELDS = ('seed', 'split', 'sensor', 'objects', 'crop', 'crop_mode', 'output',
                   'test_families', 'families', 'bin', 'views_per_scene', 'max_grasps',
                   'require_grasps', 'best_last', 'quality_floor', 'zoom', 'sources',
-                  'mesh_dirs', 'native_config')
+                  'mesh_dirs', 'inputs', 'native_config')
 
 
 def describe_dataset(dataset):

@@ -7,7 +7,7 @@ import json
 import torch
 
 from .dataset import DEFAULT_SENSOR
-from .items import CROP_MODES, check_zoom
+from .items import CROP_MODES, INPUTS, check_zoom
 from .recipes import RECIPES
 from .targets import check_quality_floor
 from .training import LR_SCHEDULES
@@ -45,6 +45,9 @@ def build_parser(description=None):
     data.add_argument('--zoom', type=float, nargs=2, default=None, metavar=('MIN', 'MAX'),
                       help='each training crop zoomed by a factor drawn from [MIN, MAX] (a '
                            'change of focal length; 1 1: none)')
+    data.add_argument('--inputs', choices=INPUTS, default=None,
+                      help='what the network sees: depth (GG-CNN), rgb or rgbd (the colour '
+                           'camera\'s image, and the depth registered to it)')
     data.add_argument('--outside-scenes', type=int, default=0,
                       help='after training, score the model on this many scenes of each '
                            'outside-shape set (torch_data.outside); 0 = skip')
@@ -99,7 +102,8 @@ def resolve_recipe(args):
     overrides = {name: getattr(args, name) for name in ('crop', 'cache', 'batch_size', 'lr',
                                                        'positive_weight', 'width_weight',
                                                        'balance_crops', 'augment', 'lr_schedule',
-                                                       'quality_floor', 'random_fraction', 'zoom')
+                                                       'quality_floor', 'random_fraction', 'zoom',
+                                                       'inputs')
                  if getattr(args, name) is not None}
     recipe = RECIPES[args.recipe].with_changes(**overrides)
     recipe = recipe.with_changes(zoom=tuple(recipe.zoom))

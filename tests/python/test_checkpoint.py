@@ -186,3 +186,15 @@ def test_a_new_library_version_with_the_same_data_resumes():
     with pytest.raises(CheckpointMismatch, match='pool_hashes.0.training'):
         check_identity('c.pt', saved, {'library_version': '0.9.0',
                                        'pool_hashes': [{'training': 'cd'}]})
+
+
+def test_a_checkpoint_from_before_an_added_field_resumes_at_that_fields_old_value():
+    # Runs begun before ``inputs`` existed trained on depth: they resume as depth runs, and only
+    # as depth runs.
+    saved = {'recipe': {'lr': 0.003}, 'training_set': {'seed': 0}}
+    check_identity('c.pt', saved, {'recipe': {'lr': 0.003, 'inputs': 'depth'},
+                                   'training_set': {'seed': 0, 'inputs': 'depth'}})
+    with pytest.raises(CheckpointMismatch) as error:
+        check_identity('c.pt', saved, {'recipe': {'lr': 0.003, 'inputs': 'rgbd'},
+                                       'training_set': {'seed': 0, 'inputs': 'rgbd'}})
+    assert 'recipe.inputs: depth in the checkpoint, rgbd now' in str(error.value)

@@ -12,6 +12,7 @@ import sgmgrasp
 
 from conftest import TINY_CONFIG
 from torch_data.dataset import RcStreamDataset  # noqa: E402
+from torch_data.items import ColourFrame, normalise_depth  # noqa: E402
 from torch_data.splits import family_split, sample_seed  # noqa: E402
 from torch_data.sharding import shard_indices  # noqa: E402
 from torch_data.targets import draw_targets, polygon, resample_square  # noqa: E402
@@ -279,6 +280,7 @@ def test_full_output_has_images_and_geometry():
     ({'quality_floor': 0.0}, "quality_floor"), ({'quality_floor': 1.5}, "quality_floor"),
     ({'zoom': (0.0, 1.0)}, "zoom"), ({'zoom': (1.2, 1.0)}, "zoom"), ({'zoom': (1.0, 9.0)}, "zoom"),
     ({'zoom': 1.0}, "zoom"), ({'zoom': (0.8, 1.0, 1.2)}, "zoom"),
+    ({'inputs': 'rgb-d'}, "inputs"), ({'inputs': 'RGBD'}, "inputs"),
 ])
 def test_bad_arguments_are_rejected(kwargs, match):
     with pytest.raises(ValueError, match=match):
@@ -459,3 +461,68 @@ def test_fork_workers_after_a_threaded_parent_give_the_parents_items():
     assert sorted(forked) == sorted(reference)
     for index, item in forked.items():
         assert _item_bytes(item) == reference[index], index
+
+
+def test_rgbd_items_of_the_left_camera_stack_the_depth_item_and_its_colour():
+    # An rc_visard's colour camera is its left camera: the RGB-D item is the depth item with the
+    # colour image (GG-CNN's normalisation) behind its depth channel, with the same labels.
+    depth_items = small_dataset(length=2)
+    rgbd_items = small_dataset(length=2, inputs='rgbd', output='full')
+    rgb_items = small_dataset(length=2, inputs='rgb')
+    assert "inputs='rgbd'" in repr(rgbd_items) and 'inputs' not in repr(depth_items)
+    for index in range(2):
+        depth, rgbd, rgb = depth_items.get(index), rgbd_items.get(index), rgb_items.get(index)
+        assert rgbd['x'].shape == (4, CROP, CROP) and rgb['x'].shape == (3, CROP, CROP)
+        assert torch.equal(rgbd['x'][:1], depth['x'])
+        assert torch.equal(rgbd['x'][1:], rgb['x'])
+        for name in ('pos', 'cos', 'sin', 'width', 'grasps', 'num_grasps', 'crop_offset'):
+            assert torch.equal(rgbd[name], depth[name]), name
+        top, left = rgbd['crop_offset'].tolist()
+        colour = rgbd['colour'][top:top + CROP, left:left + CROP].numpy().astype(np.float64) / 255
+        np.testing.assert_allclose(rgb['x'].numpy(), (colour - colour.mean()).transpose(2, 0, 1),
+                                   atol=1e-5)
+        assert rgbd['colour'].shape == (SMALL['height'], SMALL['width'], 3)
+        # the colour image is an image of the scene, not a flat fill
+        assert colour.std() > 0.02
+
+
+def test_rgbd_items_of_a_separate_colour_camera_carry_labels_moved_into_its_image():
+    # A D435's colour camera sits 15 mm beside its left camera with its own intrinsics: a grasp
+    # centre moved into the colour image sees, in the registered depth, the surface the left
+    # camera's depth sees at the grasp centre.
+    # (at 320 x 240: the D435's wide view leaves a 160 x 120 image too few matched pixels)
+    config = {'width': 320, 'height': 240, 'focal_px': 200.0, 'cx': 159.5, 'cy': 119.5,
+              'sgm': {'num_disparities': 64},
+              'colour': {'width': 200, 'height': 150, 'focal_px': 125.0, 'cx': 99.5, 'cy': 74.5,
+                         'offset_x_m': 0.015}}
+    dataset = RcStreamDataset(7, length=4, crop=CROP, sensor='realsense_d435', inputs='rgbd',
+                              objects=(1, 3), output='full', config=config)
+    differences = []
+    for index in range(4):
+        item = dataset.get(index)
+        assert item['x'].shape == (4, CROP, CROP)
+        assert item['colour'].shape == (150, 200, 3) and item['depth_registered'].shape == (150, 200)
+        assert torch.equal(item['x'][0], torch.from_numpy(normalise_depth(resample_square(
+            item['depth_registered'].numpy()[_window(item)], CROP))))
+        sample, _ = dataset.native_sample(index)
+        frame = ColourFrame(sample)
+        assert not frame.identity
+        left_depth, registered = np.asarray(sample.depth), np.asarray(sample.depth_registered)
+        moved = frame.rectangles(sample.grasps)
+        assert len(moved) == len(sample.grasps)
+        for grasp, rect in zip(sample.grasps, moved):
+            row, col = int(round(grasp['center_y'])), int(round(grasp['center_x']))
+            colour_row, colour_col = np.round(rect.mean(axis=0)).astype(int)
+            if not (0 <= colour_row < 150 and 0 <= colour_col < 200):
+                continue
+            seen, there = left_depth[row, col], registered[colour_row, colour_col]
+            if seen > 0 and there > 0:
+                differences.append(abs(float(seen) - float(there)))
+    assert len(differences) >= 5
+    # the median point lands on its own surface (a pixel's slope and the matcher's noise apart)
+    assert np.median(differences) < 0.003, differences
+
+
+def _window(item):
+    top, left = item['crop_offset'].tolist()
+    return slice(top, top + CROP), slice(left, left + CROP)

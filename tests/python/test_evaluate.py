@@ -67,3 +67,14 @@ def test_shipped_models_load_strictly_into_ggcnn_with_their_card(tmp_path):
     (tmp_path / 'tiny.json').write_text(json.dumps(card))
     with pytest.raises(KeyError):
         load_pretrained('tiny', str(tmp_path))
+
+
+def test_a_state_dicts_recipe_sees_what_its_network_takes(tmp_path):
+    from torch_data.evaluate import load_model
+    for channels, inputs in ((1, 'depth'), (3, 'rgb'), (4, 'rgbd')):
+        torch.save(GGCNN(input_channels=channels).state_dict(), tmp_path / 'net.pt')
+        model, recipe = load_model(str(tmp_path / 'net.pt'), 'cpu')
+        assert model.conv1.in_channels == channels and recipe.inputs == inputs
+    torch.save(GGCNN(input_channels=2).state_dict(), tmp_path / 'net.pt')
+    with pytest.raises(SystemExit, match='2 input channels'):
+        load_model(str(tmp_path / 'net.pt'), 'cpu')

@@ -6,6 +6,7 @@ import os
 
 import numpy as np
 import pytest
+import torch
 from PIL import Image
 
 import sgmgrasp
@@ -14,7 +15,8 @@ from conftest import MEDIUM_INTRINSICS
 from torch_data.dataset import RcStreamDataset, rectangles_from_grasps  # noqa: E402
 from torch_data.export import main, resample_nearest  # noqa: E402
 from torch_data.folders import (CornellDataset, JacquardDataset,  # noqa: E402
-                                load_cornell_rectangles, read_depth_tiff)
+                                load_cornell_rectangles, open_folder, read_depth_tiff)
+from torch_data.items import normalise_rgb  # noqa: E402
 from torch_data.targets import grasp_to_rectangle  # noqa: E402
 
 SMALL = {**MEDIUM_INTRINSICS, 'sgm.num_disparities': 64}
@@ -169,3 +171,98 @@ def test_bad_options_are_rejected(tmp_path, capsys, args, match):
     with pytest.raises(SystemExit):
         main(['--out', str(tmp_path), *args])
     assert match in capsys.readouterr().err
+
+
+def colour_samples(count, config, **kwargs):
+    dataset = RcStreamDataset(SEED, length=count, config=config, **kwargs)
+    return [dataset.native_sample(index)[0] for index in range(count)]
+
+
+def test_colour_cornell_export_of_the_left_camera_keeps_its_depth_and_labels(tmp_path):
+    # An rc_visard's colour camera is its left camera: --colour changes the RGB file alone.
+    out = export(tmp_path, '--format', 'cornell', '--colour', count=1)
+    sample, = colour_samples(1, {**SMALL, 'colour': {'enabled': 1}})
+    stem = os.path.join(out, '01', 'pcd0000')
+    rgb = np.array(Image.open(stem + 'r.png'))
+    np.testing.assert_array_equal(rgb, sample.colour)
+    assert rgb.shape == (240, 320, 3) and not np.array_equal(rgb[..., 0], rgb[..., 1])
+    np.testing.assert_array_equal(read_depth_tiff(stem + 'd.tiff'), sample.depth)
+    np.testing.assert_array_equal(load_cornell_rectangles(stem + 'cpos.txt'),
+                                  rectangles_from_grasps(sample.grasps))
+    assert json.loads(open(os.path.join(out, 'export.json')).read())['colour'] is True
+
+
+# A separate colour camera, 15 mm beside the left one, of its own size and focal length.
+COLOUR_CAMERA = {'width': 400, 'height': 300, 'focal_px': 300.0, 'cx': 199.5, 'cy': 149.5,
+                 'offset_x_m': 0.015}
+
+
+def test_colour_jacquard_export_is_all_in_the_colour_cameras_frame(tmp_path):
+    config = {**SMALL, 'colour': COLOUR_CAMERA}
+    out = str(tmp_path / 'out')
+    main(['--out', out, '--count', '2', '--seed', str(SEED), '--config', json.dumps(config),
+          '--sensor', 'realsense_d435', '--format', 'jacquard', '--side', '0', '--colour',
+          '--no-progress'])
+    samples = colour_samples(2, {**config, 'colour': {**COLOUR_CAMERA, 'enabled': 1}},
+                             sensor='realsense_d435')
+    top, left, side = 0, 50, 300   # the centred square of 400 x 300
+    window = (slice(top, top + side), slice(left, left + side))
+    on_objects = []
+    for sample, stem in zip(samples, jacquard_files(out)):
+        np.testing.assert_array_equal(np.array(Image.open(stem + 'RGB.png')), sample.colour[window])
+        np.testing.assert_array_equal(read_depth_tiff(stem + 'perfect_depth.tiff'),
+                                      sample.depth_registered[window])
+        mask = np.array(Image.open(stem + 'mask.png')) > 0
+        # the left mask pulled into the colour frame covers the objects the colour camera sees:
+        # the pixels its ground-truth depth puts nearer than the support, give or take an edge
+        gt = np.asarray(sample.colour_depth_gt)[window]
+        assert mask.shape == (side, side) and mask.any()
+        assert np.median(gt[mask]) < np.median(gt[~mask & (gt > 0)]) - 0.01
+        lines = [[float(v) for v in line.split(';')] for line in open(stem + 'grasps.txt')]
+        for x, y, *_ in lines:
+            assert 0 <= x < side and 0 <= y < side
+            on_objects.append(mask[int(round(y)), int(round(x))])
+    # the grasps moved into the colour image are centred on the objects there
+    assert len(on_objects) >= 5 and np.mean(on_objects) > 0.9
+
+
+def test_colour_export_of_a_sample_without_the_colour_camera_is_an_error(tmp_path):
+    from torch_data.export import write_cornell_sample
+    sample, = reference_samples(count=1)
+    with pytest.raises(sgmgrasp.SgmGraspError, match='colour.enabled is 0'):
+        write_cornell_sample(sample, str(tmp_path), 0, colour=True)
+
+
+@pytest.mark.parametrize('fmt', ['cornell', 'jacquard'])
+def test_folder_readers_give_rgbd_items_of_a_colour_export(tmp_path, fmt):
+    out = export(tmp_path, '--format', fmt, '--colour', '--side', '0', count=1)
+    depth, rgbd = (open_folder(out, fmt, 200, inputs=inputs)[0] for inputs in ('depth', 'rgbd'))
+    rgb = open_folder(out, fmt, 200, inputs='rgb')[0]
+    assert rgbd['x'].shape == (4, 200, 200) and rgb['x'].shape == (3, 200, 200)
+    assert torch.equal(rgbd['x'][:1], depth['x']) and torch.equal(rgbd['x'][1:], rgb['x'])
+    for name in ('pos', 'grasps', 'crop_offset'):
+        assert torch.equal(rgbd[name], depth[name])
+    # GG-CNN's include_rgb: the image cut as the depth, scaled to [0, 1], its mean subtracted
+    assert abs(float(rgb['x'].mean())) < 1e-5 and float(rgb['x'].std()) > 0.02
+    if fmt == 'cornell':
+        top, left = depth['crop_offset'].tolist()
+        image = np.array(Image.open(os.path.join(out, '01', 'pcd0000r.png')))[top:top + 200, left:left + 200]
+        np.testing.assert_allclose(rgb['x'].numpy(), normalise_rgb(image), atol=1e-6)
+    with pytest.raises(ValueError, match='inputs'):
+        open_folder(out, fmt, 200, inputs='ir')
+
+
+def test_iou_benchmark_trains_rgbd_on_a_colour_export_and_scores_it_again(tmp_path, capsys):
+    from torch_data import iou_benchmark as benchmark
+    out = export(tmp_path, '--format', 'cornell', '--colour', count=3)
+    common = ['--test-dir', out, '--format', 'cornell', '--crop', '96', '--workers', '0',
+              '--no-progress']
+    results = benchmark.main(['--train-dir', out, '--inputs', 'rgbd', '--batches-per-epoch',
+                              '2', '--batch-size', '2', '--val-samples', '2', *common,
+                              '--out', str(tmp_path / 'trained')])
+    assert results[0]['total'] == 3
+    last = sorted((tmp_path / 'trained' / 'cpu_run1').glob('epoch_*_statedict.pt'))[-1]
+    assert torch.load(last, weights_only=True)['conv1.weight'].shape[1] == 4
+    # --load reads what the network takes from it: the RGB-D items again, the same count
+    reloaded = benchmark.main(['--load', str(last), *common, '--out', str(tmp_path / 'loaded')])
+    assert (reloaded[0]['correct'], reloaded[0]['total']) == (results[0]['correct'], 3)

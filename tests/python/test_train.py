@@ -188,6 +188,22 @@ def test_train_cli_short_run(tmp_path, capsys):
     assert (out / 'curves.png').stat().st_size > 0 and (out / 'final_statedict.pt').exists()
 
 
+def test_train_cli_trains_and_scores_an_rgbd_ggcnn(tmp_path, capsys):
+    from torch_data.train import build_parser, main, resolve_recipe
+    recipe = resolve_recipe(build_parser().parse_args(['--inputs', 'rgbd']))
+    assert recipe.stream_options()['inputs'] == 'rgbd'
+    assert recipe.model().conv1.in_channels == 4
+    out = tmp_path / 'run'
+    main(['--steps', '2', '--batches-per-epoch', '2', '--batch-size', '2', '--crop', str(SIZE),
+          '--val-samples', '2', '--cache', '4', '--workers', '0', '--no-progress', '--out', str(out),
+          '--inputs', 'rgbd', '--config', json.dumps(SMALL_NATIVE)])
+    assert 'final held-out IoU success' in capsys.readouterr().out
+    state = torch.load(out / 'final_statedict.pt', weights_only=True)
+    assert state['conv1.weight'].shape[1] == 4
+    with pytest.raises(SystemExit):
+        build_parser().parse_args(['--inputs', 'ir'])
+
+
 def test_iou_benchmark_cross_evaluates_folders(tmp_path, capsys):
     from torch_data import iou_benchmark as benchmark
     write_cornell_folder(tmp_path / 'cornell', images=3)
@@ -389,3 +405,20 @@ def test_training_fit_variants_change_the_model_or_the_labels_alone():
                         '--test-samples', '2', '--workers', '0', '--no-progress',
                         '--variants', 'ggcnn', 'best-label'])
     assert [r['variant'] for r in results] == ['ggcnn', 'best-label']
+
+
+def test_inputs_benchmark_trains_depth_and_rgbd_on_the_same_scenes(tmp_path, capsys):
+    inputs = load_benchmark('inputs')
+    record = inputs.main(['--steps', '2', '--eval-every', '1', '--val-samples', '2',
+                          '--outside-scenes', '0', '--workers', '0', '--no-progress',
+                          '--out', str(tmp_path / 'runs'), '--results', str(tmp_path / 'r.json'),
+                          '--cache', '4', '--batch-size', '2', '--crop', str(SIZE),
+                          '--config', json.dumps(SMALL_NATIVE)])
+    assert [run['inputs'] for run in record['runs']] == ['depth', 'rgbd']
+    assert all(run['held_out']['total'] == 2 and [p['steps'] for p in run['curve']] == [1, 2]
+               for run in record['runs'])
+    assert json.loads((tmp_path / 'r.json').read_text()) == record
+    for name, channels in (('depth', 1), ('rgbd', 4)):
+        state = torch.load(tmp_path / 'runs' / name / 'final_statedict.pt', weights_only=True)
+        assert state['conv1.weight'].shape[1] == channels
+    assert 'rgbd' in capsys.readouterr().out

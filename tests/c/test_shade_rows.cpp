@@ -4,6 +4,7 @@
 // lengths that leave a scalar tail), and whole renders must not depend on which rows ran.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <limits>
@@ -365,6 +366,34 @@ TEST(ShadeRows, SpecularRowMatchesTheHighlightBitForBit) {
     m.specular = specular[i];
     m.specular_exponent = exponent[i];
     EXPECT_EQ(scalar[i], specular_highlight(s, m, projector));
+}
+
+TEST(ShadeRows, ColourResponseRowMatchesTheColourResponseBitForBit) {
+    REQUIRE_VECTOR_ROWS();
+    Rng rng(17);
+    const size_t n = 3 * 683 + 2;  // a band of RGB values with a ragged end
+    std::vector<float> radiance(n);
+    for (size_t i = 0; i < n; ++i) radiance[i] = float(rng.uniform(-0.1, 1.6));  // below 0 and above white
+    radiance[3] = 0.0f;
+    radiance[4] = -0.0f;
+    for (int variant = 0; variant < 3; ++variant) {
+        RenderSettings settings;
+        settings.shot_noise = variant == 1 ? 0.0 : 0.3;
+        settings.read_noise = variant == 2 ? 0.0 : 1.5;
+        settings.gain = 3.0;  // not the colour camera's: it must not apply
+        settings.noise_seed = rng.next_u64();
+        const double exposure = 0.7 + 0.4 * variant;
+        const uint64_t first = variant == 0 ? 0 : variant == 1 ? 999 : (uint64_t(1) << 63) - 5;
+        std::vector<uint8_t> scalar(n), vector(n);
+        colour_response_row(radiance.data(), first, n, exposure, settings, scalar.data(), ShadeIsa::kScalar);
+        EXPECT_EQ(scalar[100], colour_response(radiance[100], first + 100, exposure, settings));
+        for (ShadeIsa isa : vector_isas()) {
+            colour_response_row(radiance.data(), first, n, exposure, settings, vector.data(), isa);
+            EXPECT_EQ(scalar, vector) << "variant " << variant << ", " << name(isa);
+        }
+        EXPECT_NE(std::count(scalar.begin(), scalar.end(), 0), 0);
+        EXPECT_NE(std::count(scalar.begin(), scalar.end(), 255), 0);
+    }
 }
 
 TEST(ShadeRows, SensorRowMatchesTheSensorResponseBitForBit) {

@@ -51,17 +51,6 @@ struct ColourScratch {
 ColourBuffers::ColourBuffers() = default;
 ColourBuffers::~ColourBuffers() = default;
 
-uint8_t colour_response(float radiance, uint64_t noise_index, double exposure, const RenderSettings& settings) {
-    const float signal = float(exposure) * 255.0f * radiance;
-    float dn = signal;
-    if (settings.shot_noise > 0)
-        dn += float(settings.shot_noise) * std::sqrt(std::max(0.0f, signal)) *
-              hash_normal(settings.noise_seed, 2 * noise_index);
-    if (settings.read_noise > 0) dn += float(settings.read_noise) * hash_normal(settings.noise_seed, 2 * noise_index + 1);
-    const float linear = std::clamp(dn / 255.0f, 0.0f, 1.0f);
-    return uint8_t(255.0f * std::sqrt(linear) + 0.5f);
-}
-
 void render_colour(const EmbreeScene& scene, const SurfaceMaterials& materials, const ColourCamera& camera,
                    const RenderSettings& settings, ColourBuffers& buffers, ColourImages& out) {
     const Intrinsics& K = camera.intrinsics;
@@ -190,7 +179,8 @@ void render_colour(const EmbreeScene& scene, const SurfaceMaterials& materials, 
     const int value_bands = int((3 * n + band_values - 1) / band_values);
     parallel_for(value_bands, settings.threads, [&](int band) {
         const size_t begin = size_t(band) * band_values, end = std::min(3 * n, begin + band_values);
-        for (size_t i = begin; i < end; ++i) out.rgb[i] = colour_response(radiance[i], i, camera.exposure, settings);
+        colour_response_row(radiance.data() + begin, begin, end - begin, camera.exposure, settings,
+                            out.rgb.data() + begin, settings.shade_isa);
     });
 }
 

@@ -51,9 +51,5 @@ struct ColourBuffers {
 void render_colour(const EmbreeScene& scene, const SurfaceMaterials& materials, const ColourCamera& camera,
                    const RenderSettings& settings, ColourBuffers& buffers, ColourImages& out);
 
-// The 8-bit value of one channel for its linear radiance: exposure to digital numbers, shot
-// and read noise from hash_normal(noise_seed, 2 index) and (2 index + 1), then the square-root
-// encoding, rounded.
-uint8_t colour_response(float radiance, uint64_t noise_index, double exposure, const RenderSettings& settings);
 
 }  // namespace sgg::detail

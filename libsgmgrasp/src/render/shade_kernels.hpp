@@ -1,5 +1,5 @@
 // The renderer's float rows (shade_rows.hpp: albedo_row with the support's texture,
-// pattern_row, diffuse_radiance_row, sensor_response_row), written once against lane traits
+// pattern_row, diffuse_radiance_row, sensor_response_row, colour_response_row), written once against lane traits
 // `Lanes`: kLanes float lanes F with their masks M and int32 lanes I (the operations are
 // those of the Lanes structs in shade_rows.cpp). Each step is one IEEE operation of the
 // scalar function the row replaces, in its order; where that function branches, the lanes
@@ -205,4 +205,26 @@ void sensor_response(const float* radiance, uint64_t first_index, size_t n, cons
         Lanes::store_bytes(out + i, Lanes::clamp(Lanes::add(dn, half), zero, full));
     }
     sensor_response_scalar(radiance + i, first_index + i, n - i, settings, out + i);
+}
+
+// colour_response: the sensor's exposure and noise without its gain, then the square-root
+// encoding of the clamped linear value.
+void colour_response(const float* radiance, uint64_t first_index, size_t n, double exposure_setting,
+                     const RenderSettings& settings, uint8_t* out) {
+    const F exposure = Lanes::set1(float(exposure_setting) * 255.0f);
+    const F shot = Lanes::set1(float(settings.shot_noise)), read = Lanes::set1(float(settings.read_noise));
+    const F zero = Lanes::set1(0.0f), one = Lanes::set1(1.0f), half = Lanes::set1(0.5f), full = Lanes::set1(255.0f);
+    size_t i = 0;
+    for (; i + Lanes::kLanes <= n; i += Lanes::kLanes) {
+        const uint64_t index = 2 * (first_index + i);  // shot noise at 2 j, read noise at 2 j + 1
+        const F signal = Lanes::mul(exposure, Lanes::load(radiance + i));
+        F dn = signal;
+        if (settings.shot_noise > 0)
+            dn = Lanes::add(dn, Lanes::mul(Lanes::mul(shot, Lanes::sqrt(Lanes::max(signal, zero))),
+                                           Lanes::hash_normals(settings.noise_seed, index)));
+        if (settings.read_noise > 0) dn = Lanes::add(dn, Lanes::mul(read, Lanes::hash_normals(settings.noise_seed, index + 1)));
+        const F linear = Lanes::clamp(Lanes::div(dn, full), zero, one);
+        Lanes::store_bytes(out + i, Lanes::add(Lanes::mul(full, Lanes::sqrt(linear)), half));
+    }
+    colour_response_scalar(radiance + i, first_index + i, n - i, exposure_setting, settings, out + i);
 }

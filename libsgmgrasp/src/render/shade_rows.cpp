@@ -100,6 +100,11 @@ void sensor_response_scalar(const float* radiance, uint64_t first_index, size_t 
     for (size_t i = 0; i < n; ++i) out[i] = sensor_response(radiance[i], first_index + i, settings);
 }
 
+void colour_response_scalar(const float* radiance, uint64_t first_index, size_t n, double exposure,
+                            const RenderSettings& settings, uint8_t* out) {
+    for (size_t i = 0; i < n; ++i) out[i] = colour_response(radiance[i], first_index + i, exposure, settings);
+}
+
 }  // namespace
 
 // The AVX2 rows. Each step mirrors one operation of the scalar function it replaces, in its
@@ -542,6 +547,13 @@ void sensor_response_row(const float* radiance, uint64_t first_index, size_t n, 
     if (isa == ShadeIsa::kAvx512) avx512::sensor_response(radiance, first_index, n, settings, out);
     else if (isa == ShadeIsa::kAvx2) avx2::sensor_response(radiance, first_index, n, settings, out);
     else sensor_response_scalar(radiance, first_index, n, settings, out);
+}
+
+void colour_response_row(const float* radiance, uint64_t first_index, size_t n, double exposure,
+                         const RenderSettings& settings, uint8_t* out, ShadeIsa isa) {
+    if (isa == ShadeIsa::kAvx512) avx512::colour_response(radiance, first_index, n, exposure, settings, out);
+    else if (isa == ShadeIsa::kAvx2) avx2::colour_response(radiance, first_index, n, exposure, settings, out);
+    else colour_response_scalar(radiance, first_index, n, exposure, settings, out);
 }
 
 }  // namespace sgg::detail

@@ -122,4 +122,8 @@ void clear_texels_row(const RasterView& view, const uint32_t* map, const double*
 void sensor_response_row(const float* radiance, uint64_t first_index, size_t n, const RenderSettings& settings,
                          uint8_t* out, ShadeIsa isa);
 
+// out[i] = colour_response(radiance[i], first_index + i, exposure, settings) for i < n.
+void colour_response_row(const float* radiance, uint64_t first_index, size_t n, double exposure,
+                         const RenderSettings& settings, uint8_t* out, ShadeIsa isa);
+
 }  // namespace sgg::detail

@@ -70,4 +70,15 @@ uint8_t sensor_response(float radiance, uint64_t noise_index, const RenderSettin
     return uint8_t(std::clamp(dn + 0.5f, 0.0f, 255.0f));  // round to nearest, 8-bit quantisation
 }
 
+uint8_t colour_response(float radiance, uint64_t noise_index, double exposure, const RenderSettings& settings) {
+    const float signal = float(exposure) * 255.0f * radiance;
+    float dn = signal;
+    if (settings.shot_noise > 0)
+        dn += float(settings.shot_noise) * std::sqrt(std::max(0.0f, signal)) *
+              hash_normal(settings.noise_seed, 2 * noise_index);
+    if (settings.read_noise > 0) dn += float(settings.read_noise) * hash_normal(settings.noise_seed, 2 * noise_index + 1);
+    const float linear = std::clamp(dn / 255.0f, 0.0f, 1.0f);
+    return uint8_t(255.0f * std::sqrt(linear) + 0.5f);
+}
+
 }  // namespace sgg::detail

@@ -75,4 +75,9 @@ float specular_highlight(const SurfacePoint& s, const Material& m, const Project
 // from a counter-based hash of (settings.noise_seed, noise_index), gain, rounding.
 uint8_t sensor_response(float radiance, uint64_t noise_index, const RenderSettings& settings);
 
+// The colour camera's 8-bit value of one channel for its linear radiance: exposure to
+// digital numbers, shot and read noise from hash_normal(noise_seed, 2 index) and
+// (2 index + 1), then the square-root encoding, rounded.
+uint8_t colour_response(float radiance, uint64_t noise_index, double exposure, const RenderSettings& settings);
+
 }  // namespace sgg::detail

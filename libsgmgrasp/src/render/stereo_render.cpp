@@ -33,6 +33,8 @@ struct ShadeScratch {
         const size_t w = size_t(width);
         if (x.size() == w) return;
         x.resize(w);
+        columns.resize(w);
+        for (size_t i = 0; i < w; ++i) columns[i] = int(i);
         triangle.resize(w);
         for (auto* v : {&point_xd, &point_yd, &point_zd, &normal_xd, &normal_yd, &normal_zd}) v->resize(w);
         for (auto* v : {&point_x, &point_y, &point_z, &normal_x, &normal_y, &normal_z, &depth, &pattern,
@@ -46,6 +48,7 @@ struct ShadeScratch {
         shiny_hit.resize(w);
     }
     std::vector<int> x;
+    std::vector<int> columns;  // 0, 1, ..., width - 1: the hits of a row that sees a triangle everywhere
     std::vector<uint32_t> triangle;
     // The point and its unit normal facing the camera, in double for the shadow tests...
     std::vector<double> point_xd, point_yd, point_zd, normal_xd, normal_yd, normal_zd;
@@ -233,24 +236,39 @@ private:
                     row_rays.ray_y = view.direction(0.0, double(y) + oy).y();
                     const size_t row_start = size_t(y) * size_t(K.width);
                     // The pixels whose ray hits a triangle (nothing hit: black, depth 0, mask 0),
-                    // and where each ray meets its triangle.
-                    size_t hits = 0;
-                    for (int x = 0; x < K.width; ++x) {
-                        const uint32_t t = vis.triangle[row_start + size_t(x)];
-                        row.x[hits] = x;  // hits <= x: inside the row, overwritten unless t is a hit
-                        row.triangle[hits] = t;
-                        hits += t != kNoTriangle;
+                    // and where each ray meets its triangle. Most rows see a triangle at every
+                    // pixel (the support fills the view): their hits are the row itself, read
+                    // in place.
+                    const uint32_t* row_triangles = vis.triangle.data() + row_start;
+                    const bool full = std::find(row_triangles, row_triangles + K.width, kNoTriangle) ==
+                                      row_triangles + K.width;
+                    size_t hits = size_t(K.width);
+                    const int* x = row.columns.data();
+                    const uint32_t* triangle = row_triangles;
+                    if (!full) {
+                        hits = 0;
+                        for (int column = 0; column < K.width; ++column) {
+                            const uint32_t t = row_triangles[column];
+                            row.x[hits] = column;  // hits <= column: inside the row, overwritten unless t is a hit
+                            row.triangle[hits] = t;
+                            hits += t != kNoTriangle;
+                        }
+                        x = row.x.data();
+                        triangle = row.triangle.data();
                     }
-                    ray_hits_row(row_rays, row.x.data(), row.triangle.data(), hits, row.points(), s_.shade_isa);
+                    ray_hits_row(row_rays, x, triangle, hits, row.points(), s_.shade_isa);
                     if (out) {
                         float* depth = out->depth_gt.data() + row_start;
                         uint8_t* mask = out->mask.data() + row_start;
-                        const int* x = row.x.data();
-                        const uint32_t* triangle = row.triangle.data();
                         const uint8_t* instances = instances_.data();
-                        for (size_t i = 0; i < hits; ++i) {
-                            depth[x[i]] = row.depth[i];
-                            mask[x[i]] = instances[triangle[i]];
+                        if (full) {
+                            std::copy_n(row.depth.data(), hits, depth);
+                            for (size_t i = 0; i < hits; ++i) mask[i] = instances[triangle[i]];
+                        } else {
+                            for (size_t i = 0; i < hits; ++i) {
+                                depth[x[i]] = row.depth[i];
+                                mask[x[i]] = instances[triangle[i]];
+                            }
                         }
                     }
                     if (!radiance) continue;
@@ -258,30 +276,40 @@ private:
                     // the projector or lies in the shadow of something nearer to it.
                     pattern_row(projector_, row.point_x.data(), row.point_y.data(), row.point_z.data(), hits,
                                 row.pattern.data(), s_.shade_isa);
-                    if (projector_map_)
+                    if (projector_map_) {
                         projector_map_->clear_row(row.point_xd.data(), row.point_yd.data(), row.point_zd.data(),
-                                                  row.triangle.data(), hits, row.clear.data(), s_.shade_isa);
-                    for (size_t i = 0; i < hits; ++i)
-                        if (row.pattern[i] > 0 && (!row.faces_projector[i] || !projector_map_ ||
-                                                   !(row.clear[i] ||
-                                                     projector_map_->lit(row.point(i), row.normal(i), row.triangle[i]))))
-                            row.pattern[i] = 0.0f;
+                                                  triangle, hits, row.clear.data(), s_.shade_isa);
+                        // A dot is dark where the point faces away from the projector, or where the
+                        // map does not show it clear and the exact test finds it in shadow. The
+                        // first is a select (the dots fall at random, a branch on them would not
+                        // be predicted); the exact test is rare.
+                        for (size_t i = 0; i < hits; ++i) {
+                            float pattern = row.pattern[i];
+                            if (row.faces_projector[i] && !row.clear[i] && pattern > 0 &&
+                                !projector_map_->lit(row.point(i), row.normal(i), triangle[i]))
+                                pattern = 0.0f;
+                            row.pattern[i] = !row.faces_projector[i] && pattern > 0 ? 0.0f : pattern;
+                        }
+                    } else {
+                        for (size_t i = 0; i < hits; ++i)
+                            if (row.pattern[i] > 0) row.pattern[i] = 0.0f;
+                    }
                     // The room light's cosine where it reaches the point.
                     std::fill_n(row.second_cosine.begin(), hits, 0.0f);
                     if (s_.second_light) {
                         if (second_map_)
                             second_map_->clear_row(row.point_xd.data(), row.point_yd.data(), row.point_zd.data(),
-                                                   row.triangle.data(), hits, row.clear.data(), s_.shade_isa);
+                                                   triangle, hits, row.clear.data(), s_.shade_isa);
                         for (size_t i = 0; i < hits; ++i) {
                             const Vec3d p = row.point(i), n = row.normal(i);
                             const Vec3d to_light = s_.second_light_position - p;
                             const double cosine = n.dot(to_light) / to_light.norm();
-                            if (cosine > 0 && second_map_ && (row.clear[i] || second_map_->lit(p, n, row.triangle[i])))
+                            if (cosine > 0 && second_map_ && (row.clear[i] || second_map_->lit(p, n, triangle[i])))
                                 row.second_cosine[i] = float(cosine);
                         }
                     }
                     // The albedo: the material's, or the support's texture at the point's world x, y.
-                    const AlbedoRow albedos{row.point_x.data(), row.point_y.data(), row.point_z.data(), row.triangle.data(),
+                    const AlbedoRow albedos{row.point_x.data(), row.point_y.data(), row.point_z.data(), triangle,
                                             hits, triangle_albedo_.data(), &materials_.support,
                                             materials_.world_from_camera};
                     albedo_row(albedos, row.albedo.data(), s_.shade_isa);
@@ -292,15 +320,15 @@ private:
                     // Only specular materials have a highlight, and only where the dots reach.
                     size_t shiny = 0;
                     for (size_t i = 0; i < hits && any_highlight_; ++i) {
-                        if (!highlight_[row.triangle[i]] || !(row.pattern[i] > 0)) continue;
-                        const Material& m = materials_.by_geometry[triangles_.geometry[row.triangle[i]]];
+                        if (!highlight_[triangle[i]] || !(row.pattern[i] > 0)) continue;
+                        const Material& m = materials_.by_geometry[triangles_.geometry[triangle[i]]];
                         row.shiny_x[shiny] = row.point_x[i];
                         row.shiny_y[shiny] = row.point_y[i];
                         row.shiny_z[shiny] = row.point_z[i];
                         row.shiny_nx[shiny] = row.normal_x[i];
                         row.shiny_ny[shiny] = row.normal_y[i];
                         row.shiny_nz[shiny] = row.normal_z[i];
-                        row.shiny_ray_x[shiny] = ray_x[size_t(row.x[i])];
+                        row.shiny_ray_x[shiny] = ray_x[size_t(x[i])];
                         row.shiny_pattern[shiny] = row.pattern[i];
                         row.shiny_specular[shiny] = m.specular;
                         row.shiny_exponent[shiny] = m.specular_exponent;
@@ -317,9 +345,10 @@ private:
                         for (size_t k = 0; k < shiny; ++k) row.radiance[row.shiny_hit[k]] += row.highlight[k];
                     }
                     float* pixels = radiance + row_start;
-                    const int* x = row.x.data();
                     const float* hit_radiance = row.radiance.data();
-                    if (first_pass)
+                    if (first_pass && full)
+                        std::copy_n(hit_radiance, hits, pixels);
+                    else if (first_pass)
                         for (size_t i = 0; i < hits; ++i) pixels[x[i]] = hit_radiance[i];
                     else
                         for (size_t i = 0; i < hits; ++i) pixels[x[i]] += hit_radiance[i];

@@ -104,7 +104,9 @@ def _flatten(value, prefix=''):
 # Recorded but not compared: the generated data's hashes, not the library's version label,
 # decide whether a checkpoint's data is still the data (a release that leaves the bytes alone
 # resumes; one that changes them is refused by the pool hashes).
-INFORMATIONAL = ('library_version',)
+# `data_changes` lists the sittings that resumed on regenerated data whose hashes differ from the
+# checkpoint's, accepted with --accept-data-change (train.accept_data_change).
+INFORMATIONAL = ('library_version', 'data_changes')
 # Fields added to the identity after runs had begun, with the value every run before them had:
 # a checkpoint without one is of a run with that value (so it resumes where the value still is).
 ADDED_FIELDS = {'recipe.inputs': 'depth', 'training_set.inputs': 'depth', 'held_out_set.inputs': 'depth'}
@@ -117,7 +119,9 @@ def identity_differences(saved, current):
         if key in new:
             old.setdefault(key, value)
     lines = []
-    for key in sorted((set(old) | set(new)) - set(INFORMATIONAL)):
+    compared = (key for key in set(old) | set(new)
+                if not any(key == field or key.startswith(field + '.') for field in INFORMATIONAL))
+    for key in sorted(compared):
         if old.get(key, '<absent>') != new.get(key, '<absent>'):
             lines.append(f"{key}: {old.get(key, '<absent>')!r} in the checkpoint, "
                          f"{new.get(key, '<absent>')!r} now")

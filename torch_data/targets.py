@@ -9,7 +9,14 @@ Everything here reproduces dougsm/ggcnn (``utils/dataset_processing/grasp.py`` a
 * Angles follow ``GraspRectangle.angle``: ``wrap(atan2(-drow, dcol))`` into [-pi/2, pi/2),
   positive = anticlockwise as seen in the image (rows point down).
 * Polygons are rasterised by ``skimage.draw.polygon``, as GG-CNN rasterises them.
+* Sines, cosines and arc tangents are the C library's (``math``), one rectangle at a time, where
+  GG-CNN calls numpy's: the same IEEE operations on the same values, and numpy's own vector
+  versions of these functions give other last bits on CPUs with AVX-512 (numpy#23523), which
+  moved rectangle corners across pixel centres and made the generated data depend on the CPU.
+  The C library's agree with numpy's wherever numpy uses no vector math of its own.
 """
+
+import math
 
 import numpy as np
 import skimage.draw
@@ -47,8 +54,8 @@ def grasp_to_rectangle(center_row, center_col, angle, length, width):
 
     ``length`` is the extent along the opening axis, ``width`` the jaw size.
     """
-    xo = np.cos(angle)
-    yo = np.sin(angle)
+    xo = math.cos(angle)
+    yo = math.sin(angle)
     y1 = center_row + length / 2 * yo
     x1 = center_col - length / 2 * xo
     y2 = center_row - length / 2 * yo
@@ -63,11 +70,9 @@ def grasp_to_rectangle(center_row, center_col, angle, length, width):
 
 def rectangle_angle(points):
     """GG-CNN ``GraspRectangle.angle`` of the opening edge p0->p1, in [-pi/2, pi/2)."""
-    # np.arctan2 and np.pi, as GG-CNN writes it: libm's atan2 can differ in the last ulp, and
-    # that flips the angle gate where two rectangles are exactly 30 degrees apart.
-    d_col = points[1, 1] - points[0, 1]
-    d_row = points[1, 0] - points[0, 0]
-    return float((np.arctan2(-d_row, d_col) + np.pi / 2) % np.pi - np.pi / 2)
+    d_col = float(points[1, 1] - points[0, 1])
+    d_row = float(points[1, 0] - points[0, 0])
+    return (math.atan2(-d_row, d_col) + math.pi / 2) % math.pi - math.pi / 2
 
 
 def rectangle_length(points):
@@ -126,17 +131,22 @@ def draw_targets(rectangles, shape, quality=None):
     if not all(0.0 < value <= 1.0 for value in quality):
         raise ValueError("quality values must lie in (0, 1]")
     pos = np.zeros(shape, dtype=np.float64)
-    angle = np.zeros(shape, dtype=np.float64)
+    # GG-CNN paints the angle and takes cos(2a), sin(2a) of the whole map (background a = 0:
+    # cos 1, sin 0); painting each rectangle's cos(2a) and sin(2a) gives the same values.
+    cos_map = np.ones(shape, dtype=np.float64)
+    sin_map = np.zeros(shape, dtype=np.float64)
     width = np.zeros(shape, dtype=np.float64)
     for points, value in zip(rectangles, quality):
         points = np.asarray(points, dtype=np.float64)
         rr, cc = compact_polygon_coords(points, shape)
+        angle = rectangle_angle(points)
         pos[rr, cc] = value
-        angle[rr, cc] = rectangle_angle(points)
+        cos_map[rr, cc] = math.cos(2 * angle)
+        sin_map[rr, cc] = math.sin(2 * angle)
         width[rr, cc] = rectangle_length(points)
     width = np.clip(width, 0.0, WIDTH_SCALE) / WIDTH_SCALE
-    return (pos.astype(np.float32), np.cos(2 * angle).astype(np.float32),
-            np.sin(2 * angle).astype(np.float32), width.astype(np.float32))
+    return (pos.astype(np.float32), cos_map.astype(np.float32), sin_map.astype(np.float32),
+            width.astype(np.float32))
 
 
 def normalise_depth(depth):

@@ -85,6 +85,18 @@ def _existing_checkpoint(args):
     return load_checkpoint(path)
 
 
+def accept_data_change(resume, identity, reason):
+    """The record of a resume on data whose hashes differ from the checkpoint's (and nothing
+    else: every other field is still compared), made the checkpoint's own so the run goes on;
+    [] where the hashes agree."""
+    saved = resume['identity'].get('pool_hashes')
+    if saved == identity['pool_hashes']:
+        return []
+    resume['identity'] = dict(resume['identity'], pool_hashes=identity['pool_hashes'])
+    return [{'step': resume['step'], 'reason': reason, 'pool_hashes_before': saved,
+             'pool_hashes_after': identity['pool_hashes']}]
+
+
 def run(args):
     """The main job's three stages; returns the result dict written to history.json (on
     rank 0; the other ranks of a torchrun return None)."""
@@ -147,6 +159,9 @@ def run(args):
     identity = run_identity(args, recipe, precision, placement, train_set, val_set,
                             gather_objects(pools, placement))
     if resume is not None:
+        identity['data_changes'] = list(resume['identity'].get('data_changes', ()))
+        if args.accept_data_change:
+            identity['data_changes'] += accept_data_change(resume, identity, args.accept_data_change)
         check_identity(checkpoint_path(args.out), resume['identity'], identity)
         if main_rank:
             print(f"resuming {checkpoint_path(args.out)} at step {resume['step']}")

@@ -93,6 +93,11 @@ def build_parser(description=None):
                              '(without --resume or --fresh a checkpoint found is continued)')
     resume.add_argument('--fresh', action='store_true',
                         help='start from step 0 even if OUT holds a checkpoint (overwritten)')
+    runs.add_argument('--accept-data-change', metavar='REASON', default=None,
+                      help='resume although the regenerated training or held-out set hashes '
+                           'differ from the checkpoint\'s (every other field must still agree); '
+                           'REASON and both hashes are recorded in the run (identity '
+                           '"data_changes")')
     parser.add_argument('--no-progress', action='store_true', help='hide the tqdm bars')
     return parser
 

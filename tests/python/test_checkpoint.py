@@ -177,6 +177,21 @@ def test_a_changed_training_set_is_refused_by_its_hash(tmp_path):
     refused = _train(out)
     assert refused.returncode != 0
     assert 'pool_hashes.0.training' in refused.stderr.replace("'", '')
+    # Accepted on purpose, the run goes on; the change is recorded with both hashes, and the
+    # next sitting resumes without the flag on the data it now has.
+    accepted = _train(out, '--accept-data-change', 'regenerated on another CPU')
+    assert accepted.returncode == 0, accepted.stderr[-3000:]
+    identity = load_checkpoint(str(path))['identity']
+    change, = identity['data_changes']
+    assert change['reason'] == 'regenerated on another CPU' and change['step'] == state['step']
+    assert change['pool_hashes_before'][0]['training'] == '0' * 64
+    assert change['pool_hashes_after'] == identity['pool_hashes'] != state['identity']['pool_hashes']
+    again = _train(out)
+    assert again.returncode == 0, again.stderr[-3000:]
+    assert len(load_checkpoint(str(path))['identity']['data_changes']) == 1
+    # It accepts other data, never another run: a changed recipe is still refused.
+    other = _train(out, '--accept-data-change', 'x', '--lr', '0.01')
+    assert other.returncode != 0 and 'recipe.lr' in other.stderr
 
 
 def test_a_new_library_version_with_the_same_data_resumes():
@@ -197,4 +212,4 @@ def test_a_checkpoint_from_before_an_added_field_resumes_at_that_fields_old_valu
     with pytest.raises(CheckpointMismatch) as error:
         check_identity('c.pt', saved, {'recipe': {'lr': 0.003, 'inputs': 'rgbd'},
                                        'training_set': {'seed': 0, 'inputs': 'rgbd'}})
-    assert 'recipe.inputs: depth in the checkpoint, rgbd now' in str(error.value)
+    assert "recipe.inputs: 'depth' in the checkpoint, 'rgbd' now" in str(error.value)

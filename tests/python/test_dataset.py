@@ -526,3 +526,16 @@ def test_rgbd_items_of_a_separate_colour_camera_carry_labels_moved_into_its_imag
 def _window(item):
     top, left = item['crop_offset'].tolist()
     return slice(top, top + CROP), slice(left, left + CROP)
+
+
+def test_items_do_not_depend_on_numpys_vector_math(monkeypatch):
+    # numpy's own sin, cos, arctan2 (and exp, log, ...) give other last bits on CPUs with
+    # AVX-512 (numpy#23523): an item must come out the same whichever numpy computes them.
+    from torch_data.cache import CachedSamples
+    dataset = small_dataset(objects=(1, 3), length=4)
+    expected = [CachedSamples.item_digest(dataset.get(index)) for index in range(4)]
+    for name in ('sin', 'cos', 'tan', 'arcsin', 'arccos', 'arctan', 'arctan2', 'exp', 'log', 'power'):
+        function = getattr(np, name)
+        monkeypatch.setattr(np, name, lambda *args, _f=function, **kwargs: np.nextafter(_f(*args, **kwargs), np.inf))
+    assert [CachedSamples.item_digest(small_dataset(objects=(1, 3), length=4).get(index))
+            for index in range(4)] == expected

@@ -55,6 +55,7 @@ def collect(name, runs=os.path.join(ROOT, 'benchmarks', 'runs'),
               'held_out': {'scenes': schedule['val_samples'],
                            'families': list(state['identity']['held_out_set']['families'])},
               'pool_hashes': state['identity']['pool_hashes'],
+              'data_changes': state['identity'].get('data_changes', []),
               'curve': [{key: entry.get(key) for key in CURVE_KEYS}
                         for entry in state['history']],
               'outside': summary.get('outside')}

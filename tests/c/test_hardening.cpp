@@ -263,8 +263,8 @@ TEST(Hardening, EveryTableRowIsFoundByNameAndHoldsItsDefault) {
 }
 
 // Every row of the table, one step past each bound (1 for an int32_t, one ulp for a float or
-// double), written into a default config at the field's own place and checked through the C
-// API: refused with SGG_EINVAL and a message naming the field. (That each bound itself is
+// double), written into a default config (with the matcher or colour camera its field belongs
+// to switched on) at the field's own place and checked through the C API: refused with SGG_EINVAL and a message naming the field. (That each bound itself is
 // accepted is tests/python/test_config_table.py, which also moves the fields a bound depends on.)
 TEST(Hardening, OneStepPastEachBoundIsRefusedThroughTheCApiNamingTheField) {
     int checked = 0;
@@ -273,6 +273,13 @@ TEST(Hardening, OneStepPastEachBoundIsRefusedThroughTheCApiNamingTheField) {
         for (int side = 0; side < 2; ++side) {
             sgg_config c = default_config();
             if (std::strncmp(f.name, "sgbm.", 5) == 0) c.matcher = SGG_MATCHER_OPENCV_SGBM;
+            // The colour camera's fields are read with it on, its own intrinsics where it has
+            // an image of its own (640 x 480: the defaults' principal point lies inside it).
+            if (std::strncmp(f.name, "colour.", 7) == 0) {
+                c.colour.enabled = 1;
+                c.colour.width = 640;
+                c.colour.height = 480;
+            }
             char* at = reinterpret_cast<char*>(&c) + f.offset;
             const double bound = side == 0 ? f.min : f.max;
             if (f.integer) {

@@ -120,8 +120,9 @@ public:
     void rasterize_views(StereoImages& out) {
         const auto& K = s_.intrinsics;
         const size_t n = size_t(K.width) * size_t(K.height);
-        out.depth_gt.assign(n, 0.0f);
-        out.mask.assign(n, 0);
+        // Sized only: the left camera's shading pass writes every pixel of them (shade_pass).
+        out.depth_gt.resize(n);
+        out.mask.resize(n);
         for (int c = 0; c < 2; ++c)
             rasterize(triangles_, views_[c], 0.0, 0.0, s_.threads, buffers_.centre[c], s_.shade_isa);
     }
@@ -137,8 +138,8 @@ public:
     void shade_images(StereoImages& out, bool with_geometry) {
         const auto& K = s_.intrinsics;
         const size_t n = size_t(K.width) * size_t(K.height);
-        out.left.assign(n, 0);
-        out.right.assign(n, 0);
+        out.left.resize(n);  // every pixel written by the sensor's response below
+        out.right.resize(n);
         VisibilityBuffer (&centre)[2] = buffers_.centre;
         build_shadow_maps(centre);
 
@@ -146,7 +147,7 @@ public:
         const int ss = s_.supersampling;
         for (int c = 0; c < 2; ++c) {
             StereoImages* geometry = with_geometry && c == 0 ? &out : nullptr;
-            radiance[c].assign(n, 0.0f);
+            radiance[c].resize(n);  // every pixel written by the first pass (shade_pass)
             if (ss == 1) {
                 shade_pass(c, centre[c], 0.0, 0.0, radiance[c].data(), true, geometry);
                 continue;
@@ -207,8 +208,8 @@ private:
 
     // Adds the radiance of every sample of one rasterised pass of camera c to `radiance`
     // (where given), and writes the left camera's depth and mask (with `out`). The first
-    // pass into the zeroed buffer stores instead of adding (0 + r is r for these
-    // non-negative radiances): a store does not wait for the pixel's old value to load.
+    // pass writes every pixel, 0 where nothing is hit, into a buffer that is sized but not
+    // cleared (0 + r is r for these non-negative radiances); the later ones add.
     void shade_pass(int c, const VisibilityBuffer& vis, double ox, double oy, float* radiance, bool first_pass,
                     StereoImages* out) const {
         const auto& K = s_.intrinsics;
@@ -265,6 +266,8 @@ private:
                             std::copy_n(row.depth.data(), hits, depth);
                             for (size_t i = 0; i < hits; ++i) mask[i] = instances[triangle[i]];
                         } else {
+                            std::fill_n(depth, K.width, 0.0f);  // nothing hit: depth 0, mask 0
+                            std::fill_n(mask, K.width, uint8_t(0));
                             for (size_t i = 0; i < hits; ++i) {
                                 depth[x[i]] = row.depth[i];
                                 mask[x[i]] = instances[triangle[i]];
@@ -346,10 +349,12 @@ private:
                     }
                     float* pixels = radiance + row_start;
                     const float* hit_radiance = row.radiance.data();
-                    if (first_pass && full)
+                    if (first_pass && full) {
                         std::copy_n(hit_radiance, hits, pixels);
-                    else if (first_pass)
+                    } else if (first_pass) {
+                        std::fill_n(pixels, K.width, 0.0f);  // nothing hit: black
                         for (size_t i = 0; i < hits; ++i) pixels[x[i]] = hit_radiance[i];
+                    }
                     else
                         for (size_t i = 0; i < hits; ++i) pixels[x[i]] += hit_radiance[i];
                 }

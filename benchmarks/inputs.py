@@ -3,7 +3,7 @@ seeds, schedule and held-out families, GG-CNN trained once on the depth (its inp
 the colour camera's image stacked behind it (`--inputs rgbd`), each scored with GG-CNN's IoU
 rule on the same held-out scenes and on both outside-shape sets:
 
-    .venv/bin/python benchmarks/inputs.py                       # make run's budget, ~1 h on 2 cores
+    .venv/bin/python benchmarks/inputs.py                       # make run twice: ~30 min on 2 idle cores
     .venv/bin/python benchmarks/inputs.py --steps 300 --outside-scenes 100   # a quick look
 
 Options it does not know go to torch_data.train unchanged (``--cache 500``, ``--config ...``).

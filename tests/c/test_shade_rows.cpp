@@ -368,14 +368,24 @@ TEST(ShadeRows, SpecularRowMatchesTheHighlightBitForBit) {
     EXPECT_EQ(scalar[i], specular_highlight(s, m, projector));
 }
 
+namespace {
+
+// Radiances a sensor row is tested on: below 0 and above white, with +0 and -0.
+std::vector<float> sensor_radiances(Rng& rng, size_t n) {
+    std::vector<float> radiance(n);
+    for (size_t i = 0; i < n; ++i) radiance[i] = float(rng.uniform(-0.1, 1.6));
+    radiance[3] = 0.0f;
+    radiance[4] = -0.0f;
+    return radiance;
+}
+
+}  // namespace
+
 TEST(ShadeRows, ColourResponseRowMatchesTheColourResponseBitForBit) {
     REQUIRE_VECTOR_ROWS();
     Rng rng(17);
     const size_t n = 3 * 683 + 2;  // a band of RGB values with a ragged end
-    std::vector<float> radiance(n);
-    for (size_t i = 0; i < n; ++i) radiance[i] = float(rng.uniform(-0.1, 1.6));  // below 0 and above white
-    radiance[3] = 0.0f;
-    radiance[4] = -0.0f;
+    const std::vector<float> radiance = sensor_radiances(rng, n);
     for (int variant = 0; variant < 3; ++variant) {
         RenderSettings settings;
         settings.shot_noise = variant == 1 ? 0.0 : 0.3;
@@ -400,10 +410,7 @@ TEST(ShadeRows, SensorRowMatchesTheSensorResponseBitForBit) {
     REQUIRE_VECTOR_ROWS();
     Rng rng(13);
     const size_t n = 2051;
-    std::vector<float> radiance(n);
-    for (size_t i = 0; i < n; ++i) radiance[i] = float(rng.uniform(-0.1, 1.6));  // below 0 and above white
-    radiance[3] = 0.0f;
-    radiance[4] = -0.0f;
+    const std::vector<float> radiance = sensor_radiances(rng, n);
     for (int variant = 0; variant < 4; ++variant) {
         RenderSettings settings;
         settings.exposure = 0.8 + 0.3 * variant;

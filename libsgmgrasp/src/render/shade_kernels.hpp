@@ -186,44 +186,47 @@ void diffuse_radiance(const SurfaceRow& row, const Projector& projector, const R
     diffuse_radiance_scalar(row, i, projector, settings, out);
 }
 
-void sensor_response(const float* radiance, uint64_t first_index, size_t n, const RenderSettings& settings,
-                     uint8_t* out) {
-    const F exposure = Lanes::set1(float(settings.exposure) * 255.0f);
-    const F shot = Lanes::set1(float(settings.shot_noise)), gain = Lanes::set1(float(settings.gain));
-    const F read = Lanes::set1(float(settings.read_noise));
-    const F zero = Lanes::set1(0.0f), half = Lanes::set1(0.5f), full = Lanes::set1(255.0f);
-    size_t i = 0;
-    for (; i + Lanes::kLanes <= n; i += Lanes::kLanes) {
-        const uint64_t index = 2 * (first_index + i);  // shot noise at 2 j, read noise at 2 j + 1
-        const F signal = Lanes::mul(exposure, Lanes::load(radiance + i));
+// noisy_digital_numbers (shading.hpp) for the lanes of radiance[0 .. kLanes), the first of
+// them at noise index `first_index`.
+struct DigitalNumbers {
+    DigitalNumbers(double exposure_setting, double gain_setting, const RenderSettings& s)
+        : settings(s), exposure(Lanes::set1(float(exposure_setting) * 255.0f)),
+          shot(Lanes::set1(float(s.shot_noise))), gain(Lanes::set1(float(gain_setting))),
+          read(Lanes::set1(float(s.read_noise))) {}
+    F operator()(const float* radiance, uint64_t first_index) const {
+        const uint64_t index = 2 * first_index;  // shot noise at 2 j, read noise at 2 j + 1
+        const F signal = Lanes::mul(exposure, Lanes::load(radiance));
         F dn = signal;
         if (settings.shot_noise > 0)
-            dn = Lanes::add(dn, Lanes::mul(Lanes::mul(shot, Lanes::sqrt(Lanes::max(signal, zero))),
+            dn = Lanes::add(dn, Lanes::mul(Lanes::mul(shot, Lanes::sqrt(Lanes::max(signal, Lanes::set1(0.0f)))),
                                            Lanes::hash_normals(settings.noise_seed, index)));
         dn = Lanes::mul(dn, gain);
         if (settings.read_noise > 0) dn = Lanes::add(dn, Lanes::mul(read, Lanes::hash_normals(settings.noise_seed, index + 1)));
-        Lanes::store_bytes(out + i, Lanes::clamp(Lanes::add(dn, half), zero, full));
+        return dn;
     }
+    const RenderSettings& settings;
+    F exposure, shot, gain, read;
+};
+
+void sensor_response(const float* radiance, uint64_t first_index, size_t n, const RenderSettings& settings,
+                     uint8_t* out) {
+    const DigitalNumbers digital_numbers(settings.exposure, settings.gain, settings);
+    const F zero = Lanes::set1(0.0f), half = Lanes::set1(0.5f), full = Lanes::set1(255.0f);
+    size_t i = 0;
+    for (; i + Lanes::kLanes <= n; i += Lanes::kLanes)
+        Lanes::store_bytes(out + i, Lanes::clamp(Lanes::add(digital_numbers(radiance + i, first_index + i), half), zero, full));
     sensor_response_scalar(radiance + i, first_index + i, n - i, settings, out + i);
 }
 
-// colour_response: the sensor's exposure and noise without its gain, then the square-root
-// encoding of the clamped linear value.
+// colour_response: the digital numbers without gain, then the square-root encoding of the
+// clamped linear value.
 void colour_response(const float* radiance, uint64_t first_index, size_t n, double exposure_setting,
                      const RenderSettings& settings, uint8_t* out) {
-    const F exposure = Lanes::set1(float(exposure_setting) * 255.0f);
-    const F shot = Lanes::set1(float(settings.shot_noise)), read = Lanes::set1(float(settings.read_noise));
+    const DigitalNumbers digital_numbers(exposure_setting, 1.0, settings);
     const F zero = Lanes::set1(0.0f), one = Lanes::set1(1.0f), half = Lanes::set1(0.5f), full = Lanes::set1(255.0f);
     size_t i = 0;
     for (; i + Lanes::kLanes <= n; i += Lanes::kLanes) {
-        const uint64_t index = 2 * (first_index + i);  // shot noise at 2 j, read noise at 2 j + 1
-        const F signal = Lanes::mul(exposure, Lanes::load(radiance + i));
-        F dn = signal;
-        if (settings.shot_noise > 0)
-            dn = Lanes::add(dn, Lanes::mul(Lanes::mul(shot, Lanes::sqrt(Lanes::max(signal, zero))),
-                                           Lanes::hash_normals(settings.noise_seed, index)));
-        if (settings.read_noise > 0) dn = Lanes::add(dn, Lanes::mul(read, Lanes::hash_normals(settings.noise_seed, index + 1)));
-        const F linear = Lanes::clamp(Lanes::div(dn, full), zero, one);
+        const F linear = Lanes::clamp(Lanes::div(digital_numbers(radiance + i, first_index + i), full), zero, one);
         Lanes::store_bytes(out + i, Lanes::add(Lanes::mul(full, Lanes::sqrt(linear)), half));
     }
     colour_response_scalar(radiance + i, first_index + i, n - i, exposure_setting, settings, out + i);

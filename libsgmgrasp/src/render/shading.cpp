@@ -59,24 +59,26 @@ float surface_radiance(const SurfacePoint& s, const SurfaceMaterials& materials,
            specular_highlight(s, materials.by_geometry[s.geometry], projector);
 }
 
-uint8_t sensor_response(float radiance, uint64_t noise_index, const RenderSettings& settings) {
-    const float signal = float(settings.exposure) * 255.0f * radiance;
-    float dn = signal;
-    if (settings.shot_noise > 0)
-        dn += float(settings.shot_noise) * std::sqrt(std::max(0.0f, signal)) *
-              hash_normal(settings.noise_seed, 2 * noise_index);
-    dn *= float(settings.gain);
-    if (settings.read_noise > 0) dn += float(settings.read_noise) * hash_normal(settings.noise_seed, 2 * noise_index + 1);
-    return uint8_t(std::clamp(dn + 0.5f, 0.0f, 255.0f));  // round to nearest, 8-bit quantisation
-}
-
-uint8_t colour_response(float radiance, uint64_t noise_index, double exposure, const RenderSettings& settings) {
+float noisy_digital_numbers(float radiance, uint64_t noise_index, double exposure, double gain,
+                            const RenderSettings& settings) {
     const float signal = float(exposure) * 255.0f * radiance;
     float dn = signal;
     if (settings.shot_noise > 0)
         dn += float(settings.shot_noise) * std::sqrt(std::max(0.0f, signal)) *
               hash_normal(settings.noise_seed, 2 * noise_index);
+    dn *= float(gain);
     if (settings.read_noise > 0) dn += float(settings.read_noise) * hash_normal(settings.noise_seed, 2 * noise_index + 1);
+    return dn;
+}
+
+uint8_t sensor_response(float radiance, uint64_t noise_index, const RenderSettings& settings) {
+    const float dn = noisy_digital_numbers(radiance, noise_index, settings.exposure, settings.gain, settings);
+    return uint8_t(std::clamp(dn + 0.5f, 0.0f, 255.0f));  // round to nearest, 8-bit quantisation
+}
+
+uint8_t colour_response(float radiance, uint64_t noise_index, double exposure, const RenderSettings& settings) {
+    // No gain (x 1 is exact): the colour camera's exposure stands for it.
+    const float dn = noisy_digital_numbers(radiance, noise_index, exposure, 1.0, settings);
     const float linear = std::clamp(dn / 255.0f, 0.0f, 1.0f);
     return uint8_t(255.0f * std::sqrt(linear) + 0.5f);
 }

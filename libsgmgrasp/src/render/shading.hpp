@@ -71,13 +71,18 @@ float diffuse_radiance(const SurfacePoint& s, float albedo, const Projector& pro
                        const RenderSettings& settings);
 float specular_highlight(const SurfacePoint& s, const Material& m, const Projector& projector);
 
-// The 8-bit value the sensor reads for a pixel's radiance: exposure, shot and read noise
-// from a counter-based hash of (settings.noise_seed, noise_index), gain, rounding.
+// A pixel's radiance in digital numbers before quantisation: `exposure` to full scale 255,
+// shot noise from hash_normal(settings.noise_seed, 2 noise_index), `gain`, read noise from
+// hash_normal(settings.noise_seed, 2 noise_index + 1); both sensors below start from it.
+float noisy_digital_numbers(float radiance, uint64_t noise_index, double exposure, double gain,
+                            const RenderSettings& settings);
+
+// The 8-bit value the sensor reads for a pixel's radiance: its digital numbers with the
+// settings' exposure and gain, rounded.
 uint8_t sensor_response(float radiance, uint64_t noise_index, const RenderSettings& settings);
 
-// The colour camera's 8-bit value of one channel for its linear radiance: exposure to
-// digital numbers, shot and read noise from hash_normal(noise_seed, 2 index) and
-// (2 index + 1), then the square-root encoding, rounded.
+// The colour camera's 8-bit value of one channel for its linear radiance: its digital
+// numbers at `exposure` without gain, then the square-root encoding, rounded.
 uint8_t colour_response(float radiance, uint64_t noise_index, double exposure, const RenderSettings& settings);
 
 }  // namespace sgg::detail
